@@ -1,0 +1,78 @@
+"""Errors raised by gyricstab.
+
+Every error a user can provoke is a subclass of :class:`GyricstabError`, and also of
+:class:`ValueError` (bad input) or :class:`RuntimeError` (a computation that could not be
+completed), so that ``except ValueError`` keeps working in user code.  The message names
+the field, shows the value and says what was expected; the command-line interface prints it
+as one line and exits with status 2.
+
+Examples
+--------
+>>> from gyricstab.errors import ParameterError, GyricstabError
+>>> err = ParameterError("body.mass", -1.0, "a positive number of kilograms")
+>>> str(err)
+'body.mass = -1.0: expected a positive number of kilograms'
+>>> isinstance(err, GyricstabError) and isinstance(err, ValueError)
+True
+"""
+
+from __future__ import annotations
+
+__all__ = [
+    "ConfigError",
+    "ConvergenceError",
+    "EquilibriumError",
+    "GyricstabError",
+    "MatrixError",
+    "ParameterError",
+    "SimulationError",
+    "SlackTetherError",
+]
+
+
+class GyricstabError(Exception):
+    """Base class of every error gyricstab raises on purpose."""
+
+
+class ParameterError(GyricstabError, ValueError):
+    """A parameter has a value outside its domain.
+
+    Parameters
+    ----------
+    field : str
+        Dotted path of the parameter, e.g. ``"tethers[2].length"``.
+    value : object
+        The offending value.
+    expected : str
+        What was expected, in words.
+    """
+
+    def __init__(self, field: str, value: object, expected: str):
+        self.field = field
+        self.value = value
+        self.expected = expected
+        super().__init__(f"{field} = {value!r}: expected {expected}")
+
+
+class ConfigError(GyricstabError, ValueError):
+    """A configuration file (system or sweep TOML) is malformed: unknown or missing key, bad type."""
+
+
+class MatrixError(GyricstabError, ValueError):
+    """A matrix handed to a gyric model lacks a required property (shape, symmetry, definiteness)."""
+
+
+class EquilibriumError(GyricstabError, RuntimeError):
+    """The configuration has no admissible nadir-pointing equilibrium."""
+
+
+class SlackTetherError(EquilibriumError):
+    """A tether would be slack (tension <= 0) at the equilibrium."""
+
+
+class ConvergenceError(GyricstabError, RuntimeError):
+    """An iterative solve did not converge; the message says how far it got."""
+
+
+class SimulationError(GyricstabError, RuntimeError):
+    """A nonlinear simulation could not be completed (solver failure, Euler-angle singularity)."""
