@@ -1,0 +1,30 @@
+"""gyricstab: attitude stability of tether-stabilized orbiting antennas.
+
+The package builds the linearized model M q'' + (G + D) q' + (K + C + g) q = 0 of a rigid
+antenna body anchored nadir-pointing by two tethered end masses (Gates, Eq. 54), verifies it
+against the nonlinear equations of motion, and applies the stability theorems of stationary
+damped gyric systems to it.
+"""
+
+from . import errors
+from .dynamics import EquationsOfMotion
+from .equilibrium import Equilibrium, design_lengths, equilibrium
+from .presets import plate_antenna
+from .system import Orbit, PointMass, RigidBody, Tether, TetheredSystem
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "EquationsOfMotion",
+    "Equilibrium",
+    "Orbit",
+    "PointMass",
+    "RigidBody",
+    "Tether",
+    "TetheredSystem",
+    "__version__",
+    "design_lengths",
+    "equilibrium",
+    "errors",
+    "plate_antenna",
+]

@@ -1,0 +1,546 @@
+"""The configuration of a tethered antenna: orbit, rigid body, end masses and tethers.
+
+All classes here are frozen dataclasses holding plain floats and tuples, validated on
+construction: a bad value raises :class:`~gyricstab.errors.ParameterError` naming the field
+and showing the value.  Units are SI (kg, m, s, N, rad).  Vectors and the inertia matrix are
+resolved in the body frame F_R (axis 1 along-track, axis 2 negative orbit normal, axis 3 nadir
+at equilibrium).
+
+Examples
+--------
+>>> from gyricstab.system import Orbit, RigidBody, PointMass, Tether, TetheredSystem
+>>> system = TetheredSystem(
+...     orbit=Orbit(rate=1.0),
+...     body=RigidBody(mass=1000.0, inertia=((1e5, 0, 0), (0, 2e5, 0), (0, 0, 2.5e5))),
+...     p1=PointMass(200.0, (0.0, 0.0, 300.0)),
+...     p2=PointMass(200.0, (0.0, 0.0, -300.0)),
+...     tethers=(Tether("body", "P1", length=299.0, stiffness=2e4, attach=(0.0, 0.0, 0.0)),
+...              Tether("body", "P2", length=299.0, stiffness=2e4, attach=(0.0, 0.0, 0.0))),
+... )
+>>> system.total_mass
+1400.0
+>>> system.replace("tethers.stiffness", 3e4).tethers[1].k
+30000.0
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import re
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from .errors import ParameterError
+
+__all__ = [
+    "MU_EARTH",
+    "R_EARTH",
+    "Orbit",
+    "PointMass",
+    "RigidBody",
+    "Tether",
+    "TetheredSystem",
+]
+
+#: Earth's gravitational parameter [m^3/s^2] (EGM2008 / WGS-84 value).
+MU_EARTH = 3.986004418e14
+#: Earth's equatorial radius [m] (WGS-84).
+R_EARTH = 6378137.0
+
+_MASS_NAMES = ("P1", "P2")
+_NODE_NAMES = ("body", *_MASS_NAMES)
+
+
+def _finite(field_: str, value: Any) -> float:
+    try:
+        x = float(value)
+    except (TypeError, ValueError):
+        raise ParameterError(field_, value, "a real number") from None
+    if not math.isfinite(x):
+        raise ParameterError(field_, value, "a finite number (not NaN or inf)")
+    return x
+
+
+def _positive(field_: str, value: Any, unit: str) -> float:
+    x = _finite(field_, value)
+    if x <= 0.0:
+        raise ParameterError(field_, value, f"a positive number [{unit}]")
+    return x
+
+
+def _nonnegative(field_: str, value: Any, unit: str) -> float:
+    x = _finite(field_, value)
+    if x < 0.0:
+        raise ParameterError(field_, value, f"a non-negative number [{unit}]")
+    return x
+
+
+def _vector3(field_: str, value: Any) -> tuple[float, float, float]:
+    try:
+        seq = list(value)
+    except TypeError:
+        raise ParameterError(field_, value, "a list of 3 numbers [m]") from None
+    if len(seq) != 3:
+        raise ParameterError(field_, value, "a list of 3 numbers [m]")
+    return tuple(_finite(f"{field_}[{i}]", v) for i, v in enumerate(seq))  # type: ignore[return-value]
+
+
+@dataclass(frozen=True)
+class Orbit:
+    """The orbit of the system's mass centre.
+
+    Give either the mean orbit rate ``rate`` (w_c [rad/s]) or the ``altitude`` [m] above a
+    primary of radius ``radius`` [m] and gravitational parameter ``mu`` [m^3/s^2] (default:
+    the Earth).  The linear model (Eq. 54) is for a circular orbit; ``eccentricity`` is used
+    only by the nonlinear equations, where ``rate`` is the mean motion.
+
+    Examples
+    --------
+    >>> round(Orbit(altitude=500e3).rate, 7)
+    0.0011068
+    >>> Orbit(rate=1.0).period == 2 * math.pi
+    True
+    """
+
+    rate: float | None = None
+    altitude: float | None = None
+    mu: float = MU_EARTH
+    radius: float = R_EARTH
+    eccentricity: float = 0.0
+
+    def __post_init__(self) -> None:
+        if (self.rate is None) == (self.altitude is None):
+            raise ParameterError(
+                "orbit", {"rate": self.rate, "altitude": self.altitude},
+                "exactly one of 'rate' [rad/s] or 'altitude' [m]",
+            )
+        if self.rate is not None:
+            object.__setattr__(self, "rate", _positive("rate", self.rate, "rad/s"))
+        else:
+            object.__setattr__(self, "altitude", _nonnegative("altitude", self.altitude, "m"))
+        object.__setattr__(self, "mu", _positive("mu", self.mu, "m^3/s^2"))
+        object.__setattr__(self, "radius", _positive("radius", self.radius, "m"))
+        e = _finite("eccentricity", self.eccentricity)
+        if not 0.0 <= e < 1.0:
+            raise ParameterError("eccentricity", self.eccentricity, "0 <= e < 1 (a closed orbit)")
+        object.__setattr__(self, "eccentricity", e)
+
+    @property
+    def mean_motion(self) -> float:
+        """w_c [rad/s]: the orbit rate (mean motion of an eccentric orbit)."""
+        if self.rate is not None:
+            return self.rate
+        a = self.radius + self.altitude
+        return math.sqrt(self.mu / a**3)
+
+    # The name used throughout the paper and the package.
+    @property
+    def w_c(self) -> float:
+        """Alias of :attr:`mean_motion`."""
+        return self.mean_motion
+
+    @property
+    def period(self) -> float:
+        """Orbit period [s]."""
+        return 2.0 * math.pi / self.mean_motion
+
+
+def _inertia_matrix(field_: str, value: Any) -> tuple[tuple[float, ...], ...]:
+    try:
+        arr = np.array(value, dtype=float)
+    except (TypeError, ValueError):
+        raise ParameterError(field_, value, "a 3x3 matrix of numbers [kg m^2]") from None
+    if arr.shape == (3,):
+        arr = np.diag(arr)
+    if arr.shape != (3, 3):
+        raise ParameterError(field_, value, "a 3x3 matrix (or 3 principal moments) [kg m^2]")
+    if not np.all(np.isfinite(arr)):
+        raise ParameterError(field_, value, "finite entries (no NaN or inf)")
+    scale = np.max(np.abs(arr))
+    asym = np.max(np.abs(arr - arr.T))
+    if asym > 1e-9 * scale:
+        raise ParameterError(
+            field_, arr.tolist(), f"a symmetric matrix (|I - I^T| = {asym:.3g} > 1e-9 |I|)"
+        )
+    arr = 0.5 * (arr + arr.T)
+    moments = np.linalg.eigvalsh(arr)
+    if moments[0] <= 0.0:
+        raise ParameterError(
+            field_, arr.tolist(), f"a positive-definite matrix (smallest principal moment "
+            f"{moments[0]:.6g} kg m^2)"
+        )
+    # Triangle inequality of a real mass distribution: each moment <= sum of the other two.
+    # A thin plate sits on the boundary (I3 = I1 + I2), and inputs are often rounded, so allow
+    # a relative slack of 1e-6.
+    excess = moments[2] - moments[0] - moments[1]
+    if excess > 1e-6 * moments[2]:
+        raise ParameterError(
+            field_, arr.tolist(), f"principal moments obeying the triangle inequality "
+            f"(I_max = {moments[2]:.6g} > I_a + I_b = {moments[0] + moments[1]:.6g})"
+        )
+    return tuple(tuple(float(x) for x in row) for row in arr)
+
+
+@dataclass(frozen=True)
+class RigidBody:
+    """The antenna body R: its mass [kg] and centroidal inertia [kg m^2] in F_R.
+
+    ``inertia`` is a 3x3 symmetric positive-definite matrix, or its three principal moments.
+
+    Examples
+    --------
+    >>> RigidBody(1000.0, (1.0, 2.0, 3.0)).inertia_matrix.diagonal().tolist()
+    [1.0, 2.0, 3.0]
+    """
+
+    mass: float
+    inertia: tuple[tuple[float, ...], ...]
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "mass", _positive("mass", self.mass, "kg"))
+        object.__setattr__(self, "inertia", _inertia_matrix("inertia", self.inertia))
+
+    @property
+    def inertia_matrix(self) -> np.ndarray:
+        """The centroidal inertia [kg m^2] as a 3x3 array."""
+        return np.array(self.inertia)
+
+
+@dataclass(frozen=True)
+class PointMass:
+    """A tethered end mass: its mass [kg] and a starting guess of its position [m, F_R].
+
+    The position is only where the equilibrium search starts: the equilibrium position is
+    solved for (:func:`gyricstab.equilibrium.equilibrium`).
+    """
+
+    mass: float
+    position: tuple[float, float, float]
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "mass", _positive("mass", self.mass, "kg"))
+        object.__setattr__(self, "position", _vector3("position", self.position))
+
+
+@dataclass(frozen=True)
+class Tether:
+    """A massless, tension-only, viscoelastic tether.
+
+    Parameters
+    ----------
+    start, end : {"body", "P1", "P2"}
+        What it connects (TOML keys ``from`` and ``to``).  A body tether connects the body to
+        one end mass; at most one tether connects P1 and P2.
+    length : float
+        Unstrained length l [m].
+    stiffness : float, optional
+        Longitudinal stiffness k [N/m].  Give exactly one of ``stiffness`` and ``EA``.
+    EA : float, optional
+        Axial rigidity [N]; then k = EA / l.
+    damping : float
+        Stretch-rate coefficient d [N s/m]; tension T = k (s - l) + d s' while >= 0.
+    attach : 3 floats, optional
+        Attachment point on the body [m, F_R]; required for (and only for) body tethers.
+    name : str, optional
+        A label used in tables; default ``"body-P1#0"`` style, numbered per end mass.
+    """
+
+    start: str
+    end: str
+    length: float
+    stiffness: float | None = None
+    EA: float | None = None
+    damping: float = 0.0
+    attach: tuple[float, float, float] | None = None
+    name: str | None = None
+
+    def __post_init__(self) -> None:
+        for key in ("start", "end"):
+            v = getattr(self, key)
+            if v not in _NODE_NAMES:
+                raise ParameterError(
+                    "from" if key == "start" else "to", v, "one of 'body', 'P1', 'P2'"
+                )
+        if self.start == self.end:
+            raise ParameterError("to", self.end, f"a node other than 'from' ({self.start!r}): "
+                                 "a tether cannot connect a node to itself")
+        object.__setattr__(self, "length", _positive("length", self.length, "m"))
+        if (self.stiffness is None) == (self.EA is None):
+            raise ParameterError(
+                "stiffness", {"stiffness": self.stiffness, "EA": self.EA},
+                "exactly one of 'stiffness' [N/m] or 'EA' [N]",
+            )
+        if self.stiffness is not None:
+            object.__setattr__(self, "stiffness", _positive("stiffness", self.stiffness, "N/m"))
+        else:
+            object.__setattr__(self, "EA", _positive("EA", self.EA, "N"))
+        object.__setattr__(self, "damping", _nonnegative("damping", self.damping, "N s/m"))
+        if self.is_body_tether:
+            if self.attach is None:
+                raise ParameterError("attach", None, "a body attachment point [m, F_R] for a "
+                                     "tether from the body")
+            object.__setattr__(self, "attach", _vector3("attach", self.attach))
+        elif self.attach is not None:
+            raise ParameterError("attach", self.attach, "no attachment point for the P1-P2 "
+                                 "tether (it connects two point masses)")
+
+    @property
+    def is_body_tether(self) -> bool:
+        """True for a body–end-mass tether, False for the P1–P2 tether."""
+        return "body" in (self.start, self.end)
+
+    @property
+    def mass_index(self) -> int:
+        """For a body tether, the end mass it holds (0 for P1, 1 for P2)."""
+        other = self.end if self.start == "body" else self.start
+        return _MASS_NAMES.index(other)
+
+    @property
+    def k(self) -> float:
+        """Stiffness k [N/m] (EA / l when given as EA)."""
+        return self.stiffness if self.stiffness is not None else self.EA / self.length
+
+
+@dataclass(frozen=True)
+class TetheredSystem:
+    """The whole configuration: orbit, body, end masses P1 and P2, tethers.
+
+    Examples
+    --------
+    >>> from gyricstab.presets import plate_antenna
+    >>> s = plate_antenna()
+    >>> [t.name for t in s.tethers][:2]
+    ['body-P1#0', 'body-P1#1']
+    >>> s.replace("orbit.rate", 2.0).orbit.rate
+    2.0
+    """
+
+    orbit: Orbit
+    body: RigidBody
+    p1: PointMass
+    p2: PointMass
+    tethers: tuple[Tether, ...] = field(default_factory=tuple)
+    name: str = ""
+
+    def __post_init__(self) -> None:
+        tethers = tuple(self.tethers)
+        object.__setattr__(self, "tethers", tethers)
+        named = []
+        count = {"P1": 0, "P2": 0, "P1-P2": 0}
+        for i, t in enumerate(tethers):
+            if not isinstance(t, Tether):
+                raise ParameterError(f"tethers[{i}]", t, "a Tether")
+            key = _MASS_NAMES[t.mass_index] if t.is_body_tether else "P1-P2"
+            label = f"body-{key}#{count[key]}" if t.is_body_tether else "P1-P2"
+            count[key] += 1
+            if t.name is None:
+                t = dataclasses.replace(t, name=label)
+            if t.is_body_tether:
+                guess = (self.p1, self.p2)[t.mass_index].position
+                if np.allclose(guess, t.attach, rtol=0.0, atol=1e-9 * (1 + np.abs(guess).max())):
+                    raise ParameterError(
+                        f"tethers[{i}].attach", list(t.attach),
+                        f"a point apart from {key}'s position {list(guess)} (a tether of zero "
+                        "span has no direction)",
+                    )
+            named.append(t)
+        if count["P1-P2"] > 1:
+            raise ParameterError("tethers", count["P1-P2"], "at most one P1-P2 tether")
+        names = [t.name for t in named]
+        dup = {n for n in names if names.count(n) > 1}
+        if dup:
+            raise ParameterError("tethers.name", sorted(dup), "unique tether names")
+        object.__setattr__(self, "tethers", tuple(named))
+        if np.allclose(self.p1.position, self.p2.position, rtol=0, atol=1e-9):
+            raise ParameterError("masses.P2.position", list(self.p2.position),
+                                 "a point apart from P1's position")
+
+    # -- derived quantities -------------------------------------------------------------
+    @property
+    def masses(self) -> dict[str, PointMass]:
+        """The end masses by name."""
+        return {"P1": self.p1, "P2": self.p2}
+
+    @property
+    def total_mass(self) -> float:
+        """m_T = m_R + m_1 + m_2 [kg]."""
+        return self.body.mass + self.p1.mass + self.p2.mass
+
+    @property
+    def reduced_masses(self) -> np.ndarray:
+        """The 2x2 matrix mu_ij = m_i (delta_ij - m_j / m_T) [kg] of Eq. 7."""
+        m = np.array([self.p1.mass, self.p2.mass])
+        return np.diag(m) - np.outer(m, m) / self.total_mass
+
+    @property
+    def body_tethers(self) -> tuple[Tether, ...]:
+        """The body–end-mass tethers, in order."""
+        return tuple(t for t in self.tethers if t.is_body_tether)
+
+    @property
+    def mass_tether(self) -> Tether | None:
+        """The P1–P2 tether, if any."""
+        return next((t for t in self.tethers if not t.is_body_tether), None)
+
+    # -- parameter paths ----------------------------------------------------------------
+    def get(self, path: str) -> Any:
+        """The value at a parameter path such as ``"tethers[2].length"`` (see :meth:`replace`).
+
+        For a path over every tether (``"tethers.stiffness"``) the values are returned as a
+        list.
+        """
+        target, attr, index = _parse_path(path, self)
+        if target == "tethers":
+            sel = range(len(self.tethers)) if index is None else [index]
+            vals = [_tether_get(self.tethers[i], attr, path) for i in sel]
+            return vals if index is None else vals[0]
+        obj = _resolve(self, target, path)
+        if attr == "k" and isinstance(obj, Tether):
+            return obj.k
+        return getattr(obj, attr)
+
+    def replace(self, path: str, value: Any) -> TetheredSystem:
+        """A copy with the parameter at ``path`` set to ``value``.
+
+        Paths: ``orbit.rate``, ``orbit.altitude``, ``orbit.eccentricity``, ``body.mass``,
+        ``body.inertia``, ``masses.P1.mass``, ``masses.P2.position``, ``tethers.stiffness``
+        (every tether), ``tethers.EA``, ``tethers.length``, ``tethers.damping``,
+        ``tethers[3].length`` (one, by index), ``tethers[body-P1#0].damping`` (by name),
+        ``tether_P1P2.stiffness`` (the P1–P2 tether).  Setting ``stiffness`` on a tether given
+        by ``EA`` (or the converse) switches it to the new kind.
+
+        Raises
+        ------
+        ParameterError
+            For an unknown path, or a value outside the parameter's domain.
+        """
+        target, attr, index = _parse_path(path, self)
+        if target == "tethers":
+            sel = range(len(self.tethers)) if index is None else [index]
+            new = list(self.tethers)
+            for i in sel:
+                new[i] = _tether_set(new[i], attr, value, f"tethers[{i}].{attr}")
+            return _rebuild(self, tethers=tuple(new))
+        if target == "orbit":
+            if attr not in {f.name for f in dataclasses.fields(Orbit)}:
+                raise ParameterError(path, value, f"a field of orbit ({_fields(Orbit)})")
+            changes: dict[str, Any] = {attr: value}
+            if attr == "rate":
+                changes["altitude"] = None
+            elif attr == "altitude":
+                changes["rate"] = None
+            try:
+                return _rebuild(self, orbit=dataclasses.replace(self.orbit, **changes))
+            except ParameterError as err:
+                raise _prefixed(err, "orbit") from None
+        if target == "body":
+            if attr not in ("mass", "inertia"):
+                raise ParameterError(path, value, "body.mass or body.inertia")
+            try:
+                return _rebuild(self, body=dataclasses.replace(self.body, **{attr: value}))
+            except ParameterError as err:
+                raise _prefixed(err, "body") from None
+        if target in ("P1", "P2"):
+            if attr not in ("mass", "position"):
+                raise ParameterError(path, value, f"masses.{target}.mass or .position")
+            key = target.lower()
+            try:
+                pm = dataclasses.replace(getattr(self, key), **{attr: value})
+            except ParameterError as err:
+                raise _prefixed(err, f"masses.{target}") from None
+            return _rebuild(self, **{key: pm})
+        if target == "name":
+            return _rebuild(self, name=str(value))
+        raise ParameterError(path, value, "a known parameter path")  # pragma: no cover
+
+
+_PATH_RE = re.compile(r"^tethers(?:\[(?P<index>[^\]]+)\])?\.(?P<attr>\w+)$")
+
+
+def _fields(cls: type) -> str:
+    return ", ".join(f.name for f in dataclasses.fields(cls))
+
+
+def _parse_path(path: str, system: TetheredSystem) -> tuple[str, str, int | None]:
+    if not isinstance(path, str):
+        raise ParameterError("path", path, "a parameter path string such as 'orbit.rate'")
+    m = _PATH_RE.match(path)
+    if m:
+        idx = m.group("index")
+        index = None
+        if idx is not None:
+            if idx.lstrip("-").isdigit():
+                index = int(idx)
+                if not -len(system.tethers) <= index < len(system.tethers):
+                    raise ParameterError(path, index, f"a tether index in 0..{len(system.tethers) - 1}")
+                index %= len(system.tethers)
+            else:
+                names = [t.name for t in system.tethers]
+                if idx not in names:
+                    raise ParameterError(path, idx, f"a tether index or name (one of {names})")
+                index = names.index(idx)
+        return "tethers", m.group("attr"), index
+    if path.startswith("tether_P1P2."):
+        t = system.mass_tether
+        if t is None:
+            raise ParameterError(path, None, "a system with a P1-P2 tether")
+        return "tethers", path.split(".", 1)[1], system.tethers.index(t)
+    parts = path.split(".")
+    if len(parts) == 2 and parts[0] in ("orbit", "body"):
+        return parts[0], parts[1], None
+    if len(parts) == 3 and parts[0] == "masses" and parts[1] in _MASS_NAMES:
+        return parts[1], parts[2], None
+    if path == "name":
+        return "name", "", None
+    raise ParameterError(
+        "path", path, "a parameter path: orbit.<field>, body.mass, masses.P1.mass, "
+        "tethers.<field>, tethers[i].<field>, tether_P1P2.<field>",
+    )
+
+
+def _resolve(system: TetheredSystem, target: str, path: str) -> Any:
+    if target in ("P1", "P2"):
+        return getattr(system, target.lower())
+    if target == "name":
+        return system
+    return getattr(system, target)
+
+
+_TETHER_FIELDS = ("length", "stiffness", "EA", "damping", "attach", "k")
+
+
+def _tether_get(t: Tether, attr: str, path: str) -> Any:
+    if attr not in _TETHER_FIELDS:
+        raise ParameterError(path, None, f"a tether field ({', '.join(_TETHER_FIELDS)})")
+    if attr == "stiffness":
+        return t.k
+    return getattr(t, attr)
+
+
+def _tether_set(t: Tether, attr: str, value: Any, field_: str) -> Tether:
+    if attr == "k":
+        attr = "stiffness"
+    if attr not in _TETHER_FIELDS[:-1]:
+        raise ParameterError(field_, value, f"a tether field ({', '.join(_TETHER_FIELDS[:-1])})")
+    if attr == "attach" and not t.is_body_tether:
+        raise ParameterError(field_, value, "a body tether (the P1-P2 tether has no attachment)")
+    changes: dict[str, Any] = {attr: value}
+    if attr == "stiffness":
+        changes["EA"] = None
+    elif attr == "EA":
+        changes["stiffness"] = None
+    try:
+        return dataclasses.replace(t, **changes)
+    except ParameterError as err:
+        raise ParameterError(field_, err.value, err.expected) from None
+
+
+def _prefixed(err: ParameterError, prefix: str) -> ParameterError:
+    return ParameterError(f"{prefix}.{err.field}", err.value, err.expected)
+
+
+def _rebuild(system: TetheredSystem, **changes: Any) -> TetheredSystem:
+    return dataclasses.replace(system, **changes)
