@@ -485,8 +485,9 @@ def tether_stiffness(arrays: SystemArrays, p: np.ndarray) -> np.ndarray:
     s = np.sqrt(_dot(s_vec, s_vec))
     u = s_vec / s[..., None]
     ratio = arrays.length / s
+    uu = u[..., :, None] * u[..., None, :]
     blk = arrays.k[..., None, None] * (
-        (1.0 - ratio)[..., None, None] * np.eye(3) + ratio[..., None, None] * u[..., :, None] * u[..., None, :]
+        (1.0 - ratio)[..., None, None] * np.eye(3) + ratio[..., None, None] * uu
     )  # (..., nb, 3, 3)
     K = np.zeros((*p.shape[:-2], 6, 6), dtype=np.result_type(p, float))
     for i in (0, 1):
@@ -498,8 +499,9 @@ def tether_stiffness(arrays: SystemArrays, p: np.ndarray) -> np.ndarray:
         sp = np.sqrt(_dot(sp_vec, sp_vec))
         up = sp_vec / sp[..., None]
         r = arrays.pp_length / sp
+        upup = up[..., :, None] * up[..., None, :]
         kp = arrays.pp_k[..., None, None] * (
-            (1.0 - r)[..., None, None] * np.eye(3) + r[..., None, None] * up[..., :, None] * up[..., None, :]
+            (1.0 - r)[..., None, None] * np.eye(3) + r[..., None, None] * upup
         )
         K[..., 0:3, 0:3] += kp
         K[..., 3:6, 3:6] += kp

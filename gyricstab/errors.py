@@ -55,11 +55,11 @@ class ParameterError(GyricstabError, ValueError):
 
 
 class ConfigError(GyricstabError, ValueError):
-    """A configuration file (system or sweep TOML) is malformed: unknown or missing key, bad type."""
+    """A configuration file (system or sweep TOML) is malformed: unknown/missing key, bad type."""
 
 
 class MatrixError(GyricstabError, ValueError):
-    """A matrix handed to a gyric model lacks a required property (shape, symmetry, definiteness)."""
+    """A matrix given to a gyric model lacks a required property (shape, symmetry, sign)."""
 
 
 class EquilibriumError(GyricstabError, RuntimeError):

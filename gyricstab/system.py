@@ -475,7 +475,8 @@ def _parse_path(path: str, system: TetheredSystem) -> tuple[str, str, int | None
             if idx.lstrip("-").isdigit():
                 index = int(idx)
                 if not -len(system.tethers) <= index < len(system.tethers):
-                    raise ParameterError(path, index, f"a tether index in 0..{len(system.tethers) - 1}")
+                    last = len(system.tethers) - 1
+                    raise ParameterError(path, index, f"a tether index in 0..{last}")
                 index %= len(system.tethers)
             else:
                 names = [t.name for t in system.tethers]
