@@ -7,8 +7,10 @@ damped gyric systems to it.
 """
 
 from . import errors
+from .config import load_system
 from .dynamics import EquationsOfMotion
 from .equilibrium import Equilibrium, design_lengths, equilibrium
+from .linearize import LinearizedSystem, linearize
 from .presets import plate_antenna
 from .system import Orbit, PointMass, RigidBody, Tether, TetheredSystem
 
@@ -17,6 +19,7 @@ __version__ = "0.1.0"
 __all__ = [
     "EquationsOfMotion",
     "Equilibrium",
+    "LinearizedSystem",
     "Orbit",
     "PointMass",
     "RigidBody",
@@ -26,5 +29,7 @@ __all__ = [
     "design_lengths",
     "equilibrium",
     "errors",
+    "linearize",
+    "load_system",
     "plate_antenna",
 ]

@@ -385,6 +385,15 @@ class TetheredSystem:
         """The P1–P2 tether, if any."""
         return next((t for t in self.tethers if not t.is_body_tether), None)
 
+    def to_toml(self, path, header: str | None = None) -> None:
+        """Write this system as a TOML file that :func:`gyricstab.load_system` reads back exactly.
+
+        ``header`` is written as comment lines at the top.
+        """
+        from .config import write_system
+
+        write_system(self, path, header=header)
+
     # -- parameter paths ----------------------------------------------------------------
     def get(self, path: str) -> Any:
         """The value at a parameter path such as ``"tethers[2].length"`` (see :meth:`replace`).
