@@ -32,7 +32,14 @@ from typing import Any
 from .errors import ConfigError, ParameterError
 from .system import Orbit, PointMass, RigidBody, Tether, TetheredSystem
 
-__all__ = ["dumps_toml", "load_system", "read_toml", "system_from_dict", "system_to_dict", "write_system"]
+__all__ = [
+    "dumps_toml",
+    "load_system",
+    "read_toml",
+    "system_from_dict",
+    "system_to_dict",
+    "write_system",
+]
 
 _TOP_KEYS = {"name", "orbit", "body", "masses", "tethers", "preset"}
 _ORBIT_KEYS = {"rate", "altitude", "mu", "radius", "eccentricity"}
