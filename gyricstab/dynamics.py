@@ -387,6 +387,24 @@ class EquationsOfMotion:
         rhs = np.concatenate([g_s - n_s, (g_i + forces - n_i).ravel()])
         return rhs, tensions, inertia
 
+    def input_forces(self, p: np.ndarray, u: np.ndarray) -> np.ndarray:
+        """Generalized forces (9,) of external inputs ``u = (tau, F1, F2)`` [N m, N, N; F_R].
+
+        ``tau`` is a couple on the body; ``F_i`` a force on end mass i.  A force on an end
+        mass also accelerates the system's centroid, which the relative coordinates feel as
+        ``-m_i/m_T (F1 + F2)``, and exerts the moment ``(r + p_i) x F_i = c_i x F_i / m_i``
+        about the centroid.  Add the result to the right-hand side of Eq. 30a.
+        """
+        p = np.asarray(p).reshape(2, 3)
+        u = np.asarray(u)
+        tau, f = u[0:3], u[3:9].reshape(2, 3)
+        m = self.arrays.masses
+        c = self._mu @ p
+        torque = tau + _cross(c[0], f[0]) / m[0] + _cross(c[1], f[1]) / m[1]
+        total = f[0] + f[1]
+        rel = f - (m / float(self.arrays.total_mass))[:, None] * total
+        return np.concatenate([torque, rel.ravel()])
+
     def solve_mass(self, p: np.ndarray, rhs: np.ndarray) -> np.ndarray:
         """Solve ``M(p) v' = rhs`` (Eq. 30a) through the factorization M = S^T B S."""
         p = p.reshape(2, 3)
@@ -409,10 +427,16 @@ class EquationsOfMotion:
                 M[3 + 3 * i : 6 + 3 * i, 3 + 3 * j : 6 + 3 * j] = self._mu[i, j] * np.eye(3)
         return M
 
-    def __call__(self, t: float, Y: np.ndarray) -> np.ndarray:
-        """The state derivative Y' = f(t, Y) of Eq. 39."""
+    def __call__(self, t: float, Y: np.ndarray, u: np.ndarray | None = None) -> np.ndarray:
+        """The state derivative Y' = f(t, Y) of Eq. 39.
+
+        ``u = (tau, F1, F2)`` (9,), optional: a body couple and forces on the end masses
+        [N m, N; F_R] (see :meth:`input_forces`).
+        """
         Y = np.asarray(Y)
         rhs, _, _ = self.generalized_forces(t, Y)
+        if u is not None:
+            rhs = rhs + self.input_forces(Y[12:18], u)
         vdot = self.solve_mass(Y[12:18], rhs)
         _, nu_dot, _, _ = self.orbit_state(t)
         theta = Y[9:12]
