@@ -403,6 +403,8 @@ class TetheredSystem:
         """
         target, attr, index = _parse_path(path, self)
         if target == "tethers":
+            if attr not in _TETHER_FIELDS:
+                raise ParameterError(path, None, f"a tether field ({', '.join(_TETHER_FIELDS)})")
             sel = range(len(self.tethers)) if index is None else [index]
             vals = [_tether_get(self.tethers[i], attr, path) for i in sel]
             return vals if index is None else vals[0]
@@ -428,6 +430,8 @@ class TetheredSystem:
         """
         target, attr, index = _parse_path(path, self)
         if target == "tethers":
+            if attr not in _TETHER_FIELDS:
+                raise ParameterError(path, value, f"a tether field ({', '.join(_TETHER_FIELDS)})")
             sel = range(len(self.tethers)) if index is None else [index]
             new = list(self.tethers)
             for i in sel:

@@ -1,0 +1,147 @@
+"""Validation of the system model and its TOML files: every bad input is a clear error."""
+
+from __future__ import annotations
+
+import math
+import subprocess
+import sys
+
+import pytest
+
+import gyricstab as gs
+from gyricstab.config import load_system, system_from_dict, system_to_dict
+from gyricstab.errors import ConfigError, GyricstabError, ParameterError
+from gyricstab.presets import plate_antenna
+
+
+def base_dict():
+    return system_to_dict(plate_antenna())
+
+
+def test_round_trip_is_exact(tmp_path):
+    systems = [
+        plate_antenna(),
+        plate_antenna(altitude=500e3, EA=1e5, damping=5.0),
+        plate_antenna(length=120.0, width=80.0, stand_off=(290.0, 250.0),
+                      mass_tether={"stiffness": 1e4, "damping": 10.0}),
+        plate_antenna(length=100.0 / 3.0, mass=math.pi),  # floats that need every digit
+    ]
+    for i, s in enumerate(systems):
+        path = tmp_path / f"s{i}.toml"
+        s.to_toml(path)
+        assert load_system(path) == s
+
+
+def test_shipped_reference_file_matches_its_preset():
+    s = load_system("sweeps/systems/reference-antenna.toml")
+    assert s == plate_antenna(name="reference antenna")
+
+
+def test_preset_table(tmp_path):
+    path = tmp_path / "p.toml"
+    path.write_text('[preset]\nfamily = "plate_antenna"\nlength = 120.0\nwidth = 80.0\n')
+    assert load_system(path).body.inertia_matrix[1, 1] == pytest.approx(1000.0 * 120**2 / 12)
+
+
+@pytest.mark.parametrize(
+    ("mutate", "field"),
+    [
+        (lambda d: d["body"].__setitem__("mass", -1.0), "body.mass"),
+        (lambda d: d["body"].__setitem__("mass", 0.0), "body.mass"),
+        (lambda d: d["masses"]["P1"].__setitem__("mass", float("nan")), "masses.P1.mass"),
+        (lambda d: d["orbit"].__setitem__("rate", float("inf")), "orbit.rate"),
+        (lambda d: d["body"].__setitem__("inertia", [[1, 2, 0], [0, 1, 0], [0, 0, 1]]),
+         "body.inertia"),
+        (lambda d: d["body"].__setitem__("inertia", [[1, 0, 0], [0, -1, 0], [0, 0, 1]]),
+         "body.inertia"),
+        (lambda d: d["body"].__setitem__("inertia", [[1, 0, 0], [0, 1, 0], [0, 0, 3]]),
+         "body.inertia"),
+        (lambda d: d["tethers"][2].__setitem__("length", 0.0), "tethers[2].length"),
+        (lambda d: d["tethers"][2].__setitem__("length", -5.0), "tethers[2].length"),
+        (lambda d: d["tethers"][3].__setitem__("stiffness", 0.0), "tethers[3].stiffness"),
+        (lambda d: d["tethers"][3].__setitem__("damping", -1.0), "tethers[3].damping"),
+        (lambda d: d["tethers"][0].__setitem__("to", "body"), "tethers[0].to"),
+        (lambda d: d["tethers"][0].__setitem__("attach", list(d["masses"]["P1"]["position"])),
+         "tethers[0].attach"),
+        (lambda d: d["masses"]["P2"].__setitem__("position", [0, 0, float("nan")]),
+         "masses.P2.position[2]"),
+        (lambda d: d["tethers"][1].__setitem__("attach", [1.0, 2.0]), "tethers[1].attach"),
+    ],
+)
+def test_bad_values_name_the_field(mutate, field):
+    d = base_dict()
+    mutate(d)
+    with pytest.raises(ParameterError) as info:
+        system_from_dict(d)
+    assert info.value.field == field
+    assert str(info.value).startswith(field)
+    assert isinstance(info.value, ValueError) and isinstance(info.value, GyricstabError)
+
+
+def test_thin_plate_on_the_triangle_boundary_is_accepted():
+    # The issue's own example rounds I3 = I1 + I2 up by 0.1 kg m^2.
+    gs.RigidBody(1000.0, [[833333.3, 0, 0], [0, 833333.3, 0], [0, 0, 1666666.7]])
+
+
+@pytest.mark.parametrize(
+    ("mutate", "words"),
+    [
+        (lambda d: d["tethers"][0].__setitem__("stifness", 1.0), "did you mean 'stiffness'"),
+        (lambda d: d["body"].__setitem__("mas", 1.0), "unknown key 'mas'"),
+        (lambda d: d.__setitem__("orbits", {}), "unknown key 'orbits'"),
+        (lambda d: d["masses"]["P1"].pop("mass"), "missing required key 'mass'"),
+        (lambda d: d.pop("body"), "missing required key 'body'"),
+        (lambda d: d["tethers"][0].__setitem__("EA", 1e5), "exactly one of 'stiffness'"),
+    ],
+)
+def test_bad_keys_are_errors_not_ignored(mutate, words):
+    d = base_dict()
+    mutate(d)
+    with pytest.raises(ConfigError, match=words):
+        system_from_dict(d)
+
+
+def test_two_mass_tethers_rejected():
+    d = base_dict()
+    d["tethers"] += [{"from": "P1", "to": "P2", "length": 1.0, "stiffness": 1.0}] * 2
+    with pytest.raises(ParameterError, match="at most one P1-P2"):
+        system_from_dict(d)
+
+
+def test_invalid_toml_and_missing_file(tmp_path):
+    bad = tmp_path / "bad.toml"
+    bad.write_text("[orbit\nrate = 1")
+    with pytest.raises(ConfigError, match="not valid TOML"):
+        load_system(bad)
+    with pytest.raises(ConfigError, match="no such file"):
+        load_system(tmp_path / "absent.toml")
+
+
+def test_replace_paths():
+    s = plate_antenna(mass_tether={"stiffness": 5e3, "damping": 1.0}, stand_off=290.0)
+    assert s.replace("tethers[3].length", 123.0).tethers[3].length == 123.0
+    assert s.replace("tethers[3].length", 123.0).tethers[2].length == s.tethers[2].length
+    assert s.replace("tethers[body-P2#1].damping", 7.0).get("tethers[5].damping") == 7.0
+    assert s.replace("tether_P1P2.stiffness", 9.0).mass_tether.k == 9.0
+    assert s.replace("masses.P1.mass", 10.0).p1.mass == 10.0
+    ea = s.replace("tethers.EA", 3e5)
+    assert all(t.k == pytest.approx(3e5 / t.length) for t in ea.tethers)
+    assert s.replace("orbit.altitude", 4e5).orbit.rate is None
+    with pytest.raises(ParameterError, match="tethers.stiffnes"):
+        s.replace("tethers.stiffnes", 1.0)
+    with pytest.raises(ParameterError, match=r"tethers\[0\].length = -1.0"):
+        s.replace("tethers.length", -1.0)
+    with pytest.raises(ParameterError, match="path"):
+        s.replace("orbit", 1.0)
+
+
+def test_cli_bad_file_is_one_line_exit_2(tmp_path):
+    d = tmp_path / "x.toml"
+    d.write_text('[orbit]\nrate = -1\n[body]\nmass = 1\nprincipal = [1,1,1]\n'
+                 '[masses.P1]\nmass = 1\nposition = [0,0,1]\n'
+                 '[masses.P2]\nmass = 1\nposition = [0,0,-1]\n')
+    r = subprocess.run([sys.executable, "-m", "gyricstab", "analyze", str(d)],
+                       capture_output=True, text=True)
+    assert r.returncode == 2
+    assert r.stderr.count("\n") == 1 and "orbit.rate = -1" in r.stderr
+    assert "Traceback" not in r.stderr
