@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import pathlib
 import subprocess
 import sys
 
@@ -33,7 +34,7 @@ def test_round_trip_is_exact(tmp_path):
 
 
 def test_shipped_reference_file_matches_its_preset():
-    s = load_system("sweeps/systems/reference-antenna.toml")
+    s = load_system(pathlib.Path(__file__).parents[1] / "sweeps/systems/reference-antenna.toml")
     assert s == plate_antenna(name="reference antenna")
 
 
