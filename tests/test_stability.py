@@ -60,9 +60,9 @@ def test_cholesky_positive_definite():
 
 
 def test_resolution_grows_for_a_near_jordan_block():
-    w, _, res = eigenvalue_resolution(np.array([[0.0, 1.0], [1e-20, 0.0]]))
+    _, _, res = eigenvalue_resolution(np.array([[0.0, 1.0], [1e-20, 0.0]]))
     assert np.all(res > 1e-9)  # kappa ~ 1/sqrt(eps) or worse
-    w, _, res = eigenvalue_resolution(np.diag([1.0, 2.0]))
+    _w, _, res = eigenvalue_resolution(np.diag([1.0, 2.0]))
     assert np.all(res <= 10 * EPS * np.sqrt(5) * 1.0001)
 
 
@@ -278,7 +278,8 @@ def test_modal_damping_rotated_exact():
         if exact[w] == 0.0:
             assert m.growth_rate == 0.0 and m.on_axis
         else:
-            np.testing.assert_allclose(m.growth_rate, exact[w], rtol=1e-6)
+            # D carries the rounding of its assembly: eps * ||D|| absolute
+            np.testing.assert_allclose(m.growth_rate, exact[w], rtol=1e-6, atol=10 * EPS)
 
 
 # ---------------------------------------------------------------- rigid gravity-gradient body
@@ -375,8 +376,10 @@ def _random_case(rng, n, kind):
     elif kind == "even":
         k[: 2 * rng.integers(1, n // 2 + 1)] *= -1
     elif kind == "even_undamped":
+        # strong gyric coupling of the two unstable directions: sometimes stabilizing
         k[:2] *= -1
         D = np.zeros((n, n))
+        G = G + rng.uniform(0, 40) * (np.outer(Q[:, 0], Q[:, 1]) - np.outer(Q[:, 1], Q[:, 0]))
     elif kind == "singular_damped_null":
         # K >= 0 singular, G = 0, damping acting on the null direction -> stable
         k[0] = 0.0
