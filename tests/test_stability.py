@@ -497,3 +497,11 @@ def test_numerical_core_does_not_import_pandas():
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          check=True)
     assert out.stdout.strip() == "False"
+
+
+def test_gyroscopic_stabilization_exactly_on_the_boundary_drifts():
+    # g = sqrt(c1) + sqrt(c2): the two frequencies collide at (c1 c2)^(1/4) in a Jordan block
+    r = _gyro(1.0 + math.sqrt(2.0))
+    assert r.verdict == "drift"
+    assert all(m.defective for m in r.modes)
+    np.testing.assert_allclose([m.frequency for m in r.modes], 2.0**0.25, rtol=1e-6)
