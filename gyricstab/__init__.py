@@ -10,8 +10,17 @@ from . import errors
 from .config import load_system
 from .dynamics import EquationsOfMotion
 from .equilibrium import Equilibrium, design_lengths, equilibrium
+from .gyric import GyricSystem
 from .linearize import LinearizedSystem, linearize
 from .presets import plate_antenna
+from .stability import (
+    Mode,
+    StabilityReport,
+    StabilityWarning,
+    assess,
+    inertia,
+    is_positive_definite,
+)
 from .system import Orbit, PointMass, RigidBody, Tether, TetheredSystem
 
 __version__ = "0.1.0"
@@ -19,16 +28,23 @@ __version__ = "0.1.0"
 __all__ = [
     "EquationsOfMotion",
     "Equilibrium",
+    "GyricSystem",
     "LinearizedSystem",
+    "Mode",
     "Orbit",
     "PointMass",
     "RigidBody",
+    "StabilityReport",
+    "StabilityWarning",
     "Tether",
     "TetheredSystem",
     "__version__",
+    "assess",
     "design_lengths",
     "equilibrium",
     "errors",
+    "inertia",
+    "is_positive_definite",
     "linearize",
     "load_system",
     "plate_antenna",

@@ -1,0 +1,42 @@
+"""Sphinx configuration of the gyricstab documentation (built with -W: warnings are errors)."""
+
+import pathlib
+import sys
+
+HERE = pathlib.Path(__file__).parent
+sys.path.insert(0, str(HERE / "_ext"))
+
+import gyricstab  # noqa: E402
+
+project = "gyricstab"
+author = "gyricstab developers"
+copyright = "2026, gyricstab developers"
+version = release = gyricstab.__version__
+
+extensions = [
+    "sphinx.ext.autodoc",
+    "sphinx.ext.autosummary",
+    "sphinx.ext.mathjax",
+    "sphinx.ext.intersphinx",
+    "numpydoc",
+    "myst_parser",
+    "cliref",
+]
+source_suffix = {".rst": "restructuredtext", ".md": "markdown"}
+exclude_patterns = ["_build", "_ext"]
+myst_enable_extensions = ["dollarmath", "amsmath", "colon_fence"]
+myst_heading_anchors = 3
+
+autosummary_generate = True
+autodoc_default_options = {"members": True, "inherited-members": False}
+autodoc_typehints = "none"
+numpydoc_show_class_members = False
+numpydoc_class_members_toctree = False
+numpydoc_xref_param_type = False
+
+intersphinx_mapping = {}
+
+html_theme = "furo"
+html_title = f"gyricstab {release}"
+html_static_path = []
+suppress_warnings = ["myst.header"]
