@@ -234,6 +234,27 @@ class LinearizedSystem:
             sym(self.stiffness), coordinates=self.coordinates, name=self.system.name or None,
         )
 
+    def to_statespace(self, inputs=("torque", "force_P1", "force_P2"), outputs="coordinates",
+                      time_unit="s"):
+        """The state-space model (A, B, C, D), see :func:`gyricstab.statespace.to_statespace`."""
+        from .statespace import to_statespace
+
+        return to_statespace(self, inputs, outputs, time_unit)
+
+    def to_control(self, inputs=("torque", "force_P1", "force_P2"), outputs="coordinates",
+                   time_unit="s", name=None):
+        """A ``control.StateSpace``, see :func:`gyricstab.statespace.to_control`."""
+        from .statespace import to_control
+
+        return to_control(self, inputs, outputs, time_unit, name)
+
+    def save(self, path, inputs=("torque", "force_P1", "force_P2"), outputs="coordinates",
+             time_unit="s"):
+        """Write the state-space model to .npz or .mat, see :func:`gyricstab.statespace.save`."""
+        from .statespace import save
+
+        return save(self, path, inputs, outputs, time_unit)
+
     def matrices(self) -> dict[str, np.ndarray]:
         """The six matrices by their names."""
         return {k: getattr(self, k) for k in ("mass", "gyric", "damping", "elastic",

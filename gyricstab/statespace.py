@@ -1,0 +1,454 @@
+"""State-space models of the linearized antenna, and their export to python-control.
+
+The first-order form of Eq. 54 with external inputs is
+
+    x' = A x + B u,    y = C x + D u,    x = (dq, dq'),  dq = (dtheta, dp1, dp2)
+
+with the 18 states named ``theta1 .. theta3, p1_x .. p2_z`` (the coordinates, [rad] and [m])
+and ``theta1_dot .. p2_z_dot`` (their rates, [rad/s] and [m/s]).  The inputs are grouped:
+
+=============  =====================================  ===============================
+group          inputs                                 meaning
+=============  =====================================  ===============================
+``torque``     ``tau_1, tau_2, tau_3``                couple on the body R [N m, F_R]
+``force_P1``   ``F1_x, F1_y, F1_z``                   force on end mass P1 [N, F_R]
+``force_P2``   ``F2_x, F2_y, F2_z``                   force on end mass P2 [N, F_R]
+=============  =====================================  ===============================
+
+**The input matrix.**  ``B = [0; M0^-1 Bq]`` with ``Bq`` (9 x 9) the generalized force of
+the inputs at the equilibrium (:func:`input_matrix`).  A force ``F_i`` on end mass i does
+three things: it pulls P_i, it accelerates the system centroid (which the relative
+coordinates p_j feel as ``-m_j / m_T (F_1 + F_2)``), and, applied at ``r + p_i`` from the
+system centroid (``r = -sum_j m_j p_j / m_T`` is the body's position), it exerts the moment
+``(r + p_i) x F_i = c_i x F_i / m_i`` with ``c_i = sum_j mu_ij p_j``.  So, with 3 x 3 blocks,
+
+    Bq = [[1,  c_1^x / m_1,      c_2^x / m_2    ],
+          [0,  1 - m_1 / m_T,    -m_1 / m_T     ],
+          [0,  -m_2 / m_T,       1 - m_2 / m_T  ]]
+
+which is the Jacobian of :meth:`gyricstab.dynamics.EquationsOfMotion.input_forces` at the
+equilibrium; the tests check A and B against complex-step derivatives of the nonlinear
+equations.
+
+**Orbit time.**  ``time_unit="orbit"`` measures time in radians of orbit, ``nu = w_c t``
+(one orbit is ``2 pi``): ``dx/dnu = (A / w_c) x + (B / w_c) u``.  Only the time axis changes:
+the states keep their SI units (rad, m, rad/s, m/s) and the inputs theirs (N m, N), so a gain
+designed on the scaled model acts on the same x and u; the poles are the eigenvalues divided
+by w_c, i.e. the attitude poles are O(1) instead of O(w_c) (about 1e-3 rad/s in low Earth
+orbit), which suits solvers and plots whose defaults assume unit time scales.
+
+Examples
+--------
+>>> import gyricstab as gs
+>>> from gyricstab.statespace import to_statespace
+>>> model = to_statespace(gs.linearize(gs.plate_antenna()), inputs=("torque",))
+>>> model.A.shape, model.B.shape, model.C.shape, model.D.shape
+((18, 18), (18, 3), (9, 18), (9, 3))
+>>> model.input_names
+('tau_1', 'tau_2', 'tau_3')
+>>> model.state_names[9]
+'theta1_dot'
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from .dynamics import SystemArrays, skew
+from .errors import ParameterError
+from .linearize import COORDINATES
+
+if TYPE_CHECKING:  # pragma: no cover
+    import control
+
+    from .linearize import LinearizedSystem
+
+__all__ = [
+    "INPUT_GROUPS",
+    "STATE_NAMES",
+    "TIME_UNITS",
+    "StateSpaceModel",
+    "input_matrix",
+    "save",
+    "to_control",
+    "to_statespace",
+]
+
+#: Names of the 18 states x = (dq, dq'), in order.
+STATE_NAMES: tuple[str, ...] = COORDINATES + tuple(f"{c}_dot" for c in COORDINATES)
+
+#: Input groups and the names of their three inputs, in the order of ``u = (tau, F1, F2)``.
+INPUT_GROUPS: dict[str, tuple[str, str, str]] = {
+    "torque": ("tau_1", "tau_2", "tau_3"),
+    "force_P1": ("F1_x", "F1_y", "F1_z"),
+    "force_P2": ("F2_x", "F2_y", "F2_z"),
+}
+
+#: Accepted values of ``time_unit``.
+TIME_UNITS = ("s", "orbit")
+
+_SUFFIXES = (".npz", ".mat")
+
+
+def _frozen(a: np.ndarray) -> np.ndarray:
+    a = np.array(a, dtype=float)
+    a.flags.writeable = False
+    return a
+
+
+@dataclass(frozen=True)
+class StateSpaceModel:
+    """A linear model ``x' = A x + B u, y = C x + D u`` with named signals.
+
+    Built by :func:`to_statespace`; the arrays are read-only.
+
+    Attributes
+    ----------
+    A, B, C, D : ndarray
+        (n, n), (n, m), (p, n) and (p, m); n = 18 states.
+    state_names, input_names, output_names : tuple of str
+    time_unit : {"s", "orbit"}
+        ``"s"``: time t in seconds.  ``"orbit"``: time ``nu = w_c t`` (A and B divided by
+        w_c; the states and inputs keep their SI units, see the module notes).
+    orbit_rate : float
+        w_c [rad/s].
+    name : str
+        Name of the system (used as the python-control system name).
+    """
+
+    A: np.ndarray
+    B: np.ndarray
+    C: np.ndarray
+    D: np.ndarray
+    state_names: tuple[str, ...]
+    input_names: tuple[str, ...]
+    output_names: tuple[str, ...]
+    time_unit: str
+    orbit_rate: float
+    name: str
+
+    @property
+    def nstates(self) -> int:
+        """Number of states."""
+        return self.A.shape[0]
+
+    @property
+    def ninputs(self) -> int:
+        """Number of inputs."""
+        return self.B.shape[1]
+
+    @property
+    def noutputs(self) -> int:
+        """Number of outputs."""
+        return self.C.shape[0]
+
+    def poles(self) -> np.ndarray:
+        """Eigenvalues of A [rad/s; in units of w_c when ``time_unit="orbit"``]."""
+        return np.linalg.eigvals(self.A)
+
+    def to_control(self, name: str | None = None) -> control.StateSpace:
+        """This model as a :class:`control.StateSpace` with the same signal names.
+
+        Parameters
+        ----------
+        name : str, optional
+            System name; default :attr:`name`.
+        """
+        import control  # lazily: the numerical core does not depend on python-control
+
+        return control.ss(
+            np.array(self.A), np.array(self.B), np.array(self.C), np.array(self.D),
+            states=list(self.state_names), inputs=list(self.input_names),
+            outputs=list(self.output_names), name=self.name if name is None else name,
+        )
+
+    def arrays(self) -> dict[str, np.ndarray]:
+        """The content written by :meth:`save`: A, B, C, D, the names, w_c and the units."""
+        return {
+            "A": np.array(self.A), "B": np.array(self.B), "C": np.array(self.C),
+            "D": np.array(self.D),
+            "state_names": np.array(self.state_names, dtype=str),
+            "input_names": np.array(self.input_names, dtype=str),
+            "output_names": np.array(self.output_names, dtype=str),
+            "w_c": np.array(self.orbit_rate), "time_unit": np.array(self.time_unit),
+            "name": np.array(self.name),
+        }
+
+    def save(self, path: str | os.PathLike) -> Path:
+        """Write the model to ``path``: ``.npz`` (NumPy) or ``.mat`` (MATLAB, scipy.io).
+
+        Both hold ``A, B, C, D``, ``state_names, input_names, output_names`` (string arrays
+        in ``.npz``, cell arrays of char in ``.mat``), ``w_c`` [rad/s], ``time_unit`` and
+        ``name``.  Returns the path written.
+
+        Raises
+        ------
+        ParameterError
+            The suffix is neither ``.npz`` nor ``.mat``, or the file cannot be written.
+        """
+        path = Path(path)
+        suffix = _check_suffix(path)
+        data = self.arrays()
+        try:
+            if suffix == ".npz":
+                with open(path, "wb") as fh:
+                    np.savez(fh, **data)
+            else:
+                from scipy.io import savemat
+
+                for key in ("state_names", "input_names", "output_names"):
+                    data[key] = np.array(list(data[key]), dtype=object)  # cell arrays
+                data["time_unit"] = self.time_unit
+                data["name"] = self.name
+                savemat(path, data, appendmat=False, do_compression=True)
+        except OSError as err:
+            raise ParameterError("path", str(path), f"a writable file ({err.strerror})") from err
+        return path
+
+
+def _check_suffix(path: Path) -> str:
+    suffix = path.suffix.lower()
+    if suffix not in _SUFFIXES:
+        raise ParameterError(
+            "path", str(path), "a file name ending in .npz (NumPy) or .mat (MATLAB)"
+        )
+    return suffix
+
+
+def input_matrix(lin: LinearizedSystem) -> np.ndarray:
+    """The generalized input matrix Bq (9 x 9) at the equilibrium of ``lin``.
+
+    The generalized force of ``u = (tau, F1, F2)`` [N m, N, N; F_R] on the coordinates
+    (theta, p1, p2) is ``Bq @ u`` (see the module notes for its blocks).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> import gyricstab as gs
+    >>> Bq = input_matrix(gs.linearize(gs.plate_antenna()))
+    >>> round(float(Bq[3, 3]), 6), round(float(Bq[3, 6]), 6)  # 1 - m_1/m_T, -m_1/m_T
+    (0.857143, -0.142857)
+    >>> bool(np.allclose(Bq[0:3, 0:3], np.eye(3)))  # the body couple acts on theta alone
+    True
+    """
+    arrays = SystemArrays.from_system(lin.system)
+    p = np.asarray(lin.equilibrium.positions, dtype=float).reshape(2, 3)
+    m = arrays.masses
+    m_total = float(arrays.total_mass)
+    c = arrays.reduced_masses @ p
+    Bq = np.zeros((9, 9))
+    Bq[0:3, 0:3] = np.eye(3)
+    for i in range(2):
+        cols = slice(3 + 3 * i, 6 + 3 * i)
+        Bq[0:3, cols] = skew(c[i]) / m[i]
+        for j in range(2):
+            rows = slice(3 + 3 * j, 6 + 3 * j)
+            Bq[rows, cols] = (float(i == j) - m[j] / m_total) * np.eye(3)
+    return Bq
+
+
+def _input_columns(inputs) -> tuple[list[int], tuple[str, ...]]:
+    if isinstance(inputs, str):
+        inputs = (inputs,)
+    groups = list(inputs)
+    if not groups:
+        raise ParameterError("inputs", tuple(inputs), "at least one of " + _quoted(INPUT_GROUPS))
+    cols: list[int] = []
+    names: list[str] = []
+    seen: set[str] = set()
+    order = list(INPUT_GROUPS)
+    for g in groups:
+        if g not in INPUT_GROUPS:
+            raise ParameterError("inputs", g, "one of " + _quoted(INPUT_GROUPS))
+        if g in seen:
+            raise ParameterError("inputs", tuple(groups), f"each group once ({g!r} repeats)")
+        seen.add(g)
+        k = order.index(g)
+        cols += [3 * k, 3 * k + 1, 3 * k + 2]
+        names += INPUT_GROUPS[g]
+    return cols, tuple(names)
+
+
+def _output_rows(outputs) -> tuple[list[int], tuple[str, ...]]:
+    if isinstance(outputs, str):
+        if outputs == "coordinates":
+            return list(range(9)), COORDINATES
+        if outputs == "states":
+            return list(range(18)), STATE_NAMES
+        outputs = (outputs,)
+    names = tuple(outputs)
+    if not names:
+        raise ParameterError("outputs", names, "'coordinates', 'states' or state names")
+    if len(set(names)) != len(names):
+        raise ParameterError("outputs", names, "each state name once")
+    for n in names:
+        if n not in STATE_NAMES:
+            raise ParameterError(
+                "outputs", n, "'coordinates', 'states', or names among " + ", ".join(STATE_NAMES)
+            )
+    return [STATE_NAMES.index(n) for n in names], names
+
+
+def _quoted(names) -> str:
+    return ", ".join(repr(n) for n in names)
+
+
+def to_statespace(
+    lin: LinearizedSystem,
+    inputs: str | Sequence[str] = ("torque", "force_P1", "force_P2"),
+    outputs: str | Sequence[str] = "coordinates",
+    time_unit: str = "s",
+) -> StateSpaceModel:
+    """The state-space model (A, B, C, D) of a linearized system.
+
+    Parameters
+    ----------
+    lin : LinearizedSystem
+    inputs : str or sequence of str
+        Input groups, in the order wanted: any of ``"torque"``, ``"force_P1"``,
+        ``"force_P2"`` (three inputs each, see the module notes).  Default all nine.
+    outputs : "coordinates", "states" or sequence of str
+        The 9 coordinates (default), all 18 states, or the named states (``"theta3"``,
+        ``"p1_x_dot"``, ...).  C selects them; D = 0.
+    time_unit : {"s", "orbit"}
+        ``"s"``: time in seconds; ``"orbit"``: time ``nu = w_c t`` [rad of orbit], i.e.
+        A / w_c and B / w_c on the same (SI) states and inputs.
+
+    Returns
+    -------
+    StateSpaceModel
+
+    Raises
+    ------
+    ParameterError
+        An unknown or repeated input group or output name, or an unknown time unit.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> import gyricstab as gs
+    >>> lin = gs.linearize(gs.plate_antenna(length=120.0, width=80.0, rate=2.0))
+    >>> m = to_statespace(lin, outputs=["theta3", "theta3_dot"], time_unit="orbit")
+    >>> m.output_names, m.C.shape
+    (('theta3', 'theta3_dot'), (2, 18))
+    >>> s = np.sort_complex(m.poles())
+    >>> bool(np.allclose(s, np.sort_complex(lin.eigenvalues() / 2.0), rtol=0, atol=1e-9))
+    True
+    """
+    if time_unit not in TIME_UNITS:
+        raise ParameterError("time_unit", time_unit, "'s' or 'orbit'")
+    cols, input_names = _input_columns(inputs)
+    rows, output_names = _output_rows(outputs)
+
+    A = np.array(lin.state_matrix(), dtype=float)
+    B = np.zeros((18, len(cols)))
+    B[9:18] = lin.mass_inverse() @ input_matrix(lin)[:, cols]
+    wc = float(lin.orbit_rate)
+    if time_unit == "orbit":  # d/dnu = (1 / w_c) d/dt, same x and u
+        A = A / wc
+        B = B / wc
+    C = np.eye(18)[rows]
+    D = np.zeros((len(rows), len(cols)))
+    name = lin.system.name or "gyricstab"
+    return StateSpaceModel(
+        A=_frozen(A), B=_frozen(B), C=_frozen(C), D=_frozen(D), state_names=STATE_NAMES,
+        input_names=input_names, output_names=output_names, time_unit=time_unit,
+        orbit_rate=wc, name=name,
+    )
+
+
+def to_control(
+    lin: LinearizedSystem,
+    inputs: str | Sequence[str] = ("torque", "force_P1", "force_P2"),
+    outputs: str | Sequence[str] = "coordinates",
+    time_unit: str = "s",
+    name: str | None = None,
+) -> control.StateSpace:
+    """The model of :func:`to_statespace` as a python-control :class:`control.StateSpace`.
+
+    The states, inputs and outputs carry the names of :func:`to_statespace`; ``name``
+    (default: the system's name) is the python-control system name.  python-control is
+    imported only when this is called.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> import gyricstab as gs
+    >>> lin = gs.linearize(gs.plate_antenna(length=120.0, width=80.0))
+    >>> sys = to_control(lin, inputs="torque", name="plate")
+    >>> sys.name, sys.input_labels
+    ('plate', ['tau_1', 'tau_2', 'tau_3'])
+    >>> bool(np.all(sys.poles().real < 0))
+    True
+    """
+    return to_statespace(lin, inputs, outputs, time_unit).to_control(name)
+
+
+def save(
+    lin: LinearizedSystem,
+    path: str | os.PathLike,
+    inputs: str | Sequence[str] = ("torque", "force_P1", "force_P2"),
+    outputs: str | Sequence[str] = "coordinates",
+    time_unit: str = "s",
+) -> Path:
+    """Write the state-space model of ``lin`` to ``path`` (``.npz`` or ``.mat``).
+
+    See :meth:`StateSpaceModel.save` for the content.  The format follows the suffix; any
+    other suffix is a :class:`~gyricstab.errors.ParameterError` naming the path.
+
+    Examples
+    --------
+    >>> import pathlib, tempfile
+    >>> import numpy as np
+    >>> import gyricstab as gs
+    >>> lin = gs.linearize(gs.plate_antenna())
+    >>> with tempfile.TemporaryDirectory() as tmp:
+    ...     out = save(lin, pathlib.Path(tmp) / "antenna.npz")
+    ...     with np.load(out) as f:
+    ...         print(f["A"].shape, f["input_names"][3], float(f["w_c"]))
+    (18, 18) F1_x 1.0
+    """
+    _check_suffix(Path(path))
+    return to_statespace(lin, inputs, outputs, time_unit).save(path)
+
+
+# -- command line -----------------------------------------------------------------------------
+def add_cli(sub) -> None:
+    """Register ``gyricstab export SYSTEM.toml -o MODEL.npz|MODEL.mat [--time-unit s|orbit]``."""
+    p = sub.add_parser(
+        "export",
+        help="write the state-space model (A, B, C, D with names) to .npz or .mat",
+        description="Solve the equilibrium of SYSTEM.toml, linearize it (Eq. 54) and write "
+        "the state-space model x' = A x + B u, y = C x (18 states, inputs: body torque and "
+        "forces on P1 and P2 in F_R, outputs: the 9 coordinates) with its signal names and "
+        "w_c. The format follows the suffix of -o: .npz (NumPy) or .mat (MATLAB).",
+    )
+    p.add_argument("system", metavar="SYSTEM.toml", help="system file (docs/configuration.md)")
+    p.add_argument("-o", "--output", required=True, metavar="MODEL.npz|MODEL.mat",
+                   help="file to write (.npz or .mat)")
+    p.add_argument("--time-unit", choices=TIME_UNITS, default="s",
+                   help="'s' (default): time in seconds; 'orbit': time w_c t (A, B divided by "
+                   "w_c; states and inputs stay SI)")
+    p.set_defaults(func=_run_export)
+
+
+def _run_export(args) -> int:
+    from .config import load_system
+    from .linearize import linearize
+
+    _check_suffix(Path(args.output))  # before the (slower) equilibrium solve
+    lin = linearize(load_system(args.system))
+    model = to_statespace(lin, time_unit=args.time_unit)
+    path = model.save(args.output)
+    unit = "s" if model.time_unit == "s" else "orbit (nu = w_c t)"
+    print(f"wrote {path}: {model.nstates} states, {model.ninputs} inputs "
+          f"({', '.join(model.input_names)}), {model.noutputs} outputs "
+          f"({', '.join(model.output_names)}); time unit {unit}, w_c = {model.orbit_rate:.6g} "
+          "rad/s")
+    return 0
