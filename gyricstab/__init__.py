@@ -21,6 +21,7 @@ from .stability import (
     inertia,
     is_positive_definite,
 )
+from .statespace import StateSpaceModel, to_control, to_statespace
 from .system import Orbit, PointMass, RigidBody, Tether, TetheredSystem
 
 __version__ = "0.1.0"
@@ -36,6 +37,7 @@ __all__ = [
     "RigidBody",
     "StabilityReport",
     "StabilityWarning",
+    "StateSpaceModel",
     "Tether",
     "TetheredSystem",
     "__version__",
@@ -48,4 +50,6 @@ __all__ = [
     "linearize",
     "load_system",
     "plate_antenna",
+    "to_control",
+    "to_statespace",
 ]

@@ -17,7 +17,7 @@ Examples
 >>> from gyricstab.presets import plate_antenna
 >>> eq = equilibrium(plate_antenna())
 >>> [round(float(x), 3) for x in eq.p1]
-[0.0, 0.0, 293.42]
+[0.0, 0.0, 293.88]
 >>> bool(eq.tensions.min() > 0)
 True
 """

@@ -209,16 +209,22 @@ def eigenvalue_resolution(A) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     w, X = np.linalg.eig(A)
     N = A.shape[-1]
     flatX = X.reshape(-1, N, N)
-    kappa = np.empty(flatX.shape[:2])
-    for i, x in enumerate(flatX):
-        try:
-            with np.errstate(over="ignore", invalid="ignore"):
-                Y = np.linalg.inv(x)
-                kappa[i] = np.linalg.norm(x, axis=0) * np.linalg.norm(Y, axis=1)
+    with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+        try:  # the whole stack at once; one singular member sends us to the slow path
+            Y = np.linalg.inv(flatX)
+            kappa = np.linalg.norm(flatX, axis=-2) * np.linalg.norm(Y, axis=-1)
         except np.linalg.LinAlgError:
-            kappa[i] = np.inf
-    # an exactly singular eigenvector matrix: a Jordan block, eigenvalues good to ~sqrt(eps)
-    kappa = np.where(np.isfinite(kappa), kappa, 1.0 / np.sqrt(_EPS)).reshape(w.shape)
+            kappa = np.empty(flatX.shape[:2])
+            for i, x in enumerate(flatX):
+                try:
+                    kappa[i] = np.linalg.norm(x, axis=0) * np.linalg.norm(np.linalg.inv(x), axis=1)
+                except np.linalg.LinAlgError:
+                    kappa[i] = np.inf
+    # A (nearly) defective eigenvalue has a huge or infinite first-order condition number, but
+    # rounding moves the eigenvalues of a 2x2 Jordan block only by ~sqrt(eps) ||A||: cap
+    # kappa there, or the "resolution" of a free yaw angle would swallow every attitude mode.
+    kappa = np.where(np.isfinite(kappa), np.minimum(kappa, 1.0 / np.sqrt(_EPS)),
+                     1.0 / np.sqrt(_EPS)).reshape(w.shape)
     normA = np.linalg.norm(A, axis=(-2, -1))[..., None]
     return w, X, RESOLUTION_SAFETY * _EPS * normA * kappa
 

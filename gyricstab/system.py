@@ -99,7 +99,7 @@ class Orbit:
 
     Examples
     --------
-    >>> round(Orbit(altitude=500e3).rate, 7)
+    >>> round(Orbit(altitude=500e3).mean_motion, 7)
     0.0011068
     >>> Orbit(rate=1.0).period == 2 * math.pi
     True
