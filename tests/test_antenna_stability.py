@@ -85,3 +85,15 @@ def test_verdicts_across_shipped_systems_agree_with_eigenvalues():
             assert lam.real.max() > res, stem
         else:
             assert lam.real.max() < res, stem
+
+
+def test_free_yaw_does_not_hide_the_damping_of_pitch_and_roll_in_leo():
+    """The defective yaw eigenvalue's resolution is ~sqrt(eps)||A||, not kappa * eps||A||
+    with kappa ~ 1e16: otherwise its cluster would swallow the attitude modes and their
+    (real, ~1e-14 rad/s) damping would be reported as 'unresolved' zero."""
+    report = gs.assess(gs.linearize(gs.plate_antenna(**LEO)))
+    pitch_roll = [m for m in report.modes if m.label in ("pitch", "roll")]
+    assert len(pitch_roll) == 2
+    for m in pitch_roll:
+        assert m.growth_source == "perturbation"
+        assert m.growth_rate < 0.0
