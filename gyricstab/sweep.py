@@ -95,6 +95,7 @@ SEPARATION = 10.0
 
 _EPS = np.finfo(float).eps
 _FORMAT_VERSION = 1
+_BATCH_ITER = 30
 _TETHER_ATTRS = {"length": "length", "stiffness": "stiffness", "k": "stiffness", "EA": "EA",
                  "damping": "damping"}
 _FAST_SIMPLE = {"orbit.rate", "orbit.altitude", "orbit.eccentricity", "body.mass",
@@ -459,7 +460,9 @@ def evaluate_chunk(plan: _Plan, start: int, stop: int, modes: bool = False) -> d
     from .linearize import eq54_matrices
 
     with np.errstate(all="ignore"):
-        p, _, _, conv = solve_positions(arrays, guess)
+        # points slower than _BATCH_ITER go to equilibrium() one by one (same answer, and
+        # the batch does not wait for them)
+        p, _, _, conv = solve_positions(arrays, guess, max_iter=_BATCH_ITER)
         _, tens = tether_forces(arrays, p, None, tension_only=False)
         I = system_inertia(arrays, p)
     diag = np.abs(np.diagonal(I, axis1=-2, axis2=-1))
@@ -925,7 +928,7 @@ def sweep(system, axes, mode: str = "grid", *, workers: int | None = None, clien
     --------
     >>> import gyricstab as gs
     >>> df = sweep({"length": 120.0, "width": 80.0},
-    ...            {"preset.tether_length": [300.0, 50.0]}, progress=False)
+    ...            {"preset.stiffness": [2e4, 100.0]}, progress=False)
     >>> df["verdict"].tolist(), df["status"].tolist()
     (['asymptotically_stable', 'error'], ['ok', 'error'])
     >>> df["message"][1][:17]
@@ -962,7 +965,7 @@ def sweep(system, axes, mode: str = "grid", *, workers: int | None = None, clien
         if done:
             if stream.tracker_state is not None:
                 tracker.restore(stream.tracker_state)
-            if _progress_enabled(progress) or progress is None:
+            if True:  # always say so (one line on stderr)
                 have = min(done * chunk_size, plan.n_points)
                 print(f"gyricstab sweep: resuming {stream.partial}: {have} of {plan.n_points} "
                       "points already done", file=sys.stderr)

@@ -1,0 +1,244 @@
+"""Sweeps: verdicts against gs.assess, executors, resume, error rows, the CLI."""
+
+from __future__ import annotations
+
+import os
+import re
+import signal
+import subprocess
+import sys
+import time
+import warnings
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+import gyricstab as gs
+from gyricstab import cli
+from gyricstab.config import Axis
+from gyricstab.errors import GyricstabError
+from gyricstab.stability import assess
+from gyricstab.sweep import COLUMNS, point_system, sweep, sweep_plan
+
+ROOT = Path(__file__).resolve().parents[1]
+SYSTEMS = ROOT / "sweeps" / "systems"
+
+
+def _assess_all(system, axes, mode):
+    plan = sweep_plan(system, axes, mode)
+    vals = plan.values(0, plan.n_points)
+    out = []
+    for v in vals:
+        try:
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")
+                r = assess(gs.linearize(point_system(plan, v)))
+            out.append((r.verdict, r.theorem, r.max_real))
+        except GyricstabError:
+            out.append(("error", "", np.nan))
+    return out
+
+
+CASES = [
+    ("plate-120x80", {"orbit.rate": np.geomspace(0.2, 8, 4),
+                      "tethers.stiffness": np.geomspace(3e2, 1e6, 4)}, "grid"),
+    ("reference-antenna", {"orbit.rate": [0.5, 2.0], "tethers[3].length": [250.0, 400.0]},
+     "grid"),
+    ("light-masses", {"body.mass": [100.0, 1000.0, 5000.0],
+                      "masses.P1.mass": [1.0, 50.0, 500.0]}, "zip"),
+    ("with-mass-tether", {"tether_P1P2.stiffness": [1e2, 1e6],
+                          "tethers.damping": [0.0, 10.0, 1e3]}, "grid"),
+    ("leo-plate-120x80", {"orbit.altitude": [300e3, 800e3], "tethers.EA": [1e4, 1e6]},
+     "zip"),
+    ({"length": 120.0, "width": 80.0}, {"preset.aspect_ratio": [0.5, 1.0, 2.0],
+                                        "preset.stand_off": [60.0, 300.0]}, "grid"),
+    ("plate-120x80", [Axis("tethers.stiffness", [0.01, 1.0, 100.0], scale=True),
+                      Axis("masses.P2.mass", [10.0, 200.0])], "grid"),
+    ({"length": 100.0, "width": 100.0}, [Axis("preset.end_mass", [0.5, 5.0], scale=True),
+                                         Axis("orbit.rate", [0.5, 2.0])], "zip"),
+]
+
+
+@pytest.mark.parametrize("base, axes, mode", CASES)
+def test_verdicts_agree_with_assess(base, axes, mode):
+    system = gs.load_system(SYSTEMS / f"{base}.toml") if isinstance(base, str) else base
+    df = sweep(system, axes, mode, workers=1, progress=False)
+    ref = _assess_all(system, axes, mode)
+    assert len(df) == len(ref)
+    for i, (v, th, mr) in enumerate(ref):
+        assert df["verdict"][i] == v, (i, df.iloc[i].to_dict())
+        if v != "error":
+            assert df["theorem"][i] == th
+            assert df["status"][i] == "ok"
+            assert df["max_real_rad_s"][i] == pytest.approx(mr, rel=1e-6, abs=1e-12 * abs(mr)
+                                                            + 1e-300)
+
+
+def test_columns_and_order():
+    df = sweep(gs.plate_antenna(length=120.0, width=80.0),
+               {"orbit.rate": [0.5, 1.0, 2.0], "body.mass": [500.0, 1000.0]}, progress=False)
+    assert list(df.columns) == ["orbit.rate", "body.mass", *COLUMNS]
+    assert df["orbit.rate"].tolist() == [0.5, 0.5, 1.0, 1.0, 2.0, 2.0]  # first axis slowest
+    assert df["body.mass"].tolist() == [500.0, 1000.0] * 3
+    ok = df[df.status == "ok"]
+    assert (ok["max_real_per_wc"] * ok["orbit.rate"]).tolist() == pytest.approx(
+        ok["max_real_rad_s"].tolist())
+    assert (ok["min_tension_N"] > 0).all()
+
+
+def test_error_points_are_rows():
+    df = sweep(gs.plate_antenna(length=120.0, width=80.0),
+               {"tethers.stiffness": [2e4, 100.0, 3e4]}, progress=False)
+    assert df["status"].tolist() == ["ok", "error", "ok"]
+    assert df["verdict"][1] == "error"
+    assert df["message"][1].startswith("SlackTetherError: tether(s) body-P1#0")
+    assert np.isnan(df["max_real_rad_s"][1])
+
+
+def test_bad_values_raise_before_work():
+    with pytest.raises(gs.errors.ParameterError, match=re.escape("tethers.stiffness = -1.0")):
+        sweep(gs.plate_antenna(), {"tethers.stiffness": [1e4, -1.0]}, progress=False)
+    with pytest.raises(gs.errors.ConfigError, match="equal lengths"):
+        sweep(gs.plate_antenna(), {"orbit.rate": [1, 2], "body.mass": [1.0]}, mode="zip")
+    with pytest.raises(gs.errors.ParameterError, match=re.escape("orbit.speed = 1.0: expected a field")):
+        sweep(gs.plate_antenna(), {"orbit.speed": [1.0]})
+
+
+def _grid():
+    return {"orbit.rate": np.geomspace(0.3, 3, 6), "tethers.stiffness": np.geomspace(3e3, 1e6, 5)}
+
+
+def test_serial_processes_dask_identical(tmp_path):
+    from dask.distributed import Client, LocalCluster
+
+    system = gs.load_system(SYSTEMS / "plate-120x80.toml")
+    kw = dict(chunk_size=7, progress=False)
+    sweep(system, _grid(), path=tmp_path / "a.csv", modes_path=tmp_path / "ma.csv",
+          workers=1, **kw)
+    sweep(system, _grid(), path=tmp_path / "b.csv", modes_path=tmp_path / "mb.csv",
+          workers=2, **kw)
+    with LocalCluster(n_workers=2, processes=False, threads_per_worker=1,
+                      dashboard_address=None) as cluster, Client(cluster) as client:
+        sweep(system, _grid(), path=tmp_path / "c.csv", modes_path=tmp_path / "mc.csv",
+              client=client, **kw)
+    a, b, c = ((tmp_path / f"{n}.csv").read_text() for n in "abc")
+    assert a == b == c
+    ma, mb, mc = ((tmp_path / f"m{n}.csv").read_text() for n in "abc")
+    assert ma == mb == mc
+    assert a.count("\n") == 31
+    # the chunk size does not change the numbers
+    sweep(system, _grid(), path=tmp_path / "d.csv", workers=1, chunk_size=1000,
+          progress=False)
+    assert (tmp_path / "d.csv").read_text() == a
+
+
+def test_modes_branches_tracked():
+    import gyricstab.sweep as sw
+
+    system = gs.load_system(SYSTEMS / "plate-120x80.toml")
+    import tempfile
+
+    d = Path(tempfile.mkdtemp())
+    sw.sweep(system, {"tethers.damping": np.geomspace(1.0, 1e3, 12)}, path=d / "p.csv",
+             modes_path=d / "m.csv", progress=False)
+    m = pd.read_csv(d / "m.csv")
+    assert set(m["point"]) == set(range(12))
+    # every point has 9 oscillatory modes; each branch is one continuous curve
+    assert m.groupby("point").size().tolist() == [9] * 12
+    assert m["branch"].nunique() == 9
+    f = m.pivot(index="point", columns="branch", values="frequency_per_wc").to_numpy()
+    assert np.all(np.diff(f, axis=1) > 0)  # no crossing here: branch order = frequency order
+    assert np.all(np.abs(np.diff(f, axis=0)) / f[1:] < 0.25)
+    # the attitude branches keep their labels (the end-mass modes of this symmetric system
+    # mix P1 and P2 equally, so their labels may swap)
+    lab = m.pivot(index="point", columns="branch", values="label")
+    assert [set(lab[b]) for b in lab.columns[:3]] == [{"yaw"}, {"pitch"}, {"roll"}]
+    assert set(m["krein"]) <= {-1, 0, 1}
+
+
+SCRIPT = """
+import sys, numpy as np, gyricstab as gs
+from gyricstab.sweep import sweep
+system = gs.load_system(sys.argv[1])
+sweep(system, {{"orbit.rate": np.geomspace(0.3, 3, 12), "tethers.stiffness":
+      np.geomspace(3e3, 1e6, 10)}}, path=sys.argv[2], modes_path=sys.argv[3],
+      chunk_size=4, workers=1, progress=False)
+"""
+
+
+@pytest.mark.slow
+def test_interrupt_and_resume(tmp_path):
+    system_file = str(SYSTEMS / "plate-120x80.toml")
+    full, fm = tmp_path / "full.csv", tmp_path / "full-m.csv"
+    out, om = tmp_path / "out.csv", tmp_path / "out-m.csv"
+    script = tmp_path / "run.py"
+    script.write_text(SCRIPT.format())
+    py = sys.executable
+    subprocess.run([py, str(script), system_file, str(full), str(fm)], check=True)
+    proc = subprocess.Popen([py, str(script), system_file, str(out), str(om)])
+    meta = out.with_name("out.csv.partial.json")
+    deadline = time.time() + 60
+    import json
+
+    while time.time() < deadline:
+        try:
+            if json.loads(meta.read_text())["chunks"] >= 3:
+                break
+        except (OSError, ValueError, KeyError):
+            pass
+        time.sleep(0.005)
+    proc.send_signal(signal.SIGKILL)
+    proc.wait()
+    assert not out.exists(), "the final file must not appear before the sweep completes"
+    done = json.loads(meta.read_text())["chunks"]
+    assert 3 <= done < 30
+    r = subprocess.run([py, str(script), system_file, str(out), str(om)], check=True,
+                       capture_output=True, text=True)
+    assert "resuming" in r.stderr
+    assert out.read_text() == full.read_text()
+    assert om.read_text() == fm.read_text()
+    df = pd.read_csv(out)
+    assert len(df) == 120 and not df.duplicated(["orbit.rate", "tethers.stiffness"]).any()
+    assert not meta.exists()
+
+
+def _spec(tmp_path, body: str) -> Path:
+    p = tmp_path / "spec.toml"
+    p.write_text(f'system = "{SYSTEMS / "plate-120x80.toml"}"\n' + body)
+    return p
+
+
+@pytest.mark.parametrize("body, needle", [
+    ('[[axes]]\npath = "tethers.stifness"\nvalues = [1.0]\n', "tethers.stifness"),
+    ('[[axes]]\npath = "orbit.rate"\nvalues = []\n', "axes[orbit.rate].values"),
+    ('[[axes]]\npath = "orbit.rate"\nvalues = [1.0, -2.0]\n', "orbit.rate = -2.0"),
+    ('[[axes]]\npath = "orbit.rate"\nlinspace = [1.0, 2.0]\n', "linspace"),
+    ('[[axes]]\npath = "orbit.rate"\nvalues = [1.0]\nspacing = 2\n', "unknown key 'spacing'"),
+])
+def test_bad_spec_exits_2(tmp_path, capsys, body, needle):
+    spec = _spec(tmp_path, body)
+    code = cli.main(["sweep", str(spec), "-o", str(tmp_path / "o.csv"), "--quiet"])
+    err = capsys.readouterr().err
+    assert code == 2
+    assert needle in err
+    assert err.count("\n") == 1 and "Traceback" not in err
+
+
+def test_cli_sweep_and_plot(tmp_path):
+    spec = _spec(tmp_path, '[[axes]]\npath = "orbit.rate"\nlogspace = [0.3, 3.0, 4]\n'
+                 '[[axes]]\npath = "tethers.stiffness"\nlogspace = [3e3, 1e5, 3]\n')
+    out, png = tmp_path / "o.csv", tmp_path / "o.png"
+    r = subprocess.run([sys.executable, "-m", "gyricstab", "sweep", str(spec), "-o", str(out),
+                        "--chart", str(png), "--workers", "1"], capture_output=True,
+                       text=True, cwd=ROOT, env={**os.environ, "CI": "1"})
+    assert r.returncode == 0, r.stderr
+    assert "12 points" in r.stdout and str(out) in r.stdout
+    assert r.stderr == ""  # quiet in CI: no progress bar
+    assert len(pd.read_csv(out)) == 12 and png.stat().st_size > 0
+    png2 = tmp_path / "p.png"
+    assert cli.main(["plot", str(out), "--x", "orbit.rate", "--y", "tethers.stiffness",
+                     "-o", str(png2)]) == 0
+    assert png2.exists()
+    assert cli.main(["plot", str(out), "--x", "orbit.rat", "-o", str(png2)]) == 2
