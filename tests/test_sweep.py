@@ -101,7 +101,8 @@ def test_bad_values_raise_before_work():
     with pytest.raises(gs.errors.ParameterError, match=re.escape("tethers.stiffness = -1.0")):
         sweep(gs.plate_antenna(), {"tethers.stiffness": [1e4, -1.0]}, progress=False)
     with pytest.raises(gs.errors.ConfigError, match="equal lengths"):
-        sweep(gs.plate_antenna(), {"orbit.rate": [1, 2], "body.mass": [1.0]}, mode="zip")
+        sweep(gs.plate_antenna(), {"orbit.rate": [1, 2], "body.mass": [1.0]},
+              mode="zip")
     with pytest.raises(gs.errors.ParameterError, match=re.escape("orbit.speed = 1.0: expected a field")):
         sweep(gs.plate_antenna(), {"orbit.speed": [1.0]})
 

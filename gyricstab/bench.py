@@ -1,0 +1,83 @@
+"""Benchmarks (not tests): ``gyricstab bench`` prints timings and ratios.
+
+:func:`bench_sweep` measures, in one process, the per-point time of a sweep against bare
+``numpy.linalg.eigvals`` on as many 18x18 matrices, and the speed-up of 2 worker processes
+over 1 on a sweep of at least 20,000 points.
+"""
+
+from __future__ import annotations
+
+import time
+
+__all__ = ["add_cli", "bench_all", "bench_sweep"]
+
+
+def bench_sweep(points: int = 20_000, chunk_size: int = 1024, system: str = "plate-120x80",
+                verbose: bool = True) -> dict:
+    """Sweep cost against bare eigenvalues, and the 2-worker speed-up.
+
+    The sweep is orbit rate x tether stiffness over the stable region of the shipped system
+    ``system`` (``sweeps/systems/<system>.toml``), so every point takes the batched path.
+
+    Returns
+    -------
+    dict
+        ``per_point_sweep_s``, ``per_point_eigvals_s``, ``ratio`` (target <= 1.5),
+        ``speedup_2_workers`` (target >= 1.7), ``points``.
+    """
+    from pathlib import Path
+
+    import numpy as np
+
+    from .config import load_system
+    from .presets import _reference_systems
+    from .sweep import sweep
+
+    path = Path(__file__).resolve().parents[1] / "sweeps" / "systems" / f"{system}.toml"
+    base = load_system(path) if path.exists() else _reference_systems()[system][1]
+    n1 = int(np.ceil(np.sqrt(points)))
+    n2 = int(np.ceil(points / n1))
+    axes = {"orbit.rate": np.geomspace(0.3, 3.0, n1),
+            "tethers.stiffness": np.geomspace(3e3, 3e4, n2)}
+    total = n1 * n2
+    t0 = time.perf_counter()
+    df = sweep(base, axes, workers=1, chunk_size=chunk_size, progress=False)
+    t_sweep = time.perf_counter() - t0
+    rng = np.random.default_rng(0)
+    A = rng.standard_normal((chunk_size, 18, 18))
+    reps = int(np.ceil(total / chunk_size))
+    t0 = time.perf_counter()
+    for _ in range(reps):
+        np.linalg.eigvals(A)
+    t_eig = (time.perf_counter() - t0) / (reps * chunk_size) * total
+    t0 = time.perf_counter()
+    sweep(base, axes, workers=2, chunk_size=chunk_size, progress=False)
+    t_two = time.perf_counter() - t0
+    fallback = int((df["theorem"] != "kelvin_tait_chetaev").sum())
+    out = {"points": total, "per_point_sweep_s": t_sweep / total,
+           "per_point_eigvals_s": t_eig / total, "ratio": t_sweep / t_eig,
+           "speedup_2_workers": t_sweep / t_two, "not_batched": fallback}
+    if verbose:
+        print(f"sweep of {total} points ({system}, orbit rate x tether stiffness; "
+              f"{fallback} points not on the batched path)")
+        print(f"  per point: sweep {out['per_point_sweep_s'] * 1e6:.1f} us, bare eigvals "
+              f"{out['per_point_eigvals_s'] * 1e6:.1f} us: ratio {out['ratio']:.2f} "
+              "(target <= 1.5)")
+        print(f"  2 workers vs 1: speed-up {out['speedup_2_workers']:.2f} (target >= 1.7)")
+    return out
+
+
+def bench_all() -> dict:
+    """Every benchmark there is: the sweep's, and ``bench_simulate`` when it exists."""
+    results = {"sweep": bench_sweep()}
+    fn = globals().get("bench_simulate")
+    if fn is not None:
+        results["simulate"] = fn()
+    return results
+
+
+def add_cli(sub) -> None:
+    """Register ``gyricstab bench``."""
+    p = sub.add_parser("bench", help="benchmarks: sweep cost vs bare eigenvalues, speed-ups",
+                       description="Run the benchmarks and print timings and ratios.")
+    p.set_defaults(func=lambda args: (bench_all(), 0)[1])
