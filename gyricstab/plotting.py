@@ -84,7 +84,7 @@ def axis_label(column: str) -> str:
     >>> axis_label("tethers[3].length")
     'tether unstrained length [m] (tethers[3])'
     >>> axis_label("scale:tethers.stiffness")
-    'tether stiffness $k$ (x base value)'
+    'tether stiffness $k$ (x base value) (every tether)'
     """
     scale = column.startswith("scale:")
     path = column.removeprefix("scale:")
@@ -292,7 +292,7 @@ def k1k3_plane(df, ax=None):
     ax.plot([-1, 1], [-1, 1], color="0.5", lw=0.8)
     ax.axhline(0, color="0.5", lw=0.8)
     ax.axvline(0, color="0.5", lw=0.8)
-    handles = [Patch(facecolor="#c7e9c0", label="Lagrange region (rigid body stable)"),
+    handles = [Patch(facecolor="#c7e9c0", label="Lagrange region"),
                Patch(facecolor="#9ecae1", label="DeBra–Delp region")]
     ok = df[df["status"] == "ok"]
     for v, grp in ok.groupby("verdict"):

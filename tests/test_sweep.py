@@ -103,7 +103,8 @@ def test_bad_values_raise_before_work():
     with pytest.raises(gs.errors.ConfigError, match="equal lengths"):
         sweep(gs.plate_antenna(), {"orbit.rate": [1, 2], "body.mass": [1.0]},
               mode="zip")
-    with pytest.raises(gs.errors.ParameterError, match=re.escape("orbit.speed = 1.0: expected a field")):
+    msg = re.escape("orbit.speed = 1.0: expected a field")
+    with pytest.raises(gs.errors.ParameterError, match=msg):
         sweep(gs.plate_antenna(), {"orbit.speed": [1.0]})
 
 
