@@ -7,7 +7,7 @@ damped gyric systems to it.
 """
 
 from . import errors
-from .config import load_system
+from .config import Axis, load_sweep, load_system
 from .dynamics import EquationsOfMotion
 from .equilibrium import Equilibrium, design_lengths, equilibrium
 from .gyric import GyricSystem
@@ -22,11 +22,13 @@ from .stability import (
     is_positive_definite,
 )
 from .statespace import StateSpaceModel, to_control, to_statespace
+from .sweep import sweep
 from .system import Orbit, PointMass, RigidBody, Tether, TetheredSystem
 
 __version__ = "0.1.0"
 
 __all__ = [
+    "Axis",
     "EquationsOfMotion",
     "Equilibrium",
     "GyricSystem",
@@ -48,8 +50,10 @@ __all__ = [
     "inertia",
     "is_positive_definite",
     "linearize",
+    "load_sweep",
     "load_system",
     "plate_antenna",
+    "sweep",
     "to_control",
     "to_statespace",
 ]
