@@ -134,11 +134,12 @@ def test_internal_eigenvalues_match_package(name):
     zero = np.abs(want) < 1e-6 * c.rho
     assert zero.sum() == (2 if name == "square" else 0)
     assert np.all(err[zero] <= np.sqrt(EPS) * c.rho)
-    # reached (relative to the spectral radius): square 1.4e-15, 120x80 1.7e-15,
-    # LEO 120x80 7.6e-14 (the slow attitude modes: double-precision conditioning of this
-    # model's 24-state form; the package is closer to the 45-digit reference), asymmetric 8e-16
+    # reached (relative to the spectral radius): square 2.7e-15 (its yaw zeros 1e-9),
+    # 120x80 3.2e-15, LEO 120x80 5.5e-14 (the slow attitude modes: double-precision
+    # conditioning of this model's 24-state form; the package is closer to the 45-digit
+    # reference), asymmetric 1.3e-15
     assert err[~zero].max() <= 1e-12 * c.rho
-    # and each to 1e-9 of itself (reached: <= 1.2e-10, the LEO attitude modes)
+    # and each to 1e-9 of itself (reached: <= 8.8e-11, the LEO attitude modes)
     assert np.all(err[~zero] <= 1e-9 * np.abs(want[~zero]))
 
 
