@@ -136,15 +136,11 @@ def test_serial_processes_dask_identical(tmp_path):
     assert (tmp_path / "d.csv").read_text() == a
 
 
-def test_modes_branches_tracked():
-    import gyricstab.sweep as sw
-
+def test_modes_branches_tracked(tmp_path):
     system = gs.load_system(SYSTEMS / "plate-120x80.toml")
-    import tempfile
-
-    d = Path(tempfile.mkdtemp())
-    sw.sweep(system, {"tethers.damping": np.geomspace(1.0, 1e3, 12)}, path=d / "p.csv",
-             modes_path=d / "m.csv", progress=False)
+    d = tmp_path
+    sweep(system, {"tethers.damping": np.geomspace(1.0, 1e3, 12)}, path=d / "p.csv",
+          modes_path=d / "m.csv", progress=False)
     m = pd.read_csv(d / "m.csv")
     assert set(m["point"]) == set(range(12))
     # every point has 9 oscillatory modes; each branch is one continuous curve
