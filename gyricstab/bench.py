@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import time
 
-__all__ = ["add_cli", "bench_all", "bench_sweep"]
+__all__ = ["add_cli", "bench_all", "bench_simulate", "bench_sweep"]
 
 
 def bench_sweep(points: int = 20_000, chunk_size: int = 1024, system: str = "plate-120x80",
@@ -81,3 +81,39 @@ def add_cli(sub) -> None:
     p = sub.add_parser("bench", help="benchmarks: sweep cost vs bare eigenvalues, speed-ups",
                        description="Run the benchmarks and print timings and ratios.")
     p.set_defaults(func=lambda args: (bench_all(), 0)[1])
+
+
+def bench_simulate(orbits: float = 1.0, verbose: bool = True) -> dict:
+    """Wall time per simulated orbit of the low-Earth-orbit antenna: analytic Jacobian
+    against solve_ivp's default finite-difference Jacobian on the same problem.
+
+    The system is ``plate_antenna(altitude=500e3, EA=1e5, damping=50.0)`` (w_c = 1.1e-3
+    rad/s, tether axial modes about 2600 w_c: stiff), started with theta1 = theta2 = 1e-3
+    rad, integrated by Radau at rtol 1e-9 with the default per-component atol.
+
+    Returns
+    -------
+    dict
+        ``analytic_s_per_orbit``, ``fd_s_per_orbit``, ``ratio`` (fd / analytic),
+        ``nfev_analytic``, ``nfev_fd``, ``orbits``.
+    """
+    from .presets import plate_antenna
+    from .simulate import simulate
+
+    system = plate_antenna(altitude=500e3, EA=1e5, damping=50.0)
+    kick = {"theta1": 1e-3, "theta2": 1e-3}
+    out = {"orbits": orbits}
+    for jac in ("analytic", "fd"):
+        t0 = time.perf_counter()
+        res = simulate(system, orbits=orbits, initial=kick, jacobian=jac, method="Radau")
+        out[f"{jac}_s_per_orbit"] = (time.perf_counter() - t0) / orbits
+        out[f"nfev_{jac}"] = res.nfev
+    out["ratio"] = out["fd_s_per_orbit"] / out["analytic_s_per_orbit"]
+    if verbose:
+        print(f"simulate: LEO antenna (w_c = {system.orbit.mean_motion:.4g} rad/s), Radau, "
+              f"rtol 1e-9, {orbits:g} orbit(s)")
+        print(f"  per orbit: analytic Jacobian {out['analytic_s_per_orbit']:.3g} s "
+              f"({out['nfev_analytic']} f evals), finite differences "
+              f"{out['fd_s_per_orbit']:.3g} s ({out['nfev_fd']} f evals): ratio "
+              f"{out['ratio']:.3g}")
+    return out

@@ -1,0 +1,254 @@
+"""Tests of gyricstab.simulate: the fast right-hand side and its analytic Jacobian, the
+simulation's physics (linear frequencies and growth rates, drift, slack tethers, eccentric
+orbits, the Euler guard) and the result objects."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from systems import asymmetric_system
+
+import gyricstab as gs
+from gyricstab.errors import ParameterError, SimulationError
+from gyricstab.simulate import _Model, confirm, jacobi_integral, linear_modes, simulate
+
+STABLE = dict(length=120.0, width=80.0)
+UNSTABLE = dict(length=120.0, width=80.0, end_mass=2.0, tether_length=75.0)
+
+
+def _random_states(system, count, seed):
+    model = _Model(system)
+    eq = gs.equilibrium(system)
+    Y0 = model.eom.equilibrium_state(eq)
+    n = model.n
+    L = np.abs(eq.positions).max()
+    rng = np.random.default_rng(seed)
+    for _ in range(count):
+        dY = np.concatenate([0.3 * n * rng.normal(size=3), 0.01 * n * L * rng.normal(size=6),
+                             0.3 * rng.normal(size=3), 2e-3 * L * rng.normal(size=6)])
+        yield model, Y0 + dY, rng.uniform(0.0, 10.0 / n), np.concatenate(
+            [[n] * 3, [n * L] * 6, [1.0] * 3, [L] * 6])
+
+
+SYSTEMS = {
+    "square": lambda: gs.plate_antenna(),
+    "asymmetric": asymmetric_system,
+    "leo": lambda: gs.plate_antenna(altitude=500e3, EA=1e5, damping=50.0),
+    "eccentric": lambda: gs.TetheredSystem(**{**gs.plate_antenna(**STABLE).__dict__,
+                                               "orbit": gs.Orbit(rate=1.0, eccentricity=0.2)}),
+}
+
+
+@pytest.mark.parametrize("name", sorted(SYSTEMS))
+def test_fast_rhs_equals_equations_of_motion(name):
+    # the dumbbell's untethered body (1 kg m^2 amid 1e6 kg m^2) has an angular acceleration
+    # that is a difference of O(1e6) terms: pure rounding noise in both, not compared
+    rows = slice(3, 18) if name == "dumbbell" else slice(0, 18)
+    for model, Y, t, _ in _random_states(SYSTEMS[name](), 4, 1):
+        f_fast, f_ref = model.f(t, Y)[rows], model.eom(t, Y)[rows]
+        # reached: <= 1.2e-11 of the largest derivative
+        assert np.abs(f_fast - f_ref).max() <= 1e-10 * np.abs(f_ref).max()
+
+
+@pytest.mark.parametrize("name", sorted(SYSTEMS))
+def test_analytic_jacobian_equals_complex_step(name):
+    h = 1e-30
+    for model, Y, t, D in _random_states(SYSTEMS[name](), 4, 2):
+        J = model.jac(t, Y)
+        Jc = np.stack([np.imag(model.eom(t, Y + 1j * h * e)) / h for e in np.eye(18)], 1)
+        # compare on the scaled state (angles, metres, rates on one footing): reached 4e-13
+        Js, Jcs = J * D / D[:, None], Jc * D / D[:, None]
+        if name == "dumbbell":  # see test_fast_rhs_equals_equations_of_motion
+            Js, Jcs = Js[3:], Jcs[3:]
+        assert np.abs(Js - Jcs).max() <= 1e-10 * np.abs(Jcs).max()
+        big = np.abs(Jcs) > 1e-6 * np.abs(Jcs).max()
+        assert (np.abs(Js - Jcs)[big] / np.abs(Jcs)[big]).max() <= 1e-8
+
+
+def test_analytic_jacobian_with_slack_tethers_switched_off():
+    system = gs.plate_antenna()
+    model, Y, t, _ = next(_random_states(system, 1, 3))
+    flags = (True, False, True, True, False, True, True, True)
+    J = model.jac(t, Y, flags)
+    Jd = np.empty((18, 18))
+    for j in range(18):  # central differences of the switched rhs (smooth within a mode)
+        hj = 1e-6 * max(abs(Y[j]), 1e-3)
+        e = np.zeros(18)
+        e[j] = hj
+        Jd[:, j] = (model.f(t, Y + e, flags) - model.f(t, Y - e, flags)) / (2 * hj)
+    assert np.abs(J - Jd).max() <= 1e-6 * np.abs(J).max()
+
+
+def test_stable_attitude_frequencies_agree_with_linear():
+    rep = confirm(gs.plate_antenna(**STABLE), periods=6)
+    assert [r["label"] for r in rep.rows] == ["yaw", "pitch", "roll"]
+    for r in rep.rows:
+        # reached: 3e-9 relative in frequency, real parts to 0.2 %
+        assert r["freq_rel_diff"] < 0.01
+        assert abs(r["nonlinear_real"] - r["linear_real"]) < 0.02 * abs(r["linear_real"])
+        assert r["nonlinear_real"] < 0
+    assert rep.agree and rep.verdict.startswith("CONFIRMED")
+    assert "asymptotically stable" in rep.verdict
+    df = rep.to_pandas()
+    assert {"linear_freq_per_wc", "nonlinear_real_per_wc", "agree"} <= set(df.columns)
+    assert "pitch" in str(rep)
+
+
+def test_unstable_growth_rate_agrees_with_linear():
+    system = gs.plate_antenna(**UNSTABLE)
+    lam = gs.linearize(system).eigenvalues()
+    assert lam.real.max() > 1.0  # unstable, two real positive eigenvalues (roll, pitch)
+    rep = confirm(system)
+    growing = [r for r in rep.rows if r["linear_real"] > 0]
+    assert len(growing) == 2
+    for r in growing:
+        assert r["nonlinear_real"] > 0
+        # reached 8e-6 relative
+        assert abs(r["nonlinear_real"] - r["linear_real"]) <= 0.02 * r["linear_real"]
+    assert rep.agree and "unstable" in rep.linear_verdict
+
+
+def test_square_antenna_drifts_in_yaw():
+    system = gs.plate_antenna()
+    modes = linear_modes(system)
+    drift = [m for m in modes if m.is_drift]
+    assert len(drift) == 1 and drift[0].label == "yaw drift"
+    amp = 1e-4
+    res = simulate(system, orbits=1.0, mode=drift[0].index, amplitude=amp, rtol=1e-10)
+    yaw = res.state("theta3")
+    t = res.t
+    # secular: theta3 grows linearly at amp rad per radian of orbit (reached 1e-12 rel.)
+    slope, offset = np.polyfit(t, yaw, 1)
+    assert slope == pytest.approx(amp * system.orbit.mean_motion, rel=1e-3)
+    assert abs(yaw[-1]) > 6.0 * amp
+    assert np.abs(yaw - (slope * t + offset)).max() < 1e-3 * abs(yaw[-1])
+    rep = confirm(system)
+    row = next(r for r in rep.rows if r["label"] == "yaw drift")
+    assert row["agree"] and row["drift_rel_diff"] < 0.02
+    assert "drift" in rep.linear_verdict
+
+
+def test_slack_tether_is_simulated_through_and_recorded():
+    system = gs.plate_antenna(**STABLE, damping=0.0)
+    res = simulate(system, orbits=0.1, initial={"p1_z_dot": -100.0, "theta1": 0.01},
+                   samples_per_orbit=2000, rtol=1e-9)
+    assert res.slack_intervals, "the kick towards the plate must slacken P1's tethers"
+    assert {f"body-P1#{i}" for i in range(4)} <= set(res.slack_intervals)
+    for name, spans in res.slack_intervals.items():
+        col = res.tension(name)
+        for t0, t1 in spans:
+            assert t1 is not None and t1 > t0
+            inside = (res.t > t0 + 1e-9) & (res.t < t1 - 1e-9)
+            assert inside.any() and np.all(col[inside] == 0.0)
+            # located: the smooth tension is zero at both ends (to the root finder)
+        assert col.max() > 0.0
+    kinds = [k for _, _, k in res.transitions]
+    assert kinds.count("slack") == kinds.count("taut")
+    # the undamped motion through slack and taut phases conserves the Jacobi integral
+    J = res.jacobi
+    assert np.abs(J - J[0]).max() <= 1e-6 * (J.max() - jacobi_integral(
+        system, res.Y[0] - np.concatenate([np.zeros(3), res.Y[0, 3:9], np.zeros(9)])))
+
+
+def test_eccentric_orbit():
+    base = gs.plate_antenna(**STABLE)
+    circ = simulate(base, orbits=1.0, initial={"theta2": 1e-3}, samples_per_orbit=50)
+    near = gs.TetheredSystem(**{**base.__dict__, "orbit": gs.Orbit(rate=1.0,
+                                                                  eccentricity=1e-9)})
+    res0 = simulate(near, orbits=1.0, initial={"theta2": 1e-3}, samples_per_orbit=50)
+    # e -> 0 reproduces the circular motion (through the Kepler-equation path)
+    assert np.abs(res0.q - circ.q).max() < 1e-7
+    assert np.isnan(res0.jacobi).all() and np.isfinite(circ.jacobi).all()
+    e = 0.01
+    ecc = gs.TetheredSystem(**{**base.__dict__, "orbit": gs.Orbit(rate=1.0, eccentricity=e)})
+    res = simulate(ecc, orbits=6.0, samples_per_orbit=60)
+    pitch = res.state("theta2")
+    t = res.t
+    # fit the orbit-rate forcing and the free pitch libration together
+    wp = abs(linear_modes(base)[10].eigenvalue.imag)
+    B = np.stack([np.sin(t), np.cos(t), np.sin(wp * t), np.cos(wp * t), np.ones_like(t)], 1)
+    coef, *_ = np.linalg.lstsq(B, pitch, rcond=None)
+    forced = math.hypot(coef[0], coef[1])
+    # forced pitch of an undamped libration: 2 e w_c^2 / (w_p^2 - w_c^2)
+    assert forced == pytest.approx(2 * e / (wp**2 - 1.0), rel=0.05)
+    assert np.abs(res.state("theta1")).max() < 1e-10  # in-plane forcing only
+
+
+def test_euler_guard_stops_a_tumble():
+    system = gs.plate_antenna(**STABLE)
+    with pytest.raises(SimulationError, match=r"theta2 reached 89 deg at t = [0-9.]+ s") as err:
+        simulate(system, orbits=2.0, initial={"theta2_dot": 3.0})
+    partial = err.value.result
+    assert 0 < partial.t[-1] < 2 * 2 * math.pi
+    assert np.abs(partial.state("theta2")).max() < math.radians(89.0) + 1e-9
+    assert np.abs(partial.state("theta2")).max() > math.radians(80.0)
+
+
+def test_bad_arguments():
+    system = gs.plate_antenna()
+    with pytest.raises(ParameterError, match="theta4"):
+        simulate(system, orbits=1, initial={"theta4": 0.1})
+    with pytest.raises(ParameterError, match="orbits"):
+        simulate(system, orbits=-1.0)
+    with pytest.raises(ParameterError, match="duration"):
+        simulate(system, duration=0.0)
+    with pytest.raises(ParameterError, match="duration"):
+        simulate(system)
+    with pytest.raises(ParameterError, match="mode"):
+        simulate(system, orbits=1, mode=99, amplitude=1e-3)
+    with pytest.raises(ParameterError, match="method"):
+        simulate(system, orbits=1, method="Euler")
+
+
+def test_initial_state_and_outputs(tmp_path):
+    system = gs.plate_antenna(**STABLE)
+    res = simulate(system, orbits=0.5, initial={"theta1": 2e-3, "p1_x": 0.5,
+                                                 "theta3_dot": 1e-3, "p2_z_dot": 0.01},
+                   samples_per_orbit=40)
+    eq = res.equilibrium
+    assert res.q[0, 0] == pytest.approx(2e-3, rel=1e-12)
+    assert res.q[0, 3] == pytest.approx(eq.p1[0] + 0.5, rel=1e-12)
+    assert res.qdot[0, 2] == pytest.approx(1e-3, rel=1e-10)
+    assert res.qdot[0, 8] == pytest.approx(0.01, rel=1e-12)
+    df = res.to_pandas()
+    names = ["theta1", "theta2", "theta3", "p1_x", "p1_y", "p1_z", "p2_x", "p2_y", "p2_z"]
+    assert list(df.columns[:2]) == ["time_s", "orbits"]
+    assert list(df.columns[2:11]) == names
+    assert list(df.columns[11:20]) == [f"{c}_dot" for c in names]
+    assert [c for c in df.columns if c.startswith("tension_")] == [
+        f"tension_{t.name}" for t in system.tethers]
+    assert df.columns[-1] == "jacobi"
+    assert df["orbits"].iloc[-1] == pytest.approx(0.5)
+    path = tmp_path / "sim.csv"
+    res.to_csv(path)
+    assert path.read_text().splitlines()[0].startswith("time_s,orbits,theta1")
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig = plt.figure()
+    ax = res.plot(fig=fig)
+    assert len(ax) == 3 and "[deg]" in ax[0].get_ylabel() and "[N]" in ax[2].get_ylabel()
+    assert ax[2].get_xlabel() == "time [orbits]"
+    plt.close(fig)
+
+
+def test_mode_initial_condition_follows_the_linear_mode():
+    system = gs.plate_antenna(**STABLE)
+    lin = gs.linearize(system)
+    mode = next(m for m in linear_modes(system, lin) if m.label == "pitch"
+                and m.eigenvalue.imag > 0)
+    res = simulate(system, duration=2.0, mode=mode.index, amplitude=1e-6, rtol=1e-11,
+                   t_eval=np.linspace(0, 2.0, 21))
+    from scipy.linalg import expm
+
+    x0 = res.initial_perturbation
+    assert abs(x0[1]) == pytest.approx(1e-6, rel=1e-12)
+    A = lin.state_matrix()
+    lin_x = np.array([expm(A * t) @ x0 for t in res.t])
+    d = res.perturbation()
+    # nonlinear = linear + O(amplitude^2): 1e-6 rad motion agrees to ~1e-6 relative
+    assert np.abs(d[:, :3] - lin_x[:, :3]).max() <= 1e-4 * 1e-6
