@@ -13,6 +13,7 @@ from .equilibrium import Equilibrium, design_lengths, equilibrium
 from .gyric import GyricSystem
 from .linearize import LinearizedSystem, linearize
 from .presets import plate_antenna
+from .simulate import ConfirmReport, SimulationResult, confirm, simulate
 from .stability import (
     Mode,
     StabilityReport,
@@ -29,6 +30,7 @@ __version__ = "0.1.0"
 
 __all__ = [
     "Axis",
+    "ConfirmReport",
     "EquationsOfMotion",
     "Equilibrium",
     "GyricSystem",
@@ -37,6 +39,7 @@ __all__ = [
     "Orbit",
     "PointMass",
     "RigidBody",
+    "SimulationResult",
     "StabilityReport",
     "StabilityWarning",
     "StateSpaceModel",
@@ -44,6 +47,7 @@ __all__ = [
     "TetheredSystem",
     "__version__",
     "assess",
+    "confirm",
     "design_lengths",
     "equilibrium",
     "errors",
@@ -53,6 +57,7 @@ __all__ = [
     "load_sweep",
     "load_system",
     "plate_antenna",
+    "simulate",
     "sweep",
     "to_control",
     "to_statespace",

@@ -110,6 +110,18 @@ def _balance_jacobian(arrays: SystemArrays, p: np.ndarray) -> np.ndarray:
     return -tether_stiffness(arrays, p) - tidal
 
 
+def _newton_step(J: np.ndarray, r: np.ndarray) -> np.ndarray:
+    """-J^-1 r for a stack; where some J is singular, the minimum-norm step for all."""
+    try:
+        with np.errstate(all="ignore"):
+            step = np.linalg.solve(J, -r)
+        if np.all(np.isfinite(step)):
+            return step
+    except np.linalg.LinAlgError:
+        pass
+    return -np.linalg.pinv(J, rcond=1e-12) @ r
+
+
 def solve_positions(
     arrays: SystemArrays, guess: np.ndarray, max_iter: int = 100, rtol: float = 1e-13
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -148,8 +160,7 @@ def solve_positions(
         active = ~converged
         if not active.any():
             break
-        J = _balance_jacobian(arrays, p)
-        step = -np.einsum("...ij,...j->...i", np.linalg.pinv(J, rcond=1e-12), r.reshape(*batch, 6))
+        step = _newton_step(_balance_jacobian(arrays, p), r.reshape(*batch, 6, 1))
         step = step.reshape(*batch, 2, 3)
         t = np.ones(batch)
         for _ in range(40):  # backtracking: the first step length that does not increase |r|

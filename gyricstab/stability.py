@@ -82,6 +82,7 @@ __all__ = [
     "StabilityReport",
     "StabilityWarning",
     "assess",
+    "classify_batch",
     "coordinate_label",
     "eigenvalue_resolution",
     "inertia",
@@ -227,6 +228,212 @@ def eigenvalue_resolution(A) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
                      1.0 / np.sqrt(_EPS)).reshape(w.shape)
     normA = np.linalg.norm(A, axis=(-2, -1))[..., None]
     return w, X, RESOLUTION_SAFETY * _EPS * normA * kappa
+
+
+def _damping_clear(Km, Gm, Dm, om, du) -> np.ndarray:
+    """Whether ``|D u| / |u|`` of near-axis modes stands clear of rounding, batched.
+
+    The noise model of :func:`assess`'s pervasive-damping test: with the singular pairs
+    ``(s_j, v_j)`` of the undamped pencil ``Q0(i w) = K - w^2 + i w G`` other than the
+    smallest, ``noise = RESOLUTION_SAFETY eps (s_Q sqrt(sum_j |D v_j|^2 / s_j^2) + |D|)``;
+    clear means more than 10 noises.
+    """
+    n = Km.shape[-1]
+    Q = Km - (om**2)[:, None, None] * np.eye(n) + 1j * om[:, None, None] * Gm
+    _, sv, vh = np.linalg.svd(Q)
+    others = np.conj(np.swapaxes(vh, -1, -2))[..., :, :-1]  # drop the smallest pair
+    s_oth = sv[..., :-1]
+    nK = np.linalg.norm(Km, 2, axis=(-2, -1))
+    nG = np.linalg.norm(Gm, 2, axis=(-2, -1))
+    nD = np.linalg.norm(Dm, 2, axis=(-2, -1))
+    sQ = nK + om**2 + om * nG
+    s_oth = np.maximum(s_oth, _EPS * sQ[:, None])
+    contrib = np.linalg.norm(Dm.astype(complex) @ others, axis=-2) / s_oth
+    noise = RESOLUTION_SAFETY * _EPS * (sQ * np.linalg.norm(contrib, axis=-1) + nD)
+    return du > 10.0 * noise
+
+
+def classify_batch(Km, Gm, Dm, rtol: float = ZERO_RTOL, separation: float = 10.0,
+                   max_near: int = 4) -> dict[str, np.ndarray]:
+    """Verdicts of a stack of mass-normalized gyric systems, where they are clear-cut.
+
+    The fast path of the sweeps.  It decides a point only where the answer cannot differ
+    from :func:`assess`, and leaves every other point (``decided = False``) to it:
+
+    * the dense eigenvalues of the state matrix (eigenvalues only);
+    * eigenvalues farther from the imaginary axis than ``RESOLUTION_SAFETY * sqrt(eps) *
+      ||A||_F`` (the largest resolution :func:`eigenvalue_resolution` ever assigns) are
+      resolved whatever their condition number;
+    * for each of the (at most ``max_near``) eigenvalues nearer the axis, one step of
+      inverse iteration gives the right and left eigenvectors, hence the condition number
+      and the resolution ``res_j``.  A real part beyond ``separation * res_j`` stands; below
+      ``res_j / separation`` the first-order perturbation estimate
+      ``-w u^H D u / u^H (2 w - i G) u`` is used
+      when ``D`` clearly acts on the mode (``|D u|`` above ten times the rounding noise of
+      :func:`assess`'s pervasive-damping test);
+    * a single zero eigenvalue of ``K`` on which ``D`` vanishes (``v0^T D v0 = 0``) gives a
+      double zero eigenvalue with a Jordan chain (a solution ``K x = -(G + D) v0`` exists
+      exactly when ``v0^T D v0 = 0``): drift, the free yaw of a square antenna.
+
+    Decided are: asymptotically stable with K > 0 (Kelvin–Tait–Chetaev, damping pervasive),
+    unstable where the theorem does not hinge on pervasiveness, and drift from one free
+    coordinate.  Clusters of near-axis eigenvalues, marginal damping, even negative index
+    with damping and anything the theorems and eigenvalues disagree on are left to
+    :func:`assess`.
+
+    Parameters
+    ----------
+    Km, Gm, Dm : array (N, n, n)
+        ``L^-1 X L^-T`` of stiffness, gyric and damping matrices, ``M = L L^T``.
+    rtol : float
+        Zero tolerance factor of the inertia (as :func:`inertia`).
+    separation : float
+        How many resolutions a real part must clear to count as resolved.
+    max_near : int
+        Points with more near-axis eigenvalues (upper half-plane) are left undecided.
+
+    Returns
+    -------
+    dict of arrays over N
+        ``decided`` (bool), ``verdict``, ``theorem`` (str, ``""`` where undecided),
+        ``max_real`` (float), ``min_damping_ratio`` (float), ``pervasive`` (object: True,
+        False or None), ``n_neg``, ``n_zero`` (int), ``eigenvalues`` (N, 2n) complex,
+        ``growth`` (N, 2n): the real parts used (perturbation estimates where they apply).
+
+    Examples
+    --------
+    >>> J = np.array([[0.0, 1.0], [-1.0, 0.0]])
+    >>> K = np.stack([np.diag([1.0, 2.0]), np.diag([-1.0, 2.0])])
+    >>> out = classify_batch(K, 0.5 * np.stack([J, J]), 0.01 * np.stack([np.eye(2)] * 2))
+    >>> out["verdict"].tolist(), out["theorem"].tolist()
+    (['asymptotically_stable', 'unstable'], ['kelvin_tait_chetaev', \
+'thomson_tait_chetaev_odd_index'])
+    """
+    Km, Gm, Dm = (np.asarray(x, dtype=float) for x in (Km, Gm, Dm))
+    N, n = Km.shape[0], Km.shape[-1]
+    kev, kvec = np.linalg.eigh(Km)
+    ktol = zero_tolerance(kev, rtol)[:, None]
+    n_neg = np.sum(kev < -ktol, -1)
+    n_zero = np.sum(np.abs(kev) <= ktol, -1)
+    gz = ~np.any(Gm != 0, axis=(-2, -1))
+    dz = ~np.any(Dm != 0, axis=(-2, -1))
+    A = np.zeros((N, 2 * n, 2 * n))
+    A[:, :n, n:] = np.eye(n)
+    A[:, n:, :n] = -Km
+    A[:, n:, n:] = -(Gm + Dm)
+    with np.errstate(all="ignore"):
+        w = np.linalg.eigvals(A)
+    normA = np.linalg.norm(A, axis=(-2, -1))
+    cap = RESOLUTION_SAFETY * np.sqrt(_EPS) * normA
+    growth = w.real.copy()
+    undecided = ~np.all(np.isfinite(w), -1)
+    normD = np.linalg.norm(Dm, axis=(-2, -1))  # Frobenius: a cheap bound on the 2-norm
+
+    # a single free coordinate that damping does not touch: the double zero is a Jordan block
+    v0 = kvec[np.arange(N), :, np.argmin(np.abs(kev), -1)]
+    d0 = np.einsum("ni,nij,nj->n", v0, Dm, v0)
+    free = (n_zero == 1) & (d0 <= ZERO_RTOL * n * _EPS * normD)
+    undecided |= (n_zero == 1) & ~free | (n_zero > 1)
+    zero_pair = np.zeros(w.shape, dtype=bool)
+    if np.any(free):
+        two = np.argsort(np.abs(w), -1)[:, :2]
+        rows = np.nonzero(free)[0]
+        zero_pair[rows[:, None], two[rows]] = True
+        growth[zero_pair] = 0.0
+
+    near = (np.abs(w.real) <= cap[:, None]) & (w.imag >= 0) & ~zero_pair
+    n_near = near.sum(-1)
+    undecided |= n_near > max_near
+    # inverse iteration on the near-axis eigenvalues (one solve for each side)
+    rows, cols = np.nonzero(near & ~undecided[:, None])
+    if len(rows):
+        lam = w[rows, cols]
+        # the nearest other eigenvalue (its conjugate apart): a cluster is left to assess
+        gap = np.abs(w[rows] - lam[:, None])
+        gap[np.arange(len(rows)), cols] = np.inf
+        gap[np.abs(w[rows] - np.conj(lam)[:, None]) == 0] = np.inf
+        gap = gap.min(-1)
+        shift = lam + RESOLUTION_SAFETY * _EPS * normA[rows] * (1 + 1j)
+        # (A - s) x = (0, r) and (A - s)^H y = (r, 0) reduce to the n x n quadratic pencil
+        # Q(s) = K + s (G + D) + s^2: x = (x1, s x1) with Q x1 = -r, and
+        # y = ((G + D)^T + conj(s)) y2, y2) with Q^H y2 = -r.
+        C = Gm[rows] + Dm[rows]
+        Q = Km[rows] + shift[:, None, None] * C + (shift**2)[:, None, None] * np.eye(n)
+        rng = np.random.default_rng(12345)
+        r = (rng.standard_normal(n) + 1j * rng.standard_normal(n))[None, :, None]
+        r = np.broadcast_to(r, (len(rows), n, 1))
+        with np.errstate(all="ignore"):
+            try:
+                x1 = np.linalg.solve(Q, -r)[..., 0]
+                y2 = np.linalg.solve(np.conj(np.swapaxes(Q, -1, -2)), -r)[..., 0]
+            except np.linalg.LinAlgError:
+                x1 = y2 = np.full((len(rows), n), np.nan + 0j)
+            x = np.concatenate([x1, shift[:, None] * x1], -1)
+            y1 = np.einsum("kji,kj->ki", C, y2) + np.conj(shift)[:, None] * y2
+            y = np.concatenate([y1, y2], -1)
+            kappa = (np.linalg.norm(x, axis=-1) * np.linalg.norm(y, axis=-1)
+                     / np.abs(np.sum(np.conj(y) * x, -1)))
+            res = np.minimum(RESOLUTION_SAFETY * _EPS * normA[rows] * kappa, cap[rows])
+            u = x[:, :n]
+            om = lam.imag
+            uDu = np.real(np.einsum("ki,kij,kj->k", np.conj(u), Dm[rows], u))
+            uu = np.real(np.sum(np.conj(u) * u, -1))
+            energy = np.real(np.einsum("ki,ki->k", np.conj(u),
+                                       2 * om[:, None] * u - 1j * np.einsum("kij,kj->ki",
+                                                                            Gm[rows], u)))
+            est = -om * uDu / energy
+        # inverse iteration mixes in other modes by ~res/gap: keep clear of clusters
+        clustered = gap <= 1e3 * np.maximum(res, RESOLUTION_SAFETY * _EPS * normA[rows])
+        resolved = np.abs(lam.real) > separation * res
+        damped = np.zeros(len(rows), dtype=bool)
+        weak = np.nonzero(~resolved & (om > 0) & (uDu > 0))[0]
+        if len(weak):
+            Du = np.linalg.norm(np.einsum("kij,kj->ki", Dm[rows[weak]], u[weak]), axis=-1)
+            damped[weak] = _damping_clear(Km[rows[weak]], Gm[rows[weak]], Dm[rows[weak]],
+                                          om[weak], Du / np.sqrt(uu[weak]))
+        # the estimate applies to an oscillating mode on the axis whose dense real part is
+        # clearly below resolution (assess makes the same choice); the band in between
+        # (res / separation .. separation * res) is left to assess
+        below = np.abs(lam.real) < res / separation
+        usable = below & damped & (om > 0) & (np.abs(est) <= separation * res)
+        bad = ~np.isfinite(kappa) | clustered | ~(resolved | usable)
+        undecided[rows[bad]] = True
+        pick = usable & ~bad
+        growth[rows[pick], cols[pick]] = est[pick]
+        # the conjugate partner gets the same growth rate
+        partner = np.argmin(np.abs(w[rows] - np.conj(lam)[:, None]), -1)
+        growth[rows[pick], partner[pick]] = est[pick]
+
+    max_real = growth.max(-1)
+    with np.errstate(all="ignore"):
+        absw = np.abs(w)
+        zeta = np.where((w.imag >= 0) & (absw > 0) & ~zero_pair, -growth / absw, np.nan)
+        min_zeta = np.where(np.all(np.isnan(zeta), -1), np.nan,
+                            np.nanmin(np.where(np.isnan(zeta), np.inf, zeta), -1))
+    positive = np.any(growth > 0, -1)
+    theorem, tverdict = theorem_verdict(n_neg, n_zero, gz, dz, ~dz)
+    verdict = np.full(N, "", dtype=object)
+    pervasive = np.full(N, None, dtype=object)
+    hinge = (n_zero == 0) & ~gz & ~dz & (n_neg % 2 == 0) & (n_neg > 0)
+    ok = ~undecided
+    # K > 0, every mode decays: Kelvin–Tait–Chetaev with pervasive damping
+    a = ok & (n_neg == 0) & (n_zero == 0) & ~dz & ~positive
+    verdict[a], pervasive[a] = "asymptotically_stable", True
+    # unstable where the theorem (if it applies) says so without needing pervasiveness
+    b = ok & positive & ~hinge & ((tverdict == "") | (tverdict == "unstable"))
+    verdict[b] = "unstable"
+    # one free coordinate, the rest decays: drift; the theorems do not decide
+    c = ok & free & (n_neg == 0) & ~positive
+    verdict[c], pervasive[c] = "drift", False
+    theorem = np.where(c, "eigenvalues", theorem)
+    decided = a | b | c
+    theorem = np.where(decided, theorem, "").astype(object)
+    return {
+        "decided": decided, "verdict": verdict, "theorem": theorem,
+        "max_real": np.where(decided, max_real, np.nan),
+        "min_damping_ratio": np.where(decided, min_zeta, np.nan), "pervasive": pervasive,
+        "n_neg": n_neg, "n_zero": n_zero, "eigenvalues": w, "growth": growth,
+    }
 
 
 def theorem_verdict(n_neg, n_zero, gyric_zero, damping_zero, pervasive):

@@ -385,23 +385,6 @@ def _take(arrays: SystemArrays, idx: np.ndarray) -> SystemArrays:
                         order=arrays.order, names=arrays.names, **f)
 
 
-def _resolution(A: np.ndarray):
-    """Eigenvalues, eigenvectors and resolution of a stack (the rule of
-    :func:`gyricstab.stability.eigenvalue_resolution`, with a batched inverse)."""
-    from .stability import RESOLUTION_SAFETY, eigenvalue_resolution
-
-    w, X = np.linalg.eig(A)
-    try:
-        Y = np.linalg.inv(X)
-        kappa = np.linalg.norm(X, axis=-2) * np.linalg.norm(Y, axis=-1)
-        res = RESOLUTION_SAFETY * _EPS * np.linalg.norm(A, axis=(-2, -1))[:, None] * kappa
-    except np.linalg.LinAlgError:  # a singular eigenvector matrix somewhere: one by one
-        res = np.empty(w.shape)
-        for i in range(A.shape[0]):
-            _, _, res[i] = eigenvalue_resolution(A[i])
-    return w, X, res
-
-
 def _empty_columns(n: int) -> dict[str, np.ndarray]:
     out: dict[str, np.ndarray] = {}
     for c in COLUMNS:
@@ -422,7 +405,7 @@ def evaluate_chunk(plan: _Plan, start: int, stop: int, modes: bool = False) -> d
     Returns a dict ``{"columns": {name: array}, "modes": list or None}``; deterministic (the
     same points give the same numbers whatever else is in the chunk).
     """
-    from .stability import inertia, theorem_verdict
+    from .stability import classify_batch
 
     vals = plan.values(start, stop)
     n = vals.shape[0]
@@ -490,52 +473,35 @@ def evaluate_chunk(plan: _Plan, start: int, stop: int, modes: bool = False) -> d
         Gm = 0.5 * (Gm - np.swapaxes(Gm, -1, -2))
         Dm = Li @ D @ LiT
         Dm = 0.5 * (Dm + np.swapaxes(Dm, -1, -2))
-        m = len(sub)
-        A = np.zeros((m, 18, 18))
-        A[:, :9, 9:] = np.eye(9)
-        A[:, 9:, :9] = -Km
-        A[:, 9:, 9:] = -(Gm + Dm)
-        w, X, res = _resolution(A)
-        inert = inertia(Km)
-        n_zero, n_neg = inert[:, 1], inert[:, 2]
-        gz = ~np.any(G != 0, axis=(-2, -1))
-        dz = ~np.any(D != 0, axis=(-2, -1))
-        finite = np.all(np.isfinite(res), -1)
-        re = w.real
-        any_pos = np.any(re > SEPARATION * res, -1) & finite
-        all_neg = np.all(re < -SEPARATION * res, -1) & finite
-        depends = (n_zero == 0) & ~gz & ~dz & (n_neg % 2 == 0)  # theorem needs pervasiveness
-        theorem, tverdict = theorem_verdict(n_neg, n_zero, gz, dz, np.where(dz, False, True))
-        case_a = depends & (n_neg == 0) & all_neg
-        case_b = ~depends & any_pos & ((tverdict == "") | (tverdict == "unstable"))
-        decided = case_a | case_b
+        fast = classify_batch(Km, Gm, Dm, separation=SEPARATION)
         rate = arr.rate
-        with np.errstate(all="ignore"):
-            absw = np.abs(w)
-            zeta = np.where((w.imag >= 0) & (absw > 0), -re / absw, np.nan)
-            min_zeta = np.where(np.all(np.isnan(zeta), -1), np.nan,
-                                np.nanmin(np.where(np.isnan(zeta), np.inf, zeta), -1))
         dI = np.diagonal(I[sub], axis1=-2, axis2=-1)
         k1 = (dI[:, 1] - dI[:, 2]) / dI[:, 0]
         k3 = (dI[:, 1] - dI[:, 0]) / dI[:, 2]
         for jj, i in enumerate(idx):
-            if not decided[jj]:
+            if not fast["decided"][jj]:
                 todo[i] = True
                 continue
-            mr = float(re[jj].max())
-            cols["verdict"][i] = "asymptotically_stable" if case_a[jj] else "unstable"
-            cols["theorem"][i] = str(theorem[jj])
+            mr = float(fast["max_real"][jj])
+            cols["verdict"][i] = fast["verdict"][jj]
+            cols["theorem"][i] = fast["theorem"][jj]
             cols["max_real_rad_s"][i] = mr
             cols["max_real_per_wc"][i] = mr / float(rate[jj])
-            cols["min_damping_ratio"][i] = float(min_zeta[jj])
-            cols["stiffness_negative"][i] = int(n_neg[jj])
-            cols["stiffness_zero"][i] = int(n_zero[jj])
-            cols["damping_pervasive"][i] = True if case_a[jj] else (False if dz[jj] else None)
+            cols["min_damping_ratio"][i] = float(fast["min_damping_ratio"][jj])
+            cols["stiffness_negative"][i] = int(fast["n_neg"][jj])
+            cols["stiffness_zero"][i] = int(fast["n_zero"][jj])
+            cols["damping_pervasive"][i] = fast["pervasive"][jj]
             cols["min_tension_N"][i] = float(min_t[sub[jj]])
             cols["k1"][i] = float(k1[jj])
             cols["k3"][i] = float(k3[jj])
             cols["status"][i] = "ok"
         if modes:
+            m = len(sub)
+            A = np.zeros((m, 18, 18))
+            A[:, :9, 9:] = np.eye(9)
+            A[:, 9:, :9] = -Km
+            A[:, 9:, 9:] = -(Gm + Dm)
+            w, X = np.linalg.eig(A)
             mdat = _mode_data(w, X, Li, Gm, rate)
             for jj, i in enumerate(idx):
                 mode_data[i] = mdat[jj]

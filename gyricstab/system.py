@@ -340,7 +340,8 @@ class TetheredSystem:
                 t = dataclasses.replace(t, name=label)
             if t.is_body_tether:
                 guess = (self.p1, self.p2)[t.mass_index].position
-                if np.allclose(guess, t.attach, rtol=0.0, atol=1e-9 * (1 + np.abs(guess).max())):
+                apart = max(abs(g - a) for g, a in zip(guess, t.attach, strict=True))
+                if apart <= 1e-9 * (1.0 + max(abs(g) for g in guess)):
                     raise ParameterError(
                         f"tethers[{i}].attach", list(t.attach),
                         f"a point apart from {key}'s position {list(guess)} (a tether of zero "
@@ -354,7 +355,7 @@ class TetheredSystem:
         if dup:
             raise ParameterError("tethers.name", sorted(dup), "unique tether names")
         object.__setattr__(self, "tethers", tuple(named))
-        if np.allclose(self.p1.position, self.p2.position, rtol=0, atol=1e-9):
+        if max(abs(a - b) for a, b in zip(self.p1.position, self.p2.position, strict=True)) <= 1e-9:
             raise ParameterError("masses.P2.position", list(self.p2.position),
                                  "a point apart from P1's position")
 

@@ -227,13 +227,6 @@ def test_nonlinear_motion_matches_simulator(name, initial):
     assert err_rate <= 1e-6 * np.abs(qdot[:, :3]).max()
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "gyricstab.simulate (uncommitted): (1) TypeError at 'keep = sol.t > last_recorded' when "
-    "a segment ends at an event before its first output time (solve_ivp then returns sol.t "
-    "as an empty list); (2) with that patched, when the mirror-image tethers body-P2#0 and "
-    "#1 go slack at the same instant only #0 is switched (no transition is recorded for #1) "
-    "and the y-mirror symmetry breaks: |p2_y| reaches 0.75 m, |theta1| 2.4e-3 rad, where "
-    "both must stay 0"))
 def test_simultaneous_slack_keeps_mirror_symmetry():
     """A kick with no y components: the motion must stay symmetric under y -> -y, so the
     mirror-image tethers go slack and taut together, and match the independent model."""

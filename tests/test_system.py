@@ -128,7 +128,7 @@ def test_replace_paths():
     ea = s.replace("tethers.EA", 3e5)
     assert all(t.k == pytest.approx(3e5 / t.length) for t in ea.tethers)
     assert s.replace("orbit.altitude", 4e5).orbit.rate is None
-    with pytest.raises(ParameterError, match="tethers.stiffnes"):
+    with pytest.raises(ParameterError, match=r"tethers\.stiffnes"):
         s.replace("tethers.stiffnes", 1.0)
     with pytest.raises(ParameterError, match=r"tethers\[0\].length = -1.0"):
         s.replace("tethers.length", -1.0)

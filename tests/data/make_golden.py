@@ -8,8 +8,6 @@ and say why in the commit.
 import json
 import pathlib
 
-import numpy as np
-
 import gyricstab as gs
 
 HERE = pathlib.Path(__file__).parent
