@@ -12,27 +12,33 @@ import time
 __all__ = ["add_cli", "bench_all", "bench_simulate", "bench_sweep"]
 
 
-def bench_sweep(points: int = 20_000, chunk_size: int = 1024, system: str = "plate-120x80",
-                verbose: bool = True) -> dict:
+def bench_sweep(points: int = 20_000, chunk_size: int = 1024,
+                system: str = "reference-antenna", verbose: bool = True) -> dict:
     """Sweep cost against bare eigenvalues, and the 2-worker speed-up.
 
-    The sweep is orbit rate x tether stiffness over the stable region of the shipped system
-    ``system`` (``sweeps/systems/<system>.toml``), so every point takes the batched path.
+    The sweep is orbit rate (0.3 .. 3 w_c) x tether stiffness (3e3 .. 3e4 N/m) of the
+    shipped system ``system`` (``sweeps/systems/<system>.toml``; by default the reference
+    antenna, whose every point drifts in yaw).  The baseline is bare
+    ``numpy.linalg.eigvals`` on as many 18x18 state matrices of that system, in chunks of
+    the same size, in the same process.
 
     Returns
     -------
     dict
         ``per_point_sweep_s``, ``per_point_eigvals_s``, ``ratio`` (target <= 1.5),
-        ``speedup_2_workers`` (target >= 1.7), ``points``.
+        ``speedup_2_workers`` (target >= 1.7), ``points``, ``not_batched`` (points that went
+        through :func:`gyricstab.assess` one by one).
     """
+    import importlib
     from pathlib import Path
 
     import numpy as np
 
     from .config import load_system
     from .presets import _reference_systems
-    from .sweep import sweep
 
+    # gyricstab.sweep is the function; the module it lives in:
+    sweep_mod = importlib.import_module("gyricstab.sweep")
     path = Path(__file__).resolve().parents[1] / "sweeps" / "systems" / f"{system}.toml"
     base = load_system(path) if path.exists() else _reference_systems()[system][1]
     n1 = int(np.ceil(np.sqrt(points)))
@@ -40,26 +46,54 @@ def bench_sweep(points: int = 20_000, chunk_size: int = 1024, system: str = "pla
     axes = {"orbit.rate": np.geomspace(0.3, 3.0, n1),
             "tethers.stiffness": np.geomspace(3e3, 3e4, n2)}
     total = n1 * n2
+    calls = {"n": 0}
+    fallback = sweep_mod._fallback
+
+    def counting(*args, **kwargs):
+        calls["n"] += 1
+        return fallback(*args, **kwargs)
+
+    sweep_mod._fallback = counting
+    try:
+        t0 = time.perf_counter()
+        sweep_mod.sweep(base, axes, workers=1, chunk_size=chunk_size, progress=False)
+        t_sweep = time.perf_counter() - t0
+    finally:
+        sweep_mod._fallback = fallback
+    # the baseline: bare eigvals on the very state matrices the sweep built, recorded in a
+    # second (untimed) run, in chunks of the same size
+    from . import stability
+
+    stacks = []
+
+    real_classify = stability.classify_batch
+
+    def recording(Km, Gm, Dm, *args, **kwargs):
+        A = np.zeros((Km.shape[0], 18, 18))
+        A[:, :9, 9:] = np.eye(9)
+        A[:, 9:, :9] = -Km
+        A[:, 9:, 9:] = -(Gm + Dm)
+        stacks.append(A)
+        return real_classify(Km, Gm, Dm, *args, **kwargs)
+
+    stability.classify_batch = recording
+    try:
+        sweep_mod.sweep(base, axes, workers=1, chunk_size=chunk_size, progress=False)
+    finally:
+        stability.classify_batch = real_classify
     t0 = time.perf_counter()
-    df = sweep(base, axes, workers=1, chunk_size=chunk_size, progress=False)
-    t_sweep = time.perf_counter() - t0
-    rng = np.random.default_rng(0)
-    A = rng.standard_normal((chunk_size, 18, 18))
-    reps = int(np.ceil(total / chunk_size))
-    t0 = time.perf_counter()
-    for _ in range(reps):
+    for A in stacks:
         np.linalg.eigvals(A)
-    t_eig = (time.perf_counter() - t0) / (reps * chunk_size) * total
+    t_eig = time.perf_counter() - t0
     t0 = time.perf_counter()
-    sweep(base, axes, workers=2, chunk_size=chunk_size, progress=False)
+    sweep_mod.sweep(base, axes, workers=2, chunk_size=chunk_size, progress=False)
     t_two = time.perf_counter() - t0
-    fallback = int((df["theorem"] != "kelvin_tait_chetaev").sum())
     out = {"points": total, "per_point_sweep_s": t_sweep / total,
            "per_point_eigvals_s": t_eig / total, "ratio": t_sweep / t_eig,
-           "speedup_2_workers": t_sweep / t_two, "not_batched": fallback}
+           "speedup_2_workers": t_sweep / t_two, "not_batched": calls["n"]}
     if verbose:
         print(f"sweep of {total} points ({system}, orbit rate x tether stiffness; "
-              f"{fallback} points not on the batched path)")
+              f"{calls['n']} points through assess one by one)")
         print(f"  per point: sweep {out['per_point_sweep_s'] * 1e6:.1f} us, bare eigvals "
               f"{out['per_point_eigvals_s'] * 1e6:.1f} us: ratio {out['ratio']:.2f} "
               "(target <= 1.5)")

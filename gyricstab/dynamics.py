@@ -250,6 +250,11 @@ class SystemArrays:
         return self.tether_mass.shape[0] + int(self.has_pp)
 
 
+def _one_hot(tether_mass: np.ndarray) -> np.ndarray:
+    """(2, nb) matrix: 1 where body tether t holds end mass m (sums per mass by matmul)."""
+    return (np.arange(2)[:, None] == tether_mass[None, :]).astype(float)
+
+
 def system_inertia(arrays: SystemArrays, p: np.ndarray) -> np.ndarray:
     """Centroidal inertia of the system, Eq. 30f, for end-mass positions ``p`` (..., 2, 3)."""
     mu = arrays.reduced_masses
@@ -295,9 +300,7 @@ def tether_forces(
     if tension_only:
         tension = np.where(np.real(tension) > 0.0, tension, 0.0)
     each = -(tension / s)[..., None] * s_vec  # force on the mass, towards the attachment
-    forces = np.stack(
-        [np.sum(np.where((idx == i)[:, None], each, 0.0), axis=-2) for i in (0, 1)], -2
-    )
+    forces = np.einsum("mt,...ti->...mi", _one_hot(idx), each)
     tensions = [tension]
     if arrays.has_pp:
         sp_vec = p[..., 1, :] - p[..., 0, :]
@@ -514,10 +517,9 @@ def tether_stiffness(arrays: SystemArrays, p: np.ndarray) -> np.ndarray:
         (1.0 - ratio)[..., None, None] * np.eye(3) + ratio[..., None, None] * uu
     )  # (..., nb, 3, 3)
     K = np.zeros((*p.shape[:-2], 6, 6), dtype=np.result_type(p, float))
-    for i in (0, 1):
-        K[..., 3 * i : 3 * i + 3, 3 * i : 3 * i + 3] = np.sum(
-            np.where((idx == i)[:, None, None], blk, 0.0), axis=-3
-        )
+    per_mass = np.einsum("mt,...tij->...mij", _one_hot(idx), blk)
+    K[..., 0:3, 0:3] = per_mass[..., 0, :, :]
+    K[..., 3:6, 3:6] = per_mass[..., 1, :, :]
     if arrays.has_pp:
         sp_vec = p[..., 1, :] - p[..., 0, :]
         sp = np.sqrt(_dot(sp_vec, sp_vec))
@@ -544,10 +546,9 @@ def tether_damping(arrays: SystemArrays, p: np.ndarray) -> np.ndarray:
     uu = s_vec[..., :, None] * s_vec[..., None, :] / _dot(s_vec, s_vec)[..., None, None]
     blk = arrays.d[..., None, None] * uu
     D = np.zeros((*p.shape[:-2], 6, 6), dtype=np.result_type(p, float))
-    for i in (0, 1):
-        D[..., 3 * i : 3 * i + 3, 3 * i : 3 * i + 3] = np.sum(
-            np.where((idx == i)[:, None, None], blk, 0.0), axis=-3
-        )
+    per_mass = np.einsum("mt,...tij->...mij", _one_hot(idx), blk)
+    D[..., 0:3, 0:3] = per_mass[..., 0, :, :]
+    D[..., 3:6, 3:6] = per_mass[..., 1, :, :]
     if arrays.has_pp:
         sp_vec = p[..., 1, :] - p[..., 0, :]
         dp = arrays.pp_d[..., None, None] * sp_vec[..., :, None] * sp_vec[..., None, :] / _dot(

@@ -311,7 +311,7 @@ def classify_batch(Km, Gm, Dm, rtol: float = ZERO_RTOL, separation: float = 10.0
     """
     Km, Gm, Dm = (np.asarray(x, dtype=float) for x in (Km, Gm, Dm))
     N, n = Km.shape[0], Km.shape[-1]
-    kev, kvec = np.linalg.eigh(Km)
+    kev = np.linalg.eigvalsh(Km)
     ktol = zero_tolerance(kev, rtol)[:, None]
     n_neg = np.sum(kev < -ktol, -1)
     n_zero = np.sum(np.abs(kev) <= ktol, -1)
@@ -330,9 +330,13 @@ def classify_batch(Km, Gm, Dm, rtol: float = ZERO_RTOL, separation: float = 10.0
     normD = np.linalg.norm(Dm, axis=(-2, -1))  # Frobenius: a cheap bound on the 2-norm
 
     # a single free coordinate that damping does not touch: the double zero is a Jordan block
-    v0 = kvec[np.arange(N), :, np.argmin(np.abs(kev), -1)]
-    d0 = np.einsum("ni,nij,nj->n", v0, Dm, v0)
-    free = (n_zero == 1) & (d0 <= ZERO_RTOL * n * _EPS * normD)
+    one = np.nonzero(n_zero == 1)[0]
+    free = np.zeros(N, dtype=bool)
+    if len(one):  # the null vector v0, only where there is exactly one
+        kev1, kvec1 = np.linalg.eigh(Km[one])
+        v0 = kvec1[np.arange(len(one)), :, np.argmin(np.abs(kev1), -1)]
+        d0 = np.einsum("ni,nij,nj->n", v0, Dm[one], v0)
+        free[one] = d0 <= ZERO_RTOL * n * _EPS * normD[one]
     undecided |= (n_zero == 1) & ~free | (n_zero > 1)
     zero_pair = np.zeros(w.shape, dtype=bool)
     if np.any(free):

@@ -478,23 +478,21 @@ def evaluate_chunk(plan: _Plan, start: int, stop: int, modes: bool = False) -> d
         dI = np.diagonal(I[sub], axis1=-2, axis2=-1)
         k1 = (dI[:, 1] - dI[:, 2]) / dI[:, 0]
         k3 = (dI[:, 1] - dI[:, 0]) / dI[:, 2]
-        for jj, i in enumerate(idx):
-            if not fast["decided"][jj]:
-                todo[i] = True
-                continue
-            mr = float(fast["max_real"][jj])
-            cols["verdict"][i] = fast["verdict"][jj]
-            cols["theorem"][i] = fast["theorem"][jj]
-            cols["max_real_rad_s"][i] = mr
-            cols["max_real_per_wc"][i] = mr / float(rate[jj])
-            cols["min_damping_ratio"][i] = float(fast["min_damping_ratio"][jj])
-            cols["stiffness_negative"][i] = int(fast["n_neg"][jj])
-            cols["stiffness_zero"][i] = int(fast["n_zero"][jj])
-            cols["damping_pervasive"][i] = fast["pervasive"][jj]
-            cols["min_tension_N"][i] = float(min_t[sub[jj]])
-            cols["k1"][i] = float(k1[jj])
-            cols["k3"][i] = float(k3[jj])
-            cols["status"][i] = "ok"
+        dec = fast["decided"]
+        todo[idx[~dec]] = True
+        at, d = idx[dec], dec
+        cols["verdict"][at] = fast["verdict"][d]
+        cols["theorem"][at] = fast["theorem"][d]
+        cols["max_real_rad_s"][at] = fast["max_real"][d]
+        cols["max_real_per_wc"][at] = fast["max_real"][d] / rate[d]
+        cols["min_damping_ratio"][at] = fast["min_damping_ratio"][d]
+        cols["stiffness_negative"][at] = fast["n_neg"][d]
+        cols["stiffness_zero"][at] = fast["n_zero"][d]
+        cols["damping_pervasive"][at] = fast["pervasive"][d]
+        cols["min_tension_N"][at] = min_t[sub[d]]
+        cols["k1"][at] = k1[d]
+        cols["k3"][at] = k3[d]
+        cols["status"][at] = "ok"
         if modes:
             m = len(sub)
             A = np.zeros((m, 18, 18))
