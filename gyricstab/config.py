@@ -307,7 +307,7 @@ def write_system(system: TetheredSystem, path: str | Path, header: str | None = 
 
 _SWEEP_KEYS = {"name", "description", "system", "preset", "mode", "axes", "output", "chunk_size"}
 _AXIS_KEYS = {"path", "values", "linspace", "logspace", "scale"}
-_OUTPUT_KEYS = {"csv", "chart", "modes", "chart_kind", "x", "y"}
+_OUTPUT_KEYS = {"csv", "chart", "modes", "chart_kind", "x", "y", "more_charts"}
 CHART_KINDS = ("map", "loci", "k1k3", "eigenvalues")
 
 
@@ -423,7 +423,7 @@ class SweepSpec:
     mode : {"grid", "zip"}
     output : dict
         ``csv``, ``chart``, ``modes`` (paths resolved against the sweep file's folder),
-        ``chart_kind``, ``x``, ``y``.
+        ``chart_kind``, ``x``, ``y``, ``more_charts`` (list of (kind, path)).
     chunk_size : int or None
     source : Path
     """
@@ -501,7 +501,7 @@ def load_sweep(path: str | Path) -> SweepSpec:
         if key in out_t:
             if not isinstance(out_t[key], str):
                 raise ConfigError(f"{src} [output].{key} = {out_t[key]!r}: expected a file path")
-            output[key] = path.parent / out_t[key]
+            output[key] = Path(os.path.normpath(path.parent / out_t[key]))
     kind = out_t.get("chart_kind", "map" if len(axes) >= 2 else "loci")
     if kind not in CHART_KINDS:
         raise ConfigError(f"{src} [output].chart_kind = {kind!r}: expected one of "
@@ -510,6 +510,19 @@ def load_sweep(path: str | Path) -> SweepSpec:
     for key in ("x", "y"):
         if key in out_t:
             output[key] = str(out_t[key])
+    more = out_t.get("more_charts", [])
+    if not isinstance(more, list):
+        raise ConfigError(f"{src} [output].more_charts: expected an array of "
+                          "{ kind = ..., path = ... } tables")
+    output["more_charts"] = []
+    for i, c in enumerate(more):
+        where = f"{src} [output].more_charts[{i}]"
+        _check_keys(c, {"kind", "path"}, where, required={"kind", "path"})
+        if c["kind"] not in CHART_KINDS:
+            raise ConfigError(f"{where}.kind = {c['kind']!r}: expected one of "
+                              f"{list(CHART_KINDS)}")
+        output["more_charts"].append(
+            (c["kind"], Path(os.path.normpath(path.parent / str(c["path"])))))
     chunk = data.get("chunk_size")
     if chunk is not None and (not isinstance(chunk, int) or isinstance(chunk, bool) or chunk < 1):
         raise ParameterError(f"{src}: chunk_size", chunk, "a positive integer")

@@ -1008,7 +1008,9 @@ def _run_sweep(args) -> int:
     chart = Path(args.chart) if args.chart else spec.output.get("chart")
     modes = Path(args.modes) if args.modes else spec.output.get("modes")
     kind = spec.output.get("chart_kind", "map")
-    if kind in ("loci", "eigenvalues") and chart is not None and modes is None:
+    more = [] if args.chart else list(spec.output.get("more_charts", []))
+    kinds = ([kind] if chart is not None else []) + [k for k, _ in more]
+    if modes is None and any(k in ("loci", "eigenvalues") for k in kinds):
         modes = out.with_name(out.stem + "-modes.csv")
     df = sweep(spec.system, spec.axes, spec.mode, workers=args.workers,
                scheduler=args.scheduler, path=out, modes_path=modes,
@@ -1017,16 +1019,19 @@ def _run_sweep(args) -> int:
     if chart is not None:
         from . import plotting
 
-        plotting.save_chart(df, spec.axes, kind, chart, modes=modes,
-                            x=spec.output.get("x"), y=spec.output.get("y"),
-                            title=spec.description or spec.name)
+        for k, target in [(kind, chart), *more]:
+            plotting.save_chart(df, spec.axes, k, target, modes=modes,
+                                x=spec.output.get("x"), y=spec.output.get("y"),
+                                title=spec.description or spec.name)
     if not args.quiet:
         counts = df["verdict"].value_counts()
         summary = ", ".join(f"{v} {int(counts[v])}" for v in
                             ("asymptotically_stable", "stable", "drift", "unstable", "error")
                             if v in counts)
         print(f"{spec.name}: {len(df)} points ({summary})")
-        print(f"wrote {out}" + (f", {modes}" if modes else "") + (f", {chart}" if chart else ""))
+        charts = ([chart] if chart else []) + [t for _, t in more]
+        print(f"wrote {out}" + (f", {modes}" if modes else "")
+              + "".join(f", {c}" for c in charts))
     return 0
 
 
