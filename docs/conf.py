@@ -21,6 +21,7 @@ extensions = [
     "numpydoc",
     "myst_parser",
     "cliref",
+    "measured",
 ]
 source_suffix = {".rst": "restructuredtext", ".md": "markdown"}
 exclude_patterns = ["_build", "_ext"]

@@ -743,7 +743,7 @@ class SimulationResult:
             if fig is None:
                 import matplotlib.pyplot as plt
 
-                fig = plt.figure(figsize=(8.0, 8.0))
+                fig = plt.figure(figsize=(10.0, 8.0), layout="constrained")
             ax = fig.subplots(3, 1, sharex=True)
         ax = np.asarray(ax).ravel()
         x = self.orbits
@@ -753,17 +753,20 @@ class SimulationResult:
         d = self.perturbation()
         for k, name in enumerate(COORDINATES[3:]):
             ax[1].plot(x, d[:, 3 + k], label=name)
-        ax[1].set_ylabel("end-mass offset from equilibrium [m]")
+        ax[1].set_ylabel("end-mass offset [m]\n(from equilibrium)")
         for k, name in enumerate(self.tether_names):
             ax[2].plot(x, self.tensions[:, k], label=name, lw=0.8)
         ax[2].set_ylabel("tension [N]")
         ax[2].set_xlabel("time [orbits]")
         for a in ax:
             a.grid(True, alpha=0.3)
-        ax[0].legend(fontsize="small")
-        ax[1].legend(fontsize="small", ncol=2)
-        if len(self.tether_names) <= 10:
-            ax[2].legend(fontsize="small", ncol=2)
+        # legends beside the axes, never over the curves
+        out = dict(fontsize="small", loc="upper left", bbox_to_anchor=(1.01, 1.0),
+                   borderaxespad=0.0)
+        ax[0].legend(**out)
+        ax[1].legend(ncol=2, **out)
+        if len(self.tether_names) <= 12:
+            ax[2].legend(ncol=2 if len(self.tether_names) > 6 else 1, **out)
         return ax
 
     def __repr__(self) -> str:
@@ -1233,6 +1236,8 @@ class ConfirmReport:
                 f"{r['linear_real'] / n:>11.4e} {r['nonlinear_freq'] / n:>10.6g} "
                 f"{r['nonlinear_real'] / n:>11.4e} {pct(r['freq_rel_diff'])} "
                 f"{pct(r['real_rel_diff'])}  {_yes(r['agree'])}")
+        lines.append("(d freq = |nl - lin| / lin freq; d real = |nl - lin| / max(|lin real|, "
+                     "1e-3 |lambda|))")
         lines.append(self.verdict)
         return "\n".join(lines)
 
@@ -1436,7 +1441,7 @@ def _run_simulate(args) -> int:
         matplotlib.use("Agg")
         import matplotlib.pyplot as plt
 
-        fig = plt.figure(figsize=(8.0, 8.0))
+        fig = plt.figure(figsize=(10.0, 8.0), layout="constrained")
         res.plot(fig=fig)
         fig.savefig(args.chart, dpi=120)
         plt.close(fig)

@@ -719,11 +719,11 @@ class StabilityReport:
                                            if k != "participation"])
 
     def __str__(self) -> str:
-        inert = ", ".join(f"{k} {v[0]}+/{v[1]}0/{v[2]}-" for k, v in self.inertia.items())
+        inert = "; ".join(f"{k} {v[0]} / {v[1]} / {v[2]}" for k, v in self.inertia.items())
         lines = [
             f"verdict: {self.verdict}  (theorem: {self.theorem})",
             f"reason: {self.reason}",
-            f"inertia (pos/zero/neg): {inert}",
+            f"inertia (positive / zero / negative eigenvalues): {inert}",
             f"damping pervasive: {self.damping_pervasive}   max Re: {self.max_real:.6g} rad/s"
             + (f" = {self.max_real / self.orbit_rate:.6g} w_c" if self.orbit_rate else ""),
         ]

@@ -1055,7 +1055,12 @@ def _run_plot(args) -> int:
         axes.append(Axis(args.y.removeprefix("scale:"), sorted(set(df[args.y])),
                          scale=args.y.startswith("scale:"), log=args.logy))
     if kind in ("loci", "eigenvalues") and not args.modes:
-        raise ConfigError(f"--kind {kind}: needs --modes modes.csv")
+        beside = path.with_name(path.stem + "-modes.csv")  # where `gyricstab sweep` puts it
+        if not beside.exists():
+            raise ConfigError(f"--kind {kind}: draws the modes table: give --modes MODES.csv "
+                              f"(gyricstab sweep writes one with --modes, or beside the CSV "
+                              f"for 1-D sweeps), or --y COLUMN for a map")
+        args.modes = str(beside)
     plotting.save_chart(df, axes, kind, Path(args.output), modes=args.modes, x=args.x,
                         y=args.y)
     print(f"wrote {args.output}")

@@ -1,0 +1,115 @@
+"""Numbers the documentation quotes, measured when the documentation is built.
+
+``.. gyricstab-measure:: NAME`` inserts the table returned by the function NAME of this
+module, so the validation and accuracy pages cannot drift from the code.  Each function is
+the same check a test makes (tests/...), printing the number reached rather than asserting a
+bound on it.
+"""
+
+from __future__ import annotations
+
+import pathlib
+import sys
+
+import numpy as np
+from docutils import nodes
+from sphinx.util.docutils import SphinxDirective
+
+ROOT = pathlib.Path(__file__).resolve().parents[2]
+sys.path.insert(0, str(ROOT / "tests"))
+
+
+def _rows(rows, header) -> str:
+    widths = [max(len(str(r[i])) for r in [header, *rows]) for i in range(len(header))]
+    line = "  ".join("-" * w for w in widths)
+    fmt = lambda r: "  ".join(str(c).ljust(w) for c, w in zip(r, widths))  # noqa: E731
+    return "\n".join([fmt(header), line, *map(fmt, rows)])
+
+
+def eq54_vs_complex_step() -> str:
+    """tests/test_linearize.py: each Eq. 54 matrix against complex step, asymmetric system."""
+    import test_linearize as t
+    from systems import asymmetric_system
+
+    import gyricstab as gs
+
+    system = asymmetric_system()
+    lin = gs.linearize(system)
+    eom = gs.EquationsOfMotion(system)
+    q0 = np.concatenate([np.zeros(3), lin.equilibrium.p1, lin.equilibrium.p2])
+    rows = []
+    for name, part, which in [("mass M0", "inertial", 2), ("gyric G", "inertial", 1),
+                              ("centrifugal C", "inertial", 0), ("gravity g", "gravity", 0),
+                              ("elastic K", "tether", 0), ("damping D", "tether", 1)]:
+        attr = name.split()[0]
+        num = t.cs_jacobian(t.residual_part(eom, part), q0, which)
+        rows.append((name, f"{t.rel_err(getattr(lin, attr), num):.1e}", "1e-12"))
+    return _rows(rows, ("matrix", "max |closed form - complex step| / max |.|", "test bound"))
+
+
+def limits() -> str:
+    """tests/test_linearize.py: rigid-body and dumbbell limits."""
+    import test_linearize as t
+    from systems import dumbbell
+
+    import gyricstab as gs
+
+    rows = []
+    for k in (1e4, 1e5, 1e6, 1e7):
+        lin = gs.linearize(gs.plate_antenna(length=120.0, width=80.0, stiffness=k, damping=0.0))
+        exp = t._gravity_gradient_frequencies(lin.system_inertia, 1.0)
+        got = t._lowest_frequencies(lin)
+        rows.append((f"rigid limit, k = {k:.0e} N/m",
+                     f"{np.max(np.abs(got - exp) / exp):.2e}",
+                     "max rel. error of the 3 attitude frequencies vs the rigid body"))
+    for k in (1e3, 1e5, 1e6):
+        lam = gs.linearize(dumbbell(stiffness=k)).eigenvalues()
+        w = lam.imag[lam.imag > 1e-6]
+        rows.append((f"dumbbell, k = {k:.0e} N/m",
+                     f"{np.min(np.abs(w - 2.0)):.1e} / {np.min(np.abs(w - np.sqrt(3))):.1e}",
+                     "|w - 2 w_c| out of plane / |w - sqrt(3) w_c| in plane"))
+    return _rows(rows, ("case", "error", "what"))
+
+
+def conditioning() -> str:
+    """Accuracy limits measured on the shipped systems."""
+    import gyricstab as gs
+
+    rows = []
+    eps = np.finfo(float).eps
+    for stem in ("reference-antenna", "plate-120x80", "leo-plate-120x80"):
+        s = gs.load_system(ROOT / "sweeps" / "systems" / f"{stem}.toml")
+        lin = gs.linearize(s)
+        eq = lin.equilibrium
+        t0 = s.body_tethers[0]
+        pm = eq.positions[t0.mass_index]
+        span = float(np.linalg.norm(pm - np.array(t0.attach)))
+        stretch = (span - t0.length) / t0.length
+        A = lin.state_matrix()
+        report = gs.assess(lin)
+        att = [m for m in report.modes if m.label in ("roll", "pitch", "yaw")]
+        worst = max(att, key=lambda m: m.resolution) if att else None
+        rows.append((
+            stem,
+            f"{stretch:.1e}",
+            f"{eps / stretch:.0e}",
+            f"{np.linalg.cond(lin.mass):.1e}",
+            f"{eps * np.linalg.norm(A):.1e}",
+            f"{max(abs(m.growth_rate) for m in att):.1e}" if att else "-",
+            worst.growth_source if worst else "-",
+        ))
+    return _rows(rows, ("system", "stretch (s-l)/l", "tension rel. error ~eps/stretch",
+                        "cond(M0)", "eps ||A|| [rad/s]", "attitude |Re| [rad/s]", "source"))
+
+
+class Measure(SphinxDirective):
+    required_arguments = 1
+
+    def run(self):
+        fn = globals()[self.arguments[0]]
+        return [nodes.literal_block(text=fn())]
+
+
+def setup(app):
+    app.add_directive("gyricstab-measure", Measure)
+    return {"parallel_read_safe": True, "version": "1"}
