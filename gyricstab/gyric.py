@@ -188,7 +188,7 @@ class GyricSystem:
     stiffness : array_like, shape (n, n)
         ``K``, symmetric (may be indefinite or singular).
     coordinates : sequence of str, optional
-        Names of the ``n`` coordinates (default ``q1 .. qn``).
+        Names of the ``n`` coordinates (default ``q1`` to ``qn``).
     name : str, optional
         A name for the system.
 

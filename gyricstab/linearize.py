@@ -174,7 +174,7 @@ class LinearizedSystem:
         M0, G, D, K, C and g, in SI units on dq = (dtheta [rad], dp1 [m], dp2 [m]).
     equilibrium : Equilibrium
     coordinates : tuple of str
-        ``theta1 .. theta3, p1_x .. p2_z``.
+        ``theta1``, ``theta2``, ``theta3``, ``p1_x`` to ``p2_z``.
     """
 
     mass: np.ndarray

@@ -629,7 +629,7 @@ class SimulationResult:
     Y : ndarray (N, 18)
         States ``(w_R, p1', p2', theta, p1, p2)`` (see :mod:`gyricstab.dynamics`).
     q, qdot : ndarray (N, 9)
-        Coordinates ``theta1 .. p2_z`` [rad, m] and their rates [rad/s, m/s].
+        Coordinates ``theta1`` to ``p2_z`` [rad, m] and their rates [rad/s, m/s].
     tensions : ndarray (N, n_tethers)
         Tether tensions [N], in the order of ``system.tethers``.
     tether_names : tuple of str
@@ -708,8 +708,12 @@ class SimulationResult:
                 from None
 
     def to_pandas(self):
-        """A DataFrame: ``time_s, orbits, theta1 .. p2_z, theta1_dot .. p2_z_dot,
-        tension_<tether> ..., jacobi`` (SI units: s, rad, m, rad/s, m/s, N, J)."""
+        """The history as a DataFrame, one row per sample.
+
+        Columns ``time_s``, ``orbits``, the coordinates ``theta1`` to ``p2_z``, their rates
+        ``theta1_dot`` to ``p2_z_dot``, ``tension_<tether>`` for each tether and ``jacobi``
+        (SI units: s, rad, m, rad/s, m/s, N, J).
+        """
         import pandas as pd
 
         data = {"time_s": self.t, "orbits": self.orbits}
