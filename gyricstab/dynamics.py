@@ -498,6 +498,36 @@ def _euler_rate_matrix_dot(theta: np.ndarray, th_d: np.ndarray) -> np.ndarray:
     )
 
 
+def _axial_block(s_vec: np.ndarray, k, length) -> np.ndarray:
+    """``k [(1 - l/s) 1 + (l/s) u u^T]`` for tether spans ``s_vec`` (..., 3)."""
+    s = np.sqrt(_dot(s_vec, s_vec))
+    u = s_vec / s[..., None]
+    ratio = (length / s)[..., None, None]
+    uu = u[..., :, None] * u[..., None, :]
+    return np.asarray(k)[..., None, None] * ((1.0 - ratio) * np.eye(3) + ratio * uu)
+
+
+def _damping_block(s_vec: np.ndarray, d) -> np.ndarray:
+    """``d u u^T`` for tether spans ``s_vec`` (..., 3)."""
+    uu = s_vec[..., :, None] * s_vec[..., None, :] / _dot(s_vec, s_vec)[..., None, None]
+    return np.asarray(d)[..., None, None] * uu
+
+
+def _assemble(arrays: SystemArrays, body_blocks: np.ndarray, pp_block) -> np.ndarray:
+    """The 6x6 matrix over (p1, p2) from per-tether 3x3 blocks: each body tether's on its
+    mass's diagonal, the P1–P2 tether's as [[B, -B], [-B, B]]."""
+    per_mass = np.einsum("mt,...tij->...mij", _one_hot(arrays.tether_mass), body_blocks)
+    out = np.zeros((*per_mass.shape[:-3], 6, 6), dtype=per_mass.dtype)
+    out[..., 0:3, 0:3] = per_mass[..., 0, :, :]
+    out[..., 3:6, 3:6] = per_mass[..., 1, :, :]
+    if pp_block is not None:
+        out[..., 0:3, 0:3] += pp_block
+        out[..., 3:6, 3:6] += pp_block
+        out[..., 0:3, 3:6] -= pp_block
+        out[..., 3:6, 0:3] -= pp_block
+    return out
+
+
 def tether_stiffness(arrays: SystemArrays, p: np.ndarray) -> np.ndarray:
     """Elastic stiffness of the tethers, ``-dT/dp`` (6x6 over (p1, p2)), at positions p.
 
@@ -507,33 +537,11 @@ def tether_stiffness(arrays: SystemArrays, p: np.ndarray) -> np.ndarray:
     docs/errata.md).  The smooth (two-sided) law is used: at an equilibrium every tether is
     taut.
     """
-    idx = arrays.tether_mass
-    s_vec = p[..., idx, :] - arrays.attach
-    s = np.sqrt(_dot(s_vec, s_vec))
-    u = s_vec / s[..., None]
-    ratio = arrays.length / s
-    uu = u[..., :, None] * u[..., None, :]
-    blk = arrays.k[..., None, None] * (
-        (1.0 - ratio)[..., None, None] * np.eye(3) + ratio[..., None, None] * uu
-    )  # (..., nb, 3, 3)
-    K = np.zeros((*p.shape[:-2], 6, 6), dtype=np.result_type(p, float))
-    per_mass = np.einsum("mt,...tij->...mij", _one_hot(idx), blk)
-    K[..., 0:3, 0:3] = per_mass[..., 0, :, :]
-    K[..., 3:6, 3:6] = per_mass[..., 1, :, :]
+    body = _axial_block(p[..., arrays.tether_mass, :] - arrays.attach, arrays.k, arrays.length)
+    pp = None
     if arrays.has_pp:
-        sp_vec = p[..., 1, :] - p[..., 0, :]
-        sp = np.sqrt(_dot(sp_vec, sp_vec))
-        up = sp_vec / sp[..., None]
-        r = arrays.pp_length / sp
-        upup = up[..., :, None] * up[..., None, :]
-        kp = arrays.pp_k[..., None, None] * (
-            (1.0 - r)[..., None, None] * np.eye(3) + r[..., None, None] * upup
-        )
-        K[..., 0:3, 0:3] += kp
-        K[..., 3:6, 3:6] += kp
-        K[..., 0:3, 3:6] -= kp
-        K[..., 3:6, 0:3] -= kp
-    return K
+        pp = _axial_block(p[..., 1, :] - p[..., 0, :], arrays.pp_k, arrays.pp_length)
+    return _assemble(arrays, body, pp)
 
 
 def tether_damping(arrays: SystemArrays, p: np.ndarray) -> np.ndarray:
@@ -541,21 +549,6 @@ def tether_damping(arrays: SystemArrays, p: np.ndarray) -> np.ndarray:
 
     The paper's Eq. 47 prints [D_Ri] with a spurious factor 2 (docs/errata.md).
     """
-    idx = arrays.tether_mass
-    s_vec = p[..., idx, :] - arrays.attach
-    uu = s_vec[..., :, None] * s_vec[..., None, :] / _dot(s_vec, s_vec)[..., None, None]
-    blk = arrays.d[..., None, None] * uu
-    D = np.zeros((*p.shape[:-2], 6, 6), dtype=np.result_type(p, float))
-    per_mass = np.einsum("mt,...tij->...mij", _one_hot(idx), blk)
-    D[..., 0:3, 0:3] = per_mass[..., 0, :, :]
-    D[..., 3:6, 3:6] = per_mass[..., 1, :, :]
-    if arrays.has_pp:
-        sp_vec = p[..., 1, :] - p[..., 0, :]
-        dp = arrays.pp_d[..., None, None] * sp_vec[..., :, None] * sp_vec[..., None, :] / _dot(
-            sp_vec, sp_vec
-        )[..., None, None]
-        D[..., 0:3, 0:3] += dp
-        D[..., 3:6, 3:6] += dp
-        D[..., 0:3, 3:6] -= dp
-        D[..., 3:6, 0:3] -= dp
-    return D
+    body = _damping_block(p[..., arrays.tether_mass, :] - arrays.attach, arrays.d)
+    pp = _damping_block(p[..., 1, :] - p[..., 0, :], arrays.pp_d) if arrays.has_pp else None
+    return _assemble(arrays, body, pp)

@@ -233,10 +233,13 @@ def equilibrium(system, max_iter: int = 100) -> Equilibrium:
     slack = [(n, float(x)) for n, x in zip(names, tensions, strict=True) if x <= 0.0]
     if slack:
         which = ", ".join(f"{n} (T = {x:.4g} N)" for n, x in slack)
-        raise SlackTetherError(
-            f"tether(s) {which} would be slack at equilibrium: lengthen the other tethers, "
-            "shorten these, or remove them"
-        )
+        if len(slack) == len(names):
+            hint = ("every tether would have to push: they are too soft to hold the end "
+                    "masses against the tidal force (3 w_c^2 per unit reduced mass along "
+                    "nadir); stiffen them or lower the orbit rate")
+        else:
+            hint = "lengthen the other tethers, shorten these, or remove them"
+        raise SlackTetherError(f"tether(s) {which} would be slack at equilibrium: {hint}")
     inertia = system_inertia(arrays, p)
     w2 = float(arrays.rate) ** 2
     torque = w2 * np.array([-4.0 * inertia[1, 2], 3.0 * inertia[0, 2], inertia[0, 1]])
