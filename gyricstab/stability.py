@@ -707,6 +707,53 @@ class StabilityReport:
         out["modes"] = [m.to_dict() for m in self.modes]
         return out
 
+    def plot(self, ax=None):
+        """Damping ratio against frequency of the oscillating modes, coloured by label.
+
+        Both axes logarithmic (frequencies in units of w_c when the orbit rate is known), so
+        that damping ratios of 1e-12 and 1e-1 both show.  Modes that cannot be drawn there
+        (not oscillating, not decaying: drift, unstable, undamped) are listed in the title.
+        Returns the Axes.
+
+        Examples
+        --------
+        >>> import matplotlib
+        >>> matplotlib.use("Agg")
+        >>> import gyricstab as gs
+        >>> ax = gs.assess(gs.linearize(gs.plate_antenna(length=120.0, width=80.0))).plot()
+        >>> ax.get_xlabel(), ax.get_yscale()
+        ('frequency / w_c', 'log')
+        """
+        import matplotlib.pyplot as plt
+
+        if ax is None:
+            _, ax = plt.subplots(figsize=(7.5, 4.5), layout="constrained")
+        unit = self.orbit_rate or 1.0
+        colors: dict[str, str] = {}
+        other = []
+        for m in self.modes:
+            if m.frequency > 0 and m.damping_ratio > 0:
+                new = m.label not in colors
+                color = colors.setdefault(m.label, f"C{len(colors) % 10}")
+                ax.plot(m.frequency / unit, m.damping_ratio, "o", color=color,
+                        label=m.label if new else None)
+            else:
+                kind = ("growing" if m.growth_rate > 0 else "drift" if m.defective
+                        else "undamped" if m.frequency > 0 else "static")
+                other.append(f"{m.label} ({kind})")
+        ax.set_xscale("log")
+        ax.set_yscale("log")
+        ax.set_xlabel("frequency / w_c" if self.orbit_rate else "frequency [rad/s]")
+        ax.set_ylabel("damping ratio zeta")
+        title = f"{self.verdict} ({self.theorem})"
+        if other:
+            title += "\nnot shown: " + ", ".join(sorted(set(other)))
+        ax.set_title(title, fontsize="medium")
+        if colors:
+            ax.legend(fontsize="small", loc="upper left", bbox_to_anchor=(1.01, 1.0))
+        ax.grid(True, which="both", alpha=0.3)
+        return ax
+
     def to_pandas(self):
         """One row a mode (pandas is imported here, not by the module)."""
         import pandas as pd
