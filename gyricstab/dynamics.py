@@ -332,6 +332,18 @@ class EquationsOfMotion:
     -----
     Gravity is to first order in (size / orbit radius), Eqs. 18–23.  The centroid's orbit
     decouples (Eq. 28) and is not integrated.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> import gyricstab as gs
+    >>> system = gs.plate_antenna()
+    >>> eom = gs.EquationsOfMotion(system)
+    >>> Y0 = eom.equilibrium_state(gs.equilibrium(system))   # Y = (w_R, p1', p2', theta, p1, p2)
+    >>> bool(np.abs(eom(0.0, Y0)).max() < 1e-9)              # at rest at the equilibrium
+    True
+    >>> eom.tensions(Y0).round(1)[:2]                         # [N]
+    array([45340.1, 45340.1])
     """
 
     def __init__(self, system, tension_only: bool = True):

@@ -57,6 +57,15 @@ class Equilibrium:
         Residual gravity-gradient torque ``w_c^2 (-4 I23, 3 I13, I12)`` [N m].
     iterations : int
         Newton iterations used.
+
+    Examples
+    --------
+    >>> import gyricstab as gs
+    >>> eq = gs.equilibrium(gs.plate_antenna())
+    >>> eq.p1.round(3), eq.p2.round(3)          # [m, F_R]
+    (array([  0.  ,   0.  , 293.88]), array([   0.  ,    0.  , -293.88]))
+    >>> round(eq.tension("body-P2#3"), 1), round(eq.min_tension, 1)   # [N]
+    (45340.1, 45340.1)
     """
 
     system: object

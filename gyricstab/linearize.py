@@ -175,6 +175,18 @@ class LinearizedSystem:
     equilibrium : Equilibrium
     coordinates : tuple of str
         ``theta1``, ``theta2``, ``theta3``, ``p1_x`` to ``p2_z``.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> import gyricstab as gs
+    >>> lin = gs.linearize(gs.plate_antenna())
+    >>> lin.coordinates[:3], lin.stiffness.shape, lin.state_matrix().shape
+    (('theta1', 'theta2', 'theta3'), (9, 9), (18, 18))
+    >>> bool(np.allclose(lin.stiffness, lin.elastic + lin.centrifugal + lin.gravity))
+    True
+    >>> gs.assess(lin).verdict           # the square plate: free yaw
+    'drift'
     """
 
     mass: np.ndarray

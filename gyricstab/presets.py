@@ -97,6 +97,17 @@ def plate_antenna(
     Returns
     -------
     TetheredSystem
+
+    Examples
+    --------
+    >>> import gyricstab as gs
+    >>> plate = gs.plate_antenna(length=120.0, width=80.0)
+    >>> plate.body.inertia_matrix.diagonal().round()
+    array([ 533333., 1200000., 1733333.])
+    >>> gs.plate_antenna(altitude=500e3, EA=1e5).orbit.mean_motion   # [rad/s]
+    0.0011067...
+    >>> gs.plate_antenna(stand_off=290.0).tethers[0].length   # designed for the stand-off [m]
+    296.257...
     """
     if aspect_ratio is not None:
         if not aspect_ratio > 0:

@@ -648,6 +648,18 @@ class SimulationResult:
     wall_time : float
         Seconds spent integrating.
     method : str
+
+    Examples
+    --------
+    >>> import gyricstab as gs
+    >>> res = gs.simulate(gs.plate_antenna(), orbits=0.25, initial={"theta2": 1e-3},
+    ...                   samples_per_orbit=20)
+    >>> res
+    SimulationResult('plate antenna', 0.25 orbits, 6 samples, 0 slack interval(s), method=Radau)
+    >>> res.q.shape, res.perturbation().shape, float(res.state("theta2")[0])
+    ((6, 9), (6, 18), 0.001)
+    >>> res.to_pandas().columns[:3].tolist()
+    ['time_s', 'orbits', 'theta1']
     """
 
     system: object
@@ -1155,6 +1167,17 @@ class ConfirmReport:
     linear_verdict : str
         ``"asymptotically stable"``, ``"unstable"``, ``"marginal (drift)"`` or
         ``"marginal"``, from the linear eigenvalues.
+
+    Examples
+    --------
+    >>> import gyricstab as gs
+    >>> rep = gs.confirm(gs.plate_antenna(length=120.0, width=80.0), periods=4)
+    >>> rep.agree, rep.linear_verdict
+    (True, 'asymptotically stable')
+    >>> rep.to_pandas()[["label", "agree"]].values.tolist()
+    [['yaw', True], ['pitch', True], ['roll', True]]
+    >>> rep.verdict.split(":")[0]
+    'CONFIRMED'
     """
 
     rows: list

@@ -122,7 +122,18 @@ THEOREMS = {
 
 
 class StabilityWarning(UserWarning):
-    """The verdict of a theorem and that of the eigenvalues disagree beyond resolution."""
+    """The verdict of a theorem and that of the eigenvalues disagree beyond resolution.
+
+    Examples
+    --------
+    >>> import warnings
+    >>> import gyricstab as gs
+    >>> lin = gs.linearize(gs.plate_antenna(length=120.0, width=80.0))
+    >>> with warnings.catch_warnings():
+    ...     warnings.simplefilter("error", gs.StabilityWarning)  # a disagreement would raise
+    ...     gs.assess(lin).consistent
+    True
+    """
 
 
 # --------------------------------------------------------------------------------------
@@ -609,6 +620,16 @@ class Mode:
         Coordinate name -> kinetic-energy share.
     frequency_wc, growth_rate_wc : float or None
         The same divided by the orbit rate ``w_c`` (when known).
+
+    Examples
+    --------
+    >>> import gyricstab as gs
+    >>> report = gs.assess(gs.linearize(gs.plate_antenna(length=120.0, width=80.0)))
+    >>> yaw = report.modes[0]
+    >>> yaw.label, round(yaw.frequency_wc, 4), yaw.growth_source, yaw.krein, yaw.defective
+    ('yaw', 0.6176, 'dense', 1, False)
+    >>> bool(yaw.growth_rate < 0), bool(0 < yaw.damping_ratio < 1e-5)
+    (True, True)
     """
 
     eigenvalue: complex
@@ -677,6 +698,17 @@ class StabilityReport:
         Orbit rate ``w_c`` [rad/s] and the rigid-body gravity-gradient parameters
         ``k1 = (I2 - I3)/I1``, ``k3 = (I2 - I1)/I3`` of the system inertia, when the model has
         them.
+
+    Examples
+    --------
+    >>> import gyricstab as gs
+    >>> report = gs.assess(gs.linearize(gs.plate_antenna()))    # the square antenna
+    >>> report.verdict, report.theorem, report.inertia["stiffness"]
+    ('drift', 'eigenvalues', (8, 1, 0))
+    >>> report.k3, report.damping_pervasive
+    (0.0, False)
+    >>> report.to_pandas()["label"].tolist()[:4]
+    ['yaw', 'yaw', 'pitch', 'roll']
     """
 
     verdict: str

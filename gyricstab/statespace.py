@@ -120,6 +120,15 @@ class StateSpaceModel:
         w_c [rad/s].
     name : str
         Name of the system (used as the python-control system name).
+
+    Examples
+    --------
+    >>> import gyricstab as gs
+    >>> m = gs.to_statespace(gs.linearize(gs.plate_antenna()), inputs="torque")
+    >>> m.A.shape, m.B.shape, m.C.shape
+    ((18, 18), (18, 3), (9, 18))
+    >>> m.input_names, m.state_names[-1], m.time_unit
+    (('tau_1', 'tau_2', 'tau_3'), 'p2_z_dot', 's')
     """
 
     A: np.ndarray

@@ -215,6 +215,16 @@ class PointMass:
 
     The position is only where the equilibrium search starts: the equilibrium position is
     solved for (:func:`gyricstab.equilibrium.equilibrium`).
+
+    Examples
+    --------
+    >>> from gyricstab import PointMass
+    >>> PointMass(200.0, (0, 0, 290))
+    PointMass(mass=200.0, position=(0.0, 0.0, 290.0))
+    >>> PointMass(-1.0, (0, 0, 290))
+    Traceback (most recent call last):
+    ...
+    gyricstab.errors.ParameterError: mass = -1.0: expected a positive number [kg]
     """
 
     mass: float
@@ -246,6 +256,13 @@ class Tether:
         Attachment point on the body [m, F_R]; required for (and only for) body tethers.
     name : str, optional
         A label used in tables; default ``"body-P1#0"`` style, numbered per end mass.
+
+    Examples
+    --------
+    >>> from gyricstab import Tether
+    >>> t = Tether("body", "P1", length=300.0, EA=6e6, damping=200.0, attach=(50.0, 50.0, 0.0))
+    >>> t.k, t.is_body_tether, t.mass_index      # k = EA / l [N/m]; holds P1
+    (20000.0, True, 0)
     """
 
     start: str

@@ -1,0 +1,119 @@
+"""The documentation is executable and complete.
+
+* ``test_tutorial_runs``: every ```python block of docs/tutorial.md runs, in order, in one
+  namespace, from the repository root.  The tutorial's first block defines ``IMG``, the
+  directory its figures are saved to; the test replaces it by a temporary directory right
+  after that block, so the committed figures are not touched, and then checks that every
+  figure the page shows (``![...](img/tutorial-*.png)``) was written.
+* ``test_public_names_documented``: every name of ``gyricstab.__all__`` (except
+  ``__version__`` and modules) has a docstring, and every function and class among them an
+  "Examples" section (which ``pytest --doctest-modules gyricstab`` runs).
+
+``python tests/test_docs.py`` runs the tutorial with ``IMG = docs/img``: it regenerates the
+tutorial's figures.
+"""
+
+from __future__ import annotations
+
+import inspect
+import os
+import re
+import sys
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+TUTORIAL = ROOT / "docs" / "tutorial.md"
+_FENCE = re.compile(r"^```python[^\n]*\n(.*?)^```[ \t]*$", re.S | re.M)
+_FIGURE = re.compile(r"!\[[^\]]*\]\(img/(tutorial-[^)]+\.png)\)")
+
+
+def python_blocks(path: Path = TUTORIAL) -> list[str]:
+    """The ```python code blocks of a Markdown page, in order."""
+    return _FENCE.findall(path.read_text(encoding="utf-8"))
+
+
+def run_tutorial(img_dir: Path | None = None) -> dict:
+    """Run the tutorial's blocks in one namespace from the repository root.
+
+    ``img_dir`` replaces the tutorial's ``IMG`` after the first block (None: keep it, i.e.
+    write the figures to docs/img).  Returns the namespace.
+    """
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    blocks = python_blocks()
+    assert blocks, f"no python blocks in {TUTORIAL}"
+    namespace: dict = {"__name__": "__tutorial__"}
+    cwd = os.getcwd()
+    os.chdir(ROOT)
+    try:
+        for i, code in enumerate(blocks):
+            start = code.split("\n", 1)[0]
+            try:
+                exec(compile(code, f"{TUTORIAL.name}:block{i + 1}", "exec"), namespace)
+            except Exception as err:  # name the block that failed
+                raise AssertionError(
+                    f"tutorial block {i + 1} ({start!r}) raised {type(err).__name__}: {err}"
+                ) from err
+            if i == 0:
+                assert isinstance(namespace.get("IMG"), Path), (
+                    "the tutorial's first block must define IMG = Path(...)"
+                )
+                if img_dir is not None:
+                    namespace["IMG"] = Path(img_dir)
+    finally:
+        os.chdir(cwd)
+        plt.close("all")
+    return namespace
+
+
+def test_tutorial_runs(tmp_path):
+    t0 = time.perf_counter()
+    run_tutorial(tmp_path)
+    elapsed = time.perf_counter() - t0
+    shown = _FIGURE.findall(TUTORIAL.read_text(encoding="utf-8"))
+    assert shown, "the tutorial shows no figure"
+    missing = [name for name in shown if not (tmp_path / name).is_file()]
+    assert not missing, f"figures shown but not made by the tutorial's code: {missing}"
+    committed = [name for name in shown if not (ROOT / "docs" / "img" / name).is_file()]
+    assert not committed, f"run `python tests/test_docs.py` and commit {committed}"
+    assert elapsed < 60.0, f"the tutorial takes {elapsed:.0f} s (budget 60 s)"
+
+
+def _public_objects():
+    import gyricstab
+
+    for name in gyricstab.__all__:
+        if name == "__version__":
+            continue
+        obj = getattr(gyricstab, name)
+        if inspect.ismodule(obj):
+            continue
+        yield name, obj
+
+
+def test_public_names_documented():
+    no_doc, no_examples = [], []
+    for name, obj in _public_objects():
+        # the object's own docstring: not one inherited (inspect.getdoc would look up the
+        # bases) nor the signature a dataclass gets when it has none
+        doc = inspect.cleandoc(obj.__doc__ or "")
+        if not doc.strip() or (inspect.isclass(obj) and doc.startswith(f"{obj.__name__}(")):
+            no_doc.append(name)
+        elif (inspect.isclass(obj) or inspect.isfunction(obj)) and not re.search(
+            r"^Examples\n-{8,}$", doc, re.M
+        ):
+            no_examples.append(name)
+    assert not no_doc, f"public names without a docstring: {no_doc}"
+    assert not no_examples, f"public functions/classes without an Examples section: {no_examples}"
+
+
+if __name__ == "__main__":
+    run_tutorial()
+    print(
+        f"ran {len(python_blocks())} blocks of {TUTORIAL.relative_to(ROOT)}; figures in docs/img/",
+        file=sys.stderr,
+    )
