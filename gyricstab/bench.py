@@ -19,8 +19,9 @@ def bench_sweep(points: int = 20_000, chunk_size: int = 1024,
     The sweep is orbit rate (0.3 .. 3 w_c) x tether stiffness (3e3 .. 3e4 N/m) of the
     shipped system ``system`` (``sweeps/systems/<system>.toml``; by default the reference
     antenna, whose every point drifts in yaw).  The baseline is bare
-    ``numpy.linalg.eigvals`` on as many 18x18 state matrices of that system, in chunks of
-    the same size, in the same process.
+    ``numpy.linalg.eigvals`` on the very 18x18 state matrices the sweep builds (recorded in
+    an untimed run), in chunks of the same size, in the same process.  Every timing is the
+    best of two, after a small warm-up sweep.
 
     Returns
     -------
@@ -53,13 +54,24 @@ def bench_sweep(points: int = 20_000, chunk_size: int = 1024,
         calls["n"] += 1
         return fallback(*args, **kwargs)
 
+    def timed(workers: int) -> float:
+        # best of two, after a warm-up: imports, first-call costs and a cold cache are not
+        # what a long sweep pays per point
+        best = float("inf")
+        for _ in range(2):
+            t0 = time.perf_counter()
+            sweep_mod.sweep(base, axes, workers=workers, chunk_size=chunk_size, progress=False)
+            best = min(best, time.perf_counter() - t0)
+        return best
+
+    small = {k: v[:4] for k, v in axes.items()}
+    sweep_mod.sweep(base, small, workers=1, chunk_size=chunk_size, progress=False)  # warm-up
     sweep_mod._fallback = counting
     try:
-        t0 = time.perf_counter()
-        sweep_mod.sweep(base, axes, workers=1, chunk_size=chunk_size, progress=False)
-        t_sweep = time.perf_counter() - t0
+        t_sweep = timed(1)
     finally:
         sweep_mod._fallback = fallback
+    calls["n"] //= 2
     # the baseline: bare eigvals on the very state matrices the sweep built, recorded in a
     # second (untimed) run, in chunks of the same size
     from . import stability
@@ -81,13 +93,13 @@ def bench_sweep(points: int = 20_000, chunk_size: int = 1024,
         sweep_mod.sweep(base, axes, workers=1, chunk_size=chunk_size, progress=False)
     finally:
         stability.classify_batch = real_classify
-    t0 = time.perf_counter()
-    for A in stacks:
-        np.linalg.eigvals(A)
-    t_eig = time.perf_counter() - t0
-    t0 = time.perf_counter()
-    sweep_mod.sweep(base, axes, workers=2, chunk_size=chunk_size, progress=False)
-    t_two = time.perf_counter() - t0
+    t_eig = float("inf")
+    for _ in range(2):
+        t0 = time.perf_counter()
+        for A in stacks:
+            np.linalg.eigvals(A)
+        t_eig = min(t_eig, time.perf_counter() - t0)
+    t_two = timed(2)
     out = {"points": total, "per_point_sweep_s": t_sweep / total,
            "per_point_eigvals_s": t_eig / total, "ratio": t_sweep / t_eig,
            "speedup_2_workers": t_sweep / t_two, "not_batched": calls["n"]}

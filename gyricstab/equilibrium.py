@@ -88,6 +88,11 @@ class Equilibrium:
         """The smallest tether tension [N]."""
         return float(self.tensions.min()) if self.tensions.size else float("nan")
 
+    def __repr__(self) -> str:
+        return (f"Equilibrium({self.system.name!r}, p1={np.round(self.p1, 6).tolist()}, "
+                f"p2={np.round(self.p2, 6).tolist()}, min tension {self.min_tension:.6g} N, "
+                f"{self.iterations} iterations)")
+
     def tension(self, name: str) -> float:
         """Tension [N] of the tether called ``name``."""
         return float(self.tensions[self.tether_names.index(name)])

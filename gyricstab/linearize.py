@@ -198,6 +198,11 @@ class LinearizedSystem:
     equilibrium: Equilibrium
     coordinates: tuple[str, ...] = field(default=COORDINATES)
 
+    def __repr__(self) -> str:
+        return (f"LinearizedSystem({self.system.name!r}, 9 coordinates, w_c = "
+                f"{self.orbit_rate:.6g} rad/s; matrices .mass .gyric .damping .elastic "
+                ".centrifugal .gravity)")
+
     @property
     def system(self):
         """The TetheredSystem linearized."""

@@ -51,13 +51,12 @@ import time
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.integrate import solve_ivp
-from scipy.optimize import least_squares
 
 from .dynamics import EquationsOfMotion, dcm_123, euler_rate_matrix, skew
 from .equilibrium import equilibrium as solve_equilibrium
 from .errors import ParameterError, SimulationError
 from .linearize import COORDINATES, linearize
+from .stability import assess
 
 __all__ = [
     "STATE_NAMES",
@@ -1001,6 +1000,8 @@ def simulate(
         if method in _IMPLICIT or method == "LSODA":
             if jac is not None:
                 kwargs["jac"] = jac
+        from scipy.integrate import solve_ivp  # imported here: keeps `import gyricstab` light
+
         sol = solve_ivp(fun, (t_now, duration), y_now, method=method, t_eval=seg_eval,
                         events=events, **kwargs)
         sol_t = np.asarray(sol.t, dtype=float).reshape(-1)
@@ -1138,6 +1139,8 @@ def _fit_oscillation(t, Y, real: bool):
         else:
             w0 = math.pi / (t[-1] - t[0])
         guesses = [np.array([s0, w0 * f]) for f in (1.0, 0.97, 1.03)]
+    from scipy.optimize import least_squares
+
     best = None
     for g in guesses:
         sol = least_squares(residual, g, x_scale=np.full(g.shape, 1.0 / (t[-1] - t[0])),
@@ -1165,15 +1168,15 @@ class ConfirmReport:
         w_c [rad/s].
     amplitude : float
     linear_verdict : str
-        ``"asymptotically stable"``, ``"unstable"``, ``"marginal (drift)"`` or
-        ``"marginal"``, from the linear eigenvalues.
+        The verdict of :func:`gyricstab.assess` on the linear model
+        (``"asymptotically_stable"``, ``"stable"``, ``"drift"`` or ``"unstable"``).
 
     Examples
     --------
     >>> import gyricstab as gs
     >>> rep = gs.confirm(gs.plate_antenna(length=120.0, width=80.0), periods=4)
     >>> rep.agree, rep.linear_verdict
-    (True, 'asymptotically stable')
+    (True, 'asymptotically_stable')
     >>> rep.to_pandas()[["label", "agree"]].values.tolist()
     [['yaw', True], ['pitch', True], ['roll', True]]
     >>> rep.verdict.split(":")[0]
@@ -1271,17 +1274,6 @@ class ConfirmReport:
 
 def _yes(flag) -> str:
     return "-" if flag is None else ("yes" if flag else "NO")
-
-
-def _linear_verdict(lam: np.ndarray, modes: list[LinearMode], n: float) -> str:
-    top = float(np.max(lam.real))
-    if top > 1e-9 * n:
-        return f"unstable (largest real part {top / n:+.4g} w_c)"
-    if any(m.is_drift for m in modes):
-        return "marginal (drift: a defective zero eigenvalue grows linearly)"
-    if top < -1e-12 * n:
-        return "asymptotically stable"
-    return "marginal (eigenvalues on the imaginary axis)"
 
 
 def confirm(
@@ -1423,7 +1415,7 @@ def confirm(
             row["agree"] = bool(ok_f and row["real_rel_diff"] <= rate_tol)
         rows.append(row)
     return ConfirmReport(rows=rows, orbit_rate=n, amplitude=amplitude,
-                         linear_verdict=_linear_verdict(lam, all_modes, n),
+                         linear_verdict=assess(lin).verdict,
                          system_name=system.name, results=results)
 
 
