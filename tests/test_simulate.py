@@ -90,7 +90,7 @@ def test_stable_attitude_frequencies_agree_with_linear():
         assert abs(r["nonlinear_real"] - r["linear_real"]) < 0.02 * abs(r["linear_real"])
         assert r["nonlinear_real"] < 0
     assert rep.agree and rep.verdict.startswith("CONFIRMED")
-    assert "asymptotically stable" in rep.verdict
+    assert "linear verdict: asymptotically_stable" in rep.verdict
     df = rep.to_pandas()
     assert {"linear_freq_per_wc", "nonlinear_real_per_wc", "agree"} <= set(df.columns)
     assert "pitch" in str(rep)
