@@ -972,8 +972,10 @@ def add_cli(sub) -> None:
         "sweep", help="run a sweep file into a CSV (and a chart, and a modes table)",
         description="Evaluate every point of SPEC.toml (docs/sweeps.md): one CSV row per point "
         "with the verdict, the theorem, the largest real part, the inertia of K + C + g, the "
-        "tensions and k1, k3. An interrupted run resumes when run again.")
-    p.add_argument("spec", metavar="SPEC.toml")
+        "tensions and k1, k3. An interrupted run resumes when run again. Several specs run "
+        "one after the other (`gyricstab sweep sweeps/*.toml` redraws every chart of the "
+        "documentation); -o, --chart and --modes then do not apply.")
+    p.add_argument("spec", metavar="SPEC.toml", nargs="+")
     p.add_argument("-o", "--output", help="CSV to write (default: the spec's [output].csv)")
     p.add_argument("--chart", help="PNG to draw (default: the spec's [output].chart)")
     p.add_argument("--modes", help="modes CSV (default: the spec's [output].modes)")
@@ -999,12 +1001,24 @@ def add_cli(sub) -> None:
 
 
 def _run_sweep(args) -> int:
+    specs = list(args.spec)
+    if len(specs) > 1:
+        for flag in ("output", "chart", "modes"):
+            if getattr(args, flag):
+                raise ConfigError(f"--{flag} names one file: give one SPEC.toml with it "
+                                  f"(got {len(specs)})")
+    for path in specs:
+        _run_one_sweep(args, path)
+    return 0
+
+
+def _run_one_sweep(args, spec_path) -> None:
     from .config import load_sweep
 
-    spec = load_sweep(args.spec)
+    spec = load_sweep(spec_path)
     out = Path(args.output) if args.output else spec.output.get("csv")
     if out is None:
-        raise ConfigError(f"{args.spec}: no output CSV: give -o out.csv or [output].csv")
+        raise ConfigError(f"{spec_path}: no output CSV: give -o out.csv or [output].csv")
     chart = Path(args.chart) if args.chart else spec.output.get("chart")
     modes = Path(args.modes) if args.modes else spec.output.get("modes")
     kind = spec.output.get("chart_kind", "map")
@@ -1032,7 +1046,6 @@ def _run_sweep(args) -> int:
         charts = ([chart] if chart else []) + [t for _, t in more]
         print(f"wrote {out}" + (f", {modes}" if modes else "")
               + "".join(f", {c}" for c in charts))
-    return 0
 
 
 def _run_plot(args) -> int:

@@ -240,3 +240,18 @@ def test_cli_sweep_and_plot(tmp_path):
                      "-o", str(png2)]) == 0
     assert png2.exists()
     assert cli.main(["plot", str(out), "--x", "orbit.rat", "-o", str(png2)]) == 2
+
+
+def test_cli_runs_several_specs_and_refuses_one_output_for_them(tmp_path, capsys):
+    specs = []
+    for i, rate in enumerate((0.5, 2.0)):
+        p = tmp_path / f"s{i}.toml"
+        p.write_text(f'system = "{SYSTEMS / "plate-120x80.toml"}"\n'
+                     f'[[axes]]\npath = "orbit.rate"\nvalues = [{rate}]\n'
+                     f'[output]\ncsv = "s{i}.csv"\n')
+        specs.append(str(p))
+    assert cli.main(["sweep", *specs, "--quiet"]) == 0
+    for i, rate in enumerate((0.5, 2.0)):
+        assert pd.read_csv(tmp_path / f"s{i}.csv")["orbit.rate"].tolist() == [rate]
+    assert cli.main(["sweep", *specs, "-o", str(tmp_path / "x.csv")]) == 2
+    assert "--output names one file" in capsys.readouterr().err
