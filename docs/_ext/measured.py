@@ -102,6 +102,34 @@ def conditioning() -> str:
                         "cond(M0)", "eps ||A|| [rad/s]", "attitude |Re| [rad/s]", "source"))
 
 
+def simulation() -> str:
+    """tests/test_simulate.py: the nonlinear model against the linear one and its integral."""
+    import gyricstab as gs
+    from gyricstab.simulate import jacobi_integral
+
+    rows = []
+    s = gs.plate_antenna(length=120.0, width=80.0, damping=0.0)
+    for rtol in (1e-7, 1e-9):
+        r = gs.simulate(s, orbits=3, initial={"theta1": 1e-3, "p1_x_dot": 0.05}, rtol=rtol)
+        Y0 = gs.EquationsOfMotion(s).equilibrium_state(gs.equilibrium(s))
+        j_eq = jacobi_integral(s, Y0[None])[0]
+        drift = np.max(np.abs(r.jacobi - r.jacobi[0])) / abs(r.jacobi[0] - j_eq)
+        rows.append((f"Jacobi integral, undamped 120 x 80 plate, 3 orbits, rtol {rtol:g}",
+                     f"{drift:.1e}", "max |J - J(0)| / (J(0) - J_equilibrium)"))
+    for stem in ("plate-120x80", "light-masses", "reference-antenna"):
+        rep = gs.confirm(gs.load_system(ROOT / "sweeps" / "systems" / f"{stem}.toml"))
+        done = [r for r in rep.rows if r["resolved"]]
+        f = [r["freq_rel_diff"] for r in done if not np.isnan(r["freq_rel_diff"])]
+        g = [r["real_rel_diff"] for r in done if not np.isnan(r["real_rel_diff"])]
+        d = [r["drift_rel_diff"] for r in done if not np.isnan(r["drift_rel_diff"])]
+        parts = [f"freq {max(f):.1e}" if f else "", f"real part {max(g):.1e}" if g else "",
+                 f"drift rate {max(d):.1e}" if d else ""]
+        rows.append((f"confirm(): {stem} ({rep.linear_verdict})",
+                     ", ".join(p for p in parts if p),
+                     f"{len(done)} attitude modes, {'agree' if rep.agree else 'DISAGREE'}"))
+    return _rows(rows, ("check", "reached (relative)", "what"))
+
+
 class Measure(SphinxDirective):
     required_arguments = 1
 
