@@ -22,7 +22,9 @@ sys.path.insert(0, str(ROOT / "tests"))
 def _rows(rows, header) -> str:
     widths = [max(len(str(r[i])) for r in [header, *rows]) for i in range(len(header))]
     line = "  ".join("-" * w for w in widths)
-    fmt = lambda r: "  ".join(str(c).ljust(w) for c, w in zip(r, widths))  # noqa: E731
+    def fmt(r) -> str:
+        return "  ".join(str(c).ljust(w) for c, w in zip(r, widths, strict=True))
+
     return "\n".join([fmt(header), line, *map(fmt, rows)])
 
 
