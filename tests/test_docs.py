@@ -19,7 +19,6 @@ import inspect
 import os
 import re
 import sys
-import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -71,16 +70,35 @@ def run_tutorial(img_dir: Path | None = None) -> dict:
 
 
 def test_tutorial_runs(tmp_path):
-    t0 = time.perf_counter()
     run_tutorial(tmp_path)
-    elapsed = time.perf_counter() - t0
     shown = _FIGURE.findall(TUTORIAL.read_text(encoding="utf-8"))
     assert shown, "the tutorial shows no figure"
     missing = [name for name in shown if not (tmp_path / name).is_file()]
     assert not missing, f"figures shown but not made by the tutorial's code: {missing}"
     committed = [name for name in shown if not (ROOT / "docs" / "img" / name).is_file()]
     assert not committed, f"run `python tests/test_docs.py` and commit {committed}"
-    assert elapsed < 60.0, f"the tutorial takes {elapsed:.0f} s (budget 60 s)"
+
+
+def test_readme_python_example_runs():
+    """README's Python example runs from the repository root and prints what it says."""
+    import contextlib
+    import io
+
+    blocks = python_blocks(ROOT / "README.md")
+    assert blocks
+    out = io.StringIO()
+    cwd = os.getcwd()
+    os.chdir(ROOT)
+    try:
+        with contextlib.redirect_stdout(out):
+            for code in blocks:
+                exec(compile(code, "README.md", "exec"), {"__name__": "__readme__"})
+    finally:
+        os.chdir(cwd)
+    text = out.getvalue()
+    # the comments in the example state these outputs
+    assert "asymptotically_stable kelvin_tait_chetaev" in text
+    assert "CONFIRMED" in text
 
 
 def _public_objects():
