@@ -148,6 +148,7 @@ def bench_simulate(orbits: float = 1.0, verbose: bool = True) -> dict:
 
     system = plate_antenna(altitude=500e3, EA=1e5, damping=50.0)
     kick = {"theta1": 1e-3, "theta2": 1e-3}
+    simulate(system, orbits=0.01, initial=kick)  # warm-up: imports and first-call costs
     out = {"orbits": orbits}
     for jac in ("analytic", "fd"):
         t0 = time.perf_counter()

@@ -232,6 +232,15 @@ class SystemArrays:
             eccentricity=st("eccentricity"), order=first.order, names=first.names,
         )
 
+    _BATCHED = ("body_mass", "body_inertia", "masses", "attach", "length", "k", "d",
+                "pp_length", "pp_k", "pp_d", "rate", "eccentricity")
+
+    def take(self, idx) -> SystemArrays:
+        """The batch members ``idx`` (an index array or mask over the batch dimension)."""
+        fields = {name: np.asarray(getattr(self, name))[idx] for name in self._BATCHED}
+        return SystemArrays(tether_mass=self.tether_mass, has_pp=self.has_pp,
+                            order=self.order, names=self.names, **fields)
+
     @property
     def total_mass(self) -> np.ndarray:
         """m_T [kg]."""

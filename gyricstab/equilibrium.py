@@ -136,6 +136,18 @@ def _newton_step(J: np.ndarray, r: np.ndarray) -> np.ndarray:
     return -np.linalg.pinv(J, rcond=1e-12) @ r
 
 
+def _flatten(arrays: SystemArrays, n: int) -> SystemArrays:
+    """A batch of any shape (or none) as a flat batch of n."""
+    tail = {"body_inertia": 2, "masses": 1, "attach": 2, "length": 1, "k": 1, "d": 1}
+    fields = {}
+    for name in SystemArrays._BATCHED:
+        v = np.asarray(getattr(arrays, name))
+        item = v.shape[v.ndim - tail.get(name, 0):]  # the per-system shape
+        fields[name] = np.broadcast_to(v, (*arrays.rate.shape, *item)).reshape(n, *item)
+    return SystemArrays(tether_mass=arrays.tether_mass, has_pp=arrays.has_pp,
+                        order=arrays.order, names=arrays.names, **fields)
+
+
 def solve_positions(
     arrays: SystemArrays, guess: np.ndarray, max_iter: int = 100, rtol: float = 1e-13
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -165,37 +177,51 @@ def solve_positions(
     """
     p = np.array(np.broadcast_to(guess, (*arrays.rate.shape, 2, 3)), dtype=float)
     batch = p.shape[:-2]
-    iterations = np.zeros(batch, dtype=int)
-    converged = np.zeros(batch, dtype=bool)
-    r, _ = _balance(arrays, p)
-    rnorm = np.sqrt(np.sum(r**2, axis=(-2, -1)))
-    scale = np.sqrt(np.sum(p**2, axis=(-2, -1))) + 1.0
+    n = int(np.prod(batch)) if batch else 1
+    pf = p.reshape(n, 2, 3)
+    af = arrays if batch == (n,) else _flatten(arrays, n)
+    iterations = np.zeros(n, dtype=int)
+    converged = np.zeros(n, dtype=bool)
+    rf, _ = _balance(af, pf)
+    prev_step = np.full(n, np.inf)
+    live = np.arange(n)  # the members still iterating: converged ones drop out
     for _ in range(max_iter):
-        active = ~converged
-        if not active.any():
+        if not len(live):
             break
-        step = _newton_step(_balance_jacobian(arrays, p), r.reshape(*batch, 6, 1))
-        step = step.reshape(*batch, 2, 3)
-        t = np.ones(batch)
+        a, q, r = af.take(live), pf[live], rf[live]
+        rnorm = np.sqrt(np.sum(r**2, axis=(-2, -1)))
+        step = _newton_step(_balance_jacobian(a, q), r.reshape(-1, 6, 1)).reshape(-1, 2, 3)
+        t = np.ones(len(live))
         for _ in range(40):  # backtracking: the first step length that does not increase |r|
-            trial = p + t[..., None, None] * step
-            r_trial, _ = _balance(arrays, trial)
+            trial = q + t[:, None, None] * step
+            r_trial, _ = _balance(a, trial)
             n_trial = np.sqrt(np.sum(r_trial**2, axis=(-2, -1)))
             ok = ((n_trial <= rnorm) | (t < 1e-9)) & np.isfinite(n_trial)
             if ok.all():
                 break
             t = np.where(ok, t, 0.5 * t)
         else:
-            trial = p + t[..., None, None] * step
-            r_trial, _ = _balance(arrays, trial)
+            trial = q + t[:, None, None] * step
+            r_trial, _ = _balance(a, trial)
             n_trial = np.sqrt(np.sum(r_trial**2, axis=(-2, -1)))
+        pf[live], rf[live] = trial, r_trial
+        iterations[live] += 1
         step_norm = np.sqrt(np.sum(step**2, axis=(-2, -1)))  # the full Newton step
-        p = np.where(active[..., None, None], trial, p)
-        r = np.where(active[..., None, None], r_trial, r)
-        rnorm = np.where(active, n_trial, rnorm)
-        iterations += active
-        scale = np.sqrt(np.sum(p**2, axis=(-2, -1))) + 1.0
-        converged |= active & (step_norm <= rtol * scale) & np.isfinite(rnorm)
+        tol = rtol * (np.sqrt(np.sum(trial**2, axis=(-2, -1))) + 1.0)
+        # Converged when this step, or the next one as quadratic convergence predicts it
+        # (step^3 / previous step^2, once the steps shrink fast), is below tolerance.
+        prev = prev_step[live]
+        quadratic = (t == 1.0) & np.isfinite(prev) & (step_norm < 1e-2 * prev)
+        predicted = np.where(quadratic, step_norm**3 / np.where(quadratic, prev, 1.0) ** 2,
+                             np.inf)
+        done = ((step_norm <= tol) | (predicted <= tol)) & np.isfinite(n_trial)
+        prev_step[live] = step_norm
+        converged[live[done]] = True
+        live = live[~done]
+    p = pf.reshape(p.shape)
+    r = rf.reshape(p.shape)
+    iterations = iterations.reshape(batch)
+    converged = converged.reshape(batch)
     return p, np.max(np.abs(r), axis=(-2, -1)), iterations, converged
 
 

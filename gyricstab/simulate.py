@@ -961,6 +961,7 @@ def simulate(
         active = [T > 0.0 for T in model.smooth_tensions(y0)]
     else:
         active = [True] * n_t
+    tension_scale = float(np.max(np.abs(eq.tensions))) if eq.tensions.size else 0.0
     events = []
     if tension_only:
         for j in range(n_t):
@@ -1031,12 +1032,31 @@ def simulate(
                        "at theta2 = +-90 deg (the motion is no longer a small libration)")
             t_now = t_ev
             break
-        # the tethers whose event fired switch; every other tether takes the state its
-        # tension has at the event (a mirror-image tether may cross zero at the same
-        # instant, a rounding error either side of this one's root)
+        # The tethers whose event fired switch.  Another tether whose tension is within
+        # rounding of zero here (a mirror image crossing at the same instant) switches if
+        # its tension is moving the way its own event looks for: deciding on the bare sign
+        # of a rounding error lets two such tethers flip each other back and forth at the
+        # same instant forever, and ignoring them leaves one pushing until its event, which
+        # never fires because it starts on the far side of zero.
         T_ev = model.smooth_tensions(y_ev)
-        switch = [j for j in range(n_t)
-                  if j in hits or (T_ev[j] > 0.0) != active[j]]
+        noise = 1e-9 * (max(abs(x) for x in T_ev) + tension_scale)
+        near = [j for j in range(n_t) if j not in hits and abs(T_ev[j]) <= noise]
+        if near:
+            # which way the tensions at zero are going: a central difference along f
+            h = 1e-9 * period
+            f_ev = model.f(t_ev, y_ev, flags)
+            T_up = model.smooth_tensions(y_ev + h * f_ev)
+            T_dn = model.smooth_tensions(y_ev - h * f_ev)
+        switch = []
+        for j in range(n_t):
+            if j in hits:
+                switch.append(j)
+            elif j in near:  # crossing zero now, in the direction of its own event?
+                rate = T_up[j] - T_dn[j]
+                if (active[j] and rate < 0.0) or (not active[j] and rate > 0.0):
+                    switch.append(j)
+            elif (T_ev[j] > 0.0) != active[j]:
+                switch.append(j)
         for j in switch:
             name = names_internal[j]
             active[j] = not active[j]

@@ -376,15 +376,6 @@ def _batch_arrays(plan: _Plan, vals: np.ndarray) -> tuple[SystemArrays, np.ndarr
     return arrays, guess
 
 
-def _take(arrays: SystemArrays, idx: np.ndarray) -> SystemArrays:
-    f = {}
-    for name in ("body_mass", "body_inertia", "masses", "attach", "length", "k", "d",
-                 "pp_length", "pp_k", "pp_d", "rate", "eccentricity"):
-        f[name] = np.asarray(getattr(arrays, name))[idx]
-    return SystemArrays(tether_mass=arrays.tether_mass, has_pp=arrays.has_pp,
-                        order=arrays.order, names=arrays.names, **f)
-
-
 def _empty_columns(n: int) -> dict[str, np.ndarray]:
     out: dict[str, np.ndarray] = {}
     for c in COLUMNS:
@@ -457,7 +448,7 @@ def evaluate_chunk(plan: _Plan, start: int, stop: int, modes: bool = False) -> d
     sub = np.nonzero(fine)[0]
     if len(sub):
         idx = ok[sub]
-        arr = _take(arrays, sub)
+        arr = arrays.take(sub)
         ps = p[sub]
         mats = eq54_matrices(arr, ps)
         M = 0.5 * (mats["mass"] + np.swapaxes(mats["mass"], -1, -2))
