@@ -43,11 +43,8 @@ SYSTEMS = {
 
 @pytest.mark.parametrize("name", sorted(SYSTEMS))
 def test_fast_rhs_equals_equations_of_motion(name):
-    # the dumbbell's untethered body (1 kg m^2 amid 1e6 kg m^2) has an angular acceleration
-    # that is a difference of O(1e6) terms: pure rounding noise in both, not compared
-    rows = slice(3, 18) if name == "dumbbell" else slice(0, 18)
     for model, Y, t, _ in _random_states(SYSTEMS[name](), 4, 1):
-        f_fast, f_ref = model.f(t, Y)[rows], model.eom(t, Y)[rows]
+        f_fast, f_ref = model.f(t, Y), model.eom(t, Y)
         # reached: <= 1.2e-11 of the largest derivative
         assert np.abs(f_fast - f_ref).max() <= 1e-10 * np.abs(f_ref).max()
 
@@ -60,8 +57,6 @@ def test_analytic_jacobian_equals_complex_step(name):
         Jc = np.stack([np.imag(model.eom(t, Y + 1j * h * e)) / h for e in np.eye(18)], 1)
         # compare on the scaled state (angles, metres, rates on one footing): reached 4e-13
         Js, Jcs = J * D / D[:, None], Jc * D / D[:, None]
-        if name == "dumbbell":  # see test_fast_rhs_equals_equations_of_motion
-            Js, Jcs = Js[3:], Jcs[3:]
         assert np.abs(Js - Jcs).max() <= 1e-10 * np.abs(Jcs).max()
         big = np.abs(Jcs) > 1e-6 * np.abs(Jcs).max()
         assert (np.abs(Js - Jcs)[big] / np.abs(Jcs)[big]).max() <= 1e-8
