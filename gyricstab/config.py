@@ -89,7 +89,7 @@ def system_from_dict(data: dict[str, Any], source: str = "system") -> TetheredSy
         if extra:
             raise ConfigError(f"{source}: a [preset] system takes no other tables "
                               f"(found {sorted(extra)})")
-        return _from_preset(data["preset"], data.get("name"), source)
+        return _from_preset(data["preset"], data.get("name"))
     _check_keys(data, _TOP_KEYS, source, required={"orbit", "body", "masses"})
     orbit_t = data["orbit"]
     _check_keys(orbit_t, _ORBIT_KEYS, "[orbit]")
@@ -139,7 +139,7 @@ def system_from_dict(data: dict[str, Any], source: str = "system") -> TetheredSy
         raise err from None
 
 
-def _from_preset(table: Any, name: str | None, source: str) -> TetheredSystem:
+def _from_preset(table: Any, name: str | None) -> TetheredSystem:
     from . import presets
 
     _check_keys(table, {"family", *_preset_parameters()}, "[preset]", required={"family"})

@@ -424,9 +424,9 @@ class TetheredSystem:
             if attr not in _TETHER_FIELDS:
                 raise ParameterError(path, None, f"a tether field ({', '.join(_TETHER_FIELDS)})")
             sel = range(len(self.tethers)) if index is None else [index]
-            vals = [_tether_get(self.tethers[i], attr, path) for i in sel]
+            vals = [_tether_get(self.tethers[i], attr) for i in sel]
             return vals if index is None else vals[0]
-        obj = _resolve(self, target, path)
+        obj = _resolve(self, target)
         if attr == "k" and isinstance(obj, Tether):
             return obj.k
         return getattr(obj, attr)
@@ -533,7 +533,7 @@ def _parse_path(path: str, system: TetheredSystem) -> tuple[str, str, int | None
     )
 
 
-def _resolve(system: TetheredSystem, target: str, path: str) -> Any:
+def _resolve(system: TetheredSystem, target: str) -> Any:
     if target in ("P1", "P2"):
         return getattr(system, target.lower())
     if target == "name":
@@ -544,9 +544,7 @@ def _resolve(system: TetheredSystem, target: str, path: str) -> Any:
 _TETHER_FIELDS = ("length", "stiffness", "EA", "damping", "attach", "k")
 
 
-def _tether_get(t: Tether, attr: str, path: str) -> Any:
-    if attr not in _TETHER_FIELDS:
-        raise ParameterError(path, None, f"a tether field ({', '.join(_TETHER_FIELDS)})")
+def _tether_get(t: Tether, attr: str) -> Any:
     if attr == "stiffness":
         return t.k
     return getattr(t, attr)
@@ -555,8 +553,6 @@ def _tether_get(t: Tether, attr: str, path: str) -> Any:
 def _tether_set(t: Tether, attr: str, value: Any, field_: str) -> Tether:
     if attr == "k":
         attr = "stiffness"
-    if attr not in _TETHER_FIELDS[:-1]:
-        raise ParameterError(field_, value, f"a tether field ({', '.join(_TETHER_FIELDS[:-1])})")
     if attr == "attach" and not t.is_body_tether:
         raise ParameterError(field_, value, "a body tether (the P1-P2 tether has no attachment)")
     changes: dict[str, Any] = {attr: value}
