@@ -218,7 +218,10 @@ class SystemArrays:
                 or np.any(it.tether_mass != first.tether_mass)
             ):
                 raise ParameterError(
-                    "tethers", "structure", "the same tether structure at every sweep point"
+                    "tethers",
+                    f"end masses {it.tether_mass.tolist()}, P1-P2 tether {bool(it.has_pp)}",
+                    "the same tether structure at every sweep point (end masses "
+                    f"{first.tether_mass.tolist()}, P1-P2 tether {bool(first.has_pp)})",
                 )
 
         def st(name: str) -> np.ndarray:

@@ -369,7 +369,8 @@ def save_chart(df, axes, kind: str, path, modes=None, x: str | None = None,
             if len(cols) < 2 and y is None:
                 from .errors import ConfigError
 
-                raise ConfigError("chart_kind = 'map' needs two axes (or --y)")
+                raise ConfigError(f"chart_kind = 'map' needs two axes (or --y); the sweep "
+                                  f"has {len(cols)}: {cols}")
             y = y or cols[1]
             stability_map(df, x, y, ax=ax, logx=logs.get(x), logy=logs.get(y))
         elif kind == "k1k3":

@@ -948,7 +948,9 @@ def simulate(
         t_eval = np.asarray(t_eval, dtype=float)
         if t_eval.ndim != 1 or t_eval.size == 0 or np.any(np.diff(t_eval) <= 0) \
                 or t_eval[0] < 0 or t_eval[-1] > duration:
-            raise ParameterError("t_eval", "array", f"increasing times within [0, {duration}] s")
+            got = (t_eval.tolist() if t_eval.size <= 6 else
+                   f"{t_eval.size} times from {t_eval.flat[0]} to {t_eval.flat[-1]} s")
+            raise ParameterError("t_eval", got, f"increasing times within [0, {duration}] s")
     options = {"rtol": rtol, "atol": atol}
     if max_step is not None:
         if not max_step > 0:
