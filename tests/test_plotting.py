@@ -52,9 +52,12 @@ def test_k1k3_plane(runs):
     assert ax.get_xlabel().startswith("$k_1") and ax.get_ylabel().startswith("$k_3")
     texts = [t.get_text() for t in ax.get_legend().get_texts()]
     assert texts[:2] == ["Lagrange region", "DeBra–Delp region"]
-    # the 120 x 80 plate is in the Lagrange region: k1 > k3 > 0
-    inside, _ = plotting._lagrange_debra_delp(np.array([0.97]), np.array([0.38]))
-    assert inside[0]
+    # the 120 x 80 plate is in the Lagrange region (k1 > k3 > 0) at every solved point of
+    # the sweep, and not in the DeBra-Delp region
+    ok = runs[0][runs[0]["status"] == "ok"]
+    assert len(ok)
+    inside, debra_delp = plotting._lagrange_debra_delp(ok["k1"].to_numpy(), ok["k3"].to_numpy())
+    assert inside.all() and not debra_delp.any()
 
 
 def test_eigenvalue_plane(runs):

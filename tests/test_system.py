@@ -7,6 +7,7 @@ import pathlib
 import subprocess
 import sys
 
+import numpy as np
 import pytest
 
 import gyricstab as gs
@@ -81,7 +82,9 @@ def test_bad_values_name_the_field(mutate, field):
 
 def test_thin_plate_on_the_triangle_boundary_is_accepted():
     # The issue's own example rounds I3 = I1 + I2 up by 0.1 kg m^2.
-    gs.RigidBody(1000.0, [[833333.3, 0, 0], [0, 833333.3, 0], [0, 0, 1666666.7]])
+    inertia = [[833333.3, 0, 0], [0, 833333.3, 0], [0, 0, 1666666.7]]
+    body = gs.RigidBody(1000.0, inertia)
+    assert np.array_equal(body.inertia_matrix, inertia)  # kept as given, not adjusted
 
 
 @pytest.mark.parametrize(
