@@ -426,9 +426,11 @@ class TetheredSystem:
             sel = range(len(self.tethers)) if index is None else [index]
             vals = [_tether_get(self.tethers[i], attr) for i in sel]
             return vals if index is None else vals[0]
+        if target == "name":
+            return self.name
         obj = _resolve(self, target)
-        if attr == "k" and isinstance(obj, Tether):
-            return obj.k
+        if attr not in {f.name for f in dataclasses.fields(obj)}:
+            raise ParameterError(path, None, f"a field of {target} ({_fields(type(obj))})")
         return getattr(obj, attr)
 
     def replace(self, path: str, value: Any) -> TetheredSystem:

@@ -131,6 +131,10 @@ def test_replace_paths():
     ea = s.replace("tethers.EA", 3e5)
     assert all(t.k == pytest.approx(3e5 / t.length) for t in ea.tethers)
     assert s.replace("orbit.altitude", 4e5).orbit.rate is None
+    assert s.get("name") == s.name and s.get("orbit.rate") == 1.0
+    assert s.get("masses.P2.mass") == 200.0 and s.get("tethers[0].k") == s.tethers[0].k
+    with pytest.raises(ParameterError, match="a field of body"):
+        s.get("body.massx")
     with pytest.raises(ParameterError, match=r"tethers\.stiffnes"):
         s.replace("tethers.stiffnes", 1.0)
     with pytest.raises(ParameterError, match=r"tethers\[0\].length = -1.0"):
