@@ -30,6 +30,7 @@ True
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -244,27 +245,28 @@ class SystemArrays:
         return SystemArrays(tether_mass=self.tether_mass, has_pp=self.has_pp,
                             order=self.order, names=self.names, **fields)
 
-    @property
+    # (cached: the Newton iterations and line searches ask for these at every evaluation)
+    @functools.cached_property
     def total_mass(self) -> np.ndarray:
         """m_T [kg]."""
         return self.body_mass + self.masses.sum(-1)
 
-    @property
+    @functools.cached_property
     def reduced_masses(self) -> np.ndarray:
         """mu_ij = m_i (delta_ij - m_j / m_T), shape (..., 2, 2)."""
         m = self.masses
         eye = np.eye(2)
         return m[..., :, None] * (eye - m[..., None, :] / self.total_mass[..., None, None])
 
+    @functools.cached_property
+    def one_hot(self) -> np.ndarray:
+        """(2, nb): 1 where body tether t holds end mass m (per-mass sums by matmul)."""
+        return (np.arange(2)[:, None] == self.tether_mass[None, :]).astype(float)
+
     @property
     def n_tethers(self) -> int:
         """Number of tethers (body tethers plus the P1–P2 tether)."""
         return self.tether_mass.shape[0] + int(self.has_pp)
-
-
-def _one_hot(tether_mass: np.ndarray) -> np.ndarray:
-    """(2, nb) matrix: 1 where body tether t holds end mass m (sums per mass by matmul)."""
-    return (np.arange(2)[:, None] == tether_mass[None, :]).astype(float)
 
 
 def system_inertia(arrays: SystemArrays, p: np.ndarray) -> np.ndarray:
@@ -312,7 +314,7 @@ def tether_forces(
     if tension_only:
         tension = np.where(np.real(tension) > 0.0, tension, 0.0)
     each = -(tension / s)[..., None] * s_vec  # force on the mass, towards the attachment
-    forces = np.einsum("mt,...ti->...mi", _one_hot(idx), each)
+    forces = np.einsum("mt,...ti->...mi", arrays.one_hot, each)
     tensions = [tension]
     if arrays.has_pp:
         sp_vec = p[..., 1, :] - p[..., 0, :]
@@ -540,7 +542,7 @@ def _damping_block(s_vec: np.ndarray, d) -> np.ndarray:
 def _assemble(arrays: SystemArrays, body_blocks: np.ndarray, pp_block) -> np.ndarray:
     """The 6x6 matrix over (p1, p2) from per-tether 3x3 blocks: each body tether's on its
     mass's diagonal, the P1–P2 tether's as [[B, -B], [-B, B]]."""
-    per_mass = np.einsum("mt,...tij->...mij", _one_hot(arrays.tether_mass), body_blocks)
+    per_mass = np.einsum("mt,...tij->...mij", arrays.one_hot, body_blocks)
     out = np.zeros((*per_mass.shape[:-3], 6, 6), dtype=per_mass.dtype)
     out[..., 0:3, 0:3] = per_mass[..., 0, :, :]
     out[..., 3:6, 3:6] = per_mass[..., 1, :, :]

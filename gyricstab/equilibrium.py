@@ -117,10 +117,16 @@ def _balance(arrays: SystemArrays, p: np.ndarray) -> tuple[np.ndarray, np.ndarra
     return forces - w2 * _TIDAL * c, tensions
 
 
-def _balance_jacobian(arrays: SystemArrays, p: np.ndarray) -> np.ndarray:
+def _tidal_stiffness(arrays: SystemArrays) -> np.ndarray:
+    """w_c^2 diag(0, 1, -3) (x) mu (..., 6, 6): the constant part of the Jacobian."""
     mu = arrays.reduced_masses
     w2 = (arrays.rate**2)[..., None, None]
-    tidal = w2 * np.einsum("...ij,kl->...ikjl", mu, np.diag(_TIDAL)).reshape(*mu.shape[:-2], 6, 6)
+    return w2 * np.einsum("...ij,kl->...ikjl", mu, np.diag(_TIDAL)).reshape(*mu.shape[:-2], 6, 6)
+
+
+def _balance_jacobian(arrays: SystemArrays, p: np.ndarray, tidal=None) -> np.ndarray:
+    if tidal is None:
+        tidal = _tidal_stiffness(arrays)
     return -tether_stiffness(arrays, p) - tidal
 
 
@@ -184,13 +190,15 @@ def solve_positions(
     converged = np.zeros(n, dtype=bool)
     rf, _ = _balance(af, pf)
     prev_step = np.full(n, np.inf)
+    tidal = _tidal_stiffness(af)
     live = np.arange(n)  # the members still iterating: converged ones drop out
     for _ in range(max_iter):
         if not len(live):
             break
         a, q, r = af.take(live), pf[live], rf[live]
         rnorm = np.sqrt(np.sum(r**2, axis=(-2, -1)))
-        step = _newton_step(_balance_jacobian(a, q), r.reshape(-1, 6, 1)).reshape(-1, 2, 3)
+        J = _balance_jacobian(a, q, tidal[live])
+        step = _newton_step(J, r.reshape(-1, 6, 1)).reshape(-1, 2, 3)
         t = np.ones(len(live))
         for _ in range(40):  # backtracking: the first step length that does not increase |r|
             trial = q + t[:, None, None] * step
