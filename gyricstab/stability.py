@@ -287,10 +287,11 @@ def classify_batch(Km, Gm, Dm, rtol: float = ZERO_RTOL, separation: float = 10.0
       exactly when ``v0^T D v0 = 0``): drift, the free yaw of a square antenna.
 
     Decided are: asymptotically stable with K > 0 (Kelvin–Tait–Chetaev, damping pervasive),
-    unstable where the theorem does not hinge on pervasiveness, and drift from one free
-    coordinate.  Clusters of near-axis eigenvalues, marginal damping, even negative index
-    with damping and anything the theorems and eigenvalues disagree on are left to
-    :func:`assess`.
+    unstable where the theorem does not hinge on pervasiveness, drift from one free
+    coordinate, and, with no damping at all, stable for K > 0 (Kelvin–Tait–Chetaev) or drift
+    for K >= 0 with one free coordinate (energy bounds everything but it).  Clusters of
+    near-axis eigenvalues, marginal damping, even negative index with damping and anything
+    the theorems and eigenvalues disagree on are left to :func:`assess`.
 
     Parameters
     ----------
@@ -419,12 +420,6 @@ def classify_batch(Km, Gm, Dm, rtol: float = ZERO_RTOL, separation: float = 10.0
         partner = np.argmin(np.abs(w[rows] - np.conj(lam)[:, None]), -1)
         growth[rows[pick], partner[pick]] = est[pick]
 
-    max_real = growth.max(-1)
-    with np.errstate(all="ignore"):
-        absw = np.abs(w)
-        zeta = np.where((w.imag >= 0) & (absw > 0) & ~zero_pair, -growth / absw, np.nan)
-        min_zeta = np.where(np.all(np.isnan(zeta), -1), np.nan,
-                            np.nanmin(np.where(np.isnan(zeta), np.inf, zeta), -1))
     positive = np.any(growth > 0, -1)
     theorem, tverdict = theorem_verdict(n_neg, n_zero, gz, dz, ~dz)
     verdict = np.full(N, "", dtype=object)
@@ -440,9 +435,25 @@ def classify_batch(Km, Gm, Dm, rtol: float = ZERO_RTOL, separation: float = 10.0
     # one free coordinate, the rest decays: drift; the theorems do not decide
     c = ok & free & (n_neg == 0) & ~positive
     verdict[c], pervasive[c] = "drift", False
-    theorem = np.where(c, "eigenvalues", theorem)
-    decided = a | b | c
+    # no damping at all, K >= 0 with at most that one free coordinate: energy
+    # (q'^T M q' + q^T K q) / 2 is conserved, so every motion stays bounded (Kelvin–Tait–
+    # Chetaev) but for the free coordinate, which then drifts (its Jordan chain exists as
+    # v0^T D v0 = 0); every real part is zero
+    finite = np.all(np.isfinite(w), -1)
+    e = dz & finite & (n_neg == 0) & (n_zero == 0)
+    verdict[e], pervasive[e] = "stable", False
+    f = dz & ~gz & finite & free & (n_neg == 0)
+    verdict[f], pervasive[f] = "drift", False
+    growth[e | f] = 0.0
+    theorem = np.where(c | f, "eigenvalues", theorem)
+    decided = a | b | c | e | f
     theorem = np.where(decided, theorem, "").astype(object)
+    max_real = growth.max(-1)
+    with np.errstate(all="ignore"):
+        absw = np.abs(w)
+        zeta = np.where((w.imag >= 0) & (absw > 0) & ~zero_pair, -growth / absw, np.nan)
+        min_zeta = np.where(np.all(np.isnan(zeta), -1), np.nan,
+                            np.nanmin(np.where(np.isnan(zeta), np.inf, zeta), -1))
     return {
         "decided": decided, "verdict": verdict, "theorem": theorem,
         "max_real": np.where(decided, max_real, np.nan),

@@ -58,6 +58,11 @@ CASES = [
                       Axis("masses.P2.mass", [10.0, 200.0])], "grid"),
     ({"length": 100.0, "width": 100.0}, [Axis("preset.end_mass", [0.5, 5.0], scale=True),
                                          Axis("orbit.rate", [0.5, 2.0])], "zip"),
+    # undamped: stable by Kelvin-Tait-Chetaev (120 x 80), drift (square), batched too
+    ({"length": 120.0, "width": 80.0, "damping": 0.0},
+     {"orbit.rate": [0.5, 2.0], "preset.stiffness": [3e3, 3e4]}, "grid"),
+    ({"length": 100.0, "width": 100.0, "damping": 0.0},
+     {"orbit.rate": [0.5, 2.0], "preset.stiffness": [3e3, 3e4]}, "grid"),
 ]
 
 
