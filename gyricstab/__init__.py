@@ -7,14 +7,17 @@ damped gyric systems to it.
 """
 
 from . import errors
-from .config import Axis, load_sweep, load_system
-from .dynamics import EquationsOfMotion
-from .equilibrium import Equilibrium, design_lengths, equilibrium
-from .gyric import GyricSystem
-from .linearize import LinearizedSystem, linearize
-from .presets import plate_antenna
-from .simulate import ConfirmReport, SimulationResult, confirm, simulate
-from .stability import (
+from .analysis.equilibrium import Equilibrium, design_lengths, equilibrium
+from .analysis.linearize import LinearizedSystem, linearize
+from .analysis.simulate import ConfirmReport, SimulationResult, confirm, simulate
+from .analysis.statespace import StateSpaceModel, to_control, to_statespace
+from .analysis.sweep import sweep
+from .core.dynamics import EquationsOfMotion
+from .model.config import Axis, load_sweep, load_system
+from .model.presets import plate_antenna
+from .model.system import Orbit, PointMass, RigidBody, Tether, TetheredSystem
+from .theory.gyric import GyricSystem
+from .theory.stability import (
     Mode,
     StabilityReport,
     StabilityWarning,
@@ -22,9 +25,6 @@ from .stability import (
     inertia,
     is_positive_definite,
 )
-from .statespace import StateSpaceModel, to_control, to_statespace
-from .sweep import sweep
-from .system import Orbit, PointMass, RigidBody, Tether, TetheredSystem
 
 __version__ = "0.1.0"
 

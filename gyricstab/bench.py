@@ -35,11 +35,11 @@ def bench_sweep(points: int = 20_000, chunk_size: int = 1024,
 
     import numpy as np
 
-    from .config import load_system
-    from .presets import _reference_systems
+    from .model.config import load_system
+    from .model.presets import _reference_systems
 
-    # gyricstab.sweep is the function; the module it lives in:
-    sweep_mod = importlib.import_module("gyricstab.sweep")
+    # gyricstab.analysis.sweep is the function; the module it lives in:
+    sweep_mod = importlib.import_module("gyricstab.analysis.sweep")
     path = Path(__file__).resolve().parents[1] / "sweeps" / "systems" / f"{system}.toml"
     base = load_system(path) if path.exists() else _reference_systems()[system][1]
     n1 = int(np.ceil(np.sqrt(points)))
@@ -74,7 +74,7 @@ def bench_sweep(points: int = 20_000, chunk_size: int = 1024,
     calls["n"] //= 2
     # the baseline: bare eigvals on the very state matrices the sweep built, recorded in a
     # second (untimed) run, in chunks of the same size
-    from . import stability
+    from .theory import stability
 
     stacks = []
 
@@ -143,8 +143,8 @@ def bench_simulate(orbits: float = 1.0, verbose: bool = True) -> dict:
         ``analytic_s_per_orbit``, ``fd_s_per_orbit``, ``ratio`` (fd / analytic),
         ``nfev_analytic``, ``nfev_fd``, ``orbits``.
     """
-    from .presets import plate_antenna
-    from .simulate import simulate
+    from .analysis.simulate import simulate
+    from .model.presets import plate_antenna
 
     system = plate_antenna(altitude=500e3, EA=1e5, damping=50.0)
     kick = {"theta1": 1e-3, "theta2": 1e-3}

@@ -32,8 +32,8 @@ def _add_analyze(sub) -> None:
 
 
 def _run_analyze(args) -> int:
-    from .config import load_system
-    from .linearize import linearize
+    from .analysis.linearize import linearize
+    from .model.config import load_system
 
     system = load_system(args.system)
     lin = linearize(system)
@@ -74,7 +74,7 @@ def _run_analyze(args) -> int:
 
 def _assess_or_none(lin):
     try:
-        from .stability import assess
+        from .theory.stability import assess
     except ImportError:  # pragma: no cover - stability module not installed yet
         return None
     return assess(lin)
@@ -109,9 +109,9 @@ def _registrars():
 
     found = []
     for module, name in (
-        ("gyricstab.statespace", "add_cli"),
-        ("gyricstab.simulate", "add_cli"),
-        ("gyricstab.sweep", "add_cli"),
+        ("gyricstab.analysis.statespace", "add_cli"),
+        ("gyricstab.analysis.simulate", "add_cli"),
+        ("gyricstab.analysis.sweep", "add_cli"),
         ("gyricstab.bench", "add_cli"),
     ):
         try:

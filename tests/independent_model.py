@@ -1,7 +1,7 @@
 """An independent model of the tethered antenna, for cross-checking the package.
 
-Written from first principles without reading ``gyricstab.dynamics``, ``.linearize`` or
-``.equilibrium``; only the input classes (:mod:`gyricstab.system`) are used.  The formulation
+Written from first principles without reading ``gyricstab.core.dynamics``, ``.linearize`` or
+``.equilibrium``; only the input classes (:mod:`gyricstab.model.system`) are used.  The formulation
 differs from the package's on purpose:
 
 * Newtonian, not Lagrangian: every point is tracked in the Hill (Clohessy-Wiltshire) frame O

@@ -7,8 +7,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from gyricstab.config import load_sweep
 from gyricstab.errors import ConfigError, ParameterError
+from gyricstab.model.config import load_sweep
 
 ROOT = Path(__file__).resolve().parents[1]
 

@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 
 import gyricstab as gs
-from gyricstab.dynamics import EquationsOfMotion
-from gyricstab.simulate import jacobi_integral, simulate
+from gyricstab.analysis.simulate import jacobi_integral, simulate
+from gyricstab.core.dynamics import EquationsOfMotion
 
 KICK = {"theta1": 0.02, "theta2": 0.02, "theta3": -0.01, "p1_x": 0.3, "p2_z_dot": 0.01}
 

@@ -1,10 +1,10 @@
-"""Tests of gyricstab.gyric: validation, state matrix, quadratic eigenproblem."""
+"""Tests of gyricstab.theory.gyric: validation, state matrix, quadratic eigenproblem."""
 
 import numpy as np
 import pytest
 
 from gyricstab.errors import MatrixError, ParameterError
-from gyricstab.gyric import GyricSystem, sorted_eigenvalues, state_matrix, zero_tolerance
+from gyricstab.theory.gyric import GyricSystem, sorted_eigenvalues, state_matrix, zero_tolerance
 
 J = np.array([[0.0, 1.0], [-1.0, 0.0]])
 

@@ -4,7 +4,7 @@ The independent model is Newtonian, 24 states in the Hill frame (the system cent
 Clohessy-Wiltshire motion included), attitude as a rotation vector with the inertial angular
 velocity; it was derived without reading the package's dynamics, linearization or equilibrium
 code.  Compared here: the equilibrium (end-mass positions, tensions), the 18 eigenvalues of
-the linearized motion, and (if :mod:`gyricstab.simulate` exists) nonlinear motion.
+the linearized motion, and (if :mod:`gyricstab.analysis.simulate` exists) nonlinear motion.
 """
 
 from __future__ import annotations
@@ -189,7 +189,7 @@ PERTURBATION = {"theta1": 0.02, "theta2": -0.01, "theta3": 0.015, "p1_x": 0.3, "
     ("asymmetric", PERTURBATION),
 ])
 def test_nonlinear_motion_matches_simulator(name, initial):
-    simulate = pytest.importorskip("gyricstab.simulate").simulate
+    simulate = pytest.importorskip("gyricstab.analysis.simulate").simulate
     c = case(name)
     res = simulate(c.system, orbits=2.0, initial=initial, samples_per_orbit=40, rtol=1e-11)
     assert res.slack_intervals == {}
@@ -230,7 +230,7 @@ def test_nonlinear_motion_matches_simulator(name, initial):
 def test_simultaneous_slack_keeps_mirror_symmetry():
     """A kick with no y components: the motion must stay symmetric under y -> -y, so the
     mirror-image tethers go slack and taut together, and match the independent model."""
-    simulate = pytest.importorskip("gyricstab.simulate").simulate
+    simulate = pytest.importorskip("gyricstab.analysis.simulate").simulate
     c = case("plate-120x80")
     res = simulate(c.system, orbits=0.05, initial={"p1_x_dot": 30.0, "p2_z_dot": 70.0},
                    samples_per_orbit=4000, rtol=1e-11)

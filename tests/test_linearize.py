@@ -13,8 +13,8 @@ import pytest
 from systems import asymmetric_system, dumbbell
 
 import gyricstab as gs
-from gyricstab.dynamics import E2, EquationsOfMotion, SystemArrays, skew
-from gyricstab.linearize import eq54_matrices, linearize
+from gyricstab.analysis.linearize import eq54_matrices, linearize
+from gyricstab.core.dynamics import E2, EquationsOfMotion, SystemArrays, skew
 
 H = 1e-30  # complex step
 
@@ -29,7 +29,7 @@ def residual_part(eom: EquationsOfMotion, part: str):
 
     def gravity(q, qd):
         # -(g, g_1, g_2) of Eqs. 30d-e, written out again here
-        from gyricstab.dynamics import _cross, dcm_123, system_inertia
+        from gyricstab.core.dynamics import _cross, dcm_123, system_inertia
 
         p = q[3:9].reshape(2, 3)
         o3 = dcm_123(q[0:3])[:, 2]
@@ -41,7 +41,7 @@ def residual_part(eom: EquationsOfMotion, part: str):
         return -np.concatenate([g_s, g_i.ravel()])
 
     def tether(q, qd):
-        from gyricstab.dynamics import tether_forces
+        from gyricstab.core.dynamics import tether_forces
 
         forces, _ = tether_forces(eom.arrays, q[3:9].reshape(2, 3), qd[3:9].reshape(2, 3))
         return -np.concatenate([np.zeros(3), forces.ravel()])
@@ -286,7 +286,7 @@ def test_printed_eq47_shifts_reference_eigenvalues_by_several_orbit_rates():
     mats["elastic"][3:, 3:] = K_printed
     mats["damping"] = np.zeros((9, 9))
     mats["damping"][3:, 3:] = D_printed
-    from gyricstab.linearize import state_matrix
+    from gyricstab.analysis.linearize import state_matrix
 
     lam_printed = np.sort_complex(np.linalg.eigvals(state_matrix(mats, lin.mass_inverse())))
     lam = np.sort_complex(lin.eigenvalues())

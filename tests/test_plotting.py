@@ -12,7 +12,7 @@ import pytest
 
 import gyricstab as gs
 from gyricstab import plotting
-from gyricstab.sweep import sweep
+from gyricstab.analysis.sweep import sweep
 
 
 @pytest.fixture(scope="module")
@@ -68,7 +68,7 @@ def test_eigenvalue_plane(runs):
 
 
 def test_save_chart(runs, tmp_path):
-    from gyricstab.config import Axis
+    from gyricstab.model.config import Axis
 
     axes = [Axis("orbit.rate", [1.0]), Axis("tethers.stiffness", [1.0])]
     for kind in ("map", "k1k3", "eigenvalues"):

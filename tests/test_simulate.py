@@ -1,4 +1,4 @@
-"""Tests of gyricstab.simulate: the fast right-hand side and its analytic Jacobian, the
+"""Tests of gyricstab.analysis.simulate: the fast right-hand side and its analytic Jacobian, the
 simulation's physics (linear frequencies and growth rates, drift, slack tethers, eccentric
 orbits, the Euler guard) and the result objects."""
 
@@ -11,8 +11,8 @@ import pytest
 from systems import asymmetric_system
 
 import gyricstab as gs
+from gyricstab.analysis.simulate import _Model, confirm, jacobi_integral, linear_modes, simulate
 from gyricstab.errors import ParameterError, SimulationError
-from gyricstab.simulate import _Model, confirm, jacobi_integral, linear_modes, simulate
 
 STABLE = dict(length=120.0, width=80.0)
 UNSTABLE = dict(length=120.0, width=80.0, end_mass=2.0, tether_length=75.0)

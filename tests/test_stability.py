@@ -1,4 +1,4 @@
-"""Tests of gyricstab.stability: inertia, pervasive damping, theorems, modes, report."""
+"""Tests of gyricstab.theory.stability: inertia, pervasive damping, theorems, modes, report."""
 
 import json
 import math
@@ -7,8 +7,8 @@ import warnings
 import numpy as np
 import pytest
 
-from gyricstab.gyric import GyricSystem
-from gyricstab.stability import (
+from gyricstab.theory.gyric import GyricSystem
+from gyricstab.theory.stability import (
     StabilityWarning,
     assess,
     coordinate_label,
@@ -476,7 +476,7 @@ def test_to_pandas():
 
 
 def test_inconsistency_warns(monkeypatch):
-    import gyricstab.stability as st
+    import gyricstab.theory.stability as st
 
     def fake(n_neg, n_zero, gz, dz, perv):
         return np.array("kelvin_tait_chetaev"), np.array("unstable")
@@ -492,7 +492,7 @@ def test_numerical_core_does_not_import_pandas():
     import subprocess
     import sys
 
-    code = ("import sys, gyricstab.gyric, gyricstab.stability; "
+    code = ("import sys, gyricstab.theory.gyric, gyricstab.theory.stability; "
             "print('pandas' in sys.modules)")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          check=True)

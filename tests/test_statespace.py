@@ -1,4 +1,4 @@
-"""State-space models (gyricstab.statespace): A and B against the nonlinear equations, the
+"""State-space models (gyricstab.analysis.statespace): A and B against the nonlinear equations, the
 python-control export, files, a first LQR design, and the ``export`` command."""
 
 from __future__ import annotations
@@ -12,10 +12,7 @@ from scipy.optimize import linear_sum_assignment
 from systems import asymmetric_system
 
 import gyricstab as gs
-from gyricstab.cli import main
-from gyricstab.dynamics import E2, EquationsOfMotion, skew
-from gyricstab.errors import ParameterError
-from gyricstab.statespace import (
+from gyricstab.analysis.statespace import (
     INPUT_GROUPS,
     STATE_NAMES,
     input_matrix,
@@ -23,6 +20,9 @@ from gyricstab.statespace import (
     to_control,
     to_statespace,
 )
+from gyricstab.cli import main
+from gyricstab.core.dynamics import E2, EquationsOfMotion, skew
+from gyricstab.errors import ParameterError
 
 #: Step of the complex-step derivatives: far below any rounding, no cancellation.
 H = 1e-20
@@ -258,7 +258,7 @@ def test_core_does_not_import_control():
     import subprocess
     import sys
 
-    code = ("import sys, gyricstab, gyricstab.statespace, gyricstab.linearize; "
+    code = ("import sys, gyricstab, gyricstab.analysis.statespace, gyricstab.analysis.linearize; "
             "print('control' in sys.modules)")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          check=True)
@@ -268,7 +268,7 @@ def test_core_does_not_import_control():
 # -- command line ---------------------------------------------------------------------------
 @pytest.fixture
 def system_file(tmp_path):
-    from gyricstab.config import write_system
+    from gyricstab.model.config import write_system
 
     path = tmp_path / "antenna.toml"
     write_system(gs.plate_antenna(length=120.0, width=80.0, name="cli test antenna"), path)

@@ -17,10 +17,10 @@ import pytest
 
 import gyricstab as gs
 from gyricstab import cli
-from gyricstab.config import Axis
+from gyricstab.analysis.sweep import COLUMNS, point_system, sweep, sweep_plan
 from gyricstab.errors import GyricstabError
-from gyricstab.stability import assess
-from gyricstab.sweep import COLUMNS, point_system, sweep, sweep_plan
+from gyricstab.model.config import Axis
+from gyricstab.theory.stability import assess
 
 ROOT = Path(__file__).resolve().parents[1]
 SYSTEMS = ROOT / "sweeps" / "systems"
@@ -163,7 +163,7 @@ def test_modes_branches_tracked(tmp_path):
 
 SCRIPT = """
 import sys, numpy as np, gyricstab as gs
-from gyricstab.sweep import sweep
+from gyricstab.analysis.sweep import sweep
 system = gs.load_system(sys.argv[1])
 sweep(system, {{"orbit.rate": np.geomspace(0.3, 3, 12), "tethers.stiffness":
       np.geomspace(3e3, 1e6, 10)}}, path=sys.argv[2], modes_path=sys.argv[3],

@@ -11,9 +11,9 @@ import numpy as np
 import pytest
 
 import gyricstab as gs
-from gyricstab.config import load_system, system_from_dict, system_to_dict
 from gyricstab.errors import ConfigError, GyricstabError, ParameterError
-from gyricstab.presets import plate_antenna
+from gyricstab.model.config import load_system, system_from_dict, system_to_dict
+from gyricstab.model.presets import plate_antenna
 
 
 def base_dict():

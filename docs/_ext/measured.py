@@ -107,7 +107,7 @@ def conditioning() -> str:
 def simulation() -> str:
     """tests/test_simulate.py: the nonlinear model against the linear one and its integral."""
     import gyricstab as gs
-    from gyricstab.simulate import jacobi_integral
+    from gyricstab.analysis.simulate import jacobi_integral
 
     rows = []
     s = gs.plate_antenna(length=120.0, width=80.0, damping=0.0)

@@ -5,7 +5,7 @@
 Each matrix is assembled from the closed-form expressions of the paper (Eqs. 42–54) with its
 misprints corrected (docs/errata.md): the tether blocks of Eq. 47 without the spurious factor
 2, and the rate terms of Eqs. 48–49 multiplying dtheta'.  The tests check every matrix against
-a complex-step linearization of :mod:`gyricstab.dynamics`.
+a complex-step linearization of :mod:`gyricstab.core.dynamics`.
 
 :func:`eq54_matrices` works on a whole batch of systems at once (the sweeps use it);
 :func:`linearize` wraps one system into a :class:`LinearizedSystem`.
@@ -29,7 +29,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .dynamics import (
+from ..core.dynamics import (
     E2,
     E3,
     SystemArrays,
@@ -240,8 +240,8 @@ class LinearizedSystem:
         return lam[np.lexsort((lam.real, lam.imag))]
 
     def to_gyric(self):
-        """The generic :class:`~gyricstab.gyric.GyricSystem` (M0, G, D, K + C + g)."""
-        from .gyric import GyricSystem
+        """The generic :class:`~gyricstab.theory.gyric.GyricSystem` (M0, G, D, K + C + g)."""
+        from ..theory.gyric import GyricSystem
 
         # Symmetrize what is symmetric in exact arithmetic, so that validation measures
         # physics, not rounding.
@@ -253,21 +253,21 @@ class LinearizedSystem:
 
     def to_statespace(self, inputs=("torque", "force_P1", "force_P2"), outputs="coordinates",
                       time_unit="s"):
-        """The state-space model (A, B, C, D), see :func:`gyricstab.statespace.to_statespace`."""
+        """The state-space model (A, B, C, D), see :func:`gyricstab.to_statespace`."""
         from .statespace import to_statespace
 
         return to_statespace(self, inputs, outputs, time_unit)
 
     def to_control(self, inputs=("torque", "force_P1", "force_P2"), outputs="coordinates",
                    time_unit="s", name=None):
-        """A ``control.StateSpace``, see :func:`gyricstab.statespace.to_control`."""
+        """A ``control.StateSpace``, see :func:`gyricstab.analysis.statespace.to_control`."""
         from .statespace import to_control
 
         return to_control(self, inputs, outputs, time_unit, name)
 
     def save(self, path, inputs=("torque", "force_P1", "force_P2"), outputs="coordinates",
              time_unit="s"):
-        """Write the state-space model to .npz or .mat, see :func:`gyricstab.statespace.save`."""
+        """Write the state-space model to .npz or .mat (see :func:`gyricstab.analysis.statespace.save`)."""
         from .statespace import save
 
         return save(self, path, inputs, outputs, time_unit)

@@ -14,7 +14,7 @@ solves the inverse problem: the unstrained lengths that put the masses where wan
 
 Examples
 --------
->>> from gyricstab.presets import plate_antenna
+>>> from gyricstab.model.presets import plate_antenna
 >>> eq = equilibrium(plate_antenna())
 >>> [round(float(x), 3) for x in eq.p1]
 [0.0, 0.0, 293.88]
@@ -29,8 +29,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .dynamics import SystemArrays, system_inertia, tether_forces, tether_stiffness
-from .errors import ConvergenceError, EquilibriumError, ParameterError, SlackTetherError
+from ..core.dynamics import SystemArrays, system_inertia, tether_forces, tether_stiffness
+from ..errors import ConvergenceError, EquilibriumError, ParameterError, SlackTetherError
 
 __all__ = ["Equilibrium", "design_lengths", "equilibrium", "solve_positions"]
 
@@ -259,7 +259,7 @@ def equilibrium(system, max_iter: int = 100) -> Equilibrium:
 
     Examples
     --------
-    >>> from gyricstab.presets import plate_antenna
+    >>> from gyricstab.model.presets import plate_antenna
     >>> eq = equilibrium(plate_antenna(tether_length=250.0))
     >>> eq.iterations < 20
     True
@@ -326,7 +326,7 @@ def design_lengths(system, p1, p2):
 
     Examples
     --------
-    >>> from gyricstab.presets import plate_antenna
+    >>> from gyricstab.model.presets import plate_antenna
     >>> s = design_lengths(plate_antenna(), [0, 0, 280.0], [0, 0, -280.0])
     >>> eq = equilibrium(s)
     >>> [round(float(x), 9) for x in eq.p1]

@@ -1,12 +1,12 @@
 """Nonlinear simulation of the tethered antenna (Eq. 39), and :func:`confirm`.
 
 :func:`simulate` integrates the first-order equations ``Y' = f(t, Y)`` of
-:mod:`gyricstab.dynamics` from the nadir-pointing equilibrium plus a perturbation, with an
+:mod:`gyricstab.core.dynamics` from the nadir-pointing equilibrium plus a perturbation, with an
 implicit (stiff) method and an analytic Jacobian; :func:`confirm` starts it along each
 attitude mode of the linear model (Eq. 54), fits the frequency and growth rate of the
 response and compares them with the linear eigenvalue.
 
-The state is ``Y = (w_R, p1', p2', theta, p1, p2)`` (see :mod:`gyricstab.dynamics`).  Results
+The state is ``Y = (w_R, p1', p2', theta, p1, p2)`` (see :mod:`gyricstab.core.dynamics`).  Results
 are reported in the coordinates of the linear model, ``theta1 .. p2_z`` [rad, m] and their
 rates ``theta1_dot .. p2_z_dot`` [rad/s, m/s].
 
@@ -35,7 +35,7 @@ Jacobi integral
 Examples
 --------
 >>> import gyricstab as gs
->>> from gyricstab.simulate import simulate
+>>> from gyricstab.analysis.simulate import simulate
 >>> res = simulate(gs.plate_antenna(length=120.0, width=80.0), orbits=0.5,
 ...                initial={"theta2": 1e-3}, samples_per_orbit=40)
 >>> res.q.shape
@@ -52,11 +52,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .dynamics import EquationsOfMotion, dcm_123, euler_rate_matrix, skew
+from ..core.dynamics import EquationsOfMotion, dcm_123, euler_rate_matrix, skew
+from ..errors import ParameterError, SimulationError
+from ..theory.stability import assess
 from .equilibrium import equilibrium as solve_equilibrium
-from .errors import ParameterError, SimulationError
 from .linearize import COORDINATES, linearize
-from .stability import assess
 
 __all__ = [
     "STATE_NAMES",
@@ -83,7 +83,7 @@ _EYE3 = np.eye(3)
 class _Model:
     """Fast real-valued f(t, Y) and its analytic Jacobian, for one system.
 
-    The physics is that of :class:`gyricstab.dynamics.EquationsOfMotion` (the tests check
+    The physics is that of :class:`gyricstab.core.dynamics.EquationsOfMotion` (the tests check
     that both agree, and the Jacobian against a complex-step differentiation of it); here it
     is written out on Python floats, which is several times faster for 18 states.
     ``active`` (one bool per tether, internal order) says which tethers are taut; ``None``
@@ -566,13 +566,13 @@ def jacobi_integral(system, Y: np.ndarray, tension_only: bool = True) -> np.ndar
     Examples
     --------
     >>> import gyricstab as gs
-    >>> from gyricstab.dynamics import EquationsOfMotion
+    >>> from gyricstab.core.dynamics import EquationsOfMotion
     >>> s = gs.plate_antenna()
     >>> Y = EquationsOfMotion(s).equilibrium_state(gs.equilibrium(s))
     >>> float(jacobi_integral(s, Y)) < 0      # the equilibrium is a minimum-energy state
     True
     """
-    from .dynamics import SystemArrays, system_inertia
+    from ..core.dynamics import SystemArrays, system_inertia
 
     a = SystemArrays.from_system(system)
     Y = np.asarray(Y, dtype=float)
@@ -626,7 +626,7 @@ class SimulationResult:
     t : ndarray (N,)
         Time [s] (t = 0 at periapsis on an eccentric orbit).
     Y : ndarray (N, 18)
-        States ``(w_R, p1', p2', theta, p1, p2)`` (see :mod:`gyricstab.dynamics`).
+        States ``(w_R, p1', p2', theta, p1, p2)`` (see :mod:`gyricstab.core.dynamics`).
     q, qdot : ndarray (N, 9)
         Coordinates ``theta1`` to ``p2_z`` [rad, m] and their rates [rad/s, m/s].
     tensions : ndarray (N, n_tethers)
@@ -855,7 +855,7 @@ def simulate(
         rates seen in F_R).  Added to the equilibrium.
     mode, amplitude : int, float, optional
         Also start along the linear mode ``mode`` (index into the eigenvalues of
-        :func:`gyricstab.linearize.linearize`, see :func:`linear_modes`): the real part of
+        :func:`gyricstab.analysis.linearize.linearize`, see :func:`linear_modes`): the real part of
         the eigenvector, scaled so that its dominant coordinate (an attitude angle for an
         attitude mode, else an end-mass coordinate) equals ``amplitude`` [rad or m].  For a
         drift (defective zero eigenvalue) the generalized eigenvector, scaled so that the
@@ -1098,7 +1098,7 @@ def _make_result(system, model, eq, t, Y, x0, slack_intervals, transitions, wall
         nu_dot = np.array([model.eom.orbit_state(ti)[1] for ti in t])
         jac_int = np.full(t.shape, np.nan)
     q, qdot = _q_from_states(Y, nu_dot) if len(t) else (np.zeros((0, 9)), np.zeros((0, 9)))
-    from .dynamics import tether_forces
+    from ..core.dynamics import tether_forces
 
     _, ten = tether_forces(model.arrays, Y[:, 12:18].reshape(-1, 2, 3),
                            Y[:, 3:9].reshape(-1, 2, 3), model.tension_only)
@@ -1458,7 +1458,7 @@ def _parse_perturb(items) -> dict:
 
 
 def _run_simulate(args) -> int:
-    from .config import load_system
+    from ..model.config import load_system
 
     system = load_system(args.system)
     res = simulate(system, orbits=args.orbits, initial=_parse_perturb(args.perturb),
@@ -1491,7 +1491,7 @@ def _run_simulate(args) -> int:
 
 
 def _run_confirm(args) -> int:
-    from .config import load_system
+    from ..model.config import load_system
 
     system = load_system(args.system)
     rep = confirm(system, amplitude=args.amplitude, orbits=args.orbits, modes=args.modes)

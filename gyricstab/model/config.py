@@ -1,4 +1,4 @@
-"""TOML files <-> :class:`~gyricstab.system.TetheredSystem`.
+"""TOML files <-> :class:`~gyricstab.model.system.TetheredSystem`.
 
 The schema is documented in docs/configuration.md.  Every key is checked: an unknown key
 (a typo) or a missing required one is a :class:`~gyricstab.errors.ConfigError` that names
@@ -12,7 +12,7 @@ A system file either spells the system out (``[orbit]``, ``[body]``, ``[masses.P
 Examples
 --------
 >>> import tempfile, pathlib
->>> from gyricstab.presets import plate_antenna
+>>> from gyricstab.model.presets import plate_antenna
 >>> path = pathlib.Path(tempfile.mkdtemp()) / "antenna.toml"
 >>> plate_antenna().to_toml(path)
 >>> load_system(path) == plate_antenna()
@@ -29,7 +29,7 @@ import tomllib
 from pathlib import Path
 from typing import Any
 
-from .errors import ConfigError, ParameterError
+from ..errors import ConfigError, ParameterError
 from .system import Orbit, PointMass, RigidBody, Tether, TetheredSystem
 
 __all__ = [
@@ -186,7 +186,7 @@ def load_system(path: str | Path) -> TetheredSystem:
     Examples
     --------
     >>> import tempfile, pathlib
-    >>> from gyricstab.presets import plate_antenna
+    >>> from gyricstab.model.presets import plate_antenna
     >>> path = pathlib.Path(tempfile.mkdtemp()) / "my-antenna.toml"
     >>> plate_antenna(name="").to_toml(path)
     >>> load_system(path).name          # a file without a name is named after itself

@@ -14,7 +14,7 @@ units):
   symmetric (or skew) parts.
 * definiteness: an eigenvalue ``mu`` of an ``n x n`` symmetric matrix counts as zero when
   ``|mu| <= ZERO_RTOL * n * eps * max|eig|`` (``ZERO_RTOL = 100``, ``eps`` the float64 machine
-  epsilon), the rule :func:`zero_tolerance` implements and :mod:`gyricstab.stability` shares.
+  epsilon), the rule :func:`zero_tolerance` implements and :mod:`gyricstab.theory.stability` shares.
   ``M`` must pass a Cholesky factorization *and* have its smallest eigenvalue above that
   tolerance; ``D`` must have no eigenvalue below minus that tolerance.
 
@@ -24,7 +24,7 @@ stacks of matrices of shape ``(..., n, n)``.
 Examples
 --------
 >>> import numpy as np
->>> from gyricstab.gyric import GyricSystem
+>>> from gyricstab.theory.gyric import GyricSystem
 >>> sys = GyricSystem(np.eye(2), [[0.0, 5.0], [-5.0, 0.0]], np.zeros((2, 2)),
 ...                   np.diag([-1.0, -2.0]))
 >>> sys.n, sys.coordinates
@@ -311,7 +311,7 @@ class GyricSystem:
         return f"<GyricSystem{label} n={self.n} coordinates={self._coordinates}>"
 
     def to_gyric(self) -> GyricSystem:
-        """Return ``self`` (so that :func:`gyricstab.stability.assess` treats all models alike)."""
+        """Return ``self`` (so that :func:`gyricstab.assess` treats all models alike)."""
         return self
 
     # -- derived models -------------------------------------------------------------------

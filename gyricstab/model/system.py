@@ -8,7 +8,7 @@ at equilibrium).
 
 Examples
 --------
->>> from gyricstab.system import Orbit, RigidBody, PointMass, Tether, TetheredSystem
+>>> from gyricstab.model.system import Orbit, RigidBody, PointMass, Tether, TetheredSystem
 >>> system = TetheredSystem(
 ...     orbit=Orbit(rate=1.0),
 ...     body=RigidBody(mass=1000.0, inertia=((1e5, 0, 0), (0, 2e5, 0), (0, 0, 2.5e5))),
@@ -33,7 +33,7 @@ from typing import Any
 
 import numpy as np
 
-from .errors import ParameterError
+from ..errors import ParameterError
 
 __all__ = [
     "MU_EARTH",
@@ -214,7 +214,7 @@ class PointMass:
     """A tethered end mass: its mass [kg] and a starting guess of its position [m, F_R].
 
     The position is only where the equilibrium search starts: the equilibrium position is
-    solved for (:func:`gyricstab.equilibrium.equilibrium`).
+    solved for (:func:`gyricstab.analysis.equilibrium.equilibrium`).
 
     Examples
     --------
@@ -327,7 +327,7 @@ class TetheredSystem:
 
     Examples
     --------
-    >>> from gyricstab.presets import plate_antenna
+    >>> from gyricstab.model.presets import plate_antenna
     >>> s = plate_antenna()
     >>> [t.name for t in s.tethers][:2]
     ['body-P1#0', 'body-P1#1']

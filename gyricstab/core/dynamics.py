@@ -18,8 +18,8 @@ differentiate them by complex step.
 Examples
 --------
 >>> import numpy as np
->>> from gyricstab.presets import plate_antenna
->>> from gyricstab.equilibrium import equilibrium
+>>> from gyricstab.model.presets import plate_antenna
+>>> from gyricstab.analysis.equilibrium import equilibrium
 >>> system = plate_antenna()
 >>> eq = equilibrium(system)
 >>> eom = EquationsOfMotion(system)
@@ -36,7 +36,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .errors import ParameterError
+from ..errors import ParameterError
 
 __all__ = [
     "EquationsOfMotion",
@@ -156,7 +156,7 @@ def kepler_true_anomaly(mean_anomaly: np.ndarray, e: float) -> np.ndarray:
 
 @dataclass(frozen=True)
 class SystemArrays:
-    """The numbers of a :class:`~gyricstab.system.TetheredSystem`, as arrays.
+    """The numbers of a :class:`~gyricstab.model.system.TetheredSystem`, as arrays.
 
     Every field may carry leading batch dimensions (one entry per sweep point); the tether
     *structure* (how many body tethers, which end mass each holds, whether a P1–P2 tether
@@ -506,7 +506,7 @@ class EquationsOfMotion:
         return self.mass_matrix(q[3:9]) @ v_dot - rhs
 
     def equilibrium_state(self, eq) -> np.ndarray:
-        """The state Y at an :class:`~gyricstab.equilibrium.Equilibrium` (circular orbit)."""
+        """The state Y at an :class:`~gyricstab.Equilibrium` (circular orbit)."""
         return np.concatenate([-self._n * E2, np.zeros(6), np.zeros(3), eq.p1, eq.p2])
 
 

@@ -26,7 +26,7 @@ system centroid (``r = -sum_j m_j p_j / m_T`` is the body's position), it exerts
           [0,  1 - m_1 / m_T,    -m_1 / m_T     ],
           [0,  -m_2 / m_T,       1 - m_2 / m_T  ]]
 
-which is the Jacobian of :meth:`gyricstab.dynamics.EquationsOfMotion.input_forces` at the
+which is the Jacobian of :meth:`gyricstab.core.dynamics.EquationsOfMotion.input_forces` at the
 equilibrium; the tests check A and B against complex-step derivatives of the nonlinear
 equations.
 
@@ -40,7 +40,7 @@ orbit), which suits solvers and plots whose defaults assume unit time scales.
 Examples
 --------
 >>> import gyricstab as gs
->>> from gyricstab.statespace import to_statespace
+>>> from gyricstab.analysis.statespace import to_statespace
 >>> model = to_statespace(gs.linearize(gs.plate_antenna()), inputs=("torque",))
 >>> model.A.shape, model.B.shape, model.C.shape, model.D.shape
 ((18, 18), (18, 3), (9, 18), (9, 3))
@@ -60,8 +60,8 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from .dynamics import SystemArrays, skew
-from .errors import ParameterError
+from ..core.dynamics import SystemArrays, skew
+from ..errors import ParameterError
 from .linearize import COORDINATES
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -448,7 +448,7 @@ def add_cli(sub) -> None:
 
 
 def _run_export(args) -> int:
-    from .config import load_system
+    from ..model.config import load_system
     from .linearize import linearize
 
     _check_suffix(Path(args.output))  # before the (slower) equilibrium solve

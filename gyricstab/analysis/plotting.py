@@ -8,7 +8,7 @@ Examples
 >>> import matplotlib
 >>> matplotlib.use("Agg")
 >>> import gyricstab as gs
->>> from gyricstab.sweep import sweep
+>>> from gyricstab.analysis.sweep import sweep
 >>> df = sweep(gs.plate_antenna(length=120.0, width=80.0),
 ...            {"orbit.rate": [0.5, 1.0, 2.0], "tethers.stiffness": [5e3, 2e4, 8e4]},
 ...            progress=False)
@@ -136,7 +136,7 @@ def stability_map(df, x: str, y: str, ax=None, logx: bool | None = None,
     Parameters
     ----------
     df : pandas.DataFrame
-        A grid sweep (:func:`gyricstab.sweep.sweep`).
+        A grid sweep (:func:`gyricstab.analysis.sweep.sweep`).
     x, y : str
         Axis columns.
     ax : matplotlib Axes, optional
@@ -367,7 +367,7 @@ def save_chart(df, axes, kind: str, path, modes=None, x: str | None = None,
         ax = fig.subplots()
         if kind == "map":
             if len(cols) < 2 and y is None:
-                from .errors import ConfigError
+                from ..errors import ConfigError
 
                 raise ConfigError(f"chart_kind = 'map' needs two axes (or --y); the sweep "
                                   f"has {len(cols)}: {cols}")

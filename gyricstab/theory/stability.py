@@ -13,7 +13,7 @@ Numerical conventions (documented here once, used throughout)
   is in s^-2 for every coordinate (angles and metres no longer mix), so the tolerances below
   are unit-consistent.
 * **Zero tolerance** (inertia): an eigenvalue counts as zero when
-  ``|mu| <= ZERO_RTOL * n * eps * max|eig|`` (:func:`gyricstab.gyric.zero_tolerance`,
+  ``|mu| <= ZERO_RTOL * n * eps * max|eig|`` (:func:`gyricstab.theory.gyric.zero_tolerance`,
   ``ZERO_RTOL = 100``).  ``G`` or ``D`` is treated as *absent* only when it is exactly zero:
   weak damping is still damping.
 * **Eigenvalue resolution.**  The dense eigensolver resolves eigenvalue ``j`` of the state
@@ -50,8 +50,8 @@ Numerical conventions (documented here once, used throughout)
 Examples
 --------
 >>> import numpy as np
->>> from gyricstab.gyric import GyricSystem
->>> from gyricstab.stability import assess
+>>> from gyricstab.theory.gyric import GyricSystem
+>>> from gyricstab.theory.stability import assess
 >>> J = np.array([[0.0, 1.0], [-1.0, 0.0]])
 >>> r = assess(GyricSystem(np.eye(2), 5.0 * J, np.zeros((2, 2)), np.diag([-1.0, -2.0])))
 >>> r.verdict, r.theorem, r.consistent
@@ -72,7 +72,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import scipy.linalg as sla
 
-from gyricstab.gyric import ZERO_RTOL, GyricSystem, zero_tolerance
+from gyricstab.theory.gyric import ZERO_RTOL, GyricSystem, zero_tolerance
 
 __all__ = [
     "RESOLUTION_SAFETY",
@@ -143,7 +143,7 @@ def inertia(matrices, rtol: float = ZERO_RTOL) -> np.ndarray:
     """Inertia ``(n_pos, n_zero, n_neg)`` of symmetric matrices, for stacks ``(..., n, n)``.
 
     An eigenvalue counts as zero when ``|mu| <= rtol * n * eps * max|eig|``
-    (:func:`gyricstab.gyric.zero_tolerance`).
+    (:func:`gyricstab.theory.gyric.zero_tolerance`).
 
     Examples
     --------
@@ -1131,7 +1131,7 @@ def assess(model, *, rtol: float = ZERO_RTOL) -> StabilityReport:
     Examples
     --------
     >>> import numpy as np
-    >>> from gyricstab.gyric import GyricSystem
+    >>> from gyricstab.theory.gyric import GyricSystem
     >>> r = assess(GyricSystem(np.eye(1), np.zeros((1, 1)), [[2e-12]], [[1e8]]))
     >>> r.verdict, r.theorem, r.modes[0].growth_source
     ('asymptotically_stable', 'kelvin_tait_chetaev', 'perturbation')

@@ -1,31 +1,33 @@
 """Parameter sweeps: stability maps as tidy tables, evaluated in batches, in parallel.
 
-A sweep is a base system (a :class:`~gyricstab.system.TetheredSystem`, or the parameters of
-the ``plate_antenna`` preset) and axes (:class:`~gyricstab.config.Axis`: a parameter path and
+A sweep is a base system (a :class:`~gyricstab.model.system.TetheredSystem`, or the parameters of
+the ``plate_antenna`` preset) and axes (:class:`~gyricstab.model.config.Axis`: a parameter path and
 its values), combined as a full grid (the first axis varies slowest) or zipped.  Every point
 becomes one row of :data:`COLUMNS`; a point that fails (no equilibrium, a slack tether, a
 solve that does not converge) becomes a row with ``status = "error"`` and the reason.
 
 How a chunk of points is evaluated (no per-point Python work on the common path):
 
-1. the arrays of the chunk (:class:`~gyricstab.dynamics.SystemArrays` with a batch dimension)
+1. the arrays of the chunk (:class:`~gyricstab.core.dynamics.SystemArrays` with a batch dimension)
    are set by array operations from the base system (preset parameters need one
    ``plate_antenna`` call per point);
-2. :func:`~gyricstab.equilibrium.solve_positions` solves every equilibrium at once; tensions
-   and the system inertia give the slack-tether and principal-axes checks;
-3. :func:`~gyricstab.linearize.eq54_matrices` builds Eq. 54; the matrices are mass-normalized
-   (``L^-1 K L^-T`` with ``M = L L^T``, as :func:`gyricstab.stability.assess` does) and
-   :func:`gyricstab.stability.inertia` counts the signs of ``K + C + g``;
+2. :func:`~gyricstab.analysis.equilibrium.solve_positions` solves every equilibrium at once;
+   tensions and the system inertia give the slack-tether and principal-axes checks;
+3. :func:`~gyricstab.analysis.linearize.eq54_matrices` builds Eq. 54; the matrices are
+   mass-normalized
+   (``L^-1 K L^-T`` with ``M = L L^T``, as :func:`gyricstab.assess` does) and
+   :func:`gyricstab.inertia` counts the signs of ``K + C + g``;
 4. the eigenvalues, eigenvectors and their resolution ``10 eps ||A|| kappa_j`` of the whole
-   stack are computed at once (the rule of :func:`gyricstab.stability.eigenvalue_resolution`);
-5. :func:`gyricstab.stability.theorem_verdict` gives the theorem.  A point is decided here
+   stack are computed at once (the rule of
+   :func:`gyricstab.theory.stability.eigenvalue_resolution`);
+5. :func:`gyricstab.theory.stability.theorem_verdict` gives the theorem.  A point is decided here
    only when the answer cannot depend on what the cheap path does not compute: every real
    part at least ``SEPARATION`` resolutions left of zero with ``K + C + g > 0``
    (Kelvin–Tait–Chetaev, asymptotically stable; the damping is then necessarily pervasive),
    or a real part that many resolutions right of zero where the theorem's verdict does not
    depend on pervasiveness (unstable).  Every other point -- a singular stiffness (the square
    plate's yaw drift), real parts within resolution of zero (the low-orbit antenna's 1e-12
-   damping ratios), an even index with damping -- is handed to :func:`gyricstab.stability.assess`,
+   damping ratios), an even index with damping -- is handed to :func:`gyricstab.assess`,
    so the verdicts agree with ``gs.assess`` point by point.
 
 ``damping_pervasive`` is empty on unstable rows decided by the cheap path (the verdict did not
@@ -34,7 +36,7 @@ need it).
 Examples
 --------
 >>> import gyricstab as gs
->>> from gyricstab.sweep import sweep
+>>> from gyricstab.analysis.sweep import sweep
 >>> df = sweep(gs.plate_antenna(length=120.0, width=80.0),
 ...            {"orbit.rate": [0.5, 1.0], "tethers.stiffness": [1e4, 2e4]}, progress=False)
 >>> df[["orbit.rate", "tethers.stiffness", "verdict"]].values.tolist()
@@ -59,10 +61,10 @@ from typing import Any
 
 import numpy as np
 
-from .config import Axis
-from .dynamics import SystemArrays, system_inertia, tether_forces
-from .errors import ConfigError, GyricstabError, ParameterError
-from .system import TetheredSystem
+from ..core.dynamics import SystemArrays, system_inertia, tether_forces
+from ..errors import ConfigError, GyricstabError, ParameterError
+from ..model.config import Axis
+from ..model.system import TetheredSystem
 
 __all__ = [
     "COLUMNS",
@@ -106,7 +108,7 @@ _FAST_SIMPLE = {"orbit.rate", "orbit.altitude", "orbit.eccentricity", "body.mass
 # the plan: base system, axes, points
 # ------------------------------------------------------------------------------------------
 def _preset_defaults() -> dict[str, Any]:
-    from .presets import plate_antenna
+    from ..model.presets import plate_antenna
 
     return {k: p.default for k, p in inspect.signature(plate_antenna).parameters.items()}
 
@@ -156,7 +158,7 @@ def sweep_plan(system, axes, mode: str = "grid"):
     """
     preset = None
     if isinstance(system, str | os.PathLike):
-        from .config import load_system, read_toml
+        from ..model.config import load_system, read_toml
 
         raw = read_toml(system)
         if "preset" in raw:
@@ -250,13 +252,13 @@ def _tether_selection(system, path: str, order) -> tuple | None:
 
 
 def _parse(system, path):
-    from .system import _parse_path
+    from ..model.system import _parse_path
 
     return _parse_path(path, system)
 
 
 def _build_preset(params: dict, where: str) -> TetheredSystem:
-    from .presets import plate_antenna
+    from ..model.presets import plate_antenna
 
     try:
         return plate_antenna(**params)
@@ -396,7 +398,7 @@ def evaluate_chunk(plan: _Plan, start: int, stop: int, modes: bool = False) -> d
     Returns a dict ``{"columns": {name: array}, "modes": list or None}``; deterministic (the
     same points give the same numbers whatever else is in the chunk).
     """
-    from .stability import classify_batch
+    from ..theory.stability import classify_batch
 
     vals = plan.values(start, stop)
     n = vals.shape[0]
@@ -507,8 +509,8 @@ def _error(cols, i: int, err: Exception) -> None:
 
 def _fallback(cols, i: int, system_at) -> None:
     """One point through gs.linearize + gs.assess (the ambiguous and the failing points)."""
+    from ..theory.stability import StabilityWarning, assess
     from .linearize import linearize
-    from .stability import StabilityWarning, assess
 
     try:
         system = system_at(i)
@@ -542,8 +544,8 @@ def _fallback(cols, i: int, system_at) -> None:
 
 def _mode_data(w, X, Li, Gm, rate) -> list:
     """Per point: (frequency, growth, zeta, label, krein, mass-normalized shapes)."""
+    from ..theory.stability import coordinate_label
     from .linearize import COORDINATES
-    from .stability import coordinate_label
 
     out = []
     L = np.linalg.inv(Li)
@@ -1004,7 +1006,7 @@ def _run_sweep(args) -> int:
 
 
 def _run_one_sweep(args, spec_path) -> None:
-    from .config import load_sweep
+    from ..model.config import load_sweep
 
     spec = load_sweep(spec_path)
     out = Path(args.output) if args.output else spec.output.get("csv")
