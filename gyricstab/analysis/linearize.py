@@ -267,7 +267,7 @@ class LinearizedSystem:
 
     def save(self, path, inputs=("torque", "force_P1", "force_P2"), outputs="coordinates",
              time_unit="s"):
-        """Write the state-space model to .npz or .mat (see :func:`gyricstab.analysis.statespace.save`)."""
+        """Write the state-space model to .npz or .mat (see :func:`~gyricstab.to_statespace`)."""
         from .statespace import save
 
         return save(self, path, inputs, outputs, time_unit)
