@@ -47,8 +47,17 @@ def resolve(node: ast.ImportFrom, module: str, is_package: bool) -> str:
     return ".".join(base + ([node.module] if node.module else []))
 
 
+def type_checking_nodes(tree: ast.AST) -> set[int]:
+    """ids of the import nodes under ``if TYPE_CHECKING:`` (annotations only, not run)."""
+    skip = set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.If) and getattr(node.test, "id", None) == "TYPE_CHECKING":
+            skip.update(id(n) for n in ast.walk(node))
+    return skip
+
+
 def read_imports():
-    """(module, imported module, imported name or None, line) for every import."""
+    """(module, imported module, imported name or None, line) for every import that runs."""
     modules = {}
     for path in sorted(PACKAGE.rglob("*.py")):
         modules[module_name(path)] = path
@@ -56,7 +65,10 @@ def read_imports():
     for mod, path in modules.items():
         tree = ast.parse(path.read_text(), str(path))
         is_package = path.name == "__init__.py"
+        skip = type_checking_nodes(tree)
         for node in ast.walk(tree):
+            if id(node) in skip:
+                continue
             if isinstance(node, ast.Import):
                 for alias in node.names:
                     edges.append((mod, alias.name, None, node.lineno))
