@@ -32,7 +32,7 @@ import numpy as np
 from .dynamics import SystemArrays, system_inertia, tether_forces, tether_stiffness
 from .errors import ConvergenceError, EquilibriumError, ParameterError, SlackTetherError
 
-__all__ = ["Equilibrium", "design_lengths", "equilibrium", "solve_positions"]
+__all__ = ["Equilibrium", "design_lengths", "equilibrium", "residual_torque", "solve_positions"]
 
 _TIDAL = np.array([0.0, 1.0, -3.0])  # w_c^2 diag(0, 1, -3) c_i: what the tethers must supply
 
@@ -233,6 +233,45 @@ def solve_positions(
     return p, np.max(np.abs(r), axis=(-2, -1)), iterations, converged
 
 
+def residual_torque(inertia, rate) -> np.ndarray:
+    """The torque ``w_c^2 (-4 I23, 3 I13, I12)`` [N m] the nadir attitude leaves unbalanced.
+
+    With F_R parallel to F_O and the system turning with the orbit at ``w_R = -w_c e2``, the
+    end masses held at their positions, the whole system is a rigid body of centroidal
+    inertia ``I``.  The torque on it about the centroid is the gravity-gradient torque
+    ``3 w_c^2 o3 x I o3`` less the gyroscopic term ``w_R x I w_R``, with ``o3 = e3``:
+    ``3 w_c^2 (-I23, I13, 0) - w_c^2 (I23, 0, -I12) = w_c^2 (-4 I23, 3 I13, I12)``.  It
+    vanishes exactly when ``I`` is diagonal in F_R, as Eq. 53 requires; otherwise it is the
+    rate of change of the system's angular momentum at that instant.
+
+    Parameters
+    ----------
+    inertia : array_like (..., 3, 3)
+        Centroidal inertia of the whole system [kg m^2, F_R] (Eq. 30f).
+    rate : float or array_like (...)
+        Orbit rate w_c [rad/s].
+
+    Returns
+    -------
+    ndarray (..., 3)
+        The torque [N m, F_R].
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> I = np.array([[9e5, 1e3, 2e4], [1e3, 9e5, 5e2], [2e4, 5e2, 1.7e6]])
+    >>> residual_torque(I, 1.0)
+    array([-2000., 60000.,  1000.])
+    >>> bool(np.all(residual_torque(np.diag([1.0, 2.0, 3.0]), 1.1e-3) == 0))  # principal axes
+    True
+    """
+    inertia = np.asarray(inertia, dtype=float)
+    w2 = np.asarray(rate, dtype=float)[..., None] ** 2
+    return w2 * np.stack(
+        [-4.0 * inertia[..., 1, 2], 3.0 * inertia[..., 0, 2], inertia[..., 0, 1]], -1
+    )
+
+
 def equilibrium(system, max_iter: int = 100) -> Equilibrium:
     """Solve Eq. 53 for the end-mass positions of ``system`` and check the attitude partition.
 
@@ -289,8 +328,7 @@ def equilibrium(system, max_iter: int = 100) -> Equilibrium:
             hint = "lengthen the other tethers, shorten these, or remove them"
         raise SlackTetherError(f"tether(s) {which} would be slack at equilibrium: {hint}")
     inertia = system_inertia(arrays, p)
-    w2 = float(arrays.rate) ** 2
-    torque = w2 * np.array([-4.0 * inertia[1, 2], 3.0 * inertia[0, 2], inertia[0, 1]])
+    torque = residual_torque(inertia, float(arrays.rate))
     off = np.abs(inertia[[0, 0, 1], [1, 2, 2]]).max()
     if off > 1e-9 * np.abs(np.diag(inertia)).max():
         raise EquilibriumError(

@@ -3,13 +3,15 @@
 from __future__ import annotations
 
 import dataclasses
+import re
 
 import numpy as np
 import pytest
 from systems import asymmetric_system
 
 import gyricstab as gs
-from gyricstab.dynamics import SystemArrays, tether_forces
+from gyricstab.dynamics import SystemArrays, system_inertia, tether_forces
+from gyricstab.equilibrium import residual_torque, solve_positions
 from gyricstab.errors import ConvergenceError, EquilibriumError, SlackTetherError
 from gyricstab.presets import plate_antenna
 
@@ -91,14 +93,92 @@ def test_slack_tether_is_named():
 
 
 def test_non_diagonal_inertia_reports_residual_torque():
-    s = plate_antenna().replace("body.inertia", [[900000.0, 0, 2e4], [0, 900000.0, 0],
-                                                   [2e4, 0, 1666666.0]])
+    # body products of inertia I12 = 1e3, I13 = 2e4, I23 = 5e2 (the end masses of the square
+    # plate add none), w_c = 2: the torque w_c^2 (-4 I23, 3 I13, I12) = (-8e3, 2.4e5, 4e3)
+    s = plate_antenna().replace("body.inertia", [[900000.0, 1e3, 2e4], [1e3, 900000.0, 5e2],
+                                                  [2e4, 5e2, 1666666.0]])
+    s = s.replace("orbit.rate", 2.0)
     with pytest.raises(EquilibriumError) as info:
         gs.equilibrium(s)
     msg = str(info.value)
-    assert "not diagonal" in msg and "I13" in msg
-    # residual torque w_c^2 (-4 I23, 3 I13, I12) = (0, 6e4, 0)
-    assert "6e+04" in msg or "60000" in msg
+    assert "not diagonal" in msg
+    assert "(I12, I13, I23 = 1000, 20000, 500 kg m^2)" in msg
+    shown = re.search(r"\(-4 I23, 3 I13, I12\) = \[([^\]]*)\] N m", msg)
+    assert shown, msg
+    torque = np.array(shown.group(1).split(), dtype=float)
+    np.testing.assert_array_equal(torque, [-4 * 4.0 * 5e2, 3 * 4.0 * 2e4, 4.0 * 1e3])
+
+
+def _tilted_system(rate=1.3):
+    """The asymmetric system with products of inertia added to its body: the system's
+    centroidal inertia has all three products, so the nadir attitude is not an equilibrium.
+    Returns the system and its end masses at their balanced positions (the end-mass
+    partitions of Eq. 53 do not involve the body's inertia)."""
+    base = asymmetric_system(rate=rate)
+    body = base.body.inertia_matrix + np.array([[0.0, 3.0e4, -5.0e4],
+                                                [3.0e4, 0.0, 7.0e4],
+                                                [-5.0e4, 7.0e4, 0.0]])
+    s = dataclasses.replace(base, body=gs.RigidBody(base.body.mass, body))
+    arrays = SystemArrays.from_system(s)
+    p, _, _, ok = solve_positions(arrays, np.array([s.p1.position, s.p2.position]))
+    assert ok
+    return s, arrays, p
+
+
+def test_residual_torque_is_the_torque_of_the_nonlinear_equations():
+    """residual_torque against the nonlinear equations of motion at the nadir state.
+
+    State: F_R = F_O (theta = 0), w_R = -w_c e2, the end masses at their balanced positions
+    p_i with p_i' = 0.  The total angular momentum about the centroid is
+    H = I_R w + sum_ij mu_ij p_i x (w x p_j + p_j'); at p' = 0 its rate seen in F_R is
+    H' = I w' + sum_i c_i x p_i'' (I the system inertia, c_i = sum_j mu_ij p_j), and
+    H' + w x H = 3 w_c^2 o3 x I o3 (gravity gradient on the whole system).  So
+    I w' + sum_i c_i x p_i'' must equal w_c^2 (-4 I23, 3 I13, I12).
+
+    Two consequences are checked as well.  The end masses are in force balance, so at this
+    instant they do not accelerate inertially (p_i'' = -w' x p_i): the whole torque acts on
+    the body alone, I_R w' = torque.  And with the end masses held in F_R (p'' = 0: a rigid
+    system) the attitude acceleration is I^-1 torque: the residual of the attitude rows of
+    Eq. 30a vanishes there.
+    """
+    s, arrays, p = _tilted_system()
+    wc = 1.3
+    inertia = system_inertia(arrays, p)
+    off = inertia[[1, 0, 0], [2, 2, 1]]  # I23, I13, I12
+    assert np.all(np.abs(off) > 1e4)  # all three products present
+    torque = residual_torque(inertia, wc)
+
+    eom = gs.EquationsOfMotion(s)
+    Y = np.concatenate([-wc * np.array([0.0, 1.0, 0.0]), np.zeros(6), np.zeros(3), p.ravel()])
+    Yd = eom(0.0, Y)
+    wdot, pdd = Yd[0:3], Yd[3:9].reshape(2, 3)
+    c = s.reduced_masses @ p
+    hdot = inertia @ wdot + np.cross(c[0], pdd[0]) + np.cross(c[1], pdd[1])
+    scale = np.max(np.abs(torque))
+    np.testing.assert_allclose(hdot, torque, rtol=0, atol=1e-12 * scale)
+    np.testing.assert_allclose(s.body.inertia_matrix @ wdot, torque, rtol=0,
+                               atol=1e-12 * scale)
+    np.testing.assert_allclose(pdd, -np.cross(wdot, p), rtol=0,
+                               atol=1e-12 * np.max(np.abs(np.cross(wdot, p))))
+    # w_R = -w_c e2 is the rate of F_O: no Euler-angle rates; and p' = 0
+    np.testing.assert_array_equal(Yd[9:12], 0.0)
+    np.testing.assert_array_equal(Yd[12:18], 0.0)
+
+    held = np.concatenate([np.linalg.solve(inertia, torque), np.zeros(6)])
+    q = np.concatenate([np.zeros(3), p.ravel()])
+    r = eom.residual(0.0, q, np.zeros(9), held)
+    np.testing.assert_allclose(r[0:3], 0.0, rtol=0, atol=1e-12 * scale)
+
+
+def test_equilibrium_raises_with_the_residual_torque_of_a_tilted_system():
+    s, arrays, p = _tilted_system()
+    torque = residual_torque(system_inertia(arrays, p), 1.3)
+    with pytest.raises(EquilibriumError) as info:
+        gs.equilibrium(s)
+    shown = re.search(r"\(-4 I23, 3 I13, I12\) = \[([^\]]*)\] N m", str(info.value))
+    assert shown, str(info.value)
+    np.testing.assert_allclose(np.array(shown.group(1).split(), dtype=float), torque,
+                               rtol=1e-4)  # as printed (np.array2string, precision 4)
 
 
 def test_non_convergence_says_how_far_it_got():
