@@ -28,7 +28,8 @@ def bench_sweep(points: int = 20_000, chunk_size: int = 1024,
     dict
         ``per_point_sweep_s``, ``per_point_eigvals_s``, ``ratio`` (target <= 1.5),
         ``speedup_2_workers`` (target >= 1.7), ``points``, ``not_batched`` (points that went
-        through :func:`gyricstab.assess` one by one).
+        through :func:`gyricstab.assess` one by one: ``df.attrs["fallback_rows"]`` of the
+        sweep).
     """
     import importlib
     from pathlib import Path
@@ -48,11 +49,6 @@ def bench_sweep(points: int = 20_000, chunk_size: int = 1024,
             "tethers.stiffness": np.geomspace(3e3, 3e4, n2)}
     total = n1 * n2
     calls = {"n": 0}
-    fallback = sweep_mod._fallback
-
-    def counting(*args, **kwargs):
-        calls["n"] += 1
-        return fallback(*args, **kwargs)
 
     def timed(workers: int) -> float:
         # best of two, after a warm-up: imports, first-call costs and a cold cache are not
@@ -60,18 +56,15 @@ def bench_sweep(points: int = 20_000, chunk_size: int = 1024,
         best = float("inf")
         for _ in range(2):
             t0 = time.perf_counter()
-            sweep_mod.sweep(base, axes, workers=workers, chunk_size=chunk_size, progress=False)
+            df = sweep_mod.sweep(base, axes, workers=workers, chunk_size=chunk_size,
+                                 progress=False)
             best = min(best, time.perf_counter() - t0)
+        calls["n"] = len(df.attrs["fallback_rows"])
         return best
 
     small = {k: v[:4] for k, v in axes.items()}
     sweep_mod.sweep(base, small, workers=1, chunk_size=chunk_size, progress=False)  # warm-up
-    sweep_mod._fallback = counting
-    try:
-        t_sweep = timed(1)
-    finally:
-        sweep_mod._fallback = fallback
-    calls["n"] //= 2
+    t_sweep = timed(1)
     # the baseline: bare eigvals on the very state matrices the sweep built, recorded in a
     # second (untimed) run, in chunks of the same size
     from . import stability

@@ -393,8 +393,10 @@ def _empty_columns(n: int) -> dict[str, np.ndarray]:
 def evaluate_chunk(plan: _Plan, start: int, stop: int, modes: bool = False) -> dict:
     """Evaluate points ``start .. stop-1`` of a plan: the row columns (and mode data).
 
-    Returns a dict ``{"columns": {name: array}, "modes": list or None}``; deterministic (the
-    same points give the same numbers whatever else is in the chunk).
+    Returns a dict ``{"columns": {name: array}, "modes": list or None, "fallback": list}``;
+    ``fallback`` lists the points (positions in the chunk) that went one by one through
+    :func:`gyricstab.linearize` and :func:`gyricstab.assess` instead of the batched path.
+    Deterministic (the same points give the same numbers whatever else is in the chunk).
     """
     from .stability import classify_batch
 
@@ -420,7 +422,7 @@ def evaluate_chunk(plan: _Plan, start: int, stop: int, modes: bool = False) -> d
             guesses.append([s.p1.position, s.p2.position])
         ok = np.array(good, dtype=int)
         if not len(ok):
-            return {"columns": cols, "modes": [None] * n if modes else None}
+            return {"columns": cols, "modes": [None] * n if modes else None, "fallback": []}
         arrays = SystemArrays.stack(items)
         guess = np.array(guesses, dtype=float)
     mode_data: list = [None] * n if modes else None
@@ -494,9 +496,10 @@ def evaluate_chunk(plan: _Plan, start: int, stop: int, modes: bool = False) -> d
             mdat = _mode_data(w, X, Li, Gm, rate)
             for jj, i in enumerate(idx):
                 mode_data[i] = mdat[jj]
-    for i in np.nonzero(todo)[0]:
-        _fallback(cols, int(i), system_at)
-    return {"columns": cols, "modes": mode_data}
+    fallback = [int(i) for i in np.nonzero(todo)[0]]
+    for i in fallback:
+        _fallback(cols, i, system_at)
+    return {"columns": cols, "modes": mode_data, "fallback": fallback}
 
 
 def _error(cols, i: int, err: Exception) -> None:
@@ -675,7 +678,8 @@ class _Stream:
 
     ``<path>.partial.json`` records after every chunk how many chunks are in and the byte
     length of each file, so a rerun of an interrupted sweep truncates to the last complete
-    chunk and goes on from there.
+    chunk and goes on from there.  ``<path>.partial.fallback`` keeps, one line per chunk, the
+    rows that left the batched path (``df.attrs["fallback_rows"]`` of a resumed run).
     """
 
     def __init__(self, path: Path, modes_path: Path | None, fingerprint: str):
@@ -685,9 +689,11 @@ class _Stream:
         self.mpartial = (self.modes_path.with_name(self.modes_path.name + ".partial")
                          if self.modes_path else None)
         self.meta = self.path.with_name(self.path.name + ".partial.json")
+        self.fpartial = self.path.with_name(self.path.name + ".partial.fallback")
         self.fingerprint = fingerprint
         self.chunks_done = 0
         self.tracker_state = None
+        self.fallback_rows: list[int] = []
 
     def open(self) -> int:
         """Resume if a matching partial run exists; returns the number of chunks done."""
@@ -696,9 +702,13 @@ class _Stream:
         except (OSError, ValueError):
             meta = None
         if (meta and meta.get("fingerprint") == self.fingerprint and self.partial.exists()
-                and (self.mpartial is None or self.mpartial.exists())):
+                and (self.mpartial is None or self.mpartial.exists())
+                and self.fpartial.exists() and "fallback_bytes" in meta):
             with open(self.partial, "r+b") as fh:
                 fh.truncate(meta["bytes"])
+            with open(self.fpartial, "r+b") as fh:
+                fh.truncate(meta["fallback_bytes"])
+            self.fallback_rows = [int(x) for x in self.fpartial.read_text().split()]
             if self.mpartial is not None:
                 with open(self.mpartial, "r+b") as fh:
                     fh.truncate(meta["modes_bytes"])
@@ -708,7 +718,7 @@ class _Stream:
             self.chunks_done = int(meta["chunks"])
             return self.chunks_done
         self.path.parent.mkdir(parents=True, exist_ok=True)
-        for f in (self.partial, self.mpartial):
+        for f in (self.partial, self.mpartial, self.fpartial):
             if f is not None:
                 f.parent.mkdir(parents=True, exist_ok=True)
                 f.write_bytes(b"")
@@ -716,11 +726,13 @@ class _Stream:
         self._write_meta()
         return 0
 
-    def append(self, frame, mframe, header: bool, tracker_state=None) -> None:
-        for f, df in ((self.partial, frame), (self.mpartial, mframe)):
-            if f is None:
-                continue
-            text = df.to_csv(index=False, header=header, lineterminator="\n")
+    def append(self, frame, mframe, header: bool, tracker_state=None,
+               fallback: tuple[int, ...] = ()) -> None:
+        self.fallback_rows.extend(fallback)
+        texts = [(f, df.to_csv(index=False, header=header, lineterminator="\n"))
+                 for f, df in ((self.partial, frame), (self.mpartial, mframe)) if f is not None]
+        texts.append((self.fpartial, " ".join(str(i) for i in fallback) + "\n"))
+        for f, text in texts:
             with open(f, "a", encoding="utf-8", newline="") as fh:
                 fh.write(text)
                 fh.flush()
@@ -734,7 +746,8 @@ class _Stream:
         meta = {"fingerprint": self.fingerprint, "chunks": self.chunks_done,
                 "bytes": self.partial.stat().st_size if self.partial.exists() else 0,
                 "modes_bytes": (self.mpartial.stat().st_size
-                                if self.mpartial is not None and self.mpartial.exists() else 0)}
+                                if self.mpartial is not None and self.mpartial.exists() else 0),
+                "fallback_bytes": self.fpartial.stat().st_size if self.fpartial.exists() else 0}
         tmp = self.meta.with_name(self.meta.name + ".tmp")
         tmp.write_text(json.dumps(meta))
         os.replace(tmp, self.meta)
@@ -743,7 +756,7 @@ class _Stream:
         os.replace(self.partial, self.path)
         if self.mpartial is not None:
             os.replace(self.mpartial, self.modes_path)
-        for f in (self.meta, self.meta.with_suffix(".npz")):
+        for f in (self.meta, self.meta.with_suffix(".npz"), self.fpartial):
             if f.exists():
                 f.unlink()
 
@@ -873,6 +886,13 @@ def sweep(system, axes, mode: str = "grid", *, workers: int | None = None, clien
     -------
     pandas.DataFrame
         Axis columns then :data:`COLUMNS`, one row per point, in point order.
+        ``df.attrs["fallback_rows"]`` (a tuple of int, ascending) gives the row positions
+        (0-based, in point order; ``df.iloc`` positions of the returned frame) of the points
+        that left the batched path and were evaluated one by one by :func:`gyricstab.linearize`
+        and :func:`gyricstab.assess`: the points the batch could not decide, and those whose
+        batched equilibrium failed (which may end as error rows).  Every other ``ok`` row was
+        decided by the batched path.  It is not written to the CSV; a resumed run reports the
+        rows of the chunks done before the interruption too.
 
     Raises
     ------
@@ -925,6 +945,7 @@ def sweep(system, axes, mode: str = "grid", *, workers: int | None = None, clien
                 print(f"gyricstab sweep: resuming {stream.partial}: {have} of {plan.n_points} "
                       "points already done", file=sys.stderr)
     frames = []
+    fallback_rows: list[int] = []
     from tqdm import tqdm
 
     bar = tqdm(total=plan.n_points, initial=min(done * chunk_size, plan.n_points),
@@ -935,9 +956,12 @@ def sweep(system, axes, mode: str = "grid", *, workers: int | None = None, clien
             a, b = bounds[done + k]
             frame = _frame(plan, a, b, res["columns"])
             mframe = _mode_frame(plan, a, b, res["modes"], tracker) if want_modes else None
+            fallback = [a + i for i in res["fallback"]]
+            fallback_rows.extend(fallback)
             if stream is not None:
                 stream.append(frame, mframe, header=(done + k == 0),
-                              tracker_state=tracker.state() if want_modes else None)
+                              tracker_state=tracker.state() if want_modes else None,
+                              fallback=fallback)
             if stream is None or not done:
                 frames.append(frame)
             bar.update(b - a)
@@ -947,11 +971,15 @@ def sweep(system, axes, mode: str = "grid", *, workers: int | None = None, clien
             own_client.close()
     if stream is not None:
         stream.finish()
-        if done:
-            return _read_csv(stream.path, plan.columns)
-    if not frames:
-        return _typed(pd.DataFrame({c: [] for c in (*plan.columns, *COLUMNS)}), plan.columns)
-    return pd.concat(frames, ignore_index=True)
+        fallback_rows = stream.fallback_rows
+    if stream is not None and done:
+        df = _read_csv(stream.path, plan.columns)
+    elif not frames:
+        df = _typed(pd.DataFrame({c: [] for c in (*plan.columns, *COLUMNS)}), plan.columns)
+    else:
+        df = pd.concat(frames, ignore_index=True)
+    df.attrs["fallback_rows"] = tuple(sorted(fallback_rows))
+    return df
 
 
 # ------------------------------------------------------------------------------------------

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import importlib
+import math
 import os
 import re
 import signal
@@ -19,11 +21,13 @@ import gyricstab as gs
 from gyricstab import cli
 from gyricstab.config import Axis
 from gyricstab.errors import GyricstabError
-from gyricstab.stability import assess
+from gyricstab.stability import StabilityWarning, assess
 from gyricstab.sweep import COLUMNS, point_system, sweep, sweep_plan
 
 ROOT = Path(__file__).resolve().parents[1]
 SYSTEMS = ROOT / "sweeps" / "systems"
+# the module (gyricstab.sweep, the attribute of the package, is the function)
+sweep_mod = importlib.import_module("gyricstab.sweep")
 
 
 def _assess_all(system, axes, mode):
@@ -79,6 +83,182 @@ def test_verdicts_agree_with_assess(base, axes, mode):
             assert df["status"][i] == "ok"
             assert df["max_real_rad_s"][i] == pytest.approx(mr, rel=1e-6, abs=1e-12 * abs(mr)
                                                             + 1e-300)
+
+
+def _one_by_one(system):
+    """Every result column of one point, from gs.linearize, gs.assess and gs.equilibrium.
+
+    k1 and k3 are computed here from the equilibrium's system inertia, as StabilityReport
+    defines them: k1 = (I2 - I3) / I1, k3 = (I2 - I1) / I3."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", StabilityWarning)
+        lin = gs.linearize(system)
+        r = assess(lin)
+    eq = gs.equilibrium(system)
+    I1, I2, I3 = np.diag(eq.system_inertia)
+    zetas = [m.damping_ratio for m in r.modes if not math.isnan(m.damping_ratio)]
+    return {
+        "verdict": r.verdict, "theorem": r.theorem, "max_real_rad_s": r.max_real,
+        "max_real_per_wc": r.max_real / system.orbit.mean_motion,
+        "min_damping_ratio": min(zetas), "damping_pervasive": r.damping_pervasive,
+        "stiffness_negative": r.inertia["stiffness"][2],
+        "stiffness_zero": r.inertia["stiffness"][1], "min_tension_N": eq.min_tension,
+        "k1": (I2 - I3) / I1, "k3": (I2 - I1) / I3, "report": r,
+    }
+
+
+#: Roll and yaw in the DeBra-Delp region (k1, k3 < 0: gyroscopically stabilized, one of the
+#: two modes of negative Krein signature), pitch unstable (I3 > I1): an odd index, decided on
+#: the batched path.
+DEBRA_DELP_PITCH_UNSTABLE = gs.load_system(SYSTEMS / "light-masses.toml").replace(
+    "body.inertia", [[1.0e6, 0, 0], [0, 0.9e6, 0], [0, 0, 1.02e6]])
+
+
+#: Sweeps whose every point is decided by the batched path (checked by each test below).
+BATCHED = [
+    pytest.param(gs.plate_antenna(length=120.0, width=80.0),
+                 {"orbit.rate": np.geomspace(0.3, 3.0, 4),
+                  "tethers.stiffness": np.geomspace(3e3, 1e5, 3)}, id="plate-120x80"),
+    pytest.param(gs.load_system(SYSTEMS / "reference-antenna.toml"),
+                 {"orbit.rate": np.geomspace(0.3, 3.0, 3),
+                  "tethers.stiffness": np.geomspace(3e3, 3e4, 3)}, id="reference-drift"),
+    # the light-mass plate with I2 > I3 > I1: pitch alone unstable (odd index)
+    pytest.param(gs.load_system(SYSTEMS / "light-masses.toml").replace(
+        "body.inertia", [[533333.3, 0, 0], [0, 2.0e6, 0], [0, 0, 1733333.3]]),
+        {"orbit.rate": [1.0, 2.0], "tethers.stiffness": [1e3, 2e3]}, id="odd-index"),
+    pytest.param(DEBRA_DELP_PITCH_UNSTABLE, {"orbit.rate": [1.0, 2.0],
+                                             "tethers.stiffness": [1e3, 2e3]}, id="debra-delp"),
+    pytest.param(gs.load_system(SYSTEMS / "leo-plate-120x80.toml"),
+                 {"orbit.altitude": [300e3, 800e3]}, id="leo-plate"),
+    pytest.param(gs.plate_antenna(length=120.0, width=80.0, damping=0.0),
+                 {"orbit.rate": [0.5, 2.0]}, id="undamped-stable"),
+    pytest.param(gs.plate_antenna(damping=0.0), {"orbit.rate": [0.5, 2.0]},
+                 id="undamped-drift"),
+]
+
+
+@pytest.mark.parametrize(("system", "axes"), BATCHED)
+def test_batched_rows_equal_assess_in_every_column(system, axes):
+    """Every column of every row, against the one-by-one analysis of the same point; and
+    every row was decided by the batched path (none went through the fallback to assess,
+    which would make the comparison trivially true)."""
+    df = sweep(system, axes, workers=1, progress=False)
+    assert df.attrs["fallback_rows"] == ()
+    plan = sweep_plan(system, axes)
+    vals = plan.values(0, plan.n_points)
+    assert len(df) == len(vals) > 0
+    for i, v in enumerate(vals):
+        row, ref = df.iloc[i], _one_by_one(point_system(plan, v))
+        where = (i, row.to_dict())
+        assert row["status"] == "ok" and row["message"] == "", where
+        assert row["verdict"] == ref["verdict"], where
+        assert row["theorem"] == ref["theorem"], where
+        for c in ("max_real_rad_s", "max_real_per_wc", "min_damping_ratio"):
+            assert row[c] == pytest.approx(ref[c], rel=1e-6, abs=1e-300), (c, where)
+        for c in ("min_tension_N", "k1", "k3"):
+            assert row[c] == pytest.approx(ref[c], rel=1e-12, abs=1e-300), (c, where)
+        assert row["stiffness_negative"] == ref["stiffness_negative"], where
+        assert row["stiffness_zero"] == ref["stiffness_zero"], where
+        if row["verdict"] == "unstable":
+            # documented: empty on unstable rows decided on the batched path
+            assert pd.isna(row["damping_pervasive"]), where
+        else:
+            assert row["damping_pervasive"] is not pd.NA, where
+            assert bool(row["damping_pervasive"]) is ref["damping_pervasive"], where
+
+
+def test_fallback_rows_are_the_points_evaluated_one_by_one(monkeypatch):
+    """df.attrs["fallback_rows"] names exactly the points _fallback evaluated (recorded here
+    by the systems it was given), across chunks: the soft tethers (slack: their batched
+    equilibrium fails) and the points the batch cannot decide (1e6 N/m at w_c = 0.3)."""
+    seen = []
+    real = sweep_mod._fallback
+
+    def recording(cols, i, system_at):
+        s = system_at(i)
+        seen.append((s.orbit.mean_motion, s.tethers[0].k))
+        return real(cols, i, system_at)
+
+    monkeypatch.setattr(sweep_mod, "_fallback", recording)
+    axes = {"orbit.rate": [0.3, 1.0, 3.0], "tethers.stiffness": [100.0, 3e3, 1e6]}
+    df = sweep(gs.plate_antenna(length=120.0, width=80.0), axes, workers=1, chunk_size=4,
+               progress=False)
+    rows = df.attrs["fallback_rows"]
+    assert isinstance(rows, tuple) and all(isinstance(i, int) for i in rows)
+    assert rows == (2, 3, 6)
+    assert sorted(seen) == sorted(zip(df["orbit.rate"].iloc[list(rows)],
+                                      df["tethers.stiffness"].iloc[list(rows)], strict=True))
+    assert df["status"].iloc[[3, 6]].tolist() == ["error", "error"]
+    assert df["message"][3].startswith("SlackTetherError")
+    assert df["verdict"][2] == _one_by_one(point_system(sweep_plan(
+        gs.plate_antenna(length=120.0, width=80.0), axes), [0.3, 1e6]))["verdict"]
+    # the CSV schema does not change
+    assert list(df.columns) == ["orbit.rate", "tethers.stiffness", *COLUMNS]
+
+
+def test_fallback_rows_survive_an_interrupted_and_resumed_sweep(tmp_path, monkeypatch,
+                                                                 capsys):
+    system = gs.plate_antenna(length=120.0, width=80.0)
+    axes = {"orbit.rate": [0.3, 1.0, 3.0], "tethers.stiffness": [100.0, 3e3, 1e6]}
+    fresh = sweep(system, axes, workers=1, chunk_size=2, progress=False,
+                  path=tmp_path / "fresh.csv")
+    assert fresh.attrs["fallback_rows"] == (2, 3, 6)
+    real = sweep_mod.evaluate_chunk
+    calls = {"n": 0}
+
+    def dying(*args, **kwargs):
+        calls["n"] += 1
+        if calls["n"] == 3:  # chunks (0, 1), (2, 3) are written; (4, 5) is not
+            raise KeyboardInterrupt
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(sweep_mod, "evaluate_chunk", dying)
+    out = tmp_path / "out.csv"
+    with pytest.raises(KeyboardInterrupt):
+        sweep(system, axes, workers=1, chunk_size=2, progress=False, path=out)
+    assert not out.exists()
+    monkeypatch.setattr(sweep_mod, "evaluate_chunk", real)
+    resumed = sweep(system, axes, workers=1, chunk_size=2, progress=False, path=out)
+    assert "resuming" in capsys.readouterr().err
+    assert resumed.attrs["fallback_rows"] == (2, 3, 6)
+    assert out.read_text() == (tmp_path / "fresh.csv").read_text()
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["fresh.csv", "out.csv"]
+
+
+@pytest.mark.parametrize(("system", "axes", "krein"), [
+    pytest.param(gs.plate_antenna(length=120.0, width=80.0),
+                 {"orbit.rate": [0.5, 2.0], "tethers.stiffness": [3e3, 3e4]}, {1},
+                 id="plate-120x80"),
+    pytest.param(DEBRA_DELP_PITCH_UNSTABLE,
+                 {"orbit.rate": [1.0, 2.0], "tethers.stiffness": [1e3, 2e3]}, {-1, 0, 1},
+                 id="debra-delp"),
+])
+def test_modes_table_equals_the_modes_of_assess(tmp_path, system, axes, krein):
+    """The modes table (frequency, growth rate, damping ratio, label, Krein signature) of
+    batched points, mode by mode against StabilityReport.modes of the same point."""
+    df = sweep(system, axes, workers=1, progress=False, path=tmp_path / "p.csv",
+               modes_path=tmp_path / "m.csv")
+    assert df.attrs["fallback_rows"] == ()
+    table = pd.read_csv(tmp_path / "m.csv")
+    plan = sweep_plan(system, axes)
+    for point, v in enumerate(plan.values(0, plan.n_points)):
+        rows = table[table["point"] == point]
+        modes = _one_by_one(point_system(plan, v))["report"].modes
+        assert len(rows) == len(modes) >= 9
+        np.testing.assert_allclose(rows["frequency_rad_s"], [m.frequency for m in modes],
+                                   rtol=1e-9, atol=1e-12)
+        # a real eigenvalue has no Krein signature: None in the report, 0 in the table
+        assert rows["krein"].tolist() == [0 if m.krein is None else m.krein for m in modes]
+        assert [m.krein is None for m in modes] == [m.frequency == 0.0 for m in modes]
+        np.testing.assert_allclose(rows["growth_rate_rad_s"],
+                                   [m.growth_rate_dense for m in modes], rtol=1e-6)
+        np.testing.assert_allclose(rows["damping_ratio"], [m.damping_ratio for m in modes],
+                                   rtol=1e-6)
+        # the end-mass modes of these symmetric systems move P1 and P2 equally, so which one
+        # names the mode is rounding: compare the labels with P1 and P2 identified
+        assert [re.sub("^P[12] ", "P ", x) for x in rows["label"]] == [
+            re.sub("^P[12] ", "P ", m.label) for m in modes]
+    assert set(table["krein"]) == krein
 
 
 def test_columns_and_order():
@@ -144,8 +324,9 @@ def test_serial_processes_dask_identical(tmp_path):
 def test_modes_branches_tracked(tmp_path):
     system = gs.load_system(SYSTEMS / "plate-120x80.toml")
     d = tmp_path
-    sweep(system, {"tethers.damping": np.geomspace(1.0, 1e3, 12)}, path=d / "p.csv",
-          modes_path=d / "m.csv", progress=False)
+    axes = {"tethers.damping": np.geomspace(1.0, 1e3, 12)}
+    df = sweep(system, axes, path=d / "p.csv", modes_path=d / "m.csv", progress=False)
+    assert df.attrs["fallback_rows"] == ()  # (a point through assess has no mode rows)
     m = pd.read_csv(d / "m.csv")
     assert set(m["point"]) == set(range(12))
     # every point has 9 oscillatory modes; each branch is one continuous curve
@@ -158,7 +339,12 @@ def test_modes_branches_tracked(tmp_path):
     # mix P1 and P2 equally, so their labels may swap)
     lab = m.pivot(index="point", columns="branch", values="label")
     assert [set(lab[b]) for b in lab.columns[:3]] == [{"yaw"}, {"pitch"}, {"roll"}]
-    assert set(m["krein"]) <= {-1, 0, 1}
+    # the Krein signature of every mode, against assess at the same point
+    plan = sweep_plan(system, axes)
+    for point, v in enumerate(plan.values(0, plan.n_points)):
+        report = assess(gs.linearize(point_system(plan, v)))
+        rows = m[m["point"] == point].sort_values("frequency_rad_s")
+        assert rows["krein"].tolist() == [mode.krein for mode in report.modes], point
 
 
 SCRIPT = """
