@@ -24,7 +24,11 @@ def test_square_reference_antenna_drifts_in_yaw(orbit):
     assert report.inertia["stiffness"][1] == 1
     drifting = [m for m in report.modes if m.defective]
     assert drifting and all(m.label == "yaw" for m in drifting)
-    assert report.max_real <= 0.0 or abs(report.max_real) < 1e-12
+    # the drifting yaw stays on the axis (growth rate exactly 0 by structure: a Jordan block,
+    # not a small real part), every other mode decays; so the largest growth rate is 0
+    assert all(m.growth_rate == 0.0 and m.on_axis for m in drifting)
+    assert all(m.growth_rate < 0.0 for m in report.modes if not m.defective)
+    assert report.max_real == 0.0
 
 
 @pytest.mark.parametrize("orbit", [{}, LEO], ids=["normalized", "LEO"])
@@ -47,8 +51,11 @@ def test_leo_attitude_damping_is_below_dense_resolution_and_found_by_perturbatio
     assert len(attitude) == 3
     for m in attitude:
         assert m.growth_source == "perturbation"
-        assert -1e-10 < m.damping_ratio < 0 or 0 < m.damping_ratio < 1e-10
         assert m.growth_rate < 0.0
+        # decaying: a positive damping ratio, ~1e-12 (measured 4.5e-13 .. 1.1e-11)
+        assert 0.0 < m.damping_ratio < 1e-10
+        assert m.damping_ratio == pytest.approx(-m.growth_rate / m.natural_frequency,
+                                                rel=1e-12)
         assert abs(m.growth_rate) < m.resolution  # the dense solver could not have told
 
 

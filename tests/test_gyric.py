@@ -47,9 +47,13 @@ def test_state_matrix_accepts_stacks():
     np.testing.assert_allclose(A[2, 3:, :3], -K[2] / 3.0)
 
 
-def test_quadratic_eigenproblem_residual_and_normalization():
+@pytest.mark.parametrize("method", ["eigen", "modes"])
+def test_quadratic_eigenproblem_residual_and_normalization(method):
+    # modes() is documented as the same solve as eigen(): check what it returns, not that
+    # the attribute exists
     s = _sys()
-    lam, U = s.eigen()
+    lam, U = getattr(s, method)()
+    assert lam.shape == (4,) and U.shape == (2, 4)
     np.testing.assert_allclose(lam, s.eigenvalues())
     for j in range(4):
         u = U[:, j]
@@ -58,7 +62,6 @@ def test_quadratic_eigenproblem_residual_and_normalization():
         assert abs(np.linalg.norm(u) - 1) < 1e-14
         k = np.argmax(np.abs(u))
         assert abs(u[k].imag) < 1e-15 and u[k].real > 0
-    assert s.modes is not None
 
 
 def test_single_oscillator_exact():

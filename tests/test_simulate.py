@@ -91,6 +91,41 @@ def test_stable_attitude_frequencies_agree_with_linear():
     assert "pitch" in str(rep)
 
 
+def _peak_decay_rate(t, y):
+    """Decay rate [1/s] of the envelope of y(t), from its successive maxima (each refined
+    by a parabola through the three samples around it): independent of confirm's fit."""
+    i = np.flatnonzero((y[1:-1] > y[:-2]) & (y[1:-1] >= y[2:])) + 1
+    a, b, c = y[i - 1], y[i], y[i + 1]
+    shift = 0.5 * (a - c) / (a - 2 * b + c)
+    peaks = b - 0.25 * (a - c) * shift
+    times = t[i] + shift * (t[1] - t[0])
+    assert len(peaks) >= 8
+    return np.polyfit(times, np.log(peaks), 1)[0]
+
+
+def test_confirm_fails_when_only_the_decay_rate_differs():
+    """A genuine disagreement in the real part alone.  With tether damping 2000 N s/m the
+    pitch mode of the 120 x 80 plate has zeta ~ 1e-3; started at 0.15 rad it decays ~4.6 %
+    faster than the linear model says (an amplitude-dependent damping: measured 0.5 %, 2.1 %,
+    4.6 % at 0.05, 0.1, 0.15 rad, quadratic in the amplitude), while every frequency still
+    agrees to 0.6 %.  confirm() must say NOT CONFIRMED, and because of the real parts."""
+    rep = confirm(gs.plate_antenna(**STABLE, damping=2000.0), amplitude=0.15, rtol=1e-8)
+    assert [r["label"] for r in rep.rows] == ["yaw", "pitch", "roll"]
+    for r in rep.rows:
+        assert r["resolved"] and r["freq_rel_diff"] <= 0.01  # no frequency disagrees
+    pitch = rep.rows[1]
+    assert pitch["fit_residual"] < 0.01  # the fit describes the motion (measured 0.2 %)
+    assert pitch["nonlinear_real"] < pitch["linear_real"] < 0
+    assert pitch["real_rel_diff"] > 0.025  # measured 3.3 %, beyond rate_tol = 2 %
+    assert pitch["agree"] is False
+    # the simulated pitch angle's own peaks say the same, without confirm's fit
+    res = rep.results[1]
+    measured = _peak_decay_rate(res.t, res.perturbation()[:, 1])
+    assert measured < 1.025 * pitch["linear_real"]  # faster decay; measured 4.6 %
+    assert not rep.agree
+    assert rep.verdict.startswith("NOT CONFIRMED") and "13 (pitch)" in rep.verdict
+
+
 def test_unstable_growth_rate_agrees_with_linear():
     system = gs.plate_antenna(**UNSTABLE)
     lam = gs.linearize(system).eigenvalues()

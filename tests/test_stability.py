@@ -2,15 +2,21 @@
 
 import json
 import math
+import os
+import subprocess
+import sys
 import warnings
+from pathlib import Path
 
 import numpy as np
 import pytest
 
+import gyricstab as gs
 from gyricstab.gyric import GyricSystem
 from gyricstab.stability import (
     StabilityWarning,
     assess,
+    classify_batch,
     coordinate_label,
     eigenvalue_resolution,
     inertia,
@@ -21,6 +27,7 @@ from gyricstab.stability import (
 
 J = np.array([[0.0, 1.0], [-1.0, 0.0]])
 EPS = np.finfo(float).eps
+SYSTEMS = Path(__file__).resolve().parents[1] / "sweeps" / "systems"
 
 
 def run(M, G, D, K, **kw):
@@ -83,6 +90,25 @@ def test_spectral_verdict_stack():
     re = np.array([[-1.0, -1e-3], [-1.0, 1e-3], [-1.0, 1e-18]])
     assert spectral_verdict(re, 1e-15).tolist() == ["asymptotically_stable", "unstable",
                                                      "marginal"]
+
+
+def test_classify_batch_damping_ratio_and_pervasiveness_of_uncoupled_oscillators():
+    """Uncoupled unit-mass oscillators q'' + d q' + k q = 0: eigenvalues -d/2 +- i sqrt(k -
+    d^2/4), |lambda| = sqrt(k), so zeta = d / (2 sqrt(k)) for each; the smallest is the
+    point's min_damping_ratio, the largest -d/2 its max_real.  K > 0 with every mode damped:
+    asymptotically stable, damping pervasive."""
+    k = np.array([[1.0, 4.0], [9.0, 1.0], [2.0, 3.0]])
+    d = np.array([[0.2, 0.1], [0.6, 0.6], [0.5, 0.05]])
+    Km = np.stack([np.diag(x) for x in k])
+    Dm = np.stack([np.diag(x) for x in d])
+    out = classify_batch(Km, np.zeros_like(Km), Dm)
+    assert out["decided"].tolist() == [True] * 3
+    assert out["verdict"].tolist() == ["asymptotically_stable"] * 3
+    assert out["theorem"].tolist() == ["kelvin_tait_chetaev"] * 3
+    assert out["pervasive"].tolist() == [True] * 3
+    zeta = d / (2.0 * np.sqrt(k))  # (0.1, 0.025), (0.1, 0.3), (0.177, 0.0144)
+    np.testing.assert_allclose(out["min_damping_ratio"], zeta.min(-1), rtol=1e-12)
+    np.testing.assert_allclose(out["max_real"], (-d / 2).max(-1), rtol=1e-12)
 
 
 def test_coordinate_labels():
@@ -310,18 +336,48 @@ class _Rigid:
 WC = 1.1e-3
 
 
-@pytest.mark.parametrize("I", [(3.0, 4.0, 2.0), (2.0, 1.0, 1.05), (3.0, 2.5, 1.0),
-                               (1.0, 2.5, 3.0)])
-def test_rigid_body_characteristic_polynomial(I):
-    I1, I2, I3 = I
-    M, G, _, K = rigid_gg(I1, I2, I3, WC)
+def _rigid_frequencies(I1, I2, I3, wc):
+    """Attitude frequencies of a rigid body in the gravity gradient (Hughes, ch. 9): pitch
+    wc sqrt(3 (I1 - I3) / I2); roll and yaw wc sqrt(x), x the roots of
+    x^2 - (1 + 3 k1 + k1 k3) x + 4 k1 k3 = 0 (the characteristic polynomial
+    s^4 + s^2 wc^2 (1 + 3 k1 + k1 k3) + 4 k1 k3 wc^4 at s^2 = -x wc^2)."""
     k1, k3 = (I2 - I3) / I1, (I2 - I1) / I3
-    for s in (0.3e-3 + 0.7e-3j, 2e-3, 1j * 1e-3):
-        Q = s * s * M + s * G + K
-        ry = np.linalg.det(Q[np.ix_([0, 2], [0, 2])]) / (I1 * I3)
-        ref = s**4 + s**2 * WC**2 * (1 + 3 * k1 + k1 * k3) + 4 * k1 * k3 * WC**4
-        assert abs(ry - ref) <= 1e-12 * abs(s) ** 4 + 1e-24
-        assert abs(Q[1, 1] - (I2 * s * s + 3 * WC**2 * (I1 - I3))) < 1e-20
+    b = 1.0 + 3.0 * k1 + k1 * k3
+    disc = math.sqrt(b * b - 16.0 * k1 * k3)
+    x = np.array([(b - disc) / 2.0, (b + disc) / 2.0])
+    return np.sort(np.r_[wc * math.sqrt(3.0 * (I1 - I3) / I2), wc * np.sqrt(x)])
+
+
+@pytest.mark.parametrize(("system", "theorem"), [
+    # Lagrange region (k1 > k3 > 0), stiff tethers
+    (gs.plate_antenna(length=120.0, width=80.0, stiffness=1e8), "kelvin_tait_chetaev"),
+    # DeBra-Delp region (k1, k3 < 0, roll/yaw gyroscopically stabilized): 2 kg end masses,
+    # body inertia (2, 1, 1.05) x 1e6 kg m^2
+    (gs.load_system(SYSTEMS / "light-masses.toml").replace(
+        "body.inertia", [[2e6, 0, 0], [0, 1e6, 0], [0, 0, 1.05e6]]).replace(
+        "tethers.stiffness", 1e6), "thomson_tait_chetaev_pervasive"),
+])
+def test_stiff_tethers_give_the_rigid_body_attitude_frequencies(system, theorem):
+    """With tethers much stiffer than the orbit rate the antenna moves as one rigid body of
+    the system's inertia: the attitude frequencies of the undamped linear model (Eq. 54)
+    are the rigid body's, to O((w_att / w_tether)^2) (measured 1e-6 .. 1e-7), and the
+    rigid-body model rigid_gg that the tests below use gives them too."""
+    lin = gs.linearize(system)
+    wc = lin.orbit_rate
+    I1, I2, I3 = np.diag(lin.system_inertia)
+    expect = _rigid_frequencies(I1, I2, I3, wc)
+    lam = lin.to_gyric().undamped().eigenvalues()
+    freqs = np.sort(lam.imag[lam.imag > 0])
+    assert freqs[3] > 30 * freqs[2]  # the tether modes are far above the attitude ones
+    np.testing.assert_allclose(freqs[:3], expect, rtol=1e-5)
+    rigid = GyricSystem(*rigid_gg(I1, I2, I3, wc))
+    w = rigid.eigenvalues()
+    assert np.max(np.abs(w.real)) < 1e-12 * np.max(np.abs(w))
+    np.testing.assert_allclose(np.sort(w.imag[w.imag > 0]), expect, rtol=1e-10)
+    # and the damped antenna falls in the rigid body's region of the theorems
+    report = assess(lin)
+    assert report.theorem == theorem
+    assert assess(_Rigid((I1, I2, I3), wc, d=1e-6)).theorem == theorem
 
 
 def test_rigid_body_lagrange_region():
@@ -406,39 +462,76 @@ def _random_case(rng, n, kind):
     return M, G, D, K, expect
 
 
-def test_random_theorem_agrees_with_eigenvalues():
+RANDOM_CASES = 2100
+RANDOM_KINDS = ("pos", "odd", "even", "even_undamped", "singular_damped_null",
+                "singular_undamped_null", "zero_gyric")
+
+
+def random_theorem_cases(start: int, stop: int) -> dict:
+    """Assess cases start..stop-1 of the seeded random sequence and check each against its
+    eigenvalues; return the counts of (kind, verdict).  (The cases before ``start`` are
+    drawn too, so that every case is the same whichever slice runs it.)"""
     rng = np.random.default_rng(20240607)
-    kinds = ["pos", "odd", "even", "even_undamped", "singular_damped_null",
-             "singular_undamped_null", "zero_gyric"]
-    counts = {}
-    for i in range(2100):
-        n = int(rng.integers(2, 10))
-        kind = kinds[i % len(kinds)]
-        M, G, D, K, expect = _random_case(rng, n, kind)
-        with warnings.catch_warnings():
-            warnings.simplefilter("error", StabilityWarning)
+    counts: dict = {}
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", StabilityWarning)
+        for i in range(stop):
+            n = int(rng.integers(2, 10))
+            kind = RANDOM_KINDS[i % len(RANDOM_KINDS)]
+            M, G, D, K, expect = _random_case(rng, n, kind)
+            if i < start:
+                continue
             r = assess(GyricSystem(M, G, D, K))
-        assert r.consistent, (i, kind, r.reason)
-        if expect is not None:
-            assert r.verdict == expect, (i, kind, n, r.verdict, r.reason)
-        # eigenvalue counts against the dense solver where it resolves
-        lam = r.eigenvalues
-        if r.verdict == "unstable":
-            assert r.max_real > 0
-        if r.verdict == "asymptotically_stable":
-            assert np.all(lam.real < 0)
-        if kind == "odd":
-            assert r.theorem == "thomson_tait_chetaev_odd_index"
-        if kind == "pos":
-            assert r.theorem == "kelvin_tait_chetaev" and r.verdict == "asymptotically_stable"
-        if kind == "even":
-            assert r.verdict == "unstable" and r.n_unstable == r.inertia["stiffness"][2]
-        if kind == "even_undamped":
-            stable = bool(np.max(np.abs(lam.real)) < 1e-8 * np.max(np.abs(lam)))
-            assert r.verdict == ("stable" if stable else "unstable")
-        counts[(kind, r.verdict)] = counts.get((kind, r.verdict), 0) + 1
-    assert counts.get(("even_undamped", "stable"), 0) > 0
-    assert counts.get(("even_undamped", "unstable"), 0) > 0
+            assert r.consistent, (i, kind, r.reason)
+            if expect is not None:
+                assert r.verdict == expect, (i, kind, n, r.verdict, r.reason)
+            # eigenvalue counts against the dense solver where it resolves
+            lam = r.eigenvalues
+            if r.verdict == "unstable":
+                assert r.max_real > 0, (i, kind)
+            if r.verdict == "asymptotically_stable":
+                assert np.all(lam.real < 0), (i, kind)
+            if kind == "odd":
+                assert r.theorem == "thomson_tait_chetaev_odd_index", (i, kind)
+            if kind == "pos":
+                assert r.theorem == "kelvin_tait_chetaev", (i, kind)
+                assert r.verdict == "asymptotically_stable", (i, kind)
+            if kind == "even":
+                assert r.verdict == "unstable", (i, kind)
+                assert r.n_unstable == r.inertia["stiffness"][2], (i, kind)
+            if kind == "even_undamped":
+                stable = bool(np.max(np.abs(lam.real)) < 1e-8 * np.max(np.abs(lam)))
+                assert r.verdict == ("stable" if stable else "unstable"), (i, kind)
+            key = f"{kind}:{r.verdict}"
+            counts[key] = counts.get(key, 0) + 1
+    return counts
+
+
+def test_random_theorem_agrees_with_eigenvalues():
+    """2100 random systems of every kind: the theorem, the verdict and the eigenvalues agree.
+
+    The cases run in two halves in parallel child processes with single-threaded BLAS:
+    these are matrices of at most 18 x 18, for which BLAS threads only spin (and, on a busy
+    machine, made this test 3x slower).  The cases and the checks are those of
+    ``random_theorem_cases(0, RANDOM_CASES)``, which runs them in this process."""
+    env = {**os.environ, "OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1",
+           "MKL_NUM_THREADS": "1"}
+    code = ("import json, sys; sys.path.insert(0, sys.argv[1]); import test_stability as t; "
+            "print(json.dumps(t.random_theorem_cases(int(sys.argv[2]), int(sys.argv[3]))))")
+    half = RANDOM_CASES // 2
+    procs = [subprocess.Popen([sys.executable, "-c", code, str(Path(__file__).parent),
+                               str(a), str(b)], stdout=subprocess.PIPE,
+                              stderr=subprocess.PIPE, text=True, env=env)
+             for a, b in ((0, half), (half, RANDOM_CASES))]
+    counts: dict = {}
+    for proc in procs:
+        out, err = proc.communicate()
+        assert proc.returncode == 0, err
+        for key, v in json.loads(out).items():
+            counts[key] = counts.get(key, 0) + v
+    assert sum(counts.values()) == RANDOM_CASES
+    assert counts.get("even_undamped:stable", 0) > 0
+    assert counts.get("even_undamped:unstable", 0) > 0
 
 
 # ---------------------------------------------------------------- report
@@ -470,9 +563,44 @@ def test_to_pandas():
     assert len(df) == 3
     assert {"frequency", "frequency_wc", "damping_ratio", "log_decrement", "label",
             "krein", "growth_rate"} <= set(df.columns)
-    np.testing.assert_allclose(df["log_decrement"],
-                               2 * np.pi * df["damping_ratio"]
-                               / np.sqrt(1 - df["damping_ratio"] ** 2))
+    # one row a mode, sorted by frequency: the rigid body's (the damping, zeta ~ 5e-4,
+    # shifts them by ~zeta^2 / 2)
+    assert sorted(df["label"]) == ["pitch", "roll", "yaw"]
+    np.testing.assert_allclose(df["frequency"], _rigid_frequencies(3.0e4, 4.0e4, 2.0e4, WC),
+                               rtol=1e-6)
+    np.testing.assert_allclose(df["frequency_wc"], df["frequency"] / WC, rtol=1e-15)
+
+
+def _successive_peak_log_ratio(m, c, k):
+    """ln(x_n / x_(n+1)) of successive maxima of m x'' + c x' + k x = 0, integrated
+    numerically from x = 1, x' = 0 (the maxima are where x' falls through zero)."""
+    from scipy.integrate import solve_ivp
+
+    def peak(t, y):
+        return y[1]
+
+    peak.direction = -1.0
+    period = 2 * np.pi / math.sqrt(k / m)
+    sol = solve_ivp(lambda t, y: [y[1], -(c * y[1] + k * y[0]) / m], (0.0, 4.5 * period),
+                    [1.0, 0.0], method="DOP853", rtol=1e-12, atol=1e-14, events=peak)
+    later = sol.t_events[0] > 0.5 * period  # (the start, x' = 0, may count as an event)
+    x = np.r_[1.0, sol.y_events[0][later, 0]]
+    assert len(x) >= 4 and np.all(x > 0)
+    return np.log(x[:-1] / x[1:])
+
+
+def test_log_decrement_is_the_log_ratio_of_successive_peaks():
+    """The log decrement of a mode is ln(x_n / x_(n+1)) for successive peaks of its free
+    motion: checked on two uncoupled oscillators (zeta = 0.1 and 0.3) integrated in time."""
+    m, k, c = np.array([2.0, 1.0]), np.array([8.0, 9.0]), np.array([0.8, 1.8])
+    r = run(np.diag(m), np.zeros((2, 2)), np.diag(c), np.diag(k))
+    df = r.to_pandas()
+    assert df["damping_ratio"].tolist() == pytest.approx([0.1, 0.3], rel=1e-12)
+    for j in range(2):
+        ratios = _successive_peak_log_ratio(m[j], c[j], k[j])
+        np.testing.assert_allclose(ratios, ratios[0], rtol=1e-9)  # constant, as it must be
+        assert r.modes[j].log_decrement == pytest.approx(ratios[0], rel=1e-8)
+        assert df["log_decrement"][j] == r.modes[j].log_decrement
 
 
 def test_inconsistency_warns(monkeypatch):

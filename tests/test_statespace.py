@@ -249,9 +249,32 @@ def test_lqr_attitude_control_of_the_drifting_reference_antenna(reference):
 
 
 def test_linearized_system_methods_forward(asym, tmp_path):
-    np.testing.assert_array_equal(asym.to_statespace().A, asym.state_matrix())
-    assert asym.to_control(name="x").name == "x"
-    assert asym.save(tmp_path / "a.npz").exists()
+    """LinearizedSystem.to_statespace / to_control / save pass every argument on: each
+    result is checked against the complex-step derivatives of the nonlinear equations."""
+    A_cs, B_cs = complex_step_AB(asym)
+    wc = asym.orbit_rate
+    m = asym.to_statespace(inputs="force_P2", outputs="states", time_unit="orbit")
+    assert m.time_unit == "orbit" and m.input_names == ("F2_x", "F2_y", "F2_z")
+    assert m.output_names == STATE_NAMES
+    assert_matches(m.A, A_cs / wc, 1e-10)
+    # (a column block of B has rows that are zero but for rounding: compare to B's size)
+    atol = 1e-12 * np.abs(B_cs).max()
+    np.testing.assert_allclose(m.B, B_cs[:, 6:9] / wc, rtol=1e-9, atol=atol / wc)
+    np.testing.assert_array_equal(m.C, np.eye(18))
+    sys = asym.to_control(inputs="torque", outputs=["theta2"], name="x")
+    assert sys.name == "x" and sys.input_labels == ["tau_1", "tau_2", "tau_3"]
+    assert sys.output_labels == ["theta2"]
+    assert_matches(sys.A, A_cs, 1e-10)
+    np.testing.assert_allclose(sys.B, B_cs[:, 0:3], rtol=1e-9, atol=atol)
+    np.testing.assert_array_equal(sys.C, np.eye(18)[[1]])
+    path = asym.save(tmp_path / "a.npz", inputs="force_P1", time_unit="orbit")
+    assert path == tmp_path / "a.npz"
+    with np.load(path) as f:
+        assert str(f["time_unit"]) == "orbit"
+        assert tuple(f["input_names"]) == ("F1_x", "F1_y", "F1_z")
+        assert tuple(f["output_names"]) == asym.coordinates
+        assert_matches(f["A"], A_cs / wc, 1e-10)
+        np.testing.assert_allclose(f["B"], B_cs[:, 3:6] / wc, rtol=1e-9, atol=atol / wc)
 
 
 def test_core_does_not_import_control():
