@@ -131,7 +131,7 @@ def test_no_import_cycles():
         stack.append(m)
         for n in sorted(graph.get(m, ())):
             if state.get(n) == 1:
-                cycles.append(stack[stack.index(n):] + [n])
+                cycles.append([*stack[stack.index(n):], n])
             elif n not in state:
                 visit(n)
         stack.pop()
