@@ -7,9 +7,11 @@ damped gyric systems to it.
 """
 
 from . import errors
+from .analysis.confirm import ConfirmReport, confirm
 from .analysis.equilibrium import Equilibrium, design_lengths, equilibrium
 from .analysis.linearize import LinearizedSystem, linearize
-from .analysis.simulate import ConfirmReport, SimulationResult, confirm, simulate
+from .analysis.simresult import SimulationResult
+from .analysis.simulate import simulate
 from .analysis.statespace import StateSpaceModel, to_control, to_statespace
 from .analysis.sweep import sweep
 from .core.dynamics import EquationsOfMotion

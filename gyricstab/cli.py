@@ -13,7 +13,7 @@ import sys
 from collections.abc import Sequence
 
 from . import __version__
-from .errors import GyricstabError
+from .errors import GyricstabError, ParameterError
 
 __all__ = ["build_parser", "main"]
 
@@ -84,6 +84,92 @@ def _vec(v, fmt: str = ".6f") -> str:
     return "(" + ", ".join(format(float(x), fmt) for x in v) + ")"
 
 
+# -- simulate, confirm ----------------------------------------------------------------------
+def _add_simulate_and_confirm(sub) -> None:
+    p = sub.add_parser("simulate", help="nonlinear simulation from a perturbed equilibrium",
+                       description="Integrate the nonlinear equations of motion (Eq. 39) of "
+                       "SYSTEM.toml from its equilibrium plus a perturbation.")
+    p.add_argument("system", metavar="SYSTEM.toml")
+    p.add_argument("--orbits", type=float, default=5.0, help="time span [orbits] (default 5)")
+    p.add_argument("--perturb", action="append", metavar="NAME=VALUE",
+                   help="perturbation of a coordinate (theta1 [rad], p1_x [m], ...) or rate "
+                   "(theta1_dot [rad/s], ...); repeat for several")
+    p.add_argument("--method", default="Radau", help="solve_ivp method (default Radau)")
+    p.add_argument("--rtol", type=float, default=1e-9, help="relative tolerance")
+    p.add_argument("--samples", type=int, default=200, help="output samples per orbit")
+    p.add_argument("-o", "--output", metavar="sim.csv", help="write the time history as CSV")
+    p.add_argument("--chart", metavar="sim.png", help="save the chart")
+    p.set_defaults(func=_run_simulate)
+    c = sub.add_parser("confirm", help="linear eigenvalues against the nonlinear simulation",
+                       description="Start the nonlinear simulation along each attitude mode "
+                       "of SYSTEM.toml and compare the fitted frequency and growth rate with "
+                       "the linear eigenvalue (exit 1 if they disagree).")
+    c.add_argument("system", metavar="SYSTEM.toml")
+    c.add_argument("--amplitude", type=float, default=1e-4, help="mode amplitude [rad]")
+    c.add_argument("--orbits", type=float, default=None, help="span per mode [orbits]")
+    c.add_argument("--modes", choices=("attitude", "all"), default="attitude")
+    c.set_defaults(func=_run_confirm)
+
+
+def _parse_perturb(items) -> dict:
+    out = {}
+    for item in items or ():
+        name, sep, value = item.partition("=")
+        if not sep:
+            raise ParameterError("--perturb", item, "NAME=VALUE, e.g. theta1=0.01")
+        try:
+            out[name.strip()] = float(value)
+        except ValueError:
+            raise ParameterError(f"--perturb {name.strip()}", value, "a number") from None
+    return out
+
+
+def _run_simulate(args) -> int:
+    import numpy as np
+
+    from .analysis.simulate import simulate
+    from .model.config import load_system
+
+    system = load_system(args.system)
+    res = simulate(system, orbits=args.orbits, initial=_parse_perturb(args.perturb),
+                   method=args.method, rtol=args.rtol, samples_per_orbit=args.samples)
+    print(f"{system.name}: {res.orbits[-1]:.4g} orbits in {res.wall_time:.3g} s "
+          f"({res.nfev} f evals, {res.method})")
+    peak = np.degrees(np.abs(res.euler).max(0))
+    print(f"  peak |theta1|, |theta2|, |theta3| = {peak[0]:.4g}, {peak[1]:.4g}, "
+          f"{peak[2]:.4g} deg; smallest tension {res.tensions.min():.4g} N")
+    for name, spans in res.slack_intervals.items():
+        text = ", ".join(f"{a / system.orbit.period:.4g}-"
+                         f"{'end' if b is None else f'{b / system.orbit.period:.4g}'}"
+                         for a, b in spans)
+        print(f"  {name} slack (orbits): {text}")
+    if args.output:
+        res.to_csv(args.output)
+        print(f"  wrote {args.output}")
+    if args.chart:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+
+        fig = plt.figure(figsize=(10.0, 8.0), layout="constrained")
+        res.plot(fig=fig)
+        fig.savefig(args.chart, dpi=120)
+        plt.close(fig)
+        print(f"  wrote {args.chart}")
+    return 0
+
+
+def _run_confirm(args) -> int:
+    from .analysis.confirm import confirm
+    from .model.config import load_system
+
+    system = load_system(args.system)
+    rep = confirm(system, amplitude=args.amplitude, orbits=args.orbits, modes=args.modes)
+    print(rep)
+    return 0 if rep.agree else 1
+
+
 # -- the parser ---------------------------------------------------------------------------
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``gyricstab`` (also used to generate the CLI reference)."""
@@ -108,12 +194,16 @@ def _registrars():
     import importlib
 
     found = []
-    for module, name in (
+    for entry in (
         ("gyricstab.analysis.statespace", "add_cli"),
-        ("gyricstab.analysis.simulate", "add_cli"),
+        _add_simulate_and_confirm,
         ("gyricstab.analysis.sweep", "add_cli"),
         ("gyricstab.bench", "add_cli"),
     ):
+        if callable(entry):  # registered here, in cli.py
+            found.append(entry)
+            continue
+        module, name = entry
         try:
             mod = importlib.import_module(module)
         except ModuleNotFoundError as err:

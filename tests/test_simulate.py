@@ -1,6 +1,7 @@
-"""Tests of gyricstab.analysis.simulate: the fast right-hand side and its analytic Jacobian, the
-simulation's physics (linear frequencies and growth rates, drift, slack tethers, eccentric
-orbits, the Euler guard) and the result objects."""
+"""Tests of gyricstab.analysis.simulate and gyricstab.analysis.confirm: the simulation's physics
+(linear frequencies and growth rates, drift, slack tethers, eccentric orbits, the Euler guard),
+the result objects and confirm's verdicts.  The fast right-hand side and its Jacobian are
+tested in test_fastrhs.py."""
 
 from __future__ import annotations
 
@@ -8,72 +9,15 @@ import math
 
 import numpy as np
 import pytest
-from systems import asymmetric_system
 
 import gyricstab as gs
-from gyricstab.analysis.simulate import _Model, confirm, jacobi_integral, linear_modes, simulate
+from gyricstab.analysis.confirm import confirm
+from gyricstab.analysis.linmodes import linear_modes
+from gyricstab.analysis.simulate import jacobi_integral, simulate
 from gyricstab.errors import ParameterError, SimulationError
 
 STABLE = dict(length=120.0, width=80.0)
 UNSTABLE = dict(length=120.0, width=80.0, end_mass=2.0, tether_length=75.0)
-
-
-def _random_states(system, count, seed):
-    model = _Model(system)
-    eq = gs.equilibrium(system)
-    Y0 = model.eom.equilibrium_state(eq)
-    n = model.n
-    L = np.abs(eq.positions).max()
-    rng = np.random.default_rng(seed)
-    for _ in range(count):
-        dY = np.concatenate([0.3 * n * rng.normal(size=3), 0.01 * n * L * rng.normal(size=6),
-                             0.3 * rng.normal(size=3), 2e-3 * L * rng.normal(size=6)])
-        yield model, Y0 + dY, rng.uniform(0.0, 10.0 / n), np.concatenate(
-            [[n] * 3, [n * L] * 6, [1.0] * 3, [L] * 6])
-
-
-SYSTEMS = {
-    "square": lambda: gs.plate_antenna(),
-    "asymmetric": asymmetric_system,
-    "leo": lambda: gs.plate_antenna(altitude=500e3, EA=1e5, damping=50.0),
-    "eccentric": lambda: gs.TetheredSystem(**{**gs.plate_antenna(**STABLE).__dict__,
-                                               "orbit": gs.Orbit(rate=1.0, eccentricity=0.2)}),
-}
-
-
-@pytest.mark.parametrize("name", sorted(SYSTEMS))
-def test_fast_rhs_equals_equations_of_motion(name):
-    for model, Y, t, _ in _random_states(SYSTEMS[name](), 4, 1):
-        f_fast, f_ref = model.f(t, Y), model.eom(t, Y)
-        # reached: <= 1.2e-11 of the largest derivative
-        assert np.abs(f_fast - f_ref).max() <= 1e-10 * np.abs(f_ref).max()
-
-
-@pytest.mark.parametrize("name", sorted(SYSTEMS))
-def test_analytic_jacobian_equals_complex_step(name):
-    h = 1e-30
-    for model, Y, t, D in _random_states(SYSTEMS[name](), 4, 2):
-        J = model.jac(t, Y)
-        Jc = np.stack([np.imag(model.eom(t, Y + 1j * h * e)) / h for e in np.eye(18)], 1)
-        # compare on the scaled state (angles, metres, rates on one footing): reached 4e-13
-        Js, Jcs = J * D / D[:, None], Jc * D / D[:, None]
-        assert np.abs(Js - Jcs).max() <= 1e-10 * np.abs(Jcs).max()
-        big = np.abs(Jcs) > 1e-6 * np.abs(Jcs).max()
-        assert (np.abs(Js - Jcs)[big] / np.abs(Jcs)[big]).max() <= 1e-8
-
-
-def test_analytic_jacobian_with_slack_tethers_switched_off():
-    system = gs.plate_antenna()
-    model, Y, t, _ = next(_random_states(system, 1, 3))
-    flags = (True, False, True, True, False, True, True, True)
-    J = model.jac(t, Y, flags)
-    Jd = np.empty((18, 18))
-    for j in range(18):  # central differences of the switched rhs (smooth within a mode)
-        hj = 1e-6 * max(abs(Y[j]), 1e-3)
-        e = np.zeros(18)
-        e[j] = hj
-        Jd[:, j] = (model.f(t, Y + e, flags) - model.f(t, Y - e, flags)) / (2 * hj)
-    assert np.abs(J - Jd).max() <= 1e-6 * np.abs(J).max()
 
 
 def test_stable_attitude_frequencies_agree_with_linear():

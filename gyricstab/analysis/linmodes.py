@@ -1,0 +1,172 @@
+"""The modes of the linear model (Eq. 54) as the simulator uses them: labels, drifts and
+starting states along a mode.
+
+:func:`linear_modes` lists the eigenvalues of the state matrix with their eigenvectors, a
+label (``"roll"``, ``"pitch"``, ``"yaw"`` or the dominant end-mass coordinate such as
+``"p1_x"``) and, for a defective zero eigenvalue, the Jordan chain of the drift;
+:func:`mode_initial_state` turns one into an initial perturbation for
+:func:`gyricstab.analysis.simulate.simulate` and :func:`gyricstab.analysis.confirm.confirm`.
+(The stability reports have their own mode type, :class:`gyricstab.theory.stability.Mode`.)
+
+Examples
+--------
+>>> from gyricstab.model.presets import plate_antenna
+>>> modes = linear_modes(plate_antenna(length=120.0, width=80.0))
+>>> [m.label for m in modes if m.is_attitude and m.eigenvalue.imag > 0]
+['yaw', 'pitch', 'roll']
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .linearize import COORDINATES, linearize
+
+__all__ = ["LinearMode", "linear_modes", "mode_initial_state"]
+
+_AXES = ("roll", "pitch", "yaw")
+
+
+@dataclass(frozen=True)
+class LinearMode:
+    """One eigenvalue of the linear model (Eq. 54) and its eigenvector.
+
+    Attributes
+    ----------
+    index : int
+        Position in ``LinearizedSystem.eigenvalues()`` (sorted by imaginary, then real part).
+    eigenvalue : complex
+        [rad/s].
+    vector : ndarray (18,) complex
+        Eigenvector on x = (dq, dq'), dq = (theta [rad], p1 [m], p2 [m]).  For a zero
+        eigenvalue without a second eigenvector (a drift) it is the generalized eigenvector
+        ``w`` with ``A w = v`` (``v`` in :attr:`drift_vector`): the linear motion from
+        ``x0 = w`` is ``x(t) = w + t v``.
+    attitude_fraction : float
+        Share of the mode's kinetic-energy norm in the attitude coordinates (0..1).
+    label : str
+        ``"roll"``, ``"pitch"``, ``"yaw"`` (dominant attitude angle) or ``"p1_x"`` ... (the
+        dominant end-mass coordinate of a tether mode), with ``" drift"`` for a defective
+        zero eigenvalue.
+    drift_vector : ndarray (18,) or None
+
+    Examples
+    --------
+    >>> from gyricstab.model.presets import plate_antenna
+    >>> drift = [m for m in linear_modes(plate_antenna()) if m.is_drift]
+    >>> [(m.label, m.eigenvalue, m.is_attitude) for m in drift]
+    [('yaw drift', 0j, True)]
+    """
+
+    index: int
+    eigenvalue: complex
+    vector: np.ndarray
+    attitude_fraction: float
+    label: str
+    drift_vector: np.ndarray | None = None
+
+    @property
+    def is_attitude(self) -> bool:
+        """Whether the attitude coordinates carry most of the mode."""
+        return self.attitude_fraction > 0.5
+
+    @property
+    def is_drift(self) -> bool:
+        """A defective zero eigenvalue: the linear motion grows linearly in time."""
+        return self.drift_vector is not None
+
+
+def linear_modes(system, lin=None, zero_tol: float = 1e-7) -> list[LinearMode]:
+    """The modes of the linear model of ``system``, in the order of its eigenvalues.
+
+    Parameters
+    ----------
+    system : TetheredSystem
+    lin : LinearizedSystem, optional
+        Its linearization (computed when omitted).
+    zero_tol : float
+        An eigenvalue with ``|lambda| < zero_tol * w_c`` counts as zero; if zero has fewer
+        eigenvectors than its multiplicity the mode is a drift (see :class:`LinearMode`).
+
+    Returns
+    -------
+    list of LinearMode
+
+    Examples
+    --------
+    >>> import gyricstab as gs
+    >>> modes = linear_modes(gs.plate_antenna())
+    >>> sorted({m.label for m in modes if m.is_attitude})
+    ['pitch', 'roll', 'yaw', 'yaw drift']
+    """
+    if lin is None:
+        lin = linearize(system)
+    A = lin.state_matrix()
+    lam, vec = np.linalg.eig(A)
+    order = np.lexsort((lam.real, lam.imag))
+    lam, vec = lam[order], vec[:, order]
+    n = system.orbit.mean_motion
+    M = lin.mass
+    weight_att = M[0:3, 0:3]
+    weight_p = M[3:9, 3:9]
+    zero = np.flatnonzero(np.abs(lam) < zero_tol * n)
+    drift = {}
+    if zero.size:
+        # null space of A and a Jordan chain on it
+        _, sv, Vh = np.linalg.svd(A)
+        null = Vh[sv < 1e-9 * sv.max()].conj().T
+        if null.shape[1] < zero.size:
+            for col in range(null.shape[1]):
+                v = null[:, col]
+                w, *_ = np.linalg.lstsq(A, v, rcond=None)
+                if np.linalg.norm(A @ w - v) < 1e-6 * np.linalg.norm(v):
+                    drift[col] = (v, w)
+    modes = []
+    drift_items = list(drift.values())
+    for k, (value, v) in enumerate(zip(lam, vec.T, strict=True)):
+        dv = None
+        if k in zero and drift_items:
+            dv, v = drift_items.pop(0)
+            value = 0.0 + 0.0j
+        dq = v[0:9] if dv is None else dv[0:9]
+        # a kinetic-energy-like norm: |lambda|^2 dq^H M dq, split by block
+        ea = float(np.real(dq[0:3].conj() @ weight_att @ dq[0:3]))
+        ep = float(np.real(dq[3:9].conj() @ weight_p @ dq[3:9]))
+        frac = ea / (ea + ep) if ea + ep > 0 else 0.0
+        if frac > 0.5:
+            scaled = np.abs(dq[0:3]) * np.sqrt(np.diag(weight_att))
+            label = _AXES[int(np.argmax(scaled))]
+        else:
+            label = COORDINATES[3 + int(np.argmax(np.abs(dq[3:9])))]
+        if dv is not None:
+            label += " drift"
+        modes.append(LinearMode(k, complex(value), v, frac, label, dv))
+    return modes
+
+
+def mode_initial_state(mode: LinearMode, amplitude: float, rate: float) -> np.ndarray:
+    """A real initial perturbation ``x0 = (dq, dq')`` (18,) along a linear mode.
+
+    The real part of the eigenvector, scaled so that its dominant coordinate (an attitude
+    angle for an attitude mode, else an end-mass coordinate) equals ``amplitude`` [rad or m];
+    for a drift, the generalized eigenvector scaled so that the dominant coordinate drifts by
+    ``amplitude`` per radian of orbit (``rate`` is w_c [rad/s]).
+
+    Examples
+    --------
+    >>> from gyricstab.model.presets import plate_antenna
+    >>> pitch = [m for m in linear_modes(plate_antenna()) if m.label == "pitch"][-1]
+    >>> x0 = mode_initial_state(pitch, 1e-3, 1.0)
+    >>> round(abs(float(x0[1])), 12)              # theta2 dominates the pitch mode
+    0.001
+    """
+    v = mode.drift_vector if mode.is_drift else mode.vector
+    part = slice(0, 3) if mode.is_attitude else slice(3, 9)
+    k = part.start + int(np.argmax(np.abs(v[part])))
+    if mode.is_drift:
+        # x(t) = s (w + t v): the dominant coordinate drifts by `amplitude` per radian of orbit
+        return np.real(amplitude * rate / v[k] * mode.vector)
+    alpha = amplitude / v[k]
+    return np.real(alpha * v)

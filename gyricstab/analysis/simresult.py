@@ -1,0 +1,193 @@
+"""The result of a nonlinear simulation: :class:`SimulationResult`.
+
+The motion :func:`gyricstab.analysis.simulate.simulate` computed (states, coordinates,
+tensions, slack intervals, the Jacobi integral), and its views: one state by name,
+the departure from equilibrium, a DataFrame or CSV file, a chart.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..errors import ParameterError
+from .linearize import COORDINATES
+from .statespace import STATE_NAMES
+
+__all__ = ["SimulationResult"]
+
+
+@dataclass
+class SimulationResult:
+    """The motion computed by :func:`simulate`.
+
+    Attributes
+    ----------
+    system : TetheredSystem
+    t : ndarray (N,)
+        Time [s] (t = 0 at periapsis on an eccentric orbit).
+    Y : ndarray (N, 18)
+        States ``(w_R, p1', p2', theta, p1, p2)`` (see :mod:`gyricstab.core.dynamics`).
+    q, qdot : ndarray (N, 9)
+        Coordinates ``theta1`` to ``p2_z`` [rad, m] and their rates [rad/s, m/s].
+    tensions : ndarray (N, n_tethers)
+        Tether tensions [N], in the order of ``system.tethers``.
+    tether_names : tuple of str
+    slack_intervals : dict
+        For each tether that went slack, a list of ``(t_slack, t_taut)`` [s]; ``t_taut`` is
+        ``None`` if it was still slack at the end.
+    transitions : list of (float, str, str)
+        Every located slack/taut switch: ``(t [s], tether, "slack" | "taut")``.
+    jacobi : ndarray (N,)
+        Jacobi integral [J] (NaN on an eccentric orbit, where it is not an integral).
+    equilibrium : Equilibrium
+    initial_perturbation : ndarray (18,)
+        The perturbation (dq, dq') added to the equilibrium at t = 0.
+    nfev, njev : int
+        Right-hand-side and Jacobian evaluations.
+    wall_time : float
+        Seconds spent integrating.
+    method : str
+    Examples
+    --------
+    >>> import gyricstab as gs
+    >>> res = gs.simulate(gs.plate_antenna(), orbits=0.25, initial={"theta2": 1e-3},
+    ...                   samples_per_orbit=20)
+    >>> res
+    SimulationResult('plate antenna', 0.25 orbits, 6 samples, 0 slack interval(s), method=Radau)
+    >>> res.q.shape, res.perturbation().shape, float(res.state("theta2")[0])
+    ((6, 9), (6, 18), 0.001)
+    >>> res.to_pandas().columns[:3].tolist()
+    ['time_s', 'orbits', 'theta1']
+
+    """
+
+    system: object
+    t: np.ndarray
+    Y: np.ndarray
+    q: np.ndarray
+    qdot: np.ndarray
+    tensions: np.ndarray
+    tether_names: tuple[str, ...]
+    slack_intervals: dict
+    transitions: list
+    jacobi: np.ndarray
+    equilibrium: object
+    initial_perturbation: np.ndarray
+    nfev: int = 0
+    njev: int = 0
+    wall_time: float = 0.0
+    method: str = "Radau"
+    meta: dict = field(default_factory=dict)
+
+    @property
+    def orbit_rate(self) -> float:
+        """w_c [rad/s]."""
+        return self.system.orbit.mean_motion
+
+    @property
+    def orbits(self) -> np.ndarray:
+        """Time in orbits (t w_c / 2 pi)."""
+        return self.t * self.orbit_rate / (2.0 * math.pi)
+
+    @property
+    def euler(self) -> np.ndarray:
+        """1-2-3 Euler angles theta1..3 of F_R relative to F_O [rad], (N, 3)."""
+        return self.q[:, 0:3]
+
+    def state(self, name: str) -> np.ndarray:
+        """One coordinate or rate by its name (``"theta2"``, ``"p1_x_dot"``, ...).
+
+        Positions are absolute (equilibrium included); see :meth:`perturbation`.
+        """
+        try:
+            k = STATE_NAMES.index(name)
+        except ValueError:
+            raise ParameterError("name", name, f"one of {', '.join(STATE_NAMES)}") from None
+        return self.q[:, k] if k < 9 else self.qdot[:, k - 9]
+
+    def perturbation(self) -> np.ndarray:
+        """(N, 18) departure (dq, dq') from the equilibrium."""
+        q0 = np.concatenate([np.zeros(3), self.equilibrium.p1, self.equilibrium.p2])
+        return np.concatenate([self.q - q0, self.qdot], 1)
+
+    def tension(self, name: str) -> np.ndarray:
+        """Tension history [N] of the tether called ``name``."""
+        try:
+            return self.tensions[:, self.tether_names.index(name)]
+        except ValueError:
+            raise ParameterError("tether", name, f"one of {', '.join(self.tether_names)}") \
+                from None
+
+    def to_pandas(self):
+        """The history as a DataFrame, one row per sample.
+
+        Columns ``time_s``, ``orbits``, the coordinates ``theta1`` to ``p2_z``, their rates
+        ``theta1_dot`` to ``p2_z_dot``, ``tension_<tether>`` for each tether and ``jacobi``
+        (SI units: s, rad, m, rad/s, m/s, N, J).
+        """
+        import pandas as pd
+
+        data = {"time_s": self.t, "orbits": self.orbits}
+        for k, name in enumerate(COORDINATES):
+            data[name] = self.q[:, k]
+        for k, name in enumerate(COORDINATES):
+            data[f"{name}_dot"] = self.qdot[:, k]
+        for k, name in enumerate(self.tether_names):
+            data[f"tension_{name}"] = self.tensions[:, k]
+        data["jacobi"] = self.jacobi
+        return pd.DataFrame(data)
+
+    def to_csv(self, path) -> None:
+        """Write :meth:`to_pandas` to a CSV file."""
+        self.to_pandas().to_csv(path, index=False)
+
+    def plot(self, fig=None, ax=None):
+        """Attitude angles, end-mass offsets and tensions against time in orbits.
+
+        Parameters
+        ----------
+        fig : matplotlib Figure, optional
+            Drawn into (three stacked axes are added) unless ``ax`` is given.
+        ax : sequence of 3 Axes, optional
+
+        Returns
+        -------
+        ndarray of Axes (3,)
+        """
+        if ax is None:
+            if fig is None:
+                import matplotlib.pyplot as plt
+
+                fig = plt.figure(figsize=(10.0, 8.0), layout="constrained")
+            ax = fig.subplots(3, 1, sharex=True)
+        ax = np.asarray(ax).ravel()
+        x = self.orbits
+        for k, name in enumerate(("theta1 (roll)", "theta2 (pitch)", "theta3 (yaw)")):
+            ax[0].plot(x, np.degrees(self.q[:, k]), label=name)
+        ax[0].set_ylabel("attitude [deg]")
+        d = self.perturbation()
+        for k, name in enumerate(COORDINATES[3:]):
+            ax[1].plot(x, d[:, 3 + k], label=name)
+        ax[1].set_ylabel("end-mass offset [m]\n(from equilibrium)")
+        for k, name in enumerate(self.tether_names):
+            ax[2].plot(x, self.tensions[:, k], label=name, lw=0.8)
+        ax[2].set_ylabel("tension [N]")
+        ax[2].set_xlabel("time [orbits]")
+        for a in ax:
+            a.grid(True, alpha=0.3)
+        # legends beside the axes, never over the curves
+        out = dict(fontsize="small", loc="upper left", bbox_to_anchor=(1.01, 1.0),
+                   borderaxespad=0.0)
+        ax[0].legend(**out)
+        ax[1].legend(ncol=2, **out)
+        if len(self.tether_names) <= 12:
+            ax[2].legend(ncol=2 if len(self.tether_names) > 6 else 1, **out)
+        return ax
+
+    def __repr__(self) -> str:
+        nslack = sum(len(v) for v in self.slack_intervals.values())
+        return (f"SimulationResult({self.system.name!r}, {self.orbits[-1]:.4g} orbits, "
+                f"{len(self.t)} samples, {nslack} slack interval(s), method={self.method})")
