@@ -125,6 +125,8 @@ def _parse_perturb(items) -> dict:
 
 
 def _run_simulate(args) -> int:
+    """Simulate; a stop before the end (Euler guard, chattering, solver failure) prints its
+    message as one line on stderr and exits 2, after writing what was computed."""
     import numpy as np
 
     from .analysis.simulate import simulate
@@ -133,11 +135,12 @@ def _run_simulate(args) -> int:
     system = load_system(args.system)
     res = simulate(system, orbits=args.orbits, initial=_parse_perturb(args.perturb),
                    method=args.method, rtol=args.rtol, samples_per_orbit=args.samples)
-    print(f"{system.name}: {res.orbits[-1]:.4g} orbits in {res.wall_time:.3g} s "
-          f"({res.nfev} f evals, {res.method})")
-    peak = np.degrees(np.abs(res.euler).max(0))
-    print(f"  peak |theta1|, |theta2|, |theta3| = {peak[0]:.4g}, {peak[1]:.4g}, "
-          f"{peak[2]:.4g} deg; smallest tension {res.tensions.min():.4g} N")
+    if len(res.t):
+        print(f"{system.name}: {res.orbits[-1]:.4g} orbits in {res.wall_time:.3g} s "
+              f"({res.nfev} f evals, {res.method})")
+        peak = np.degrees(np.abs(res.euler).max(0))
+        print(f"  peak |theta1|, |theta2|, |theta3| = {peak[0]:.4g}, {peak[1]:.4g}, "
+              f"{peak[2]:.4g} deg; smallest tension {res.tensions.min():.4g} N")
     for name, spans in res.slack_intervals.items():
         text = ", ".join(f"{a / system.orbit.period:.4g}-"
                          f"{'end' if b is None else f'{b / system.orbit.period:.4g}'}"
@@ -146,7 +149,7 @@ def _run_simulate(args) -> int:
     if args.output:
         res.to_csv(args.output)
         print(f"  wrote {args.output}")
-    if args.chart:
+    if args.chart and len(res.t):
         import matplotlib
 
         matplotlib.use("Agg")
@@ -157,6 +160,9 @@ def _run_simulate(args) -> int:
         fig.savefig(args.chart, dpi=120)
         plt.close(fig)
         print(f"  wrote {args.chart}")
+    if not res.success:
+        print(f"gyricstab {args.command}: stopped: {res.message}", file=sys.stderr)
+        return 2
     return 0
 
 

@@ -1,11 +1,13 @@
 """Tests of gyricstab.analysis.simulate and gyricstab.analysis.confirm: the simulation's physics
-(linear frequencies and growth rates, drift, slack tethers, eccentric orbits, the Euler guard),
-the result objects and confirm's verdicts.  The fast right-hand side and its Jacobian are
-tested in test_fastrhs.py."""
+(linear frequencies and growth rates, drift, slack tethers, eccentric orbits), its expected
+stops (the Euler guard, chattering tethers, a failing integrator) reported on the result,
+the result objects, confirm's verdicts, and the `simulate` and `confirm` commands.  The fast
+right-hand side and its Jacobian are tested in test_fastrhs.py."""
 
 from __future__ import annotations
 
 import math
+import re
 
 import numpy as np
 import pytest
@@ -14,6 +16,8 @@ import gyricstab as gs
 from gyricstab.analysis.confirm import confirm
 from gyricstab.analysis.linmodes import linear_modes
 from gyricstab.analysis.simulate import jacobi_integral, simulate
+from gyricstab.cli import main
+from gyricstab.core.fastrhs import FastRHS
 from gyricstab.errors import ParameterError, SimulationError
 
 STABLE = dict(length=120.0, width=80.0)
@@ -47,6 +51,28 @@ def test_unstable_growth_rate_agrees_with_linear():
         # reached 8e-6 relative
         assert abs(r["nonlinear_real"] - r["linear_real"]) <= 0.02 * r["linear_real"]
     assert rep.agree and "unstable" in rep.linear_verdict
+
+
+def test_confirm_says_not_confirmed_where_the_models_differ():
+    # 0.4 rad is far outside the linear range: the libration frequencies fall by 3-4 %
+    rep = confirm(gs.plate_antenna(**STABLE), amplitude=0.4, periods=4)
+    assert not rep.agree and rep.verdict.startswith("NOT CONFIRMED")
+    assert all(r["resolved"] and not r["agree"] for r in rep.rows)
+    # reached: 4.1 %, 4.0 %, 2.8 % (yaw, pitch, roll)
+    assert all(r["freq_rel_diff"] > 0.02 for r in rep.rows)
+    assert "NO" in str(rep)
+
+
+def test_confirm_holds_the_real_parts_to_rate_tol():
+    # the frequencies agree to 3e-9 and the real parts to 1e-5: a real-part tolerance below
+    # that must reject every mode, whatever the frequencies say
+    system = gs.plate_antenna(**STABLE)
+    rep = confirm(system, periods=4, rate_tol=1e-6)
+    assert all(r["freq_rel_diff"] < 1e-7 for r in rep.rows)
+    assert all(r["real_rel_diff"] > 1e-6 for r in rep.rows)
+    assert not rep.agree and not any(r["agree"] for r in rep.rows)
+    assert rep.verdict.startswith("NOT CONFIRMED")
+    assert confirm(system, periods=4, rate_tol=1e-4).agree
 
 
 def test_square_antenna_drifts_in_yaw():
@@ -117,12 +143,76 @@ def test_eccentric_orbit():
 
 def test_euler_guard_stops_a_tumble():
     system = gs.plate_antenna(**STABLE)
-    with pytest.raises(SimulationError, match=r"theta2 reached 89 deg at t = [0-9.]+ s") as err:
-        simulate(system, orbits=2.0, initial={"theta2_dot": 3.0})
-    partial = err.value.result
+    partial = simulate(system, orbits=2.0, initial={"theta2_dot": 3.0})
+    assert not partial.success and partial.status == 1
+    assert re.match(r"theta2 reached 89 deg at t = [0-9.]+ s", partial.message)
     assert 0 < partial.t[-1] < 2 * 2 * math.pi
     assert np.abs(partial.state("theta2")).max() < math.radians(89.0) + 1e-9
     assert np.abs(partial.state("theta2")).max() > math.radians(80.0)
+    # the time in the message is the stop's, just after the last sample
+    t_stop = float(re.search(r"at t = ([0-9.]+) s", partial.message).group(1))
+    assert partial.t[-1] <= t_stop < partial.t[-1] + 2 * 2 * math.pi / 200
+    assert "stopped: status 1" in repr(partial)
+
+
+def test_chattering_tethers_stop_with_status_2():
+    system = gs.plate_antenna(**STABLE, damping=0.0)
+    kick = {"p1_z_dot": -100.0, "theta1": 0.01}
+    full = simulate(system, orbits=0.1, initial=kick, samples_per_orbit=200)
+    assert full.success and full.status == 0 and len(full.transitions) > 5
+    res = simulate(system, orbits=0.1, initial=kick, samples_per_orbit=200, max_switches=5)
+    assert not res.success and res.status == 2
+    assert re.match(r"more than 5 slack/taut transitions by t = [0-9.]+ s .* the tethers "
+                    "chatter", res.message)
+    assert len(res.transitions) > 5
+    # the motion up to the stop is the full run's
+    assert 0 < len(res.t) < len(full.t)
+    assert np.array_equal(res.Y, full.Y[:len(res.t)])
+
+
+def test_integrator_failure_is_reported_with_status_minus_1(monkeypatch):
+    fast_f = FastRHS.f
+
+    def broken(self, t, y, active=None):  # a right-hand side that turns to NaN at t = 1 s
+        out = fast_f(self, t, y, active)
+        return out * np.nan if t > 1.0 else out
+
+    monkeypatch.setattr(FastRHS, "f", broken)
+    system = gs.plate_antenna(**STABLE)
+    res = simulate(system, orbits=0.5, initial={"theta1": 1e-3})
+    assert not res.success and res.status == -1
+    assert res.message.startswith("the solver failed at t = ")
+    assert 0 < res.t[-1] <= 1.0 and np.isfinite(res.Y).all()
+    # confirm cannot fit part of a response: it raises, naming the mode, with the motion
+    with pytest.raises(SimulationError, match=r"mode 9 \(yaw\): the solver failed") as err:
+        confirm(system, periods=4)
+    assert err.value.result.status == -1
+
+
+def test_simulate_command(tmp_path, capsys):
+    path = str(tmp_path / "plate.toml")
+    from gyricstab.model.config import write_system
+
+    write_system(gs.plate_antenna(**STABLE), path)
+    csv = tmp_path / "sim.csv"
+    assert main(["simulate", path, "--orbits", "0.2", "--perturb", "theta1=1e-3",
+                 "-o", str(csv)]) == 0
+    out = capsys.readouterr()
+    assert out.err == "" and "0.2 orbits in" in out.out and csv.is_file()
+    # an expected stop: the summary and the file of what was computed, the message as one
+    # line on stderr, exit status 2
+    csv.unlink()
+    assert main(["simulate", path, "--orbits", "2", "--perturb", "theta2_dot=3",
+                 "-o", str(csv)]) == 2
+    out = capsys.readouterr()
+    assert re.fullmatch(r"gyricstab simulate: stopped: theta2 reached 89 deg at t = "
+                        r"[0-9.]+ s \([0-9.]+ orbits\): [^\n]*\n", out.err)
+    assert "peak |theta1|" in out.out and f"wrote {csv}" in out.out
+    rows = csv.read_text().splitlines()
+    assert rows[0].startswith("time_s,orbits,theta1") and 2 < len(rows) < 2 * 200
+    # bad input stays an error
+    assert main(["simulate", path, "--perturb", "theta9=1"]) == 2
+    assert "error: initial['theta9']" in capsys.readouterr().err
 
 
 def test_bad_arguments():

@@ -21,7 +21,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..errors import ParameterError
+from ..errors import ParameterError, SimulationError
 from ..theory.stability import assess
 from .linearize import linearize
 from .linmodes import linear_modes
@@ -254,6 +254,15 @@ def confirm(
     -------
     ConfirmReport
 
+    Raises
+    ------
+    ParameterError
+        A bad argument.
+    SimulationError
+        A simulation stopped before the end of its span (see
+        :attr:`SimulationResult.status <gyricstab.analysis.simresult.SimulationResult>`);
+        the message names the mode, the partial motion is the error's ``result``.
+
     Examples
     --------
     >>> import gyricstab as gs
@@ -309,6 +318,10 @@ def confirm(
         samples = int(max(400, 40 * T / per_period))
         res = simulate(system, duration=T, mode=m.index, amplitude=amplitude, rtol=rtol,
                        method=method, t_eval=np.linspace(0.0, T, samples))
+        if not res.success:  # a fit of part of the response would compare nothing
+            err = SimulationError(f"mode {m.index} ({m.label}): {res.message}")
+            err.result = res
+            raise err
         results.append(res)
         d = res.perturbation()
         cols = slice(0, 3) if m.is_attitude else slice(3, 9)

@@ -1,7 +1,8 @@
 """The result of a nonlinear simulation: :class:`SimulationResult`.
 
 The motion :func:`gyricstab.analysis.simulate.simulate` computed (states, coordinates,
-tensions, slack intervals, the Jacobi integral), and its views: one state by name,
+tensions, slack intervals, the Jacobi integral), how the integration ended (``success``,
+``status``, ``message``, as in scipy's ``OdeResult``), and its views: one state by name,
 the departure from equilibrium, a DataFrame or CSV file, a chart.
 """
 
@@ -50,6 +51,23 @@ class SimulationResult:
     wall_time : float
         Seconds spent integrating.
     method : str
+    meta : dict
+        Free-form notes (empty unless a caller adds some).
+    success : bool
+        Whether the integration reached the end of the time span (``status == 0``).
+    status : int
+        How it ended, as in scipy's ``OdeResult``:
+
+        * ``0``: it reached the end of the time span;
+        * ``1``: a stop event: ``|theta2|`` reached the Euler-angle limit (the 1-2-3
+          angles are singular at 90 deg);
+        * ``2``: more slack/taut transitions than allowed (the tethers chatter);
+        * ``-1``: the integrator failed (e.g. its step size fell below its limit).
+
+        On a stop (status != 0) the arrays hold the motion up to the stop.
+    message : str
+        What happened, with the time of a stop.
+
     Examples
     --------
     >>> import gyricstab as gs
@@ -57,11 +75,20 @@ class SimulationResult:
     ...                   samples_per_orbit=20)
     >>> res
     SimulationResult('plate antenna', 0.25 orbits, 6 samples, 0 slack interval(s), method=Radau)
+    >>> res.success, res.status, res.message
+    (True, 0, 'reached the end of the time span')
     >>> res.q.shape, res.perturbation().shape, float(res.state("theta2")[0])
     ((6, 9), (6, 18), 0.001)
     >>> res.to_pandas().columns[:3].tolist()
     ['time_s', 'orbits', 'theta1']
 
+    A tumble stops at the Euler-angle limit, with the motion up to there:
+
+    >>> tumble = gs.simulate(gs.plate_antenna(), orbits=1.0, initial={"theta2_dot": 3.0})
+    >>> tumble.success, tumble.status
+    (False, 1)
+    >>> tumble.message.split(":")[0]
+    'theta2 reached 89 deg at t = 0.5... s (0.09... orbits)'
     """
 
     system: object
@@ -81,6 +108,9 @@ class SimulationResult:
     wall_time: float = 0.0
     method: str = "Radau"
     meta: dict = field(default_factory=dict)
+    success: bool = True
+    status: int = 0
+    message: str = "reached the end of the time span"
 
     @property
     def orbit_rate(self) -> float:
@@ -189,5 +219,7 @@ class SimulationResult:
 
     def __repr__(self) -> str:
         nslack = sum(len(v) for v in self.slack_intervals.values())
-        return (f"SimulationResult({self.system.name!r}, {self.orbits[-1]:.4g} orbits, "
-                f"{len(self.t)} samples, {nslack} slack interval(s), method={self.method})")
+        span = f"{self.orbits[-1]:.4g}" if len(self.t) else "0"
+        stop = "" if self.success else f", stopped: status {self.status}"
+        return (f"SimulationResult({self.system.name!r}, {span} orbits, "
+                f"{len(self.t)} samples, {nslack} slack interval(s), method={self.method}{stop})")

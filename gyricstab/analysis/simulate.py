@@ -14,10 +14,13 @@ Tension-only tethers
     (no force); a zero crossing of that tension is located by the solver's event detection
     and the integration restarts there with the tether switched, so slack/taut transitions
     are located to the root-finder's precision, not smeared over a step.
-Euler angles
-    The 1-2-3 angles are singular at ``theta2 = +-90 deg``: the integration stops with a
-    :class:`~gyricstab.errors.SimulationError` naming the time when ``|theta2|`` reaches
-    ``euler_limit`` (default 89 deg); the error carries the motion up to then as ``.result``.
+Expected stops
+    The 1-2-3 Euler angles are singular at ``theta2 = +-90 deg``: the integration stops when
+    ``|theta2|`` reaches ``euler_limit`` (default 89 deg).  It also stops after
+    ``max_switches`` slack/taut transitions (chattering tethers), or when the integrator
+    fails.  A stop is not an exception: the result says so, as scipy's ``OdeResult`` does
+    (``success`` False, ``status`` 1, 2 or -1, a ``message`` naming the time), and holds the
+    motion up to the stop.  Bad input raises :class:`~gyricstab.errors.ParameterError`.
 Default absolute tolerance
     ``atol = rtol * scale`` per component, with scale ``w_c`` [rad/s] for w_R, ``w_c L``
     [m/s] for p_i', 1 [rad] for theta and ``L`` [m] for p_i, where ``L`` is the largest
@@ -50,7 +53,7 @@ from ..core import energy
 from ..core.dynamics import SystemArrays, tether_forces
 from ..core.fastrhs import FastRHS
 from ..core.kinematics import coordinates_from_states, state_from_coordinates
-from ..errors import ParameterError, SimulationError
+from ..errors import ParameterError
 from .equilibrium import equilibrium as solve_equilibrium
 from .linearize import linearize
 from .linmodes import linear_modes, mode_initial_state
@@ -147,29 +150,35 @@ def simulate(
     jacobian : {"analytic", "fd"}
         The analytic Jacobian, or solve_ivp's finite differences (for comparisons).
     euler_limit : float
-        Stop (:class:`~gyricstab.errors.SimulationError`) when ``|theta2|`` reaches it [rad].
+        Stop (``status`` 1) when ``|theta2|`` reaches it [rad].
     max_switches : int
-        Most slack/taut transitions allowed (guards against chattering).
+        Most slack/taut transitions allowed (guards against chattering; more stop the
+        integration with ``status`` 2).
 
     Returns
     -------
     SimulationResult
+        With ``success``, ``status`` and ``message``: status 0 when it reached the end of
+        the span; 1 when ``|theta2|`` reached ``euler_limit``; 2 after more than
+        ``max_switches`` slack/taut transitions; -1 when the integrator failed.  On a stop
+        the result holds the motion up to it and the message says when.
 
     Raises
     ------
     ParameterError
-        A bad argument (unknown coordinate name, non-positive duration, ...).
-    SimulationError
-        The solver failed, or the Euler angles reached their singularity; the message says
-        when, the partial motion is in the error's ``result`` attribute.
+        A bad argument (unknown coordinate name, non-positive duration, a start beyond
+        the Euler-angle limit, ...).
 
     Examples
     --------
     >>> import gyricstab as gs
     >>> res = simulate(gs.plate_antenna(), orbits=0.25, initial={"theta1": 1e-3},
     ...                samples_per_orbit=20)
-    >>> len(res.t), res.slack_intervals
-    (6, {})
+    >>> len(res.t), res.slack_intervals, res.success
+    (6, {}, True)
+    >>> tumble = simulate(gs.plate_antenna(), orbits=1.0, initial={"theta2_dot": 3.0})
+    >>> tumble.success, tumble.status, bool(tumble.t[-1] < 0.1 * 2 * 3.1416)
+    (False, 1, True)
     """
     duration = _checked_span(system, duration, orbits, method, jacobian, rtol,
                              samples_per_orbit)
@@ -190,12 +199,7 @@ def simulate(
     tension_scale = float(np.max(np.abs(eq.tensions))) if eq.tensions.size else 0.0
     run = _integrate(rhs, y0, duration, t_eval, method, jacobian, options, euler_limit,
                      max_switches, tension_scale, period)
-    result = _make_result(system, rhs, eq, x0, run, method)
-    if run.status != _REACHED_END:
-        err = SimulationError(run.message)
-        err.result = result
-        raise err
-    return result
+    return _make_result(system, rhs, eq, x0, run, method)
 
 
 # -- the starting state -------------------------------------------------------------------
@@ -496,5 +500,6 @@ def _make_result(system, rhs: FastRHS, eq, x0, run: _Run, method: str) -> Simula
         system=system, t=t, Y=Y, q=q, qdot=qdot, tensions=tens, tether_names=names,
         slack_intervals=slack, transitions=run.tethers.transitions, jacobi=jac_int,
         equilibrium=eq, initial_perturbation=x0, nfev=rhs.nfev, njev=rhs.njev,
-        wall_time=run.wall_time, method=method,
+        wall_time=run.wall_time, method=method, success=run.status == _REACHED_END,
+        status=run.status, message=run.message,
     )
