@@ -280,40 +280,11 @@ def confirm(
     period = 2.0 * math.pi / n
     lin = linearize(system)
     all_modes = linear_modes(system, lin)
-    lam = np.array([m.eigenvalue for m in all_modes])
-    has_drift = any(m.is_drift for m in all_modes)
-    chosen = []
-    for m in all_modes:
-        if m.eigenvalue.imag < 0 or (modes == "attitude" and not m.is_attitude):
-            continue
-        if abs(m.eigenvalue) < 1e-7 * n and not m.is_drift and has_drift:
-            continue  # the other half of the drift's Jordan chain
-        chosen.append(m)
+    s_max = float(np.array([m.eigenvalue for m in all_modes]).real.max())
     rows, results = [], []
-    nan = float("nan")
-    s_max = float(lam.real.max())
-    for m in chosen:
-        s_lin, w_lin = m.eigenvalue.real, abs(m.eigenvalue.imag)
-        size = abs(m.eigenvalue)
-        zero = size < 1e-7 * n
-        if orbits is not None:
-            T = float(orbits) * period
-        elif m.is_drift or zero:
-            T = period
-        else:
-            spans = []
-            if w_lin > 0:
-                spans.append(periods * 2.0 * math.pi / w_lin)
-            if s_lin > 0:
-                spans.append(math.log(growth) / s_lin)
-            elif s_lin < 0:
-                spans.append(math.log(1e3) / -s_lin)
-            T = min(spans)
-        # a faster-growing (or slower-decaying) mode, excited at second order in the
-        # amplitude, must stay below 1 % of this one: e^((s_max - s) T) amplitude <= 0.01
-        gap = s_max - s_lin
-        if orbits is None and gap > 1e-9 * n and amplitude < 0.01:
-            T = min(T, math.log(0.01 / amplitude) / gap)
+    for m in _modes_to_confirm(all_modes, modes, n):
+        T = _span(m, orbits, period, periods, growth, s_max, amplitude, n)
+        w_lin = abs(m.eigenvalue.imag)
         per_period = 2.0 * math.pi / w_lin if w_lin > 0 else T
         samples = int(max(400, 40 * T / per_period))
         res = simulate(system, duration=T, mode=m.index, amplitude=amplitude, rtol=rtol,
@@ -323,42 +294,89 @@ def confirm(
             err.result = res
             raise err
         results.append(res)
-        d = res.perturbation()
-        cols = slice(0, 3) if m.is_attitude else slice(3, 9)
-        Yd = d[:, cols]
-        row = {"mode": m.index, "label": m.label, "linear_freq": w_lin, "linear_real": s_lin,
-               "nonlinear_freq": nan, "nonlinear_real": nan, "freq_rel_diff": nan,
-               "real_rel_diff": nan, "linear_drift": nan, "nonlinear_drift": nan,
-               "drift_rel_diff": nan, "fit_residual": nan, "span_orbits": T / period,
-               "resolved": True}
-        if m.is_drift or zero:
-            v = m.drift_vector if m.is_drift else m.vector
-            k = cols.start + int(np.argmax(np.abs(v[cols])))
-            y = d[:, k]
-            # fit y = a + b t + c t^2: the drift rate b, and how straight it is
-            tau = res.t / T
-            coef = np.polynomial.polynomial.polyfit(tau, y, 2)
-            predicted = amplitude * n if m.is_drift else 0.0
-            measured = coef[1] / T
-            curvature = abs(coef[2]) / max(abs(coef[1]), 1e-300)
-            row.update(linear_drift=predicted, nonlinear_drift=measured,
-                       fit_residual=curvature)
-            ref = abs(predicted) if predicted else amplitude * n
-            row["drift_rel_diff"] = abs(measured - predicted) / ref
-            row["agree"] = bool(row["drift_rel_diff"] <= rate_tol and curvature <= rate_tol)
-        elif w_lin > 1e-7 * n and T * w_lin < 2.0 * math.pi:
-            # less than one period before a faster-growing mode swamps it: not resolvable
-            row["resolved"] = False
-            row["agree"] = None
-        else:
-            s_nl, w_nl, resid = _fit_oscillation(res.t, Yd, real=(w_lin < 1e-7 * n))
-            floor = 1e-3 * size
-            row.update(nonlinear_freq=w_nl, nonlinear_real=s_nl, fit_residual=resid)
-            row["freq_rel_diff"] = abs(w_nl - w_lin) / w_lin if w_lin > 0 else nan
-            row["real_rel_diff"] = abs(s_nl - s_lin) / max(abs(s_lin), floor)
-            ok_f = w_lin == 0.0 or row["freq_rel_diff"] <= freq_tol
-            row["agree"] = bool(ok_f and row["real_rel_diff"] <= rate_tol)
-        rows.append(row)
+        rows.append(_compare(m, res, T, period, amplitude, n, freq_tol, rate_tol))
     return ConfirmReport(rows=rows, orbit_rate=n, amplitude=amplitude,
                          linear_verdict=assess(lin).verdict,
                          system_name=system.name, results=results)
+
+
+def _modes_to_confirm(all_modes, modes: str, n: float) -> list:
+    """One mode of each complex-conjugate pair (the attitude ones only, unless "all"), and
+    of a drift's Jordan chain only the drift."""
+    has_drift = any(m.is_drift for m in all_modes)
+    chosen = []
+    for m in all_modes:
+        if m.eigenvalue.imag < 0 or (modes == "attitude" and not m.is_attitude):
+            continue
+        if abs(m.eigenvalue) < 1e-7 * n and not m.is_drift and has_drift:
+            continue  # the other half of the drift's Jordan chain
+        chosen.append(m)
+    return chosen
+
+
+def _span(m, orbits, period: float, periods: float, growth: float, s_max: float,
+          amplitude: float, n: float) -> float:
+    """The simulated span [s] for mode m (see :func:`confirm`'s ``orbits``)."""
+    s_lin, w_lin = m.eigenvalue.real, abs(m.eigenvalue.imag)
+    if orbits is not None:
+        T = float(orbits) * period
+    elif m.is_drift or abs(m.eigenvalue) < 1e-7 * n:
+        T = period
+    else:
+        spans = []
+        if w_lin > 0:
+            spans.append(periods * 2.0 * math.pi / w_lin)
+        if s_lin > 0:
+            spans.append(math.log(growth) / s_lin)
+        elif s_lin < 0:
+            spans.append(math.log(1e3) / -s_lin)
+        T = min(spans)
+    # a faster-growing (or slower-decaying) mode, excited at second order in the
+    # amplitude, must stay below 1 % of this one: e^((s_max - s) T) amplitude <= 0.01
+    gap = s_max - s_lin
+    if orbits is None and gap > 1e-9 * n and amplitude < 0.01:
+        T = min(T, math.log(0.01 / amplitude) / gap)
+    return T
+
+
+def _compare(m, res, T: float, period: float, amplitude: float, n: float, freq_tol: float,
+             rate_tol: float) -> dict:
+    """One row of the report: mode m's linear prediction against the fit of ``res``."""
+    nan = float("nan")
+    s_lin, w_lin = m.eigenvalue.real, abs(m.eigenvalue.imag)
+    size = abs(m.eigenvalue)
+    zero = size < 1e-7 * n
+    d = res.perturbation()
+    cols = slice(0, 3) if m.is_attitude else slice(3, 9)
+    row = {"mode": m.index, "label": m.label, "linear_freq": w_lin, "linear_real": s_lin,
+           "nonlinear_freq": nan, "nonlinear_real": nan, "freq_rel_diff": nan,
+           "real_rel_diff": nan, "linear_drift": nan, "nonlinear_drift": nan,
+           "drift_rel_diff": nan, "fit_residual": nan, "span_orbits": T / period,
+           "resolved": True}
+    if m.is_drift or zero:
+        v = m.drift_vector if m.is_drift else m.vector
+        k = cols.start + int(np.argmax(np.abs(v[cols])))
+        y = d[:, k]
+        # fit y = a + b t + c t^2: the drift rate b, and how straight it is
+        tau = res.t / T
+        coef = np.polynomial.polynomial.polyfit(tau, y, 2)
+        predicted = amplitude * n if m.is_drift else 0.0
+        measured = coef[1] / T
+        curvature = abs(coef[2]) / max(abs(coef[1]), 1e-300)
+        row.update(linear_drift=predicted, nonlinear_drift=measured, fit_residual=curvature)
+        ref = abs(predicted) if predicted else amplitude * n
+        row["drift_rel_diff"] = abs(measured - predicted) / ref
+        row["agree"] = bool(row["drift_rel_diff"] <= rate_tol and curvature <= rate_tol)
+    elif w_lin > 1e-7 * n and T * w_lin < 2.0 * math.pi:
+        # less than one period before a faster-growing mode swamps it: not resolvable
+        row["resolved"] = False
+        row["agree"] = None
+    else:
+        s_nl, w_nl, resid = _fit_oscillation(res.t, d[:, cols], real=(w_lin < 1e-7 * n))
+        floor = 1e-3 * size
+        row.update(nonlinear_freq=w_nl, nonlinear_real=s_nl, fit_residual=resid)
+        row["freq_rel_diff"] = abs(w_nl - w_lin) / w_lin if w_lin > 0 else nan
+        row["real_rel_diff"] = abs(s_nl - s_lin) / max(abs(s_lin), floor)
+        ok_f = w_lin == 0.0 or row["freq_rel_diff"] <= freq_tol
+        row["agree"] = bool(ok_f and row["real_rel_diff"] <= rate_tol)
+    return row
