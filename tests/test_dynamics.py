@@ -1,5 +1,6 @@
 """Energy (Jacobi integral) of the nonlinear model: conserved without damping on a circular
-orbit, decreasing with tether damping."""
+orbit, decreasing with tether damping; and the kinematics between the state Y and the
+coordinates (q, q'), held to the equations of motion."""
 
 from __future__ import annotations
 
@@ -8,7 +9,9 @@ import pytest
 
 import gyricstab as gs
 from gyricstab.analysis.simulate import jacobi_integral, simulate
+from gyricstab.core import energy
 from gyricstab.core.dynamics import EquationsOfMotion
+from gyricstab.core.kinematics import coordinates_from_states, state_from_coordinates
 
 KICK = {"theta1": 0.02, "theta2": 0.02, "theta3": -0.01, "p1_x": 0.3, "p2_z_dot": 0.01}
 
@@ -52,3 +55,33 @@ def test_jacobi_integral_decreases_with_damping():
     # is only lightly damped) has damped out: reached a 0.8 % drop, against the 1e-8 the
     # undamped model conserves at this rtol
     assert excess[0] - excess[-1] > 1e-3 * excess[0]
+
+
+def test_kinematics_are_those_of_the_equations_of_motion():
+    s = gs.TetheredSystem(**{**gs.plate_antenna().__dict__,
+                             "orbit": gs.Orbit(rate=1.0, eccentricity=0.1)})
+    eom = EquationsOfMotion(s)
+    Y0 = eom.equilibrium_state(gs.equilibrium(s))
+    rng = np.random.default_rng(7)
+    Y = Y0 + np.concatenate([0.3 * rng.normal(size=(6, 3)), rng.normal(size=(6, 6)),
+                             0.5 * rng.normal(size=(6, 3)), rng.normal(size=(6, 6))], 1)
+    t = rng.uniform(0.0, 6.0, size=6)
+    nu_dot = np.array([eom.orbit_state(ti)[1] for ti in t])
+    q, qdot = coordinates_from_states(Y, nu_dot)
+    for k in range(6):
+        f = eom(t[k], Y[k])
+        # the same Euler rates, to the bit, and the same positions and their rates
+        assert np.array_equal(qdot[k, 0:3], f[9:12])
+        assert np.array_equal(q[k], np.concatenate([Y[k, 9:12], Y[k, 12:18]]))
+        assert np.array_equal(qdot[k, 3:9], f[12:18])
+        back = state_from_coordinates(q[k], qdot[k], nu_dot[k])
+        assert np.abs(back - Y[k]).max() <= 1e-14 * np.abs(Y[k]).max()
+
+
+def test_jacobi_integral_of_the_system_is_that_of_its_arrays():
+    s = gs.plate_antenna(length=120.0, width=80.0)
+    eom = EquationsOfMotion(s)
+    Y = eom.equilibrium_state(gs.equilibrium(s)) + 1e-3
+    for tension_only in (True, False):
+        assert jacobi_integral(s, Y, tension_only) == energy.jacobi_integral(
+            eom.arrays, Y, tension_only)
