@@ -1148,7 +1148,7 @@ def assess(model, *, rtol: float = ZERO_RTOL) -> StabilityReport:
     M, G, D, K = sysg.mass, sysg.gyric, sysg.damping, sysg.stiffness
 
     L = np.linalg.cholesky(M)
-    Li = sla.solve_triangular(L, np.eye(n), lower=True)
+    Li = np.linalg.inv(L)
 
     def norm_(X):
         return Li @ X @ Li.T
