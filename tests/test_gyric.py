@@ -4,7 +4,8 @@ import numpy as np
 import pytest
 
 from gyricstab.errors import MatrixError, ParameterError
-from gyricstab.theory.gyric import GyricSystem, sorted_eigenvalues, state_matrix, zero_tolerance
+from gyricstab.theory.gyric import GyricSystem
+from gyricstab.theory.spectral import sorted_eigenvalues, state_matrix, zero_tolerance
 
 J = np.array([[0.0, 1.0], [-1.0, 0.0]])
 

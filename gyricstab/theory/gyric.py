@@ -14,12 +14,12 @@ units):
   symmetric (or skew) parts.
 * definiteness: an eigenvalue ``mu`` of an ``n x n`` symmetric matrix counts as zero when
   ``|mu| <= ZERO_RTOL * n * eps * max|eig|`` (``ZERO_RTOL = 100``, ``eps`` the float64 machine
-  epsilon), the rule :func:`zero_tolerance` implements and :mod:`gyricstab.theory.stability` shares.
-  ``M`` must pass a Cholesky factorization *and* have its smallest eigenvalue above that
-  tolerance; ``D`` must have no eigenvalue below minus that tolerance.
+  epsilon), the rule :func:`gyricstab.theory.spectral.zero_tolerance` implements and the whole
+  theory shares.  ``M`` must pass a Cholesky factorization *and* have its smallest eigenvalue
+  above that tolerance; ``D`` must have no eigenvalue below minus that tolerance.
 
-The kernels :func:`state_matrix`, :func:`sorted_eigenvalues` and :func:`zero_tolerance` accept
-stacks of matrices of shape ``(..., n, n)``.
+The state matrix, the eigenvalue order and the tolerances are those of the spectral toolkit,
+:mod:`gyricstab.theory.spectral`.
 
 Examples
 --------
@@ -43,101 +43,15 @@ from collections.abc import Sequence
 import numpy as np
 
 from gyricstab.errors import MatrixError, ParameterError
+from gyricstab.theory.spectral import sort_order, sorted_eigenvalues, state_matrix, zero_tolerance
 
 __all__ = [
     "SYMMETRY_RTOL",
-    "ZERO_RTOL",
     "GyricSystem",
-    "sorted_eigenvalues",
-    "state_matrix",
-    "zero_tolerance",
 ]
 
 SYMMETRY_RTOL = 1e-10
 """Largest accepted relative asymmetry ``||S - S^T||_F / ||S||_F`` (skewness for ``G``)."""
-
-ZERO_RTOL = 100.0
-"""Safety factor of the zero tolerance ``ZERO_RTOL * n * eps * max|eig|``."""
-
-_EPS = np.finfo(float).eps
-
-
-def zero_tolerance(eigenvalues: np.ndarray, rtol: float = ZERO_RTOL) -> np.ndarray:
-    """Scale-aware zero tolerance for the eigenvalues of symmetric matrices.
-
-    ``tol = rtol * n * eps * max|eig|`` over the last axis: the backward error of a dense
-    symmetric eigensolver is a small multiple of ``eps * ||S||_2``, and the matrices we are
-    given usually carry rounding of that order from being assembled.
-
-    Parameters
-    ----------
-    eigenvalues : array_like, shape (..., n)
-        Eigenvalues of one symmetric matrix per row.
-    rtol : float, optional
-        Safety factor (default :data:`ZERO_RTOL`).
-
-    Returns
-    -------
-    numpy.ndarray, shape (...)
-        The tolerance per matrix (0 for a zero matrix).
-
-    Examples
-    --------
-    >>> bool(zero_tolerance([1.0, -3.0, 0.0]) == 100 * 3 * np.finfo(float).eps * 3.0)
-    True
-    """
-    ev = np.asarray(eigenvalues, dtype=float)
-    n = ev.shape[-1]
-    return rtol * n * _EPS * np.max(np.abs(ev), axis=-1, initial=0.0)
-
-
-def state_matrix(mass, gyric, damping, stiffness) -> np.ndarray:
-    """First-order state matrix of ``M q'' + (G + D) q' + K q = 0`` on ``x = (q, q')``.
-
-    ``A = [[0, I], [-M^-1 K, -M^-1 (G + D)]]``.  No validation (a kernel); accepts stacks.
-
-    Parameters
-    ----------
-    mass, gyric, damping, stiffness : array_like, shape (..., n, n)
-        The four matrices (broadcast against each other).
-
-    Returns
-    -------
-    numpy.ndarray, shape (..., 2n, 2n)
-
-    Examples
-    --------
-    >>> state_matrix(2.0 * np.eye(1), np.zeros((1, 1)), [[0.4]], [[8.0]]).tolist()
-    [[0.0, 1.0], [-4.0, -0.2]]
-    """
-    M = np.asarray(mass, dtype=float)
-    G = np.asarray(gyric, dtype=float)
-    D = np.asarray(damping, dtype=float)
-    K = np.asarray(stiffness, dtype=float)
-    M, G, D, K = np.broadcast_arrays(M, G, D, K)
-    n = M.shape[-1]
-    lower = -np.linalg.solve(M, np.concatenate([K, G + D], axis=-1))
-    upper = np.concatenate(
-        [np.zeros(M.shape), np.broadcast_to(np.eye(n), M.shape)], axis=-1
-    )
-    return np.concatenate([upper, lower], axis=-2)
-
-
-def sorted_eigenvalues(values: np.ndarray) -> np.ndarray:
-    """Sort eigenvalues deterministically along the last axis.
-
-    Order: by ``|Im|`` ascending, then by real part ascending, then positive imaginary part
-    before negative (so a complex-conjugate pair appears as ``a + ib, a - ib``).
-
-    Examples
-    --------
-    >>> v = sorted_eigenvalues(np.array([1 - 2j, -3 + 0j, 1 + 2j, 0.5j, -0.5j]))
-    >>> (v.real + 0.0).tolist(), (v.imag + 0.0).tolist()
-    ([-3.0, 0.0, 0.0, 1.0, 1.0], [0.0, 0.5, -0.5, 2.0, -2.0])
-    """
-    v = np.asarray(values, dtype=complex)
-    order = np.lexsort((-v.imag, v.real, np.abs(v.imag)), axis=-1)
-    return np.take_along_axis(v, order, axis=-1)
 
 
 def _as_matrix(name: str, value, n: int | None) -> np.ndarray:
@@ -357,7 +271,8 @@ class GyricSystem:
         return state_matrix(self._mass, self._gyric, self._damping, self._stiffness)
 
     def eigenvalues(self) -> np.ndarray:
-        """Eigenvalues of :meth:`state_matrix`, sorted by :func:`sorted_eigenvalues`."""
+        """Eigenvalues of :meth:`state_matrix`, sorted by
+        :func:`~gyricstab.theory.spectral.sort_order`."""
         return sorted_eigenvalues(np.linalg.eigvals(self.state_matrix()))
 
     def eigen(self) -> tuple[np.ndarray, np.ndarray]:
@@ -372,7 +287,7 @@ class GyricSystem:
             2-norm with its largest-modulus component real and positive.
         """
         w, X = np.linalg.eig(self.state_matrix())
-        order = np.lexsort((-w.imag, w.real, np.abs(w.imag)))
+        order = sort_order(w)
         w = w[order]
         U = X[: self.n, order]
         return w, _normalize_columns(U)

@@ -13,7 +13,7 @@ Numerical conventions (documented here once, used throughout)
   is in s^-2 for every coordinate (angles and metres no longer mix), so the tolerances below
   are unit-consistent.
 * **Zero tolerance** (inertia): an eigenvalue counts as zero when
-  ``|mu| <= ZERO_RTOL * n * eps * max|eig|`` (:func:`gyricstab.theory.gyric.zero_tolerance`,
+  ``|mu| <= ZERO_RTOL * n * eps * max|eig|`` (:func:`gyricstab.theory.spectral.zero_tolerance`,
   ``ZERO_RTOL = 100``).  ``G`` or ``D`` is treated as *absent* only when it is exactly zero:
   weak damping is still damping.
 * **Eigenvalue resolution.**  The dense eigensolver resolves eigenvalue ``j`` of the state
@@ -72,7 +72,8 @@ from dataclasses import dataclass, field
 import numpy as np
 import scipy.linalg as sla
 
-from gyricstab.theory.gyric import ZERO_RTOL, GyricSystem, zero_tolerance
+from gyricstab.theory.gyric import GyricSystem
+from gyricstab.theory.spectral import ZERO_RTOL, zero_tolerance
 
 __all__ = [
     "RESOLUTION_SAFETY",
@@ -143,7 +144,7 @@ def inertia(matrices, rtol: float = ZERO_RTOL) -> np.ndarray:
     """Inertia ``(n_pos, n_zero, n_neg)`` of symmetric matrices, for stacks ``(..., n, n)``.
 
     An eigenvalue counts as zero when ``|mu| <= rtol * n * eps * max|eig|``
-    (:func:`gyricstab.theory.gyric.zero_tolerance`).
+    (:func:`gyricstab.theory.spectral.zero_tolerance`).
 
     Examples
     --------

@@ -1,0 +1,749 @@
+"""The spectral toolkit of gyric systems: every numerical convention of the theory, once.
+
+:func:`gyricstab.theory.stability.assess` (one system, every detail) and
+:func:`gyricstab.theory.classify.classify_batch` (stacks of systems, the sweeps' fast path)
+are built from these functions, so that they see the same matrices, the same tolerances and
+the same noise model.  Everything here works on plain arrays; most functions accept stacks
+``(..., n, n)``.
+
+Conventions
+-----------
+* **Mass normalization** (:func:`mass_normalize`): ``Km = L^-1 K L^-T``, ``Gm``, ``Dm``
+  likewise, with ``M = L L^T`` and ``L^-1 = inv(cholesky(M))`` (the one that batches).  By
+  Sylvester's law the inertia of ``Km`` is that of ``K``; ``Km`` is in s^-2 for every
+  coordinate, so the tolerances below are unit-consistent.  The state matrix of the
+  normalized system is :func:`normalized_state_matrix`.
+* **Zero tolerance** (:func:`zero_tolerance`): an eigenvalue of a symmetric ``n x n`` matrix
+  counts as zero when ``|mu| <= ZERO_RTOL * n * eps * max|eig|`` (``ZERO_RTOL = 100``).
+* **Sort order** (:func:`sort_order`): by ``|Im|``, then ``Re``, then ``Im > 0`` first.
+* **Eigenvalue resolution** (:func:`eigenvalue_resolution`): ``res_j = RESOLUTION_SAFETY *
+  eps * ||A||_F * kappa_j`` (:func:`resolution_from_condition`, ``RESOLUTION_SAFETY = 10``),
+  ``kappa_j`` the eigenvalue's condition number, capped at ``1/sqrt(eps)``; no resolution
+  exceeds :func:`resolution_cap`.  A real part with ``|Re| <= res_j`` is noise.
+* **Clusters** (:func:`clusters`): single linkage, ``i ~ j`` when ``|w_i - w_j| <= res_i +
+  res_j``.
+* **Rounding noise** (:func:`rounding_noise`) of ``X V`` when ``V`` is a computed near-null
+  space of a pencil ``Q`` with the other singular pairs ``(s_j, v_j)``: ``RESOLUTION_SAFETY
+  eps (s_Q sqrt(sum_j ||X v_j||^2 / s_j^2) + ||X||)`` (first-order subspace perturbation).
+  A quantity is nonzero when it clears ``NOISE_MARGIN = 10`` noises: the pervasive-damping
+  test (:func:`restricted_null`, :func:`damping_clear`).
+* **Krein energy** (:func:`krein_energy`, :func:`krein_matrix`) of an undamped mode ``i w``,
+  ``u^H (2 w I - i Gm) u``; its sign is the Krein signature (the mode's energy is ``w``
+  times it).
+* **First-order growth rates** (:func:`first_order_growth`, :func:`cluster_growth`): by
+  damping, ``d lambda = -w u^H Dm u / u^H (2 w I - i Gm) u`` for one mode, ``-w mu`` with
+  ``(V^H Dm V) c = mu (V^H (2 w I - i Gm) V) c`` for a cluster.
+
+Examples
+--------
+>>> import numpy as np
+>>> from gyricstab.theory.spectral import mass_normalize, normalized_state_matrix, sort_order
+>>> nm = mass_normalize(np.diag([4.0, 1.0]), np.zeros((2, 2)), np.zeros((2, 2)),
+...                     np.diag([4.0, 9.0]))
+>>> nm.stiffness.tolist()
+[[1.0, 0.0], [0.0, 9.0]]
+>>> w = np.linalg.eigvals(normalized_state_matrix(nm.stiffness, nm.gyric, nm.damping))
+>>> np.round(w[sort_order(w)].imag, 12).tolist()
+[1.0, -1.0, 3.0, -3.0]
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+import scipy.linalg as sla
+
+__all__ = [
+    "NOISE_MARGIN",
+    "RESOLUTION_SAFETY",
+    "ZERO_RTOL",
+    "FirstOrder",
+    "MassNormalized",
+    "NullSplit",
+    "axis_pencil",
+    "cluster_growth",
+    "clusters",
+    "condition_numbers",
+    "damping_clear",
+    "eigenvalue_resolution",
+    "first_order_growth",
+    "inertia_counts",
+    "inverse_iteration",
+    "krein_energy",
+    "krein_matrix",
+    "mass_normalize",
+    "normalized_state_matrix",
+    "null_split",
+    "quadratic_pencil",
+    "resolution_cap",
+    "resolution_from_condition",
+    "restricted_null",
+    "rounding_noise",
+    "sort_order",
+    "sorted_eigenvalues",
+    "spectral_verdict",
+    "state_matrix",
+    "zero_eigenvalues",
+    "zero_tolerance",
+]
+
+_EPS = np.finfo(float).eps
+
+ZERO_RTOL = 100.0
+"""Safety factor of the zero tolerance ``ZERO_RTOL * n * eps * max|eig|``."""
+
+RESOLUTION_SAFETY = 10.0
+"""Safety factor of the eigenvalue resolution ``eps * ||A||_F * kappa_j``."""
+
+NOISE_MARGIN = 10.0
+"""How many rounding noises a quantity must clear to count as nonzero."""
+
+
+# --------------------------------------------------------------------------------------
+# matrices
+# --------------------------------------------------------------------------------------
+class MassNormalized(NamedTuple):
+    """The mass-normalized matrices of :func:`mass_normalize` (a named tuple)."""
+
+    inverse_factor: np.ndarray
+    """``L^-1`` with ``M = L L^T`` (lower triangular)."""
+    gyric: np.ndarray
+    """``Gm = L^-1 G L^-T``, exactly skew-symmetric."""
+    damping: np.ndarray
+    """``Dm = L^-1 D L^-T``, exactly symmetric."""
+    stiffness: np.ndarray
+    """``Km = L^-1 K L^-T``, exactly symmetric."""
+
+
+def mass_normalize(mass, gyric, damping, stiffness) -> MassNormalized:
+    """Mass-normalize ``M q'' + (G + D) q' + K q = 0``: ``y = L^T q`` with ``M = L L^T``.
+
+    ``L^-1 = inv(cholesky(M))``; ``Km = L^-1 K L^-T`` and ``Dm`` are returned as their
+    exactly symmetric parts, ``Gm`` as its exactly skew part.  Accepts stacks ``(..., n, n)``
+    (the inputs should be symmetric, resp. skew, already).
+
+    Parameters
+    ----------
+    mass, gyric, damping, stiffness : array_like, shape (..., n, n)
+
+    Returns
+    -------
+    MassNormalized
+        ``(inverse_factor, gyric, damping, stiffness)``.
+
+    Raises
+    ------
+    numpy.linalg.LinAlgError
+        ``M`` is not positive definite.
+
+    Examples
+    --------
+    >>> M = np.array([[2.0, 0.5], [0.5, 1.0]])
+    >>> nm = mass_normalize(M, np.zeros((2, 2)), np.zeros((2, 2)), M)
+    >>> bool(np.allclose(nm.stiffness, np.eye(2)))
+    True
+    >>> stack = mass_normalize(np.stack([M, 2 * M]), np.zeros((2, 2, 2)),
+    ...                        np.zeros((2, 2, 2)), np.stack([M, M]))
+    >>> np.round(stack.stiffness[:, 0, 0], 12).tolist()
+    [1.0, 0.5]
+    """
+    Li = np.linalg.inv(np.linalg.cholesky(np.asarray(mass, dtype=float)))
+    LiT = np.swapaxes(Li, -1, -2)
+    Km = Li @ np.asarray(stiffness, dtype=float) @ LiT
+    Km = 0.5 * (Km + np.swapaxes(Km, -1, -2))
+    Gm = Li @ np.asarray(gyric, dtype=float) @ LiT
+    Gm = 0.5 * (Gm - np.swapaxes(Gm, -1, -2))
+    Dm = Li @ np.asarray(damping, dtype=float) @ LiT
+    Dm = 0.5 * (Dm + np.swapaxes(Dm, -1, -2))
+    return MassNormalized(Li, Gm, Dm, Km)
+
+
+def state_matrix(mass, gyric, damping, stiffness) -> np.ndarray:
+    """First-order state matrix of ``M q'' + (G + D) q' + K q = 0`` on ``x = (q, q')``.
+
+    ``A = [[0, I], [-M^-1 K, -M^-1 (G + D)]]``.  No validation (a kernel); accepts stacks.
+    For a mass-normalized system use :func:`normalized_state_matrix`.
+
+    Parameters
+    ----------
+    mass, gyric, damping, stiffness : array_like, shape (..., n, n)
+        The four matrices (broadcast against each other).
+
+    Returns
+    -------
+    numpy.ndarray, shape (..., 2n, 2n)
+
+    Examples
+    --------
+    >>> state_matrix(2.0 * np.eye(1), np.zeros((1, 1)), [[0.4]], [[8.0]]).tolist()
+    [[0.0, 1.0], [-4.0, -0.2]]
+    """
+    M = np.asarray(mass, dtype=float)
+    G = np.asarray(gyric, dtype=float)
+    D = np.asarray(damping, dtype=float)
+    K = np.asarray(stiffness, dtype=float)
+    M, G, D, K = np.broadcast_arrays(M, G, D, K)
+    n = M.shape[-1]
+    lower = -np.linalg.solve(M, np.concatenate([K, G + D], axis=-1))
+    upper = np.concatenate(
+        [np.zeros(M.shape), np.broadcast_to(np.eye(n), M.shape)], axis=-1
+    )
+    return np.concatenate([upper, lower], axis=-2)
+
+
+def normalized_state_matrix(stiffness, gyric, damping=None) -> np.ndarray:
+    """``A = [[0, I], [-Km, -(Gm + Dm)]]``, the state matrix of a mass-normalized system.
+
+    Parameters
+    ----------
+    stiffness, gyric : array_like, shape (..., n, n)
+        ``Km`` and ``Gm``.
+    damping : array_like, shape (..., n, n), optional
+        ``Dm``; omitted: the undamped problem ``[[0, I], [-Km, -Gm]]``.
+
+    Returns
+    -------
+    numpy.ndarray, shape (..., 2n, 2n)
+
+    Examples
+    --------
+    >>> normalized_state_matrix([[4.0]], [[0.0]], [[0.2]]).tolist()
+    [[0.0, 1.0], [-4.0, -0.2]]
+    >>> normalized_state_matrix(np.zeros((5, 3, 3)), np.zeros((5, 3, 3))).shape
+    (5, 6, 6)
+    """
+    Km = np.asarray(stiffness, dtype=float)
+    C = np.asarray(gyric, dtype=float)
+    if damping is not None:
+        C = C + np.asarray(damping, dtype=float)
+    n = Km.shape[-1]
+    A = np.zeros((*Km.shape[:-2], 2 * n, 2 * n))
+    A[..., :n, n:] = np.eye(n)
+    A[..., n:, :n] = -Km
+    A[..., n:, n:] = -C
+    return A
+
+
+def quadratic_pencil(stiffness, gyric, lam) -> np.ndarray:
+    """``Q(lambda) = lambda^2 I + lambda C + Km`` (``C = Gm``, or ``Gm + Dm``), one matrix.
+
+    Examples
+    --------
+    >>> quadratic_pencil(np.diag([1.0, 4.0]), np.zeros((2, 2)), 1j).real.tolist()
+    [[0.0, 0.0], [0.0, 3.0]]
+    """
+    Km = np.asarray(stiffness, dtype=float)
+    return lam * lam * np.eye(Km.shape[-1]) + lam * np.asarray(gyric) + Km
+
+
+def axis_pencil(stiffness, gyric, frequency) -> np.ndarray:
+    """``Q0(i w) = Km - w^2 I + i w Gm`` on the imaginary axis (Hermitian), for stacks.
+
+    Parameters
+    ----------
+    stiffness, gyric : array_like, shape (..., n, n)
+    frequency : float or array_like, shape (...)
+
+    Examples
+    --------
+    >>> Q = axis_pencil(np.diag([1.0, 4.0]), np.array([[0.0, 1.0], [-1.0, 0.0]]), 2.0)
+    >>> Q.tolist()
+    [[(-3+0j), 2j], [-2j, 0j]]
+    """
+    Km = np.asarray(stiffness, dtype=float)
+    w = np.asarray(frequency, dtype=float)[..., None, None]
+    return Km - (w * w) * np.eye(Km.shape[-1]) + 1j * w * np.asarray(gyric, dtype=float)
+
+
+# --------------------------------------------------------------------------------------
+# symmetric eigenvalues: zero tolerance and inertia
+# --------------------------------------------------------------------------------------
+def zero_tolerance(eigenvalues: np.ndarray, rtol: float = ZERO_RTOL) -> np.ndarray:
+    """Scale-aware zero tolerance for the eigenvalues of symmetric matrices.
+
+    ``tol = rtol * n * eps * max|eig|`` over the last axis: the backward error of a dense
+    symmetric eigensolver is a small multiple of ``eps * ||S||_2``, and the matrices we are
+    given usually carry rounding of that order from being assembled.
+
+    Parameters
+    ----------
+    eigenvalues : array_like, shape (..., n)
+        Eigenvalues of one symmetric matrix per row.
+    rtol : float, optional
+        Safety factor (default :data:`ZERO_RTOL`).
+
+    Returns
+    -------
+    numpy.ndarray, shape (...)
+        The tolerance per matrix (0 for a zero matrix).
+
+    Examples
+    --------
+    >>> bool(zero_tolerance([1.0, -3.0, 0.0]) == 100 * 3 * np.finfo(float).eps * 3.0)
+    True
+    """
+    ev = np.asarray(eigenvalues, dtype=float)
+    n = ev.shape[-1]
+    return rtol * n * _EPS * np.max(np.abs(ev), axis=-1, initial=0.0)
+
+
+def zero_eigenvalues(eigenvalues, rtol: float = ZERO_RTOL) -> np.ndarray:
+    """Which eigenvalues count as zero (:func:`zero_tolerance`), for stacks ``(..., n)``.
+
+    Examples
+    --------
+    >>> zero_eigenvalues([2.0, 1e-16, -1.0]).tolist()
+    [False, True, False]
+    """
+    ev = np.asarray(eigenvalues, dtype=float)
+    return np.abs(ev) <= zero_tolerance(ev, rtol)[..., None]
+
+
+def inertia_counts(eigenvalues, rtol: float = ZERO_RTOL) -> tuple[np.ndarray, ...]:
+    """``(n_pos, n_zero, n_neg)`` of symmetric eigenvalues ``(..., n)`` (:func:`zero_tolerance`).
+
+    Examples
+    --------
+    >>> [int(c) for c in inertia_counts([2.0, 1e-16, -1.0, -3.0])]
+    [1, 1, 2]
+    """
+    ev = np.asarray(eigenvalues, dtype=float)
+    tol = zero_tolerance(ev, rtol)[..., None]
+    return (np.sum(ev > tol, axis=-1), np.sum(np.abs(ev) <= tol, axis=-1),
+            np.sum(ev < -tol, axis=-1))
+
+
+# --------------------------------------------------------------------------------------
+# eigenvalues of the state matrix: order, resolution, clusters
+# --------------------------------------------------------------------------------------
+def sort_order(values, axis: int = -1) -> np.ndarray:
+    """Indices of the one eigenvalue order: ``|Im|`` ascending, then ``Re``, then ``Im > 0``.
+
+    A complex-conjugate pair appears as ``a + ib, a - ib``; restricted to ``Im >= 0`` this is
+    the order by frequency, then real part.
+
+    Examples
+    --------
+    >>> sort_order(np.array([1 - 2j, -3 + 0j, 1 + 2j])).tolist()
+    [1, 2, 0]
+    """
+    v = np.asarray(values, dtype=complex)
+    return np.lexsort((-v.imag, v.real, np.abs(v.imag)), axis=axis)
+
+
+def sorted_eigenvalues(values: np.ndarray) -> np.ndarray:
+    """Eigenvalues in the order of :func:`sort_order` along the last axis.
+
+    Examples
+    --------
+    >>> v = sorted_eigenvalues(np.array([1 - 2j, -3 + 0j, 1 + 2j, 0.5j, -0.5j]))
+    >>> (v.real + 0.0).tolist(), (v.imag + 0.0).tolist()
+    ([-3.0, 0.0, 0.0, 1.0, 1.0], [0.0, 0.5, -0.5, 2.0, -2.0])
+    """
+    v = np.asarray(values, dtype=complex)
+    return np.take_along_axis(v, sort_order(v), axis=-1)
+
+
+def resolution_from_condition(norm_a, kappa) -> np.ndarray:
+    """``RESOLUTION_SAFETY * eps * ||A||_F * kappa``: how well an eigenvalue is resolved.
+
+    Examples
+    --------
+    >>> bool(resolution_from_condition(1.0, 1.0) == 10 * np.finfo(float).eps)
+    True
+    """
+    return RESOLUTION_SAFETY * _EPS * norm_a * kappa
+
+
+def resolution_cap(norm_a) -> np.ndarray:
+    """``RESOLUTION_SAFETY * sqrt(eps) * ||A||_F``: no resolution is larger.
+
+    Examples
+    --------
+    >>> bool(resolution_cap(1.0) == 10 * np.sqrt(np.finfo(float).eps))
+    True
+    """
+    return RESOLUTION_SAFETY * np.sqrt(_EPS) * norm_a
+
+
+def eigenvalue_resolution(A) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Eigenvalues, right eigenvectors and their resolution, for one matrix or a stack.
+
+    ``res_j = RESOLUTION_SAFETY * eps * ||A||_F * kappa_j``, ``kappa_j`` the condition number of
+    eigenvalue ``j`` (``||x_j|| ||y_j|| / |y_j^H x_j|``, the left eigenvectors ``y_j^H`` being the
+    rows of ``X^-1``).  ``kappa_j = 1/sqrt(eps)`` when the computed eigenvector matrix is
+    singular (an exact Jordan block, whose eigenvalues are good to ``~ sqrt(eps) ||A||``).
+
+    Returns
+    -------
+    w : numpy.ndarray (..., N) complex
+    X : numpy.ndarray (..., N, N) complex, unit columns
+    res : numpy.ndarray (..., N) float
+
+    Examples
+    --------
+    >>> w, X, res = eigenvalue_resolution(np.array([[0.0, 1.0], [-4.0, 0.0]]))
+    >>> bool(np.all(res < 1e-13)), bool(np.all(np.abs(w.real) < res))
+    (True, True)
+    """
+    A = np.asarray(A, dtype=float)
+    w, X = np.linalg.eig(A)
+    N = A.shape[-1]
+    flatX = X.reshape(-1, N, N)
+    with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+        try:  # the whole stack at once; one singular member sends us to the slow path
+            Y = np.linalg.inv(flatX)
+            kappa = np.linalg.norm(flatX, axis=-2) * np.linalg.norm(Y, axis=-1)
+        except np.linalg.LinAlgError:
+            kappa = np.empty(flatX.shape[:2])
+            for i, x in enumerate(flatX):
+                try:
+                    kappa[i] = np.linalg.norm(x, axis=0) * np.linalg.norm(np.linalg.inv(x), axis=1)
+                except np.linalg.LinAlgError:
+                    kappa[i] = np.inf
+    # A (nearly) defective eigenvalue has a huge or infinite first-order condition number, but
+    # rounding moves the eigenvalues of a 2x2 Jordan block only by ~sqrt(eps) ||A||: cap
+    # kappa there, or the "resolution" of a free yaw angle would swallow every attitude mode.
+    kappa = np.where(np.isfinite(kappa), np.minimum(kappa, 1.0 / np.sqrt(_EPS)),
+                     1.0 / np.sqrt(_EPS)).reshape(w.shape)
+    normA = np.linalg.norm(A, axis=(-2, -1))[..., None]
+    return w, X, resolution_from_condition(normA, kappa)
+
+
+def inverse_iteration(stiffness, damped_gyric, shift, start) -> tuple[np.ndarray, np.ndarray]:
+    """One step of inverse iteration on ``A = [[0, I], [-Km, -C]]`` at ``shift``, both sides.
+
+    ``(A - s) x = (0, r)`` and ``(A - s)^H y = (r, 0)`` reduce to the ``n x n`` quadratic
+    pencil ``Q(s) = Km + s C + s^2 I``: ``x = (x1, s x1)`` with ``Q x1 = -r``, and ``y =
+    (C^T y2 + conj(s) y2, y2)`` with ``Q^H y2 = -r``.  Batched over the leading axis; a
+    singular stack gives NaN vectors.
+
+    Parameters
+    ----------
+    stiffness, damped_gyric : array (k, n, n)
+        ``Km`` and ``C = Gm + Dm``.
+    shift : array (k,) complex
+    start : array (k, n, 1) complex
+        The start vector ``r``.
+
+    Returns
+    -------
+    x, y : numpy.ndarray (k, 2n) complex
+        Right and left eigenvector estimates (unnormalized).
+
+    Examples
+    --------
+    >>> x, y = inverse_iteration(np.array([[[4.0]]]), np.array([[[0.0]]]),
+    ...                          np.array([2j + 1e-9]), np.ones((1, 1, 1), dtype=complex))
+    >>> kappa = condition_numbers(x, y)
+    >>> bool(abs(kappa[0] - 1.25) < 1e-6)   # ||x|| ||y|| / |y^H x| of w^2 = 4
+    True
+    """
+    Km = np.asarray(stiffness, dtype=float)
+    C = np.asarray(damped_gyric, dtype=float)
+    n = Km.shape[-1]
+    Q = Km + shift[:, None, None] * C + (shift**2)[:, None, None] * np.eye(n)
+    with np.errstate(all="ignore"):
+        try:
+            x1 = np.linalg.solve(Q, -start)[..., 0]
+            y2 = np.linalg.solve(np.conj(np.swapaxes(Q, -1, -2)), -start)[..., 0]
+        except np.linalg.LinAlgError:
+            x1 = y2 = np.full((len(shift), n), np.nan + 0j)
+        x = np.concatenate([x1, shift[:, None] * x1], -1)
+        y1 = np.einsum("kji,kj->ki", C, y2) + np.conj(shift)[:, None] * y2
+        y = np.concatenate([y1, y2], -1)
+    return x, y
+
+
+def condition_numbers(x, y) -> np.ndarray:
+    """Eigenvalue condition numbers ``||x|| ||y|| / |y^H x|`` of right/left pairs ``(..., N)``.
+
+    Examples
+    --------
+    >>> condition_numbers(np.array([[1.0, 0.0]]), np.array([[1.0, 1.0]])).round(6).tolist()
+    [1.414214]
+    """
+    with np.errstate(all="ignore"):
+        return (np.linalg.norm(x, axis=-1) * np.linalg.norm(y, axis=-1)
+                / np.abs(np.sum(np.conj(y) * x, -1)))
+
+
+def clusters(w: np.ndarray, res: np.ndarray) -> list[np.ndarray]:
+    """Single-linkage clusters of eigenvalues: ``i ~ j`` when ``|w_i - w_j| <= res_i + res_j``.
+
+    Returns
+    -------
+    list of numpy.ndarray of int
+        The indices of each cluster, clusters in order of their first member.
+
+    Examples
+    --------
+    >>> [c.tolist() for c in clusters(np.array([1.0, 1.0 + 1e-9, 3.0]), np.full(3, 1e-8))]
+    [[0, 1], [2]]
+    """
+    N = len(w)
+    parent = list(range(N))
+
+    def find(i):
+        while parent[i] != i:
+            parent[i] = parent[parent[i]]
+            i = parent[i]
+        return i
+
+    d = np.abs(w[:, None] - w[None, :])
+    close = d <= (res[:, None] + res[None, :])
+    for i, j in zip(*np.nonzero(np.triu(close, 1)), strict=True):
+        ri, rj = find(int(i)), find(int(j))
+        if ri != rj:
+            parent[ri] = rj
+    groups: dict[int, list[int]] = {}
+    for i in range(N):
+        groups.setdefault(find(i), []).append(i)
+    return [np.array(g) for g in groups.values()]
+
+
+def spectral_verdict(real_parts, resolution):
+    """Coarse verdict from real parts alone, for stacks ``(..., N)``.
+
+    ``"unstable"`` if some ``Re > res``, ``"asymptotically_stable"`` if every ``Re < -res``,
+    else ``"marginal"`` (eigenvalues on the imaginary axis within resolution: the structure,
+    which :func:`gyricstab.theory.stability.assess` examines, decides between ``stable`` and
+    ``drift``).
+
+    Examples
+    --------
+    >>> spectral_verdict([[-1.0, -2.0], [-1.0, 1e-20], [0.5, -1.0]], 1e-15).tolist()
+    ['asymptotically_stable', 'marginal', 'unstable']
+    """
+    re = np.asarray(real_parts, dtype=float)
+    res = np.broadcast_to(np.asarray(resolution, dtype=float), re.shape)
+    unstable = np.any(re > res, axis=-1)
+    asym = np.all(re < -res, axis=-1)
+    out = np.where(unstable, "unstable", np.where(asym, "asymptotically_stable", "marginal"))
+    return out.astype(object).astype(str)
+
+
+# --------------------------------------------------------------------------------------
+# near-null spaces and their noise: pervasiveness
+# --------------------------------------------------------------------------------------
+class NullSplit(NamedTuple):
+    """The singular-vector split of :func:`null_split` (a named tuple)."""
+
+    basis: np.ndarray
+    """``(..., n, m)``: the right singular vectors of the ``m`` smallest singular values."""
+    others: np.ndarray
+    """``(..., n, n - m)``: the other right singular vectors."""
+    others_sv: np.ndarray
+    """``(..., n - m)``: their singular values."""
+    basis_sv: np.ndarray
+    """``(..., m)``: the ``m`` smallest singular values."""
+
+
+def null_split(Q, m: int) -> NullSplit:
+    """Split the right singular vectors of ``Q`` into the ``m`` smallest and the rest.
+
+    Examples
+    --------
+    >>> s = null_split(np.diag([3.0, 1e-14, 2.0]), 1)
+    >>> np.abs(s.basis[:, 0]).tolist(), s.others_sv.tolist()
+    ([0.0, 1.0, 0.0], [3.0, 2.0])
+    """
+    _, s, Vh = np.linalg.svd(Q)
+    V_all = np.conj(np.swapaxes(Vh, -1, -2))
+    n = np.shape(Q)[-1]
+    k = min(m, n)
+    return NullSplit(V_all[..., :, n - k:], V_all[..., :, : n - k], s[..., : n - k],
+                     s[..., n - k:])
+
+
+def rounding_noise(X, others, svals, scale) -> np.ndarray:
+    """Rounding noise of ``X V`` when ``V`` is a computed near-null space (first order).
+
+    ``RESOLUTION_SAFETY eps (scale sqrt(sum_j ||X v_j||^2 / s_j^2) + ||X||_2)`` with ``(s_j,
+    v_j)`` the other singular pairs of the pencil (``s_j`` floored at ``eps * scale``) and
+    ``scale`` the pencil's size; 0 for ``X = 0``.  For stacks: ``X (..., n, n)``, ``others
+    (..., n, k)``, ``svals (..., k)``, ``scale (...)``.
+
+    Examples
+    --------
+    >>> X = np.diag([1.0, 0.0])
+    >>> float(rounding_noise(X, np.array([[1.0], [0.0]]), np.array([2.0]), 4.0)) > 0
+    True
+    >>> float(rounding_noise(np.zeros((2, 2)), np.eye(2)[:, :1], np.array([2.0]), 4.0))
+    0.0
+    """
+    X = np.asarray(X)
+    scale = np.asarray(scale, dtype=float)
+    normX = np.linalg.norm(X, 2, axis=(-2, -1))
+    s = np.maximum(svals, _EPS * np.maximum(scale, 1e-300)[..., None])
+    contrib = np.linalg.norm(X @ others, axis=-2) / s
+    noise = RESOLUTION_SAFETY * _EPS * (scale * np.linalg.norm(contrib, axis=-1) + normX)
+    return np.where(normX == 0, 0.0, noise)
+
+
+def restricted_null(X, V, noise: float) -> tuple[np.ndarray, float]:
+    """Basis (within span ``V``) of the ``c`` with ``||X V c|| <= NOISE_MARGIN noise``.
+
+    Returns
+    -------
+    basis : numpy.ndarray (m, k)
+        Coefficients (in the columns of ``V``) of the near-null vectors of ``X V``.
+    margin : float
+        ``sigma_min(X V) / noise``: how clearly ``X`` acts on every vector of ``span V``
+        (the pervasive-damping margin when ``X = Dm``).
+
+    Examples
+    --------
+    >>> basis, margin = restricted_null(np.diag([1.0, 0.0]), np.eye(2), 1e-15)
+    >>> basis.shape, float(margin)
+    ((2, 1), 0.0)
+    """
+    if V.shape[1] == 0:
+        return np.zeros((0, 0), dtype=complex), np.inf
+    _, s, Wh = np.linalg.svd(X @ V)
+    s_full = np.zeros(V.shape[1])
+    s_full[: len(s)] = s
+    thr = NOISE_MARGIN * noise
+    k = int(np.sum(s_full <= thr))
+    W = Wh.conj().T
+    basis = W[:, V.shape[1] - k:] if k else np.zeros((V.shape[1], 0), dtype=complex)
+    margin = s_full[-1] / noise if noise > 0 else (np.inf if s_full[-1] > 0 else 0.0)
+    return basis, margin
+
+
+def damping_clear(stiffness, gyric, damping, frequency, action) -> np.ndarray:
+    """Whether damping visibly acts on near-axis modes: the batched pervasiveness test.
+
+    ``action = |Dm u| / |u|`` of a mode near ``i w`` must clear :data:`NOISE_MARGIN` times the
+    :func:`rounding_noise` of ``Dm`` on the near-null vector of ``Q0(i w)``
+    (:func:`axis_pencil`), with scale ``||Km|| + w^2 + w ||Gm||``: the test
+    :func:`gyricstab.theory.stability.assess` applies to each cluster.
+
+    Parameters
+    ----------
+    stiffness, gyric, damping : array (k, n, n)
+    frequency, action : array (k,)
+
+    Examples
+    --------
+    >>> K, G = np.diag([1.0, 4.0])[None], np.zeros((1, 2, 2))
+    >>> D = np.diag([1e-12, 0.0])[None]
+    >>> damping_clear(K, G, D, np.array([1.0]), np.array([1e-12])).tolist()
+    [True]
+    """
+    om = np.asarray(frequency, dtype=float)
+    split = null_split(axis_pencil(stiffness, gyric, om), 1)
+    nK = np.linalg.norm(stiffness, 2, axis=(-2, -1))
+    nG = np.linalg.norm(gyric, 2, axis=(-2, -1))
+    scale = nK + om**2 + om * nG
+    noise = rounding_noise(np.asarray(damping, dtype=float).astype(complex), split.others,
+                           split.others_sv, scale)
+    return action > NOISE_MARGIN * noise
+
+
+# --------------------------------------------------------------------------------------
+# Krein energy and first-order growth rates
+# --------------------------------------------------------------------------------------
+def krein_energy(vectors, gyric, frequency) -> np.ndarray:
+    """``Re u^H (2 w I - i Gm) u`` of modes ``u`` near ``i w`` of a mass-normalized system.
+
+    For an undamped mode its sign is the Krein signature (the mode's energy ``u^H (w^2 M + K)
+    u`` is ``w`` times it, in the original coordinates ``u^H (2 w M - i G) u``); to first
+    order in the damping the same holds for the damped mode shape.
+
+    Parameters
+    ----------
+    vectors : array (..., n) complex
+    gyric : array (..., n, n)
+    frequency : array (...)
+
+    Examples
+    --------
+    >>> J = np.array([[0.0, 1.0], [-1.0, 0.0]])
+    >>> u = np.array([[1.0, 1j], [1.0, -1j]]) / np.sqrt(2)
+    >>> krein_energy(u, 3.0 * np.stack([J, J]), np.array([1.0, 1.0])).round(12).tolist()
+    [5.0, -1.0]
+    """
+    u = np.asarray(vectors)
+    om = np.asarray(frequency, dtype=float)
+    Gu = np.einsum("...ij,...j->...i", np.asarray(gyric, dtype=float), u)
+    return np.real(np.einsum("...i,...i->...", np.conj(u), 2 * om[..., None] * u - 1j * Gu))
+
+
+def krein_matrix(V, gyric, frequency: float) -> np.ndarray:
+    """``V^H (2 w I - i Gm) V`` (Hermitian part) on a basis ``V`` of an undamped eigenspace.
+
+    Its eigenvalues' signs are the Krein signatures of the modes of the cluster at ``i w``;
+    a zero eigenvalue means a Jordan block.
+
+    Examples
+    --------
+    >>> np.round(krein_matrix(np.eye(2), np.zeros((2, 2)), 1.5).real, 12).tolist()
+    [[3.0, 0.0], [0.0, 3.0]]
+    """
+    w = frequency
+    H = V.conj().T @ (2 * w * V - 1j * (gyric @ V))
+    return 0.5 * (H + H.conj().T)
+
+
+class FirstOrder(NamedTuple):
+    """The first-order damping estimates of :func:`first_order_growth` (a named tuple)."""
+
+    growth: np.ndarray
+    """``-w u^H Dm u / u^H (2 w I - i Gm) u`` [1/s]."""
+    damping_work: np.ndarray
+    """``Re u^H Dm u``."""
+    energy: np.ndarray
+    """:func:`krein_energy`."""
+
+
+def first_order_growth(vectors, gyric, damping, frequency) -> FirstOrder:
+    """Growth rates of single modes ``i w`` by first-order perturbation in the damping.
+
+    ``d lambda = -w u^H Dm u / u^H (2 w I - i Gm) u`` (``-d/(2m)`` for one oscillator), for
+    stacks: ``vectors (k, n)``, ``gyric, damping (k, n, n)``, ``frequency (k,)``.  For a
+    cluster of modes use :func:`cluster_growth`.
+
+    Examples
+    --------
+    >>> fo = first_order_growth(np.array([[1.0 + 0j]]), np.zeros((1, 1, 1)),
+    ...                         np.array([[[0.2]]]), np.array([2.0]))
+    >>> fo.growth.tolist()
+    [-0.1]
+    """
+    u = np.asarray(vectors)
+    om = np.asarray(frequency, dtype=float)
+    uDu = np.real(np.einsum("ki,kij,kj->k", np.conj(u), np.asarray(damping, dtype=float), u))
+    energy = krein_energy(u, gyric, om)
+    with np.errstate(all="ignore"):
+        growth = -om * uDu / energy
+    return FirstOrder(growth, uDu, energy)
+
+
+def cluster_growth(V, damping, krein: np.ndarray, frequency: float):
+    """First-order growth rates of a cluster of undamped modes at ``i w`` (basis ``V``).
+
+    ``-w mu`` with ``(V^H Dm V) c = mu H c``, ``H`` the :func:`krein_matrix`: the modes the
+    damping splits the cluster into, with the Krein sign ``sign(c^H H c)`` of each.
+
+    Returns
+    -------
+    growth : numpy.ndarray (m,)
+        In the order of ``|mu|`` ascending.
+    signs : list of int
+        Krein signatures, same order.
+
+    Examples
+    --------
+    >>> g, s = cluster_growth(np.eye(2), np.diag([0.2, 0.4]), 4.0 * np.eye(2), 2.0)
+    >>> np.round(g, 12).tolist(), s
+    ([-0.1, -0.2], [1, 1])
+    """
+    Dv = V.conj().T @ damping @ V
+    Dv = 0.5 * (Dv + Dv.conj().T)
+    mu, C = sla.eig(Dv, krein)
+    order = np.argsort(np.abs(mu))
+    growth = np.array([-frequency * float(np.real(mu[j])) for j in order])
+    signs = [int(np.sign(np.real(C[:, j].conj() @ krein @ C[:, j]))) for j in order]
+    return growth, signs
