@@ -17,8 +17,8 @@ from .model.config import Axis, load_sweep, load_system
 from .model.presets import plate_antenna
 from .model.system import Orbit, PointMass, RigidBody, Tether, TetheredSystem
 from .theory.gyric import GyricSystem
+from .theory.modes import Mode
 from .theory.stability import (
-    Mode,
     StabilityReport,
     StabilityWarning,
     assess,

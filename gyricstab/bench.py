@@ -74,11 +74,11 @@ def bench_sweep(points: int = 20_000, chunk_size: int = 1024,
     calls["n"] //= 2
     # the baseline: bare eigvals on the very state matrices the sweep built, recorded in a
     # second (untimed) run, in chunks of the same size
-    from .theory import stability
+    from .theory import classify
 
     stacks = []
 
-    real_classify = stability.classify_batch
+    real_classify = classify.classify_batch
 
     def recording(Km, Gm, Dm, *args, **kwargs):
         A = np.zeros((Km.shape[0], 18, 18))
@@ -88,11 +88,11 @@ def bench_sweep(points: int = 20_000, chunk_size: int = 1024,
         stacks.append(A)
         return real_classify(Km, Gm, Dm, *args, **kwargs)
 
-    stability.classify_batch = recording
+    classify.classify_batch = recording
     try:
         sweep_mod.sweep(base, axes, workers=1, chunk_size=chunk_size, progress=False)
     finally:
-        stability.classify_batch = real_classify
+        classify.classify_batch = real_classify
     t_eig = float("inf")
     for _ in range(2):
         t0 = time.perf_counter()

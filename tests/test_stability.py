@@ -8,16 +8,10 @@ import numpy as np
 import pytest
 
 from gyricstab.theory.gyric import GyricSystem
-from gyricstab.theory.stability import (
-    StabilityWarning,
-    assess,
-    coordinate_label,
-    eigenvalue_resolution,
-    inertia,
-    is_positive_definite,
-    spectral_verdict,
-    theorem_verdict,
-)
+from gyricstab.theory.modes import coordinate_label
+from gyricstab.theory.spectral import eigenvalue_resolution, spectral_verdict
+from gyricstab.theory.stability import StabilityWarning, assess, inertia, is_positive_definite
+from gyricstab.theory.theorems import theorem_verdict
 
 J = np.array([[0.0, 1.0], [-1.0, 0.0]])
 EPS = np.finfo(float).eps

@@ -19,8 +19,8 @@ How a chunk of points is evaluated (no per-point Python work on the common path)
    :func:`gyricstab.inertia` counts the signs of ``K + C + g``;
 4. the eigenvalues, eigenvectors and their resolution ``10 eps ||A|| kappa_j`` of the whole
    stack are computed at once (the rule of
-   :func:`gyricstab.theory.stability.eigenvalue_resolution`);
-5. :func:`gyricstab.theory.stability.theorem_verdict` gives the theorem.  A point is decided here
+   :func:`gyricstab.theory.spectral.eigenvalue_resolution`);
+5. :data:`gyricstab.theory.theorems.REGISTRY` gives the theorem.  A point is decided here
    only when the answer cannot depend on what the cheap path does not compute: every real
    part at least ``SEPARATION`` resolutions left of zero with ``K + C + g > 0``
    (Kelvin–Tait–Chetaev, asymptotically stable; the damping is then necessarily pervasive),
@@ -398,7 +398,7 @@ def evaluate_chunk(plan: _Plan, start: int, stop: int, modes: bool = False) -> d
     Returns a dict ``{"columns": {name: array}, "modes": list or None}``; deterministic (the
     same points give the same numbers whatever else is in the chunk).
     """
-    from ..theory.stability import classify_batch
+    from ..theory.classify import classify_batch
 
     vals = plan.values(start, stop)
     n = vals.shape[0]
@@ -544,7 +544,7 @@ def _fallback(cols, i: int, system_at) -> None:
 
 def _mode_data(w, X, Li, Gm, rate) -> list:
     """Per point: (frequency, growth, zeta, label, krein, mass-normalized shapes)."""
-    from ..theory.stability import coordinate_label
+    from ..theory.modes import coordinate_label
     from .linearize import COORDINATES
 
     out = []

@@ -199,6 +199,8 @@ class Mode:
     ('yaw', 0.6176, 'dense', 1, False)
     >>> bool(yaw.growth_rate < 0), bool(0 < yaw.damping_ratio < 1e-5)
     (True, True)
+    >>> yaw.is_drift, yaw.index is None
+    (False, True)
     """
 
     eigenvalue: complex
