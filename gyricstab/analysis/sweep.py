@@ -399,6 +399,7 @@ def evaluate_chunk(plan: _Plan, start: int, stop: int, modes: bool = False) -> d
     same points give the same numbers whatever else is in the chunk).
     """
     from ..theory.classify import classify_batch
+    from ..theory.spectral import mass_normalize
 
     vals = plan.values(start, stop)
     n = vals.shape[0]
@@ -458,14 +459,7 @@ def evaluate_chunk(plan: _Plan, start: int, stop: int, modes: bool = False) -> d
         D = 0.5 * (mats["damping"] + np.swapaxes(mats["damping"], -1, -2))
         Ks = mats["elastic"] + mats["centrifugal"] + mats["gravity"]
         Ks = 0.5 * (Ks + np.swapaxes(Ks, -1, -2))
-        Li = np.linalg.inv(np.linalg.cholesky(M))
-        LiT = np.swapaxes(Li, -1, -2)
-        Km = Li @ Ks @ LiT
-        Km = 0.5 * (Km + np.swapaxes(Km, -1, -2))
-        Gm = Li @ G @ LiT
-        Gm = 0.5 * (Gm - np.swapaxes(Gm, -1, -2))
-        Dm = Li @ D @ LiT
-        Dm = 0.5 * (Dm + np.swapaxes(Dm, -1, -2))
+        Li, Gm, Dm, Km = mass_normalize(M, G, D, Ks)
         fast = classify_batch(Km, Gm, Dm, separation=SEPARATION)
         rate = arr.rate
         dI = np.diagonal(I[sub], axis1=-2, axis2=-1)
