@@ -1,0 +1,194 @@
+"""Tests of the theory's shared pieces: the spectral toolkit, the Mode type, the registry."""
+
+import itertools
+import warnings
+
+import numpy as np
+import pytest
+
+import gyricstab as gs
+from gyricstab.analysis.simulate import linear_modes
+from gyricstab.theory.classify import classify_batch
+from gyricstab.theory.gyric import GyricSystem
+from gyricstab.theory.modes import MODE_FIELDS, Mode
+from gyricstab.theory.spectral import (
+    cluster_growth,
+    damping_clear,
+    first_order_growth,
+    krein_energy,
+    krein_matrix,
+    mass_normalize,
+    normalized_state_matrix,
+    sort_order,
+)
+from gyricstab.theory.stability import StabilityWarning, assess
+from gyricstab.theory.theorems import (
+    REGISTRY,
+    THEOREMS,
+    Facts,
+    theorem_for,
+    theorem_index,
+    theorem_verdict,
+)
+
+J = np.array([[0.0, 1.0], [-1.0, 0.0]])
+
+
+# ---------------------------------------------------------------- the registry
+def _table_before_the_registry(n_neg, n_zero, gz, dz, perv):
+    """theorem_verdict as it was written before the registry (np.select over parallel lists)."""
+    singular = n_zero > 0
+    conds = [gz & dz, gz & (n_neg > 0), singular, n_neg == 0, n_neg % 2 == 1, dz, perv]
+    names = ["lagrange_dirichlet", "chetaev_no_gyric", "eigenvalues", "kelvin_tait_chetaev",
+             "thomson_tait_chetaev_odd_index", "gyroscopic_stabilization",
+             "thomson_tait_chetaev_pervasive"]
+    full = np.full(n_neg.shape, "")
+    verdicts = [np.where(n_neg > 0, "unstable", np.where(singular, "drift", "stable")),
+                np.full(n_neg.shape, "unstable"), full,
+                np.where(perv, "asymptotically_stable", "stable"),
+                np.full(n_neg.shape, "unstable"), full, np.full(n_neg.shape, "unstable")]
+    return (np.select(conds, names, default="eigenvalues").astype(str),
+            np.select(conds, verdicts, default="").astype(str))
+
+
+def test_registry_is_the_theorem_table():
+    assert list(THEOREMS) == [t.id for t in REGISTRY]
+    assert THEOREMS == {t.id: t.statement for t in REGISTRY}
+    assert REGISTRY[-1].id == "eigenvalues"
+    grid = np.array(list(itertools.product(range(5), range(3), (False, True), (False, True),
+                                           (False, True))), dtype=object).T
+    n_neg, n_zero = grid[0].astype(int), grid[1].astype(int)
+    gz, dz, perv = (grid[k].astype(bool) for k in (2, 3, 4))
+    t, v = theorem_verdict(n_neg, n_zero, gz, dz, perv)
+    t_ref, v_ref = _table_before_the_registry(n_neg, n_zero, gz, dz, perv)
+    assert t.tolist() == t_ref.tolist() and v.tolist() == v_ref.tolist()
+    # the batched precedence (classify_batch) is the scalar one (assess)
+    index = theorem_index(Facts(n_neg, n_zero, gz, dz, perv))
+    for k in range(len(n_neg)):
+        f = Facts(int(n_neg[k]), int(n_zero[k]), bool(gz[k]), bool(dz[k]), bool(perv[k]))
+        assert REGISTRY[index[k]] is theorem_for(f)
+
+
+def test_every_entry_has_a_reason():
+    modes = []
+    for t in REGISTRY:
+        f = Facts(2, 1, False, False, False)
+        for verdict in ("asymptotically_stable", "stable", "drift", "unstable"):
+            assert t.reason(f, verdict, modes).strip()
+
+
+def test_batched_free_particle_cites_the_theorem_assess_cites():
+    # one coordinate, K = G = D = 0: drift by Lagrange-Dirichlet in both
+    z = np.zeros((1, 1, 1))
+    out = classify_batch(z, z, z)
+    r = assess(GyricSystem(np.eye(1), [[0.0]], [[0.0]], [[0.0]]))
+    assert out["decided"].tolist() == [True]
+    assert (out["verdict"][0], out["theorem"][0], out["pervasive"][0]) == (
+        r.verdict, r.theorem, r.damping_pervasive) == ("drift", "lagrange_dirichlet", False)
+
+
+def test_batched_verdicts_agree_with_assess_on_textbook_stacks():
+    Ks = [np.diag([1.0, 2.0]), np.diag([-1.0, 2.0]), np.diag([-1.0, -2.0]),
+          np.diag([0.0, 2.0]), np.diag([1.0, 2.0])]
+    Gs = [0.5 * J, 0.5 * J, 5.0 * J, 0.5 * J, 0.0 * J]
+    Ds = [0.01 * np.eye(2), 0.01 * np.eye(2), np.zeros((2, 2)), np.diag([0.0, 0.1]),
+          np.zeros((2, 2))]
+    out = classify_batch(np.stack(Ks), np.stack(Gs), np.stack(Ds))
+    for k in range(len(Ks)):
+        with warnings.catch_warnings():
+            warnings.simplefilter("error", StabilityWarning)
+            r = assess(GyricSystem(np.eye(2), Gs[k], Ds[k], Ks[k]))
+        if out["decided"][k]:
+            assert (out["verdict"][k], out["theorem"][k]) == (r.verdict, r.theorem), k
+            assert out["max_real"][k] == pytest.approx(r.max_real, abs=1e-12)
+    assert out["decided"].sum() >= 4
+
+
+# ---------------------------------------------------------------- spectral toolkit
+def test_mass_normalization_batched_is_the_single_one():
+    rng = np.random.default_rng(3)
+    T = rng.normal(size=(6, 4, 4))
+    M = T @ np.swapaxes(T, -1, -2) + 4 * np.eye(4)
+    S = rng.normal(size=(6, 4, 4))
+    K = S + np.swapaxes(S, -1, -2)
+    G = S - np.swapaxes(S, -1, -2)
+    D = S @ np.swapaxes(S, -1, -2)
+    stack = mass_normalize(M, G, D, K)
+    for k in range(6):
+        one = mass_normalize(M[k], G[k], D[k], K[k])
+        for a, b in zip(one, stack, strict=True):
+            np.testing.assert_array_equal(a, b[k])
+    Li = stack.inverse_factor
+    np.testing.assert_allclose(Li @ M @ np.swapaxes(Li, -1, -2), np.broadcast_to(np.eye(4),
+                               M.shape), atol=1e-13)
+    assert np.array_equal(stack.gyric, -np.swapaxes(stack.gyric, -1, -2))
+    assert np.array_equal(stack.stiffness, np.swapaxes(stack.stiffness, -1, -2))
+
+
+def test_sort_order_on_the_upper_half_plane_is_the_sweeps_order():
+    # the sweep and the simulator sort by (Im, Re); on Im >= 0 that is the one order
+    rng = np.random.default_rng(5)
+    w = np.round(rng.normal(size=40) + 1j * np.abs(rng.normal(size=40)), 1)
+    assert sort_order(w).tolist() == np.lexsort((w.real, w.imag)).tolist()
+
+
+def test_krein_energy_gives_the_signatures_assess_reports():
+    # gyroscopically stabilized, weakly damped: the slow mode has negative signature
+    K, G, D = np.diag([-1.0, -2.0]), 5.0 * J, 1e-4 * np.eye(2)
+    r = assess(GyricSystem(np.eye(2), G, D, K))
+    w, X = np.linalg.eig(normalized_state_matrix(K, G, D))
+    up = w.imag > 0
+    order = np.argsort(w.imag[up])
+    u = X[:2, up][:, order].T
+    signs = np.sign(krein_energy(u, np.stack([G, G]), w.imag[up][order])).astype(int)
+    assert signs.tolist() == [m.krein for m in r.modes] == [-1, 1]
+    # the matrix form on one eigenvector is the energy
+    H = krein_matrix(u[0][:, None], G, w.imag[up][order][0])
+    assert H[0, 0].real == pytest.approx(krein_energy(u[:1], G[None], w.imag[up][order][:1])[0])
+
+
+def test_first_order_growth_single_mode_and_cluster_agree():
+    # one oscillator m = 2, d = 0.4, k = 8 in normalized coordinates: -d / (2 m) = -0.1
+    Km, Dm = np.array([[4.0]]), np.array([[0.2]])
+    fo = first_order_growth(np.array([[1.0 + 0j]]), np.zeros((1, 1, 1)), Dm[None],
+                            np.array([2.0]))
+    g, s = cluster_growth(np.eye(1, dtype=complex), Dm,
+                          krein_matrix(np.eye(1, dtype=complex), np.zeros((1, 1)), 2.0), 2.0)
+    assert fo.growth[0] == pytest.approx(-0.1) and g[0] == pytest.approx(-0.1) and s == [1]
+    lam = np.linalg.eigvals(normalized_state_matrix(Km, np.zeros((1, 1)), Dm))
+    assert lam.real[0] == pytest.approx(-0.1, rel=1e-12)
+
+
+def test_damping_clear_is_the_pervasiveness_assess_finds():
+    K = np.diag([1.0, 4.0])
+    for d, pervasive in ((np.diag([1e-12, 1e-12]), True), (np.diag([1e-12, 0.0]), False)):
+        r = assess(GyricSystem(np.eye(2), np.zeros((2, 2)), d, K))
+        assert r.damping_pervasive is pervasive
+        u = np.eye(2)
+        act = np.linalg.norm(d @ u, axis=0)
+        clear = damping_clear(np.stack([K, K]), np.zeros((2, 2, 2)), np.stack([d, d]),
+                              np.array([1.0, 2.0]), act)
+        assert bool(np.all(clear)) is pervasive
+
+
+# ---------------------------------------------------------------- one Mode type
+def test_report_modes_keep_their_fields():
+    r = assess(GyricSystem(np.eye(2), 0.5 * J, 0.01 * np.eye(2), np.diag([1.0, 2.0])))
+    d = r.modes[0].to_dict()
+    assert list(d) == list(MODE_FIELDS)
+    assert list(r.to_pandas().columns) == [k for k in MODE_FIELDS if k != "participation"]
+
+
+def test_simulator_modes_expressed_as_mode():
+    system = gs.plate_antenna()
+    lin = gs.linearize(system)
+    for lm in linear_modes(system, lin):
+        m = Mode.from_eigenvalue(lm.eigenvalue, lm.label, index=lm.index, vector=lm.vector,
+                                 attitude_fraction=lm.attitude_fraction,
+                                 drift_vector=lm.drift_vector, orbit_rate=lin.orbit_rate)
+        assert (m.index, m.eigenvalue, m.label) == (lm.index, lm.eigenvalue, lm.label)
+        assert (m.is_attitude, m.is_drift, m.defective) == (lm.is_attitude, lm.is_drift,
+                                                            lm.is_drift)
+        d = m.to_dict()
+        assert d["index"] == lm.index and ("drift_vector" in d) == lm.is_drift
+        assert len(d["vector"]) == 18
