@@ -104,7 +104,14 @@ NOISE_MARGIN = 10.0
 # matrices
 # --------------------------------------------------------------------------------------
 class MassNormalized(NamedTuple):
-    """The mass-normalized matrices of :func:`mass_normalize` (a named tuple)."""
+    """The mass-normalized matrices of :func:`mass_normalize` (a named tuple).
+
+    Examples
+    --------
+    >>> Li, Gm, Dm, Km = mass_normalize(4.0 * np.eye(1), [[0.0]], [[0.4]], [[8.0]])
+    >>> Li.tolist(), Dm.tolist(), Km.tolist()
+    ([[0.5]], [[0.1]], [[2.0]])
+    """
 
     inverse_factor: np.ndarray
     """``L^-1`` with ``M = L L^T`` (lower triangular)."""
@@ -528,7 +535,13 @@ def spectral_verdict(real_parts, resolution):
 # near-null spaces and their noise: pervasiveness
 # --------------------------------------------------------------------------------------
 class NullSplit(NamedTuple):
-    """The singular-vector split of :func:`null_split` (a named tuple)."""
+    """The singular-vector split of :func:`null_split` (a named tuple).
+
+    Examples
+    --------
+    >>> null_split(np.diag([2.0, 1e-15]), 1).basis_sv.tolist()
+    [1e-15]
+    """
 
     basis: np.ndarray
     """``(..., n, m)``: the right singular vectors of the ``m`` smallest singular values."""
@@ -688,7 +701,15 @@ def krein_matrix(V, gyric, frequency: float) -> np.ndarray:
 
 
 class FirstOrder(NamedTuple):
-    """The first-order damping estimates of :func:`first_order_growth` (a named tuple)."""
+    """The first-order damping estimates of :func:`first_order_growth` (a named tuple).
+
+    Examples
+    --------
+    >>> fo = first_order_growth(np.ones((1, 1), dtype=complex), np.zeros((1, 1, 1)),
+    ...                         np.full((1, 1, 1), 0.2), np.array([2.0]))
+    >>> fo.damping_work.tolist(), fo.energy.tolist()
+    ([0.2], [4.0])
+    """
 
     growth: np.ndarray
     """``-w u^H Dm u / u^H (2 w I - i Gm) u`` [1/s]."""
