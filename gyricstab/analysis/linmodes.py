@@ -6,7 +6,7 @@ label (``"roll"``, ``"pitch"``, ``"yaw"`` or the dominant end-mass coordinate su
 ``"p1_x"``) and, for a defective zero eigenvalue, the Jordan chain of the drift;
 :func:`mode_initial_state` turns one into an initial perturbation for
 :func:`gyricstab.analysis.simulate.simulate` and :func:`gyricstab.analysis.confirm.confirm`.
-(The stability reports have their own mode type, :class:`gyricstab.theory.stability.Mode`.)
+(The stability reports have their own mode type, :class:`gyricstab.Mode`.)
 
 Examples
 --------

@@ -19,8 +19,8 @@ How a chunk of points is evaluated (no per-point Python work on the common path)
    :func:`gyricstab.inertia` counts the signs of ``K + C + g``;
 4. the eigenvalues, eigenvectors and their resolution ``10 eps ||A|| kappa_j`` of the whole
    stack are computed at once (the rule of
-   :func:`gyricstab.theory.stability.eigenvalue_resolution`);
-5. :func:`gyricstab.theory.stability.theorem_verdict` gives the theorem.  A point is decided here
+   :func:`gyricstab.theory.spectral.eigenvalue_resolution`);
+5. :data:`gyricstab.theory.theorems.REGISTRY` gives the theorem.  A point is decided here
    only when the answer cannot depend on what the cheap path does not compute: every real
    part at least ``SEPARATION`` resolutions left of zero with ``K + C + g > 0``
    (Kelvin–Tait–Chetaev, asymptotically stable; the damping is then necessarily pervasive),
@@ -400,7 +400,8 @@ def evaluate_chunk(plan: _Plan, start: int, stop: int, modes: bool = False) -> d
     :func:`gyricstab.linearize` and :func:`gyricstab.assess` instead of the batched path.
     Deterministic (the same points give the same numbers whatever else is in the chunk).
     """
-    from ..theory.stability import classify_batch
+    from ..theory.classify import classify_batch
+    from ..theory.spectral import mass_normalize
 
     vals = plan.values(start, stop)
     n = vals.shape[0]
@@ -460,14 +461,7 @@ def evaluate_chunk(plan: _Plan, start: int, stop: int, modes: bool = False) -> d
         D = 0.5 * (mats["damping"] + np.swapaxes(mats["damping"], -1, -2))
         Ks = mats["elastic"] + mats["centrifugal"] + mats["gravity"]
         Ks = 0.5 * (Ks + np.swapaxes(Ks, -1, -2))
-        Li = np.linalg.inv(np.linalg.cholesky(M))
-        LiT = np.swapaxes(Li, -1, -2)
-        Km = Li @ Ks @ LiT
-        Km = 0.5 * (Km + np.swapaxes(Km, -1, -2))
-        Gm = Li @ G @ LiT
-        Gm = 0.5 * (Gm - np.swapaxes(Gm, -1, -2))
-        Dm = Li @ D @ LiT
-        Dm = 0.5 * (Dm + np.swapaxes(Dm, -1, -2))
+        Li, Gm, Dm, Km = mass_normalize(M, G, D, Ks)
         fast = classify_batch(Km, Gm, Dm, separation=SEPARATION)
         rate = arr.rate
         dI = np.diagonal(I[sub], axis1=-2, axis2=-1)
@@ -547,7 +541,7 @@ def _fallback(cols, i: int, system_at) -> None:
 
 def _mode_data(w, X, Li, Gm, rate) -> list:
     """Per point: (frequency, growth, zeta, label, krein, mass-normalized shapes)."""
-    from ..theory.stability import coordinate_label
+    from ..theory.modes import coordinate_label
     from .linearize import COORDINATES
 
     out = []
