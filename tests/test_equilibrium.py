@@ -9,7 +9,8 @@ import pytest
 from systems import asymmetric_system
 
 import gyricstab as gs
-from gyricstab.core.dynamics import SystemArrays, tether_forces
+from gyricstab.core.arrays import SystemArrays
+from gyricstab.core.tethers import tether_forces
 from gyricstab.errors import ConvergenceError, EquilibriumError, SlackTetherError
 from gyricstab.model.presets import plate_antenna
 

@@ -14,7 +14,10 @@ from systems import asymmetric_system, dumbbell
 
 import gyricstab as gs
 from gyricstab.analysis.linearize import eq54_matrices, linearize
-from gyricstab.core.dynamics import E2, EquationsOfMotion, SystemArrays, skew
+from gyricstab.core.arrays import SystemArrays, system_inertia
+from gyricstab.core.dynamics import EquationsOfMotion
+from gyricstab.core.kinematics import E2, cross, dcm_123, skew
+from gyricstab.core.tethers import tether_forces
 
 H = 1e-30  # complex step
 
@@ -29,20 +32,16 @@ def residual_part(eom: EquationsOfMotion, part: str):
 
     def gravity(q, qd):
         # -(g, g_1, g_2) of Eqs. 30d-e, written out again here
-        from gyricstab.core.dynamics import _cross, dcm_123, system_inertia
-
         p = q[3:9].reshape(2, 3)
         o3 = dcm_123(q[0:3])[:, 2]
         w2 = float(eom.arrays.rate) ** 2
         inertia = system_inertia(eom.arrays, p)
-        c = eom._mu @ p
-        g_s = 3.0 * w2 * _cross(o3, inertia @ o3)
+        c = eom.arrays.reduced_masses @ p
+        g_s = 3.0 * w2 * cross(o3, inertia @ o3)
         g_i = -w2 * (c - 3.0 * o3 * (c @ o3)[:, None])
         return -np.concatenate([g_s, g_i.ravel()])
 
     def tether(q, qd):
-        from gyricstab.core.dynamics import tether_forces
-
         forces, _ = tether_forces(eom.arrays, q[3:9].reshape(2, 3), qd[3:9].reshape(2, 3))
         return -np.concatenate([np.zeros(3), forces.ravel()])
 

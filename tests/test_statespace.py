@@ -21,7 +21,8 @@ from gyricstab.analysis.statespace import (
     to_statespace,
 )
 from gyricstab.cli import main
-from gyricstab.core.dynamics import E2, EquationsOfMotion, skew
+from gyricstab.core.dynamics import EquationsOfMotion
+from gyricstab.core.kinematics import E2, skew
 from gyricstab.errors import ParameterError
 
 #: Step of the complex-step derivatives: far below any rounding, no cancellation.

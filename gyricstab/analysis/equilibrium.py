@@ -29,7 +29,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..core.dynamics import SystemArrays, system_inertia, tether_forces, tether_stiffness
+from ..core.arrays import SystemArrays, system_inertia
+from ..core.tethers import tether_forces, tether_stiffness
 from ..errors import ConvergenceError, EquilibriumError, ParameterError, SlackTetherError
 
 __all__ = ["Equilibrium", "design_lengths", "equilibrium", "solve_positions"]
@@ -142,18 +143,6 @@ def _newton_step(J: np.ndarray, r: np.ndarray) -> np.ndarray:
     return -np.linalg.pinv(J, rcond=1e-12) @ r
 
 
-def _flatten(arrays: SystemArrays, n: int) -> SystemArrays:
-    """A batch of any shape (or none) as a flat batch of n."""
-    tail = {"body_inertia": 2, "masses": 1, "attach": 2, "length": 1, "k": 1, "d": 1}
-    fields = {}
-    for name in SystemArrays._BATCHED:
-        v = np.asarray(getattr(arrays, name))
-        item = v.shape[v.ndim - tail.get(name, 0):]  # the per-system shape
-        fields[name] = np.broadcast_to(v, (*arrays.rate.shape, *item)).reshape(n, *item)
-    return SystemArrays(tether_mass=arrays.tether_mass, has_pp=arrays.has_pp,
-                        order=arrays.order, names=arrays.names, **fields)
-
-
 def solve_positions(
     arrays: SystemArrays, guess: np.ndarray, max_iter: int = 100, rtol: float = 1e-13
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -185,7 +174,7 @@ def solve_positions(
     batch = p.shape[:-2]
     n = int(np.prod(batch)) if batch else 1
     pf = p.reshape(n, 2, 3)
-    af = arrays if batch == (n,) else _flatten(arrays, n)
+    af = arrays if batch == (n,) else arrays.flatten()
     iterations = np.zeros(n, dtype=int)
     converged = np.zeros(n, dtype=bool)
     rf, _ = _balance(af, pf)

@@ -29,15 +29,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..core.dynamics import (
-    E2,
-    E3,
-    SystemArrays,
-    skew,
-    system_inertia,
-    tether_damping,
-    tether_stiffness,
-)
+from ..core.arrays import SystemArrays, system_inertia
+from ..core.kinematics import E2, E3, skew
+from ..core.tethers import tether_damping, tether_stiffness
 from .equilibrium import Equilibrium, equilibrium
 
 __all__ = [

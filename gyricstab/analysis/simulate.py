@@ -52,7 +52,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..core.dynamics import EquationsOfMotion, dcm_123, euler_rate_matrix, skew
+from ..core.dynamics import EquationsOfMotion
+from ..core.kinematics import dcm_123, euler_rate_matrix, skew
 from ..errors import ParameterError, SimulationError
 from ..theory.stability import assess
 from .equilibrium import equilibrium as solve_equilibrium
@@ -572,7 +573,7 @@ def jacobi_integral(system, Y: np.ndarray, tension_only: bool = True) -> np.ndar
     >>> float(jacobi_integral(s, Y)) < 0      # the equilibrium is a minimum-energy state
     True
     """
-    from ..core.dynamics import SystemArrays, system_inertia
+    from ..core.arrays import SystemArrays, system_inertia
 
     a = SystemArrays.from_system(system)
     Y = np.asarray(Y, dtype=float)
@@ -1098,7 +1099,7 @@ def _make_result(system, model, eq, t, Y, x0, slack_intervals, transitions, wall
         nu_dot = np.array([model.eom.orbit_state(ti)[1] for ti in t])
         jac_int = np.full(t.shape, np.nan)
     q, qdot = _q_from_states(Y, nu_dot) if len(t) else (np.zeros((0, 9)), np.zeros((0, 9)))
-    from ..core.dynamics import tether_forces
+    from ..core.tethers import tether_forces
 
     _, ten = tether_forces(model.arrays, Y[:, 12:18].reshape(-1, 2, 3),
                            Y[:, 3:9].reshape(-1, 2, 3), model.tension_only)

@@ -60,7 +60,8 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from ..core.dynamics import SystemArrays, skew
+from ..core.arrays import SystemArrays
+from ..core.kinematics import skew
 from ..errors import ParameterError
 from .linearize import COORDINATES
 

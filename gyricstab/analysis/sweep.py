@@ -61,7 +61,8 @@ from typing import Any
 
 import numpy as np
 
-from ..core.dynamics import SystemArrays, system_inertia, tether_forces
+from ..core.arrays import SystemArrays, system_inertia
+from ..core.tethers import tether_forces
 from ..errors import ConfigError, GyricstabError, ParameterError
 from ..model.config import Axis
 from ..model.system import TetheredSystem

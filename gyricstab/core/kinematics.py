@@ -1,0 +1,321 @@
+"""Attitude kinematics: cross products, the 1-2-3 direction cosines, Euler rates, Kepler.
+
+One job: the geometry of frames and angles that the equations of motion, the linearization
+and the simulator share (paper Eqs. 34–37).  The body frame F_R is reached from the orbital
+frame F_O by the 1-2-3 Euler angles ``theta``; ``Omega`` is the angular velocity of F_R
+relative to F_O, resolved in F_R.  (The body's *inertial* angular velocity is
+``w_R = Omega - nu' C_RO e2``, Eq. 36, with ``nu'`` the orbit's true-anomaly rate.)
+
+Every function broadcasts over leading batch dimensions (the last axis holds the three
+components) and lets complex arguments pass through unchanged (no ``abs``, no conjugation),
+so that the tests can differentiate through them by complex step.
+
+Examples
+--------
+>>> import numpy as np
+>>> theta = np.array([0.1, -0.2, 0.3])
+>>> omega = np.array([1e-3, 2e-3, -5e-4])
+>>> bool(np.allclose(angular_velocity(theta, euler_rates(theta, omega)), omega))
+True
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = [
+    "E2",
+    "E3",
+    "angular_velocity",
+    "cross",
+    "dcm_123",
+    "dot",
+    "euler_rate_matrix",
+    "euler_rate_matrix_dot",
+    "euler_rates",
+    "kepler_true_anomaly",
+    "skew",
+]
+
+#: Unit vector e2 (orbit normal direction of F_O: the pitch axis at equilibrium).
+E2 = np.array([0.0, 1.0, 0.0])
+#: Unit vector e3 (nadir direction of F_O).
+E3 = np.array([0.0, 0.0, 1.0])
+
+
+def skew(v: np.ndarray) -> np.ndarray:
+    """The cross-product matrix ``v^x`` (``v^x u = v x u``) of vectors ``v`` of shape (..., 3).
+
+    Parameters
+    ----------
+    v : array_like, shape (..., 3)
+
+    Returns
+    -------
+    numpy.ndarray, shape (..., 3, 3)
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> skew(np.array([1.0, 2.0, 3.0])) @ np.array([0.0, 0.0, 1.0])
+    array([ 2., -1.,  0.])
+    """
+    v = np.asarray(v)
+    z = np.zeros_like(v[..., 0])
+    x, y, w = v[..., 0], v[..., 1], v[..., 2]
+    return np.stack(
+        [np.stack([z, -w, y], -1), np.stack([w, z, -x], -1), np.stack([-y, x, z], -1)], -2
+    )
+
+
+def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """``a x b`` along the last axis, broadcast over the leading ones.
+
+    Written out component by component: :func:`numpy.cross` is slow on small arrays.
+
+    Parameters
+    ----------
+    a, b : numpy.ndarray, shape (..., 3)
+
+    Returns
+    -------
+    numpy.ndarray, shape (..., 3)
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> cross(np.array([1.0, 0.0, 0.0]), np.array([[0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]))
+    array([[ 0.,  0.,  1.],
+           [ 0., -1.,  0.]])
+    """
+    return np.stack(
+        [
+            a[..., 1] * b[..., 2] - a[..., 2] * b[..., 1],
+            a[..., 2] * b[..., 0] - a[..., 0] * b[..., 2],
+            a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0],
+        ],
+        -1,
+    )
+
+
+def dot(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """``a . b`` along the last axis (no conjugation: complex arguments pass through).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> float(dot(np.array([1.0, 2.0, 3.0]), np.array([4.0, 5.0, 6.0])))
+    32.0
+    """
+    return np.sum(a * b, axis=-1)
+
+
+def dcm_123(theta: np.ndarray) -> np.ndarray:
+    """Direction cosine matrix C_RO of Eq. 34 (F_O components -> F_R components).
+
+    Parameters
+    ----------
+    theta : array_like, shape (..., 3)
+        The 1-2-3 Euler angles of F_R relative to F_O [rad].
+
+    Returns
+    -------
+    numpy.ndarray, shape (..., 3, 3)
+        Its columns are e1, e2, e3 of F_O resolved in F_R (column 3: nadir, o3).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> bool(np.allclose(dcm_123(np.zeros(3)), np.eye(3)))
+    True
+    >>> C = dcm_123(np.array([0.0, 0.0, np.pi / 2]))   # a quarter turn in yaw
+    >>> C @ np.array([1.0, 0.0, 0.0])
+    array([ 6.123234e-17, -1.000000e+00,  0.000000e+00])
+    """
+    t = np.asarray(theta)
+    c1, c2, c3 = np.cos(t[..., 0]), np.cos(t[..., 1]), np.cos(t[..., 2])
+    s1, s2, s3 = np.sin(t[..., 0]), np.sin(t[..., 1]), np.sin(t[..., 2])
+    return np.stack(
+        [
+            np.stack([c2 * c3, c1 * s3 + s1 * s2 * c3, s1 * s3 - c1 * s2 * c3], -1),
+            np.stack([-c2 * s3, c1 * c3 - s1 * s2 * s3, s1 * c3 + c1 * s2 * s3], -1),
+            np.stack([s2, -s1 * c2, c1 * c2], -1),
+        ],
+        -2,
+    )
+
+
+def euler_rate_matrix(theta: np.ndarray) -> np.ndarray:
+    """[Pi] of Eq. 35: ``Omega = Pi(theta) theta'`` (F_R components).
+
+    Parameters
+    ----------
+    theta : array_like, shape (..., 3)
+        1-2-3 Euler angles [rad].
+
+    Returns
+    -------
+    numpy.ndarray, shape (..., 3, 3)
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> bool(np.allclose(euler_rate_matrix(np.zeros(3)), np.eye(3)))
+    True
+    """
+    t = np.asarray(theta)
+    c2, c3 = np.cos(t[..., 1]), np.cos(t[..., 2])
+    s2, s3 = np.sin(t[..., 1]), np.sin(t[..., 2])
+    z = np.zeros_like(c2)
+    o = np.ones_like(c2)
+    return np.stack(
+        [np.stack([c2 * c3, s3, z], -1), np.stack([-c2 * s3, c3, z], -1), np.stack([s2, z, o], -1)],
+        -2,
+    )
+
+
+def euler_rate_matrix_dot(theta: np.ndarray, theta_dot: np.ndarray) -> np.ndarray:
+    """The time derivative of [Pi] (Eq. 35) along a motion with angles ``theta`` and rates
+    ``theta_dot``: ``d/dt Pi(theta) = sum_k dPi/dtheta_k theta_k'`` (used in Eq. 37).
+
+    Parameters
+    ----------
+    theta, theta_dot : array_like, shape (..., 3)
+        Euler angles [rad] and their rates [rad/s].
+
+    Returns
+    -------
+    numpy.ndarray, shape (..., 3, 3)
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> theta, rate = np.array([0.1, 0.2, 0.3]), np.array([0.0, 1.0, -2.0])
+    >>> h = 1e-30   # complex step
+    >>> numeric = euler_rate_matrix(theta + 1j * h * rate).imag / h
+    >>> bool(np.allclose(euler_rate_matrix_dot(theta, rate), numeric, rtol=1e-14, atol=0))
+    True
+    """
+    theta = np.asarray(theta)
+    th_d = np.asarray(theta_dot)
+    c2, c3 = np.cos(theta[..., 1]), np.cos(theta[..., 2])
+    s2, s3 = np.sin(theta[..., 1]), np.sin(theta[..., 2])
+    d2, d3 = th_d[..., 1], th_d[..., 2]
+    z = 0.0 * d2
+    return np.stack(
+        [
+            np.stack([-s2 * c3 * d2 - c2 * s3 * d3, c3 * d3, z], -1),
+            np.stack([s2 * s3 * d2 - c2 * c3 * d3, -s3 * d3, z], -1),
+            np.stack([c2 * d2, z, z], -1),
+        ],
+        -2,
+    )
+
+
+def euler_rates(theta: np.ndarray, omega: np.ndarray) -> np.ndarray:
+    """Euler-angle rates from the relative angular velocity: ``theta' = Pi(theta)^-1 Omega``.
+
+    The inverse of [Pi] below Eq. 35, written out; singular where ``cos(theta2) = 0`` (the
+    1-2-3 angles' gimbal lock).
+
+    Parameters
+    ----------
+    theta : array_like, shape (..., 3)
+        1-2-3 Euler angles of F_R relative to F_O [rad].
+    omega : array_like, shape (..., 3)
+        Angular velocity of F_R relative to F_O, in F_R [rad/s] (``Omega``; for the body's
+        inertial rate ``w_R`` add ``nu' C_RO e2`` first, Eq. 36).
+
+    Returns
+    -------
+    numpy.ndarray, shape (..., 3)
+        ``theta'`` [rad/s].
+
+    See Also
+    --------
+    angular_velocity : the inverse map.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> euler_rates(np.zeros(3), np.array([1.0, 2.0, 3.0]))
+    array([1., 2., 3.])
+    >>> theta = np.array([[0.1, 0.2, 0.3], [0.0, -1.0, 2.0]])     # a batch of two
+    >>> omega = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, 1.0]])
+    >>> bool(np.allclose(angular_velocity(theta, euler_rates(theta, omega)), omega))
+    True
+    """
+    theta = np.asarray(theta)
+    omega = np.asarray(omega)
+    c2, c3 = np.cos(theta[..., 1]), np.cos(theta[..., 2])
+    s3, t2 = np.sin(theta[..., 2]), np.tan(theta[..., 1])
+    w1, w2, w3 = omega[..., 0], omega[..., 1], omega[..., 2]
+    return np.stack(
+        [(c3 * w1 - s3 * w2) / c2, s3 * w1 + c3 * w2, -c3 * t2 * w1 + s3 * t2 * w2 + w3], -1
+    )
+
+
+def angular_velocity(theta: np.ndarray, theta_dot: np.ndarray) -> np.ndarray:
+    """The relative angular velocity from Euler rates: ``Omega = Pi(theta) theta'`` (Eq. 35).
+
+    Parameters
+    ----------
+    theta, theta_dot : array_like, shape (..., 3)
+        1-2-3 Euler angles of F_R relative to F_O [rad] and their rates [rad/s].
+
+    Returns
+    -------
+    numpy.ndarray, shape (..., 3)
+        ``Omega`` in F_R [rad/s] (the body's inertial rate is ``Omega - nu' C_RO e2``,
+        Eq. 36).
+
+    See Also
+    --------
+    euler_rates : the inverse map.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> angular_velocity(np.array([0.0, np.pi / 2, 0.0]), np.array([1.0, 0.0, 0.0]))
+    array([6.123234e-17, 0.000000e+00, 1.000000e+00])
+    """
+    theta_dot = np.asarray(theta_dot)
+    return (euler_rate_matrix(theta) @ theta_dot[..., None])[..., 0]
+
+
+def kepler_true_anomaly(mean_anomaly: np.ndarray, e: float) -> np.ndarray:
+    """True anomaly from mean anomaly by Newton's method on Kepler's equation.
+
+    Converges to machine precision for 0 <= e < 1 (start at E = M + e sin M, at most 50
+    iterations; typically 3–6).
+
+    Parameters
+    ----------
+    mean_anomaly : array_like
+        ``M = w_c t`` [rad] (t = 0 at periapsis).
+    e : float
+        Eccentricity, 0 <= e < 1.
+
+    Returns
+    -------
+    numpy.ndarray
+        True anomaly ``nu`` [rad], of the shape of ``mean_anomaly``.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> round(float(kepler_true_anomaly(np.pi / 2, 0.0)), 12)
+    1.570796326795
+    >>> bool(np.isclose(kepler_true_anomaly(np.pi, 0.5), np.pi))   # apoapsis
+    True
+    """
+    M = np.asarray(mean_anomaly, dtype=float)
+    if e == 0.0:
+        return M.copy()
+    E = M + e * np.sin(M)
+    for _ in range(50):
+        dE = (E - e * np.sin(E) - M) / (1.0 - e * np.cos(E))
+        E = E - dE
+        if np.all(np.abs(dE) < 1e-15 * (1.0 + np.abs(E))):
+            break
+    return 2.0 * np.arctan2(np.sqrt(1.0 + e) * np.sin(E / 2), np.sqrt(1.0 - e) * np.cos(E / 2))
