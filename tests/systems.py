@@ -7,8 +7,8 @@ import dataclasses
 import numpy as np
 
 import gyricstab as gs
-from gyricstab.analysis.equilibrium import solve_positions
 from gyricstab.core.arrays import SystemArrays, system_inertia
+from gyricstab.core.eq53 import solve_positions
 
 
 def asymmetric_system(rate: float = 1.0, damping_scale: float = 1.0) -> gs.TetheredSystem:

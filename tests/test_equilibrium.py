@@ -10,6 +10,7 @@ from systems import asymmetric_system
 
 import gyricstab as gs
 from gyricstab.core.arrays import SystemArrays
+from gyricstab.core.eq53 import solve_positions
 from gyricstab.core.tethers import tether_forces
 from gyricstab.errors import ConvergenceError, EquilibriumError, SlackTetherError
 from gyricstab.model.presets import plate_antenna
@@ -56,8 +57,6 @@ def test_design_lengths_puts_masses_where_wanted():
     want1, want2 = np.array([3.0, -2.0, 240.0]), np.array([-1.0, 2.0, -230.0])
     s = gs.design_lengths(base, want1, want2)
     # (the body inertia was tuned for the old positions, so solve the mass partitions only)
-    from gyricstab.analysis.equilibrium import solve_positions
-
     p, _, _, ok = solve_positions(SystemArrays.from_system(s), np.array([want1, want2]) + 5.0)
     assert ok
     assert np.allclose(p, [want1, want2], rtol=0, atol=1e-9)
@@ -108,8 +107,6 @@ def test_non_convergence_says_how_far_it_got():
 
 
 def test_batched_solve_equals_single_solves():
-    from gyricstab.analysis.equilibrium import solve_positions
-
     systems = [plate_antenna(stiffness=k) for k in (1e4, 3e4, 1e5)] + [
         plate_antenna(stiffness=2e4, tether_length=250.0)
     ]

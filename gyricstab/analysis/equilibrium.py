@@ -1,16 +1,11 @@
-"""The nadir-pointing equilibrium of Eq. 53, and the inverse (design) problem.
+"""The nadir-pointing equilibrium of Eq. 53 of one system, and the inverse (design) problem.
 
-At equilibrium F_R is parallel to F_O (theta = 0), the centroid is on a circular orbit of rate
-w_c, and the end masses sit at constant positions p_i^0.  Eq. 53 has three partitions:
-
-* attitude: the system's centroidal inertia must be diagonal in F_R, else a residual torque
-  ``w_c^2 (-4 I23, 3 I13, I12)`` acts;
-* end mass i: the tether forces balance the tidal and centrifugal forces,
-  ``T_i(p) = w_c^2 diag(0, 1, -3) c_i(p)`` with ``c_i = sum_j mu_ij p_j``.
-
-:func:`equilibrium` solves the second for p by Newton's method with the analytic Jacobian
-``-(K + w_c^2 diag(0, 1, -3) (x) mu)`` and then checks the first.  :func:`design_lengths`
-solves the inverse problem: the unstrained lengths that put the masses where wanted.
+One job: the validating layer over the kernels of :mod:`gyricstab.core.eq53`.
+:func:`equilibrium` solves the end-mass partitions of Eq. 53 for p, checks that every tether
+is taut and that the attitude partition holds (the system's centroidal inertia diagonal in
+F_R), and returns an :class:`Equilibrium`; each failure is an error that says what to change.
+:func:`design_lengths` solves the inverse problem: the unstrained lengths that put the masses
+where wanted.
 
 Examples
 --------
@@ -24,18 +19,16 @@ True
 
 from __future__ import annotations
 
-import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
 
+from ..core import eq53
 from ..core.arrays import SystemArrays, system_inertia
-from ..core.tethers import tether_forces, tether_stiffness
+from ..core.eq53 import balance, principal_axes_aligned, residual_torque, solve_positions
 from ..errors import ConvergenceError, EquilibriumError, ParameterError, SlackTetherError
 
-__all__ = ["Equilibrium", "design_lengths", "equilibrium", "solve_positions"]
-
-_TIDAL = np.array([0.0, 1.0, -3.0])  # w_c^2 diag(0, 1, -3) c_i: what the tethers must supply
+__all__ = ["Equilibrium", "design_lengths", "equilibrium"]
 
 
 @dataclass(frozen=True)
@@ -110,118 +103,6 @@ class Equilibrium:
         }
 
 
-def _balance(arrays: SystemArrays, p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Force imbalance r(p) on each end mass (..., 2, 3) and the tensions (smooth law)."""
-    forces, tensions = tether_forces(arrays, p, None, tension_only=False)
-    c = np.einsum("...ij,...jk->...ik", arrays.reduced_masses, p)
-    w2 = (arrays.rate**2)[..., None, None]
-    return forces - w2 * _TIDAL * c, tensions
-
-
-def _tidal_stiffness(arrays: SystemArrays) -> np.ndarray:
-    """w_c^2 diag(0, 1, -3) (x) mu (..., 6, 6): the constant part of the Jacobian."""
-    mu = arrays.reduced_masses
-    w2 = (arrays.rate**2)[..., None, None]
-    return w2 * np.einsum("...ij,kl->...ikjl", mu, np.diag(_TIDAL)).reshape(*mu.shape[:-2], 6, 6)
-
-
-def _balance_jacobian(arrays: SystemArrays, p: np.ndarray, tidal=None) -> np.ndarray:
-    if tidal is None:
-        tidal = _tidal_stiffness(arrays)
-    return -tether_stiffness(arrays, p) - tidal
-
-
-def _newton_step(J: np.ndarray, r: np.ndarray) -> np.ndarray:
-    """-J^-1 r for a stack; where some J is singular, the minimum-norm step for all."""
-    try:
-        with np.errstate(all="ignore"):
-            step = np.linalg.solve(J, -r)
-        if np.all(np.isfinite(step)):
-            return step
-    except np.linalg.LinAlgError:
-        pass
-    return -np.linalg.pinv(J, rcond=1e-12) @ r
-
-
-def solve_positions(
-    arrays: SystemArrays, guess: np.ndarray, max_iter: int = 100, rtol: float = 1e-13
-) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """Solve the end-mass partitions of Eq. 53 for p, for a whole batch at once.
-
-    Newton's method with the analytic Jacobian and a backtracking line search on the force
-    imbalance; a singular direction (an end mass with no restoring tether along it) is left
-    at its starting value (pseudo-inverse step).
-
-    Parameters
-    ----------
-    arrays : SystemArrays
-        One system or a batch.
-    guess : array (..., 2, 3)
-        Starting positions [m].
-    max_iter : int
-    rtol : float
-        Convergence when the Newton step is below ``rtol`` times the size of p.
-
-    Returns
-    -------
-    p : array (..., 2, 3)
-    residual : array (...)
-        Largest force imbalance [N].
-    iterations : array (...) of int
-    converged : array (...) of bool
-    """
-    p = np.array(np.broadcast_to(guess, (*arrays.rate.shape, 2, 3)), dtype=float)
-    batch = p.shape[:-2]
-    n = int(np.prod(batch)) if batch else 1
-    pf = p.reshape(n, 2, 3)
-    af = arrays if batch == (n,) else arrays.flatten()
-    iterations = np.zeros(n, dtype=int)
-    converged = np.zeros(n, dtype=bool)
-    rf, _ = _balance(af, pf)
-    prev_step = np.full(n, np.inf)
-    tidal = _tidal_stiffness(af)
-    live = np.arange(n)  # the members still iterating: converged ones drop out
-    for _ in range(max_iter):
-        if not len(live):
-            break
-        a, q, r = af.take(live), pf[live], rf[live]
-        rnorm = np.sqrt(np.sum(r**2, axis=(-2, -1)))
-        J = _balance_jacobian(a, q, tidal[live])
-        step = _newton_step(J, r.reshape(-1, 6, 1)).reshape(-1, 2, 3)
-        t = np.ones(len(live))
-        for _ in range(40):  # backtracking: the first step length that does not increase |r|
-            trial = q + t[:, None, None] * step
-            r_trial, _ = _balance(a, trial)
-            n_trial = np.sqrt(np.sum(r_trial**2, axis=(-2, -1)))
-            ok = ((n_trial <= rnorm) | (t < 1e-9)) & np.isfinite(n_trial)
-            if ok.all():
-                break
-            t = np.where(ok, t, 0.5 * t)
-        else:
-            trial = q + t[:, None, None] * step
-            r_trial, _ = _balance(a, trial)
-            n_trial = np.sqrt(np.sum(r_trial**2, axis=(-2, -1)))
-        pf[live], rf[live] = trial, r_trial
-        iterations[live] += 1
-        step_norm = np.sqrt(np.sum(step**2, axis=(-2, -1)))  # the full Newton step
-        tol = rtol * (np.sqrt(np.sum(trial**2, axis=(-2, -1))) + 1.0)
-        # Converged when this step, or the next one as quadratic convergence predicts it
-        # (step^3 / previous step^2, once the steps shrink fast), is below tolerance.
-        prev = prev_step[live]
-        quadratic = (t == 1.0) & np.isfinite(prev) & (step_norm < 1e-2 * prev)
-        predicted = np.where(quadratic, step_norm**3 / np.where(quadratic, prev, 1.0) ** 2,
-                             np.inf)
-        done = ((step_norm <= tol) | (predicted <= tol)) & np.isfinite(n_trial)
-        prev_step[live] = step_norm
-        converged[live[done]] = True
-        live = live[~done]
-    p = pf.reshape(p.shape)
-    r = rf.reshape(p.shape)
-    iterations = iterations.reshape(batch)
-    converged = converged.reshape(batch)
-    return p, np.max(np.abs(r), axis=(-2, -1)), iterations, converged
-
-
 def equilibrium(system, max_iter: int = 100) -> Equilibrium:
     """Solve Eq. 53 for the end-mass positions of ``system`` and check the attitude partition.
 
@@ -256,7 +137,7 @@ def equilibrium(system, max_iter: int = 100) -> Equilibrium:
     arrays = SystemArrays.from_system(system)
     guess = np.array([system.p1.position, system.p2.position])
     p, residual, iterations, converged = solve_positions(arrays, guess, max_iter=max_iter)
-    _, tens = _balance(arrays, p)
+    _, tens = balance(arrays, p)
     if not bool(converged):
         raise ConvergenceError(
             f"equilibrium search did not converge in {int(iterations)} Newton iterations: "
@@ -264,8 +145,7 @@ def equilibrium(system, max_iter: int = 100) -> Equilibrium:
             f"p2 = {np.round(p[1], 6).tolist()} m; try a starting position nearer the "
             "expected one (masses.P1.position, masses.P2.position)"
         )
-    tensions = np.empty_like(tens)
-    tensions[list(arrays.order)] = tens
+    tensions = arrays.in_system_order(tens)
     names = tuple(t.name for t in system.tethers)
     slack = [(n, float(x)) for n, x in zip(names, tensions, strict=True) if x <= 0.0]
     if slack:
@@ -278,10 +158,8 @@ def equilibrium(system, max_iter: int = 100) -> Equilibrium:
             hint = "lengthen the other tethers, shorten these, or remove them"
         raise SlackTetherError(f"tether(s) {which} would be slack at equilibrium: {hint}")
     inertia = system_inertia(arrays, p)
-    w2 = float(arrays.rate) ** 2
-    torque = w2 * np.array([-4.0 * inertia[1, 2], 3.0 * inertia[0, 2], inertia[0, 1]])
-    off = np.abs(inertia[[0, 0, 1], [1, 2, 2]]).max()
-    if off > 1e-9 * np.abs(np.diag(inertia)).max():
+    torque = residual_torque(inertia, arrays.rate)
+    if not principal_axes_aligned(inertia):
         raise EquilibriumError(
             "the system's centroidal inertia is not diagonal in F_R (I12, I13, I23 = "
             f"{inertia[0, 1]:.6g}, {inertia[0, 2]:.6g}, {inertia[1, 2]:.6g} kg m^2), so F_R "
@@ -303,10 +181,24 @@ def design_lengths(system, p1, p2):
     where more tethers than needed hold a mass, the minimum-norm distribution of tensions is
     taken.  Each length follows from its tension and stiffness: ``l = s - T / k`` for a given
     stiffness, ``l = EA s / (EA + T)`` for a given EA.  The starting guesses of the returned
-    system are the wanted positions.
+    system are the wanted positions.  The arguments are checked here; the work is
+    :func:`gyricstab.core.eq53.design_lengths`.
+
+    Parameters
+    ----------
+    system : TetheredSystem
+    p1, p2 : array_like (3,)
+        The wanted end-mass positions [m, F_R].
+
+    Returns
+    -------
+    TetheredSystem
 
     Raises
     ------
+    ParameterError
+        ``p1`` or ``p2`` is not 3 finite numbers, an attachment point is at a wanted
+        position, or a length would be <= 0.
     EquilibriumError
         The tethers cannot balance the masses at those positions (the force is outside the
         span of the tether directions).
@@ -321,55 +213,7 @@ def design_lengths(system, p1, p2):
     >>> [round(float(x), 9) for x in eq.p1]
     [0.0, 0.0, 280.0]
     """
-    p = np.array([_vec(p1, "p1"), _vec(p2, "p2")])
-    arrays = SystemArrays.from_system(system)
-    c = arrays.reduced_masses @ p
-    need = float(arrays.rate) ** 2 * _TIDAL * c  # (2, 3) tether force each mass needs
-    cols, spans = [], []
-    for t in system.tethers:
-        col = np.zeros((2, 3))
-        if t.is_body_tether:
-            i = t.mass_index
-            s_vec = p[i] - np.array(t.attach)
-            s = float(np.sqrt(s_vec @ s_vec))
-            if s == 0.0:
-                raise ParameterError(f"tethers[{t.name}].attach", list(t.attach),
-                                     f"a point apart from the wanted position of P{i + 1}")
-            col[i] = -s_vec / s
-        else:
-            s_vec = p[1] - p[0]
-            s = float(np.sqrt(s_vec @ s_vec))
-            col[0], col[1] = s_vec / s, -s_vec / s
-        cols.append(col.ravel())
-        spans.append(s)
-    A = np.array(cols).T.reshape(6, len(cols))
-    tension, *_ = np.linalg.lstsq(A, need.ravel(), rcond=None)
-    miss = np.max(np.abs(A @ tension - need.ravel())) if cols else np.max(np.abs(need))
-    if miss > 1e-9 * max(np.max(np.abs(need)), 1e-300):
-        raise EquilibriumError(
-            f"no tensions in the tethers can hold the masses at p1 = {p[0].tolist()}, "
-            f"p2 = {p[1].tolist()} m: a force imbalance of {miss:.4g} N remains (add tethers "
-            "or move the wanted positions)"
-        )
-    new = []
-    for t, T, s in zip(system.tethers, tension, spans, strict=True):
-        if T <= 0.0:
-            raise SlackTetherError(
-                f"tether {t.name} would need tension {T:.4g} N <= 0 to hold the masses at the "
-                "wanted positions (a tether cannot push)"
-            )
-        length = s - T / t.stiffness if t.stiffness is not None else t.EA * s / (t.EA + T)
-        if length <= 0.0:
-            raise ParameterError(f"tethers[{t.name}].length", length,
-                                 "a positive unstrained length: the tether is too soft for "
-                                 f"the tension {T:.4g} N it must carry")
-        new.append(dataclasses.replace(t, length=float(length)))
-    return dataclasses.replace(
-        system,
-        tethers=tuple(new),
-        p1=dataclasses.replace(system.p1, position=tuple(p[0].tolist())),
-        p2=dataclasses.replace(system.p2, position=tuple(p[1].tolist())),
-    )
+    return eq53.design_lengths(system, _vec(p1, "p1"), _vec(p2, "p2"))
 
 
 def _vec(v, name: str) -> np.ndarray:

@@ -433,7 +433,7 @@ def evaluate_chunk(plan: _Plan, start: int, stop: int, modes: bool = False) -> d
             built[i] = point_system(plan, vals[i])
         return built[i]
 
-    from .equilibrium import solve_positions
+    from ..core.eq53 import solve_positions
     from .linearize import eq54_matrices
 
     with np.errstate(all="ignore"):

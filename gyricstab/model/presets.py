@@ -165,7 +165,7 @@ def plate_antenna(
         name=name,
     )
     if stand_off is not None:
-        from ..analysis.equilibrium import design_lengths
+        from ..core.eq53 import design_lengths
 
         system = design_lengths(system, (0.0, 0.0, h1), (0.0, 0.0, -h2))
     return system
