@@ -13,9 +13,10 @@ import pytest
 from systems import asymmetric_system, dumbbell
 
 import gyricstab as gs
-from gyricstab.analysis.linearize import eq54_matrices, linearize
+from gyricstab.analysis.linearize import linearize
 from gyricstab.core.arrays import SystemArrays, system_inertia
 from gyricstab.core.dynamics import EquationsOfMotion
+from gyricstab.core.eq54 import eq54_matrices, state_matrix
 from gyricstab.core.kinematics import E2, cross, dcm_123, skew
 from gyricstab.core.tethers import tether_forces
 
@@ -285,9 +286,11 @@ def test_printed_eq47_shifts_reference_eigenvalues_by_several_orbit_rates():
     mats["elastic"][3:, 3:] = K_printed
     mats["damping"] = np.zeros((9, 9))
     mats["damping"][3:, 3:] = D_printed
-    from gyricstab.analysis.linearize import state_matrix
-
-    lam_printed = np.sort_complex(np.linalg.eigvals(state_matrix(mats, lin.mass_inverse())))
+    stiffness = mats["elastic"] + mats["centrifugal"] + mats["gravity"]
+    A_printed = state_matrix(stiffness, mats["gyric"] + mats["damping"],
+                             mass_inverse=lin.mass_inverse())
+    lam_printed = np.sort_complex(np.linalg.eigvals(A_printed))
     lam = np.sort_complex(lin.eigenvalues())
     shift = np.max(np.abs(np.sort(np.abs(lam_printed.imag)) - np.sort(np.abs(lam.imag))))
     assert shift > 5.0  # in units of w_c = 1 rad/s
+

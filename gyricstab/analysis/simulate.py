@@ -53,11 +53,12 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..core.dynamics import EquationsOfMotion
+from ..core.eq54 import COORDINATES
 from ..core.kinematics import dcm_123, euler_rate_matrix, skew
 from ..errors import ParameterError, SimulationError
 from ..theory.stability import assess
 from .equilibrium import equilibrium as solve_equilibrium
-from .linearize import COORDINATES, linearize
+from .linearize import linearize
 
 __all__ = [
     "STATE_NAMES",

@@ -61,9 +61,9 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from ..core.arrays import SystemArrays
+from ..core.eq54 import COORDINATES, STATE_NAMES
 from ..core.kinematics import skew
 from ..errors import ParameterError
-from .linearize import COORDINATES
 
 if TYPE_CHECKING:  # pragma: no cover
     import control
@@ -80,9 +80,6 @@ __all__ = [
     "to_control",
     "to_statespace",
 ]
-
-#: Names of the 18 states x = (dq, dq'), in order.
-STATE_NAMES: tuple[str, ...] = COORDINATES + tuple(f"{c}_dot" for c in COORDINATES)
 
 #: Input groups and the names of their three inputs, in the order of ``u = (tau, F1, F2)``.
 INPUT_GROUPS: dict[str, tuple[str, str, str]] = {

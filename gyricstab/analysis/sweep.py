@@ -434,7 +434,7 @@ def evaluate_chunk(plan: _Plan, start: int, stop: int, modes: bool = False) -> d
         return built[i]
 
     from ..core.eq53 import solve_positions
-    from .linearize import eq54_matrices
+    from ..core.eq54 import eq54_matrices
 
     with np.errstate(all="ignore"):
         # points slower than _BATCH_ITER go to equilibrium() one by one (same answer, and
@@ -545,8 +545,8 @@ def _fallback(cols, i: int, system_at) -> None:
 
 def _mode_data(w, X, Li, Gm, rate) -> list:
     """Per point: (frequency, growth, zeta, label, krein, mass-normalized shapes)."""
+    from ..core.eq54 import COORDINATES
     from ..theory.stability import coordinate_label
-    from .linearize import COORDINATES
 
     out = []
     L = np.linalg.inv(Li)

@@ -1,0 +1,255 @@
+"""The kernels of Eq. 54, batched: its six matrices, the mass inverse, the state matrix.
+
+One job: the linearized equations of motion at the nadir-pointing equilibrium,
+
+    M0 dq'' + (G + D) dq' + (K + C + g) dq = 0,    dq = (dtheta, dp1, dp2),
+
+as arrays.  Each matrix is assembled from the closed-form expressions of the paper (Eqs.
+42–54) with its misprints corrected (docs/errata.md): the tether blocks of Eq. 47 without the
+spurious factor 2, and the rate terms of Eqs. 48–49 multiplying dtheta'.  The tests check
+every matrix against a complex-step linearization of
+:class:`gyricstab.core.dynamics.EquationsOfMotion`.
+
+:func:`eq54_matrices` works on a whole batch of systems at once (the sweeps use it);
+:func:`gyricstab.analysis.linearize.linearize` wraps one system into a
+:class:`~gyricstab.analysis.linearize.LinearizedSystem`.  :data:`COORDINATES` and
+:data:`STATE_NAMES` name the coordinates and the first-order states for every layer above.
+
+Examples
+--------
+>>> import numpy as np
+>>> from gyricstab.core.arrays import SystemArrays
+>>> from gyricstab.core.eq53 import solve_positions
+>>> from gyricstab.model.presets import plate_antenna
+>>> a = SystemArrays.from_system(plate_antenna(length=120.0, width=80.0))
+>>> p, *_ = solve_positions(a, [[0, 0, 300.0], [0, 0, -300.0]])
+>>> m = eq54_matrices(a, p)
+>>> A = state_matrix(m["elastic"] + m["centrifugal"] + m["gravity"], m["gyric"] + m["damping"],
+...                  mass_inverse=mass_inverse(a, p))
+>>> A.shape, bool(np.linalg.eigvals(A).real.max() < 0)
+((18, 18), True)
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .arrays import SystemArrays, system_inertia
+from .kinematics import E2, E3, skew
+from .tethers import tether_damping, tether_stiffness
+
+__all__ = [
+    "COORDINATES",
+    "STATE_NAMES",
+    "eq54_matrices",
+    "mass_inverse",
+    "state_matrix",
+]
+
+#: Names of the 9 generalized coordinates dq, in order [rad, rad, rad, m x 6].
+COORDINATES: tuple[str, ...] = (
+    "theta1", "theta2", "theta3", "p1_x", "p1_y", "p1_z", "p2_x", "p2_y", "p2_z",
+)
+
+#: Names of the 18 first-order states x = (dq, dq'): the coordinates, then their rates
+#: (``theta1_dot`` .. ``p2_z_dot``).
+STATE_NAMES: tuple[str, ...] = COORDINATES + tuple(f"{c}_dot" for c in COORDINATES)
+
+_E2X = skew(E2)
+_E3X = skew(E3)
+_EYE = np.eye(3)
+
+
+def _blocks(a11, a1i, ai1, aij) -> np.ndarray:
+    """Assemble a (..., 9, 9) matrix from its attitude/end-mass blocks.
+
+    a11 (..., 3, 3); a1i, ai1 (..., 2, 3, 3) over i; aij (..., 2, 2, 3, 3).
+    """
+    shape = a11.shape[:-2]
+    out = np.zeros((*shape, 9, 9), dtype=np.result_type(a11, a1i, ai1, aij))
+    out[..., 0:3, 0:3] = a11
+    for i in range(2):
+        r = slice(3 + 3 * i, 6 + 3 * i)
+        out[..., 0:3, r] = a1i[..., i, :, :]
+        out[..., r, 0:3] = ai1[..., i, :, :]
+        for j in range(2):
+            out[..., r, 3 + 3 * j : 6 + 3 * j] = aij[..., i, j, :, :]
+    return out
+
+
+def eq54_matrices(arrays: SystemArrays, p: np.ndarray) -> dict[str, np.ndarray]:
+    """The six matrices of Eq. 54 at end-mass positions ``p`` (..., 2, 3), batched.
+
+    Parameters
+    ----------
+    arrays : SystemArrays
+        One system or a batch; w_c is ``arrays.rate`` (the orbit is taken as circular).
+    p : array (..., 2, 3)
+        End-mass positions [m, F_R]; they should be an equilibrium (then C and g are
+        symmetric and G skew), e.g. from :func:`gyricstab.core.eq53.solve_positions`.
+
+    Returns
+    -------
+    dict of str to numpy.ndarray
+        Keys ``mass, gyric, damping, elastic, centrifugal, gravity`` (M0, G, D, K, C, g),
+        each of shape (..., 9, 9), SI units on dq = (dtheta [rad], dp1 [m], dp2 [m]).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from gyricstab.core.arrays import SystemArrays
+    >>> from gyricstab.core.eq53 import solve_positions
+    >>> from gyricstab.model.presets import plate_antenna
+    >>> a = SystemArrays.stack([SystemArrays.from_system(plate_antenna(rate=r))
+    ...                         for r in (1.0, 2.0)])
+    >>> p, *_ = solve_positions(a, [[0, 0, 300.0], [0, 0, -300.0]])
+    >>> m = eq54_matrices(a, p)
+    >>> m["gyric"].shape, bool(np.allclose(m["gyric"], -np.swapaxes(m["gyric"], -1, -2)))
+    ((2, 9, 9), True)
+    """
+    w = arrays.rate[..., None, None]
+    w4 = arrays.rate[..., None, None, None]
+    mu = arrays.reduced_masses
+    I = system_inertia(arrays, p)
+    c = np.einsum("...ij,...jk->...ik", mu, p)  # (..., 2, 3)
+    cx = skew(c)  # (..., 2, 3, 3)
+    mu_blk = mu[..., :, :, None, None]  # (..., 2, 2, 1, 1)
+
+    # M0: Eq. 52
+    mass = _blocks(I, cx, -cx, mu_blk * _EYE)
+
+    # G: Eq. 54
+    Ie2 = I @ E2
+    g11 = w * (skew(Ie2) - I @ _E2X - _E2X @ I)
+    c2 = c[..., 1][..., None, None]  # e2^T c_i
+    g1i = 2.0 * w4 * (c2 * _EYE - E2[:, None] * c[..., None, :])
+    e2x_c = np.einsum("kl,...il->...ik", _E2X, c)  # e2^x c_i
+    gi1 = w4 * (_E2X @ cx + cx @ _E2X + skew(e2x_c))
+    gij = -2.0 * w4[..., None] * mu_blk * _E2X
+    gyric = _blocks(g11, g1i, gi1, gij)
+
+    # C: Eq. 54 (centrifugal)
+    w2 = w**2
+    w2_4 = w4**2
+    c11 = -w2 * ((skew(Ie2) - _E2X @ I) @ _E2X)
+    c1i = -w2_4 * (e2x_c[..., :, None] * E2[None, :] + c2 * _E2X)
+    ci1 = -w2_4 * ((_E2X @ cx + skew(e2x_c)) @ _E2X)
+    cij = w2_4[..., None] * mu_blk * (_E2X @ _E2X)
+    centrifugal = _blocks(c11, c1i, ci1, cij)
+
+    # g: Eq. 54 (gravity gradient)
+    Ie3 = I @ E3
+    c3 = c[..., 2][..., None, None]  # e3^T c_i
+    e3x_c = np.einsum("kl,...il->...ik", _E3X, c)
+    q11 = 3.0 * w2 * ((skew(Ie3) - _E3X @ I) @ _E3X)
+    q1i = 3.0 * w2_4 * (e3x_c[..., :, None] * E3[None, :] + c3 * _E3X)
+    qi1 = -3.0 * w2_4 * ((E3[:, None] * c[..., None, :] + c3 * _EYE) @ _E3X)
+    qij = w2_4[..., None] * mu_blk * (_EYE - 3.0 * np.outer(E3, E3))
+    gravity = _blocks(q11, q1i, qi1, qij)
+
+    zeros = np.zeros((*I.shape[:-2], 9, 9))
+    elastic = zeros.copy()
+    elastic[..., 3:, 3:] = tether_stiffness(arrays, p)
+    damping = zeros
+    damping[..., 3:, 3:] = tether_damping(arrays, p)
+    return {
+        "mass": mass, "gyric": gyric, "damping": damping, "elastic": elastic,
+        "centrifugal": centrifugal, "gravity": gravity,
+    }
+
+
+def mass_inverse(arrays: SystemArrays, p: np.ndarray) -> np.ndarray:
+    """M0^-1 (..., 9, 9) from the factorization M0 = S^T blockdiag(I_R, mu (x) 1) S.
+
+    As accurate as I_R and mu are conditioned, however small I_R is against the system
+    inertia (then M0 itself is badly conditioned: its attitude Schur complement is I_R).
+
+    Parameters
+    ----------
+    arrays : SystemArrays
+        One system or a batch.
+    p : array (..., 2, 3)
+        End-mass positions [m, F_R].
+
+    Returns
+    -------
+    numpy.ndarray (..., 9, 9)
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from gyricstab.core.arrays import SystemArrays
+    >>> from gyricstab.model.presets import plate_antenna
+    >>> a = SystemArrays.from_system(plate_antenna())
+    >>> p = np.array([[0.0, 0.0, 290.0], [0.0, 0.0, -290.0]])
+    >>> M0 = eq54_matrices(a, p)["mass"]
+    >>> bool(np.abs(mass_inverse(a, p) @ M0 - np.eye(9)).max() < 1e-10)
+    True
+    """
+    shape = p.shape[:-2]
+    S_inv = np.broadcast_to(np.eye(9), (*shape, 9, 9)).copy()
+    px = skew(p)  # (..., 2, 3, 3)
+    S_inv[..., 3:6, 0:3] = px[..., 0, :, :]
+    S_inv[..., 6:9, 0:3] = px[..., 1, :, :]
+    B_inv = np.zeros((*shape, 9, 9))
+    B_inv[..., 0:3, 0:3] = np.linalg.inv(arrays.body_inertia)
+    mu_inv = np.linalg.inv(arrays.reduced_masses)
+    B_inv[..., 3:9, 3:9] = np.einsum("...ij,kl->...ikjl", mu_inv, _EYE).reshape(*shape, 6, 6)
+    return S_inv @ B_inv @ np.swapaxes(S_inv, -1, -2)
+
+
+def state_matrix(stiffness, rate_matrix, mass_inverse=None, mass=None) -> np.ndarray:
+    """The first-order state matrix ``A = [[0, 1], [-M^-1 K, -M^-1 (G + D)]]`` on ``(q, q')``.
+
+    The one place the first-order form of ``M q'' + (G + D) q' + K q = 0`` is assembled.
+    ``M^-1`` is given (``mass_inverse``, e.g. the structured inverse of
+    :func:`mass_inverse`), or ``M`` itself (``mass``: then ``M^-1 [K, G + D]`` by one
+    :func:`numpy.linalg.solve`), or neither: ``M = 1`` (mass-normalized coordinates).  No
+    validation (a kernel); accepts stacks and any size n.
+
+    Parameters
+    ----------
+    stiffness : array (..., n, n)
+        K (for Eq. 54 the total stiffness K + C + g).
+    rate_matrix : array (..., n, n)
+        G + D, everything that multiplies q'.
+    mass_inverse : array (..., n, n), optional
+    mass : array (..., n, n), optional
+
+    Returns
+    -------
+    numpy.ndarray (..., 2n, 2n)
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> state_matrix([[8.0]], [[0.4]], mass_inverse=[[0.5]]).tolist()
+    [[0.0, 1.0], [-4.0, -0.2]]
+    >>> state_matrix([[8.0]], [[0.4]], mass=[[2.0]]).tolist()
+    [[0.0, 1.0], [-4.0, -0.2]]
+    >>> state_matrix(np.eye(2), np.zeros((2, 2))).shape       # M = 1
+    (4, 4)
+    """
+    K = np.asarray(stiffness)
+    C = np.asarray(rate_matrix)
+    n = K.shape[-1]
+    if mass is not None:
+        M = np.asarray(mass, dtype=float)
+        M, K, C = np.broadcast_arrays(M, np.asarray(K, dtype=float), np.asarray(C, dtype=float))
+        lower = -np.linalg.solve(M, np.concatenate([K, C], axis=-1))
+        shape = lower.shape[:-2]
+        A = np.zeros((*shape, 2 * n, 2 * n))
+        A[..., 0:n, n:] = np.eye(n)
+        A[..., n:, :] = lower
+        return A
+    if mass_inverse is not None:
+        m_inv = np.asarray(mass_inverse)
+        lower_k, lower_c = -m_inv @ K, -m_inv @ C
+    else:
+        lower_k, lower_c = -K, -C
+    shape = np.broadcast_shapes(lower_k.shape[:-2], lower_c.shape[:-2])
+    A = np.zeros((*shape, 2 * n, 2 * n))
+    A[..., 0:n, n:] = np.eye(n)
+    A[..., n:, 0:n] = lower_k
+    A[..., n:, n:] = lower_c
+    return A
