@@ -12,7 +12,8 @@ The mass matrix of Eq. 30a is never inverted as a whole: with the end-mass veloc
 ``v_i = p_i' + w x p_i`` it factors as ``M = S^T blockdiag(I_R, mu (x) 1) S`` with a unit
 triangular ``S``, so the solve costs two 3x3 solves and stays as well conditioned as I_R and
 the reduced-mass matrix mu themselves (the full M is badly conditioned when I_R is small
-against the system inertia).  :func:`solve_mass` is the solve through this factorization.
+against the system inertia).  :func:`solve_mass` is the one place this factorization is
+written; :func:`gyricstab.core.eq54.mass_inverse` applies it to the identity.
 
 The kernels are written so that complex arguments pass through unchanged (no ``abs``, no
 conjugation), which lets the tests differentiate them by complex step.

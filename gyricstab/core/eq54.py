@@ -35,6 +35,7 @@ from __future__ import annotations
 import numpy as np
 
 from .arrays import SystemArrays, system_inertia
+from .dynamics import solve_mass
 from .kinematics import E2, E3, skew
 from .tethers import tether_damping, tether_stiffness
 
@@ -58,6 +59,7 @@ STATE_NAMES: tuple[str, ...] = COORDINATES + tuple(f"{c}_dot" for c in COORDINAT
 _E2X = skew(E2)
 _E3X = skew(E3)
 _EYE = np.eye(3)
+_EYE9 = np.eye(9)
 
 
 def _blocks(a11, a1i, ai1, aij) -> np.ndarray:
@@ -161,8 +163,9 @@ def eq54_matrices(arrays: SystemArrays, p: np.ndarray) -> dict[str, np.ndarray]:
 def mass_inverse(arrays: SystemArrays, p: np.ndarray) -> np.ndarray:
     """M0^-1 (..., 9, 9) from the factorization M0 = S^T blockdiag(I_R, mu (x) 1) S.
 
-    As accurate as I_R and mu are conditioned, however small I_R is against the system
-    inertia (then M0 itself is badly conditioned: its attitude Schur complement is I_R).
+    :func:`gyricstab.core.dynamics.solve_mass` applied to the identity.  As accurate as I_R
+    and mu are conditioned, however small I_R is against the system inertia (then M0 itself
+    is badly conditioned: its attitude Schur complement is I_R).
 
     Parameters
     ----------
@@ -186,16 +189,11 @@ def mass_inverse(arrays: SystemArrays, p: np.ndarray) -> np.ndarray:
     >>> bool(np.abs(mass_inverse(a, p) @ M0 - np.eye(9)).max() < 1e-10)
     True
     """
-    shape = p.shape[:-2]
-    S_inv = np.broadcast_to(np.eye(9), (*shape, 9, 9)).copy()
-    px = skew(p)  # (..., 2, 3, 3)
-    S_inv[..., 3:6, 0:3] = px[..., 0, :, :]
-    S_inv[..., 6:9, 0:3] = px[..., 1, :, :]
-    B_inv = np.zeros((*shape, 9, 9))
-    B_inv[..., 0:3, 0:3] = np.linalg.inv(arrays.body_inertia)
-    mu_inv = np.linalg.inv(arrays.reduced_masses)
-    B_inv[..., 3:9, 3:9] = np.einsum("...ij,kl->...ikjl", mu_inv, _EYE).reshape(*shape, 6, 6)
-    return S_inv @ B_inv @ np.swapaxes(S_inv, -1, -2)
+    p = np.asarray(p)
+    IR_inv = np.linalg.inv(arrays.body_inertia)[..., None, :, :]
+    mu_inv = np.linalg.inv(arrays.reduced_masses)[..., None, :, :]
+    # row j of the solve is M0^-1 e_j, i.e. column j of M0^-1
+    return np.swapaxes(solve_mass(p[..., None, :, :], _EYE9, IR_inv, mu_inv), -1, -2)
 
 
 def state_matrix(stiffness, rate_matrix, mass_inverse=None, mass=None) -> np.ndarray:
