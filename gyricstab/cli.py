@@ -84,6 +84,45 @@ def _vec(v, fmt: str = ".6f") -> str:
     return "(" + ", ".join(format(float(x), fmt) for x in v) + ")"
 
 
+# -- export ---------------------------------------------------------------------------------
+def _add_export(sub) -> None:
+    """Register ``gyricstab export SYSTEM.toml -o MODEL.npz|MODEL.mat [--time-unit s|orbit]``."""
+    from .analysis.statespace import TIME_UNITS
+
+    p = sub.add_parser(
+        "export",
+        help="write the state-space model (A, B, C, D with names) to .npz or .mat",
+        description="Solve the equilibrium of SYSTEM.toml, linearize it (Eq. 54) and write "
+        "the state-space model x' = A x + B u, y = C x (18 states, inputs: body torque and "
+        "forces on P1 and P2 in F_R, outputs: the 9 coordinates) with its signal names and "
+        "w_c. The format follows the suffix of -o: .npz (NumPy) or .mat (MATLAB).",
+    )
+    p.add_argument("system", metavar="SYSTEM.toml", help="system file (docs/configuration.md)")
+    p.add_argument("-o", "--output", required=True, metavar="MODEL.npz|MODEL.mat",
+                   help="file to write (.npz or .mat)")
+    p.add_argument("--time-unit", choices=TIME_UNITS, default="s",
+                   help="'s' (default): time in seconds; 'orbit': time w_c t (A, B divided by "
+                   "w_c; states and inputs stay SI)")
+    p.set_defaults(func=_run_export)
+
+
+def _run_export(args) -> int:
+    from .analysis.linearize import linearize
+    from .analysis.statespace import check_model_path, to_statespace
+    from .model.config import load_system
+
+    check_model_path(args.output)  # before the (slower) equilibrium solve
+    lin = linearize(load_system(args.system))
+    model = to_statespace(lin, time_unit=args.time_unit)
+    path = model.save(args.output)
+    unit = "s" if model.time_unit == "s" else "orbit (nu = w_c t)"
+    print(f"wrote {path}: {model.nstates} states, {model.ninputs} inputs "
+          f"({', '.join(model.input_names)}), {model.noutputs} outputs "
+          f"({', '.join(model.output_names)}); time unit {unit}, w_c = {model.orbit_rate:.6g} "
+          "rad/s")
+    return 0
+
+
 # -- the parser ---------------------------------------------------------------------------
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``gyricstab`` (also used to generate the CLI reference)."""
@@ -97,8 +136,9 @@ def build_parser() -> argparse.ArgumentParser:
                         help="show the traceback of an unexpected error")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     _add_analyze(sub)
-    # Further subcommands register here, one function each (export, simulate, confirm, sweep,
-    # plot, bench), in the module that owns the feature's command-line glue.
+    _add_export(sub)
+    # The other subcommands (simulate, confirm, sweep, plot, bench) register here, one
+    # function each, from the module that still holds their command-line glue.
     for register in _registrars():
         register(sub)
     return parser
@@ -109,7 +149,6 @@ def _registrars():
 
     found = []
     for module, name in (
-        ("gyricstab.analysis.statespace", "add_cli"),
         ("gyricstab.analysis.simulate", "add_cli"),
         ("gyricstab.analysis.sweep", "add_cli"),
         ("gyricstab.bench", "add_cli"),

@@ -1,4 +1,8 @@
-"""State-space models of the linearized antenna, and their export to python-control.
+"""State-space models of the linearized antenna, and their export to python-control and files.
+
+One job: from a :class:`~gyricstab.analysis.linearize.LinearizedSystem` to
+``(A, B, C, D)`` with named signals, and from there to python-control, .npz or .mat (the
+``gyricstab export`` command is in :mod:`gyricstab.cli`).
 
 The first-order form of Eq. 54 with external inputs is
 
@@ -75,6 +79,7 @@ __all__ = [
     "STATE_NAMES",
     "TIME_UNITS",
     "StateSpaceModel",
+    "check_model_path",
     "input_matrix",
     "save",
     "to_control",
@@ -200,7 +205,7 @@ class StateSpaceModel:
             The suffix is neither ``.npz`` nor ``.mat``, or the file cannot be written.
         """
         path = Path(path)
-        suffix = _check_suffix(path)
+        suffix = check_model_path(path)
         data = self.arrays()
         try:
             if suffix == ".npz":
@@ -219,7 +224,25 @@ class StateSpaceModel:
         return path
 
 
-def _check_suffix(path: Path) -> str:
+def check_model_path(path: str | os.PathLike) -> str:
+    """The format of a model file by its suffix: ``".npz"`` or ``".mat"``.
+
+    Raises
+    ------
+    ParameterError
+        Any other suffix (the message names the path).
+
+    Examples
+    --------
+    >>> check_model_path("antenna.MAT")
+    '.mat'
+    >>> check_model_path("antenna.csv")
+    Traceback (most recent call last):
+    ...
+    gyricstab.errors.ParameterError: path = 'antenna.csv': expected a file name ending in .npz \
+(NumPy) or .mat (MATLAB)
+    """
+    path = Path(path)
     suffix = path.suffix.lower()
     if suffix not in _SUFFIXES:
         raise ParameterError(
@@ -421,41 +444,5 @@ def save(
     ...         print(f["A"].shape, f["input_names"][3], float(f["w_c"]))
     (18, 18) F1_x 1.0
     """
-    _check_suffix(Path(path))
+    check_model_path(path)
     return to_statespace(lin, inputs, outputs, time_unit).save(path)
-
-
-# -- command line -----------------------------------------------------------------------------
-def add_cli(sub) -> None:
-    """Register ``gyricstab export SYSTEM.toml -o MODEL.npz|MODEL.mat [--time-unit s|orbit]``."""
-    p = sub.add_parser(
-        "export",
-        help="write the state-space model (A, B, C, D with names) to .npz or .mat",
-        description="Solve the equilibrium of SYSTEM.toml, linearize it (Eq. 54) and write "
-        "the state-space model x' = A x + B u, y = C x (18 states, inputs: body torque and "
-        "forces on P1 and P2 in F_R, outputs: the 9 coordinates) with its signal names and "
-        "w_c. The format follows the suffix of -o: .npz (NumPy) or .mat (MATLAB).",
-    )
-    p.add_argument("system", metavar="SYSTEM.toml", help="system file (docs/configuration.md)")
-    p.add_argument("-o", "--output", required=True, metavar="MODEL.npz|MODEL.mat",
-                   help="file to write (.npz or .mat)")
-    p.add_argument("--time-unit", choices=TIME_UNITS, default="s",
-                   help="'s' (default): time in seconds; 'orbit': time w_c t (A, B divided by "
-                   "w_c; states and inputs stay SI)")
-    p.set_defaults(func=_run_export)
-
-
-def _run_export(args) -> int:
-    from ..model.config import load_system
-    from .linearize import linearize
-
-    _check_suffix(Path(args.output))  # before the (slower) equilibrium solve
-    lin = linearize(load_system(args.system))
-    model = to_statespace(lin, time_unit=args.time_unit)
-    path = model.save(args.output)
-    unit = "s" if model.time_unit == "s" else "orbit (nu = w_c t)"
-    print(f"wrote {path}: {model.nstates} states, {model.ninputs} inputs "
-          f"({', '.join(model.input_names)}), {model.noutputs} outputs "
-          f"({', '.join(model.output_names)}); time unit {unit}, w_c = {model.orbit_rate:.6g} "
-          "rad/s")
-    return 0
