@@ -117,3 +117,15 @@ def test_batched_solve_equals_single_solves():
     for s, pb in zip(systems, p, strict=True):
         eq = gs.equilibrium(s)
         assert np.array_equal(pb, eq.positions)
+
+
+def test_equilibrium_on_an_eccentric_orbit_is_the_circular_one():
+    """The start of a simulation at periapsis: the equilibrium of the circular orbit of the
+    same mean motion, to the bit."""
+    circular = plate_antenna(length=120.0, width=80.0)
+    eq0 = gs.equilibrium(circular)
+    for e in (0.01, 0.3, 0.9):
+        eq = gs.equilibrium(circular.replace("orbit.eccentricity", e))
+        assert np.array_equal(eq.positions, eq0.positions)
+        assert np.array_equal(eq.tensions, eq0.tensions)
+        assert eq.system.orbit.eccentricity == e

@@ -294,3 +294,26 @@ def test_printed_eq47_shifts_reference_eigenvalues_by_several_orbit_rates():
     shift = np.max(np.abs(np.sort(np.abs(lam_printed.imag)) - np.sort(np.abs(lam.imag))))
     assert shift > 5.0  # in units of w_c = 1 rad/s
 
+
+# -- eccentric orbits ---------------------------------------------------------------------
+def _eccentric(e: float) -> gs.TetheredSystem:
+    base = gs.plate_antenna(length=120.0, width=80.0)
+    return base.replace("orbit.eccentricity", e)
+
+
+@pytest.mark.parametrize("e", [1e-9, 0.3])
+def test_linearize_refuses_an_eccentric_orbit(e):
+    system = _eccentric(e)
+    with pytest.raises(gs.errors.ParameterError) as info:
+        linearize(system)
+    err = info.value
+    assert err.field == "orbit.eccentricity" and err.value == e
+    assert "0 (Eq. 54 holds on a circular orbit; use simulate for eccentric orbits)" in str(err)
+    # also with the equilibrium given (it exists: the circular one at the mean motion)
+    with pytest.raises(gs.errors.ParameterError, match="orbit.eccentricity"):
+        linearize(system, gs.equilibrium(system))
+
+
+def test_linearize_accepts_a_circular_orbit_set_explicitly():
+    lin = linearize(_eccentric(0.0))
+    assert np.array_equal(lin.mass, linearize(gs.plate_antenna(length=120.0, width=80.0)).mass)

@@ -300,3 +300,23 @@ def test_export_cli_bad_suffix_exits_2(system_file, tmp_path, capsys):
 def test_export_cli_missing_system_exits_2(tmp_path, capsys):
     assert main(["export", str(tmp_path / "none.toml"), "-o", str(tmp_path / "m.npz")]) == 2
     assert len(capsys.readouterr().err.strip().splitlines()) == 1
+
+
+# -- eccentric orbits ---------------------------------------------------------------------------
+def test_state_space_of_an_eccentric_orbit_is_refused_at_linearize():
+    eccentric = gs.plate_antenna(length=120.0, width=80.0).replace("orbit.eccentricity", 0.3)
+    for export in (to_statespace, to_control, gs.to_statespace, gs.to_control):
+        with pytest.raises(ParameterError, match=r"orbit\.eccentricity = 0\.3: expected 0 "):
+            export(gs.linearize(eccentric))
+
+
+def test_export_cli_refuses_an_eccentric_orbit(tmp_path, capsys):
+    from gyricstab.model.config import write_system
+
+    path = tmp_path / "eccentric.toml"
+    write_system(gs.plate_antenna().replace("orbit.eccentricity", 0.3), path)
+    out = tmp_path / "m.npz"
+    assert main(["export", str(path), "-o", str(out)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "orbit.eccentricity = 0.3" in err[0] and "circular" in err[0]
+    assert not out.exists()

@@ -110,7 +110,12 @@ def equilibrium(system, max_iter: int = 100) -> Equilibrium:
     ----------
     system : TetheredSystem
         The configuration; ``masses.P1.position`` and ``masses.P2.position`` are the starting
-        guess.  The orbit is taken as circular with rate ``orbit.mean_motion``.
+        guess.  The orbit is taken as circular with rate ``orbit.mean_motion``: on an
+        eccentric orbit (``orbit.eccentricity > 0``), where no such equilibrium exists (the
+        orbit rate and the gravity gradient vary along the orbit), this is the equilibrium of
+        the circular orbit of the same mean motion, which :func:`~gyricstab.simulate` takes
+        as its starting state at periapsis (t = 0).  Eq. 54 does not hold there:
+        :func:`~gyricstab.linearize` refuses such an orbit.
     max_iter : int
         Newton iterations allowed.
 

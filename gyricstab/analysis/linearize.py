@@ -2,9 +2,10 @@
 
     M0 dq'' + (G + D) dq' + (K + C + g) dq = 0,    dq = (dtheta, dp1, dp2)
 
-One job: :func:`linearize` solves the equilibrium and wraps the matrices of
-:func:`gyricstab.core.eq54.eq54_matrices` into a :class:`LinearizedSystem`, the object the
-theory, the state-space export and the reports work on.
+One job: :func:`linearize` checks that Eq. 54 applies (a circular orbit), solves the
+equilibrium and wraps the matrices of :func:`gyricstab.core.eq54.eq54_matrices` into a
+:class:`LinearizedSystem`, the object the theory, the state-space export and the reports
+work on.
 
 Examples
 --------
@@ -27,6 +28,7 @@ import numpy as np
 
 from ..core.arrays import SystemArrays
 from ..core.eq54 import COORDINATES, eq54_matrices, mass_inverse, state_matrix
+from ..errors import ParameterError
 from .equilibrium import Equilibrium, equilibrium
 
 __all__ = ["LinearizedSystem", "linearize"]
@@ -152,12 +154,22 @@ def linearize(system, eq: Equilibrium | None = None) -> LinearizedSystem:
     Parameters
     ----------
     system : TetheredSystem
+        Its orbit must be circular: Eq. 54 is the linearization about a steady motion, which
+        an eccentric orbit does not have (:func:`~gyricstab.simulate` integrates the
+        nonlinear equations on one).
     eq : Equilibrium, optional
         A previously solved equilibrium of the same system.
 
     Returns
     -------
     LinearizedSystem
+
+    Raises
+    ------
+    ParameterError
+        ``orbit.eccentricity`` is not 0.
+    EquilibriumError, ConvergenceError
+        From :func:`~gyricstab.equilibrium`.
 
     Examples
     --------
@@ -166,6 +178,10 @@ def linearize(system, eq: Equilibrium | None = None) -> LinearizedSystem:
     >>> round(float(lin.mass[0, 0]))   # I1 of the system [kg m^2]
     35379470
     """
+    e = system.orbit.eccentricity
+    if e != 0.0:
+        raise ParameterError("orbit.eccentricity", e, "0 (Eq. 54 holds on a circular orbit; use "
+                             "simulate for eccentric orbits)")
     if eq is None:
         eq = equilibrium(system)
     arrays = SystemArrays.from_system(system)
