@@ -310,7 +310,7 @@ def test_linearize_refuses_an_eccentric_orbit(e):
     assert err.field == "orbit.eccentricity" and err.value == e
     assert "0 (Eq. 54 holds on a circular orbit; use simulate for eccentric orbits)" in str(err)
     # also with the equilibrium given (it exists: the circular one at the mean motion)
-    with pytest.raises(gs.errors.ParameterError, match="orbit.eccentricity"):
+    with pytest.raises(gs.errors.ParameterError, match=r"orbit\.eccentricity"):
         linearize(system, gs.equilibrium(system))
 
 
