@@ -1,4 +1,15 @@
 """The numerical core: plain arrays in, arrays out, batched (numpy and scipy only).
 
 Nothing here knows about files, reports or charts; every layer above calls into it.
+
+===========================  ==============================================================
+:mod:`~.arrays`              SystemArrays (a system's numbers, batched), system_inertia
+:mod:`~.kinematics`          skew, cross, dot, dcm_123, Euler rates (both ways), Kepler
+:mod:`~.tethers`             the tension law (once), tether forces, stiffness and damping
+:mod:`~.dynamics`            the equations of motion (Eqs. 24–39), the mass solve (once)
+:mod:`~.eq53`                the equilibrium: balance, Newton solve, residual torque,
+                             principal-axes check, design of tether lengths
+:mod:`~.eq54`                the linearization: its matrices, mass inverse, state matrix
+                             (once), coordinate and state names
+===========================  ==============================================================
 """
