@@ -10,8 +10,9 @@ import pytest
 from systems import asymmetric_system
 
 import gyricstab as gs
-from gyricstab.analysis.equilibrium import residual_torque, solve_positions
-from gyricstab.core.dynamics import SystemArrays, system_inertia, tether_forces
+from gyricstab.core.arrays import SystemArrays, system_inertia
+from gyricstab.core.eq53 import residual_torque, solve_positions
+from gyricstab.core.tethers import tether_forces
 from gyricstab.errors import ConvergenceError, EquilibriumError, SlackTetherError
 from gyricstab.model.presets import plate_antenna
 
@@ -57,8 +58,6 @@ def test_design_lengths_puts_masses_where_wanted():
     want1, want2 = np.array([3.0, -2.0, 240.0]), np.array([-1.0, 2.0, -230.0])
     s = gs.design_lengths(base, want1, want2)
     # (the body inertia was tuned for the old positions, so solve the mass partitions only)
-    from gyricstab.analysis.equilibrium import solve_positions
-
     p, _, _, ok = solve_positions(SystemArrays.from_system(s), np.array([want1, want2]) + 5.0)
     assert ok
     assert np.allclose(p, [want1, want2], rtol=0, atol=1e-9)
@@ -187,8 +186,6 @@ def test_non_convergence_says_how_far_it_got():
 
 
 def test_batched_solve_equals_single_solves():
-    from gyricstab.analysis.equilibrium import solve_positions
-
     systems = [plate_antenna(stiffness=k) for k in (1e4, 3e4, 1e5)] + [
         plate_antenna(stiffness=2e4, tether_length=250.0)
     ]
@@ -199,3 +196,15 @@ def test_batched_solve_equals_single_solves():
     for s, pb in zip(systems, p, strict=True):
         eq = gs.equilibrium(s)
         assert np.array_equal(pb, eq.positions)
+
+
+def test_equilibrium_on_an_eccentric_orbit_is_the_circular_one():
+    """The start of a simulation at periapsis: the equilibrium of the circular orbit of the
+    same mean motion, to the bit."""
+    circular = plate_antenna(length=120.0, width=80.0)
+    eq0 = gs.equilibrium(circular)
+    for e in (0.01, 0.3, 0.9):
+        eq = gs.equilibrium(circular.replace("orbit.eccentricity", e))
+        assert np.array_equal(eq.positions, eq0.positions)
+        assert np.array_equal(eq.tensions, eq0.tensions)
+        assert eq.system.orbit.eccentricity == e

@@ -11,8 +11,8 @@ import pytest
 from systems import asymmetric_system
 
 import gyricstab as gs
-from gyricstab.core.dynamics import tether_forces
-from gyricstab.core.fastrhs import FastRHS, tension
+from gyricstab.core.fastrhs import FastRHS
+from gyricstab.core.tethers import tension, tether_forces
 
 STABLE = dict(length=120.0, width=80.0)
 ROOT = Path(__file__).resolve().parents[1]

@@ -13,8 +13,12 @@ import pytest
 from systems import asymmetric_system, dumbbell
 
 import gyricstab as gs
-from gyricstab.analysis.linearize import eq54_matrices, linearize
-from gyricstab.core.dynamics import E2, EquationsOfMotion, SystemArrays, skew
+from gyricstab.analysis.linearize import linearize
+from gyricstab.core.arrays import SystemArrays, system_inertia
+from gyricstab.core.dynamics import EquationsOfMotion
+from gyricstab.core.eq54 import eq54_matrices, state_matrix
+from gyricstab.core.kinematics import E2, cross, dcm_123, skew
+from gyricstab.core.tethers import tether_forces
 
 H = 1e-30  # complex step
 
@@ -29,20 +33,16 @@ def residual_part(eom: EquationsOfMotion, part: str):
 
     def gravity(q, qd):
         # -(g, g_1, g_2) of Eqs. 30d-e, written out again here
-        from gyricstab.core.dynamics import _cross, dcm_123, system_inertia
-
         p = q[3:9].reshape(2, 3)
         o3 = dcm_123(q[0:3])[:, 2]
         w2 = float(eom.arrays.rate) ** 2
         inertia = system_inertia(eom.arrays, p)
-        c = eom._mu @ p
-        g_s = 3.0 * w2 * _cross(o3, inertia @ o3)
+        c = eom.arrays.reduced_masses @ p
+        g_s = 3.0 * w2 * cross(o3, inertia @ o3)
         g_i = -w2 * (c - 3.0 * o3 * (c @ o3)[:, None])
         return -np.concatenate([g_s, g_i.ravel()])
 
     def tether(q, qd):
-        from gyricstab.core.dynamics import tether_forces
-
         forces, _ = tether_forces(eom.arrays, q[3:9].reshape(2, 3), qd[3:9].reshape(2, 3))
         return -np.concatenate([np.zeros(3), forces.ravel()])
 
@@ -286,9 +286,34 @@ def test_printed_eq47_shifts_reference_eigenvalues_by_several_orbit_rates():
     mats["elastic"][3:, 3:] = K_printed
     mats["damping"] = np.zeros((9, 9))
     mats["damping"][3:, 3:] = D_printed
-    from gyricstab.analysis.linearize import state_matrix
-
-    lam_printed = np.sort_complex(np.linalg.eigvals(state_matrix(mats, lin.mass_inverse())))
+    stiffness = mats["elastic"] + mats["centrifugal"] + mats["gravity"]
+    A_printed = state_matrix(stiffness, mats["gyric"] + mats["damping"],
+                             mass_inverse=lin.mass_inverse())
+    lam_printed = np.sort_complex(np.linalg.eigvals(A_printed))
     lam = np.sort_complex(lin.eigenvalues())
     shift = np.max(np.abs(np.sort(np.abs(lam_printed.imag)) - np.sort(np.abs(lam.imag))))
     assert shift > 5.0  # in units of w_c = 1 rad/s
+
+
+# -- eccentric orbits ---------------------------------------------------------------------
+def _eccentric(e: float) -> gs.TetheredSystem:
+    base = gs.plate_antenna(length=120.0, width=80.0)
+    return base.replace("orbit.eccentricity", e)
+
+
+@pytest.mark.parametrize("e", [1e-9, 0.3])
+def test_linearize_refuses_an_eccentric_orbit(e):
+    system = _eccentric(e)
+    with pytest.raises(gs.errors.ParameterError) as info:
+        linearize(system)
+    err = info.value
+    assert err.field == "orbit.eccentricity" and err.value == e
+    assert "0 (Eq. 54 holds on a circular orbit; use simulate for eccentric orbits)" in str(err)
+    # also with the equilibrium given (it exists: the circular one at the mean motion)
+    with pytest.raises(gs.errors.ParameterError, match=r"orbit\.eccentricity"):
+        linearize(system, gs.equilibrium(system))
+
+
+def test_linearize_accepts_a_circular_orbit_set_explicitly():
+    lin = linearize(_eccentric(0.0))
+    assert np.array_equal(lin.mass, linearize(gs.plate_antenna(length=120.0, width=80.0)).mass)

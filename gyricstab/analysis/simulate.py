@@ -50,15 +50,16 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..core import energy
-from ..core.dynamics import SystemArrays, tether_forces
+from ..core.arrays import SystemArrays
+from ..core.eq54 import STATE_NAMES
 from ..core.fastrhs import FastRHS
 from ..core.kinematics import coordinates_from_states, state_from_coordinates
+from ..core.tethers import tether_forces
 from ..errors import ParameterError
 from .equilibrium import equilibrium as solve_equilibrium
 from .linearize import linearize
 from .linmodes import linear_modes, mode_initial_state
 from .simresult import SimulationResult
-from .statespace import STATE_NAMES
 
 __all__ = ["jacobi_integral", "simulate"]
 

@@ -61,7 +61,8 @@ from typing import Any
 
 import numpy as np
 
-from ..core.dynamics import SystemArrays, system_inertia, tether_forces
+from ..core.arrays import SystemArrays, system_inertia
+from ..core.tethers import tether_forces
 from ..errors import ConfigError, GyricstabError, ParameterError
 from ..model.config import Axis
 from ..model.system import TetheredSystem
@@ -435,8 +436,8 @@ def evaluate_chunk(plan: _Plan, start: int, stop: int, modes: bool = False) -> d
             built[i] = point_system(plan, vals[i])
         return built[i]
 
-    from .equilibrium import solve_positions
-    from .linearize import eq54_matrices
+    from ..core.eq53 import solve_positions
+    from ..core.eq54 import eq54_matrices
 
     with np.errstate(all="ignore"):
         # points slower than _BATCH_ITER go to equilibrium() one by one (same answer, and
@@ -541,8 +542,8 @@ def _fallback(cols, i: int, system_at) -> None:
 
 def _mode_data(w, X, Li, Gm, rate) -> list:
     """Per point: (frequency, growth, zeta, label, krein, mass-normalized shapes)."""
+    from ..core.eq54 import COORDINATES
     from ..theory.modes import coordinate_label
-    from .linearize import COORDINATES
 
     out = []
     L = np.linalg.inv(Li)

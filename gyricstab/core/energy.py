@@ -12,7 +12,8 @@ eccentric orbit it is not an integral of the motion.
 Examples
 --------
 >>> import numpy as np
->>> from gyricstab.core.dynamics import EquationsOfMotion, SystemArrays
+>>> from gyricstab.core.arrays import SystemArrays
+>>> from gyricstab.core.dynamics import EquationsOfMotion
 >>> from gyricstab.analysis.equilibrium import equilibrium
 >>> from gyricstab.model.presets import plate_antenna
 >>> system = plate_antenna()
@@ -27,7 +28,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from .dynamics import SystemArrays, dcm_123, system_inertia
+from .arrays import SystemArrays, system_inertia
+from .kinematics import dcm_123
 
 __all__ = ["jacobi_integral"]
 
@@ -51,7 +53,8 @@ def jacobi_integral(arrays: SystemArrays, Y: np.ndarray, tension_only: bool = Tr
 
     Examples
     --------
-    >>> from gyricstab.core.dynamics import EquationsOfMotion, SystemArrays
+    >>> from gyricstab.core.arrays import SystemArrays
+    >>> from gyricstab.core.dynamics import EquationsOfMotion
     >>> from gyricstab.analysis.equilibrium import equilibrium
     >>> from gyricstab.model.presets import plate_antenna
     >>> system = plate_antenna()

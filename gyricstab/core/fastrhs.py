@@ -10,10 +10,10 @@ Its Jacobian ``d f / d Y`` is derived by hand.  The tests hold ``f`` to ``Equati
 
 Tension-only tethers
     The tension law ``T = k (s - l) + d s'`` of a tether of stiffness k, unstrained length l
-    and damping d, at span s, is :func:`tension`.  Every method takes ``active``, one bool
-    per tether in the internal order of :class:`~gyricstab.core.dynamics.SystemArrays` (body
-    tethers, then the P1-P2 tether): the taut ones pull with ``T``, the others exert no
-    force, so that within one slack/taut pattern ``f`` is smooth and the Jacobian exact.
+    and damping d, at span s, is :func:`gyricstab.core.tethers.tension`.  Every method takes
+    ``active``, one bool per tether in the internal order of
+    :class:`~gyricstab.core.arrays.SystemArrays` (body tethers, then the P1-P2 tether): the
+    taut ones pull with ``T``, the others exert no force, so that within one slack/taut pattern ``f`` is smooth and the Jacobian exact.
     ``active=None`` applies the tension-only law pointwise (``T > 0``), or the two-sided law
     when ``tension_only`` is off.  :meth:`FastRHS.tensions` and :meth:`FastRHS.tension_event`
     give the integrator the smooth tensions whose zero crossings switch a tether.
@@ -38,47 +38,20 @@ import math
 
 import numpy as np
 
-from .dynamics import EquationsOfMotion, skew
+from .dynamics import EquationsOfMotion
+from .kinematics import skew
+from .tethers import tension
 
-__all__ = ["FastRHS", "tension"]
+__all__ = ["FastRHS"]
 
 _EYE3 = np.eye(3)
-
-
-def tension(k: float, length: float, damping: float, x1: float, x2: float, x3: float,
-            v1: float, v2: float, v3: float) -> tuple[float, float]:
-    """The smooth tension law of one tether, ``T = k (s - l) + d s'``, and its span s.
-
-    The caller decides what a negative ``T`` means (a slack tether exerts no force).
-
-    Parameters
-    ----------
-    k, length, damping : float
-        Stiffness [N/m], unstrained length l [m] and damping d [N s/m].
-    x1, x2, x3 : float
-        Span vector x from one end of the tether to the other [m]; ``s = |x|``.
-    v1, v2, v3 : float
-        Its rate x' [m/s]; ``s' = x . x' / s``.
-
-    Returns
-    -------
-    (T, s) : (float, float)
-        Tension [N] (negative when the law would push) and span [m].
-
-    Examples
-    --------
-    >>> tension(1000.0, 4.0, 10.0, 3.0, 0.0, 4.0, 0.0, 0.0, 0.5)   # 1 m stretched, s' = 0.4
-    (1004.0, 5.0)
-    """
-    s = math.sqrt(x1 * x1 + x2 * x2 + x3 * x3)
-    return k * (s - length) + damping * (x1 * v1 + x2 * v2 + x3 * v3) / s, s
 
 
 def _force_jacobian(x: np.ndarray, xd: np.ndarray, k: float, d: float, T: float):
     """Jacobians of the force ``-T u`` (u = x / s) on a tether's end: d/dx and d/dx'.
 
-    ``T`` is :func:`tension` at (x, x'); its gradient is ``dT/dx = k u + (d / s) (1 - u u^T) x'``
-    and ``dT/dx' = d u``.
+    ``T`` is :func:`gyricstab.core.tethers.tension` at (x, x'); its gradient is
+    ``dT/dx = k u + (d / s) (1 - u u^T) x'`` and ``dT/dx' = d u``.
     """
     s = math.sqrt(x @ x)
     u = x / s
@@ -97,7 +70,7 @@ class FastRHS:
     ----------
     system : TetheredSystem
         The configuration (read through
-        :meth:`~gyricstab.core.dynamics.SystemArrays.from_system`).
+        :meth:`~gyricstab.core.arrays.SystemArrays.from_system`).
     tension_only : bool
         Tension-only tethers (default); ``False``: two-sided springs.  Applies where a
         method is called with ``active=None``.
