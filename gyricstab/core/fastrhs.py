@@ -13,7 +13,8 @@ Tension-only tethers
     and damping d, at span s, is :func:`gyricstab.core.tethers.tension`.  Every method takes
     ``active``, one bool per tether in the internal order of
     :class:`~gyricstab.core.arrays.SystemArrays` (body tethers, then the P1-P2 tether): the
-    taut ones pull with ``T``, the others exert no force, so that within one slack/taut pattern ``f`` is smooth and the Jacobian exact.
+    taut ones pull with ``T``, the others exert no force, so that within one slack/taut
+    pattern ``f`` is smooth and the Jacobian exact.
     ``active=None`` applies the tension-only law pointwise (``T > 0``), or the two-sided law
     when ``tension_only`` is off.  :meth:`FastRHS.tensions` and :meth:`FastRHS.tension_event`
     give the integrator the smooth tensions whose zero crossings switch a tether.
