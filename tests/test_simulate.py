@@ -71,7 +71,7 @@ def test_confirm_fails_when_only_the_decay_rate_differs():
     measured = _peak_decay_rate(res.t, res.perturbation()[:, 1])
     assert measured < 1.025 * pitch["linear_real"]  # faster decay; measured 4.6 %
     assert not rep.agree
-    assert rep.verdict.startswith("NOT CONFIRMED") and "13 (pitch)" in rep.verdict
+    assert rep.verdict.startswith("NOT CONFIRMED") and f"{pitch['mode']} (pitch)" in rep.verdict
 
 
 def test_unstable_growth_rate_agrees_with_linear():
@@ -167,7 +167,7 @@ def test_eccentric_orbit():
     pitch = res.state("theta2")
     t = res.t
     # fit the orbit-rate forcing and the free pitch libration together
-    wp = abs(linear_modes(base)[10].eigenvalue.imag)
+    wp = next(m.frequency for m in linear_modes(base) if m.label == "pitch" and m.frequency > 0)
     B = np.stack([np.sin(t), np.cos(t), np.sin(wp * t), np.cos(wp * t), np.ones_like(t)], 1)
     coef, *_ = np.linalg.lstsq(B, pitch, rcond=None)
     forced = math.hypot(coef[0], coef[1])
@@ -219,7 +219,7 @@ def test_integrator_failure_is_reported_with_status_minus_1(monkeypatch):
     assert res.message.startswith("the solver failed at t = ")
     assert 0 < res.t[-1] <= 1.0 and np.isfinite(res.Y).all()
     # confirm cannot fit part of a response: it raises, naming the mode, with the motion
-    with pytest.raises(SimulationError, match=r"mode 9 \(yaw\): the solver failed") as err:
+    with pytest.raises(SimulationError, match=r"mode \d+ \(yaw\): the solver failed") as err:
         confirm(system, periods=4)
     assert err.value.result.status == -1
 

@@ -105,9 +105,11 @@ class LinearizedSystem:
                             mass_inverse=self.mass_inverse())
 
     def eigenvalues(self) -> np.ndarray:
-        """Eigenvalues of the state matrix [rad/s], sorted by imaginary then real part."""
-        lam = np.linalg.eigvals(self.state_matrix())
-        return lam[np.lexsort((lam.real, lam.imag))]
+        """Eigenvalues of the state matrix [rad/s], in the package's one order
+        (:func:`~gyricstab.theory.spectral.sort_order`: ``|Im|``, then ``Re``, then ``Im > 0``)."""
+        from ..theory.spectral import sorted_eigenvalues
+
+        return sorted_eigenvalues(np.linalg.eigvals(self.state_matrix()))
 
     def to_gyric(self):
         """The generic :class:`~gyricstab.theory.gyric.GyricSystem` (M0, G, D, K + C + g)."""

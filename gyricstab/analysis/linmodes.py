@@ -6,7 +6,8 @@ label (``"roll"``, ``"pitch"``, ``"yaw"`` or the dominant end-mass coordinate su
 ``"p1_x"``) and, for a defective zero eigenvalue, the Jordan chain of the drift;
 :func:`mode_initial_state` turns one into an initial perturbation for
 :func:`gyricstab.analysis.simulate.simulate` and :func:`gyricstab.analysis.confirm.confirm`.
-(The stability reports have their own mode type, :class:`gyricstab.Mode`.)
+Each is a :class:`gyricstab.Mode` (the type the stability reports and sweeps use) with its
+``index``, ``vector``, ``attitude_fraction`` and, for a drift, ``drift_vector`` set.
 
 Examples
 --------
@@ -18,68 +19,40 @@ Examples
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
 
-from .linearize import COORDINATES, linearize
+from ..core.eq54 import COORDINATES
+from ..theory.modes import Mode
+from ..theory.spectral import sort_order
+from .linearize import linearize
 
-__all__ = ["LinearMode", "linear_modes", "mode_initial_state"]
+__all__ = ["linear_modes", "mode_initial_state"]
 
 _AXES = ("roll", "pitch", "yaw")
 
 
-@dataclass(frozen=True)
-class LinearMode:
-    """One eigenvalue of the linear model (Eq. 54) and its eigenvector.
+def linear_modes(system, lin=None, zero_tol: float = 1e-7) -> list[Mode]:
+    """Every eigenvalue of the linear model of ``system`` as a :class:`~gyricstab.Mode`.
 
-    Attributes
-    ----------
-    index : int
-        Position in ``LinearizedSystem.eigenvalues()`` (sorted by imaginary, then real part).
-    eigenvalue : complex
-        [rad/s].
-    vector : ndarray (18,) complex
-        Eigenvector on x = (dq, dq'), dq = (theta [rad], p1 [m], p2 [m]).  For a zero
-        eigenvalue without a second eigenvector (a drift) it is the generalized eigenvector
-        ``w`` with ``A w = v`` (``v`` in :attr:`drift_vector`): the linear motion from
+    Both eigenvalues of a complex-conjugate pair are listed (the one with ``Im < 0`` has a
+    negative ``frequency``), in the package's one eigenvalue order
+    (:func:`~gyricstab.theory.spectral.sort_order`, the order of
+    :meth:`gyricstab.LinearizedSystem.eigenvalues`).  Beside the eigenvalue each mode has:
+
+    ``index``
+        Its position in that order.
+    ``vector``
+        The eigenvector (18,) on x = (dq, dq'), dq = (theta [rad], p1 [m], p2 [m]).  For a
+        zero eigenvalue without a second eigenvector (a drift) it is the generalized
+        eigenvector ``w`` with ``A w = v`` (``v`` in ``drift_vector``): the linear motion from
         ``x0 = w`` is ``x(t) = w + t v``.
-    attitude_fraction : float
-        Share of the mode's kinetic-energy norm in the attitude coordinates (0..1).
-    label : str
+    ``attitude_fraction``
+        Share of the mode's kinetic-energy norm in the attitude coordinates (0..1);
+        ``is_attitude`` when above one half.
+    ``label``
         ``"roll"``, ``"pitch"``, ``"yaw"`` (dominant attitude angle) or ``"p1_x"`` ... (the
         dominant end-mass coordinate of a tether mode), with ``" drift"`` for a defective
         zero eigenvalue.
-    drift_vector : ndarray (18,) or None
-
-    Examples
-    --------
-    >>> from gyricstab.model.presets import plate_antenna
-    >>> drift = [m for m in linear_modes(plate_antenna()) if m.is_drift]
-    >>> [(m.label, m.eigenvalue, m.is_attitude) for m in drift]
-    [('yaw drift', 0j, True)]
-    """
-
-    index: int
-    eigenvalue: complex
-    vector: np.ndarray
-    attitude_fraction: float
-    label: str
-    drift_vector: np.ndarray | None = None
-
-    @property
-    def is_attitude(self) -> bool:
-        """Whether the attitude coordinates carry most of the mode."""
-        return self.attitude_fraction > 0.5
-
-    @property
-    def is_drift(self) -> bool:
-        """A defective zero eigenvalue: the linear motion grows linearly in time."""
-        return self.drift_vector is not None
-
-
-def linear_modes(system, lin=None, zero_tol: float = 1e-7) -> list[LinearMode]:
-    """The modes of the linear model of ``system``, in the order of its eigenvalues.
 
     Parameters
     ----------
@@ -88,11 +61,11 @@ def linear_modes(system, lin=None, zero_tol: float = 1e-7) -> list[LinearMode]:
         Its linearization (computed when omitted).
     zero_tol : float
         An eigenvalue with ``|lambda| < zero_tol * w_c`` counts as zero; if zero has fewer
-        eigenvectors than its multiplicity the mode is a drift (see :class:`LinearMode`).
+        eigenvectors than its multiplicity the mode is a drift (``is_drift``).
 
     Returns
     -------
-    list of LinearMode
+    list of Mode
 
     Examples
     --------
@@ -105,7 +78,7 @@ def linear_modes(system, lin=None, zero_tol: float = 1e-7) -> list[LinearMode]:
         lin = linearize(system)
     A = lin.state_matrix()
     lam, vec = np.linalg.eig(A)
-    order = np.lexsort((lam.real, lam.imag))
+    order = sort_order(lam)
     lam, vec = lam[order], vec[:, order]
     n = system.orbit.mean_motion
     M = lin.mass
@@ -142,11 +115,12 @@ def linear_modes(system, lin=None, zero_tol: float = 1e-7) -> list[LinearMode]:
             label = COORDINATES[3 + int(np.argmax(np.abs(dq[3:9])))]
         if dv is not None:
             label += " drift"
-        modes.append(LinearMode(k, complex(value), v, frac, label, dv))
+        modes.append(Mode.from_eigenvalue(value, label, orbit_rate=n, index=k, vector=v,
+                                          attitude_fraction=frac, drift_vector=dv))
     return modes
 
 
-def mode_initial_state(mode: LinearMode, amplitude: float, rate: float) -> np.ndarray:
+def mode_initial_state(mode: Mode, amplitude: float, rate: float) -> np.ndarray:
     """A real initial perturbation ``x0 = (dq, dq')`` (18,) along a linear mode.
 
     The real part of the eigenvector, scaled so that its dominant coordinate (an attitude
