@@ -34,10 +34,11 @@ def _add_analyze(sub) -> None:
 def _run_analyze(args) -> int:
     from .analysis.linearize import linearize
     from .model.config import load_system
+    from .theory.stability import assess
 
     system = load_system(args.system)
     lin = linearize(system)
-    report = _assess_or_none(lin)
+    report = assess(lin)
     eq = lin.equilibrium
     wc = lin.orbit_rate
     if args.json:
@@ -46,9 +47,8 @@ def _run_analyze(args) -> int:
             "orbit_rate_rad_s": wc,
             "equilibrium": eq.to_dict(),
             "eigenvalues_rad_s": [[float(z.real), float(z.imag)] for z in lin.eigenvalues()],
+            "stability": report.to_dict(),
         }
-        if report is not None:
-            doc["stability"] = report.to_dict()
         print(json.dumps(doc, indent=2))
         return 0
     out = [f"system: {system.name}   (orbit rate w_c = {wc:.6g} rad/s, "
@@ -60,24 +60,9 @@ def _run_analyze(args) -> int:
     out.append("  tensions:")
     for name, t in zip(eq.tether_names, eq.tensions, strict=True):
         out.append(f"    {name:<12s} {t:14.6g} N")
-    if report is not None:
-        out += ["", str(report)]
-    else:
-        out += ["", "eigenvalues of the state matrix (rad/s; and / w_c):"]
-        for z in lin.eigenvalues():
-            if z.imag >= 0:
-                out.append(f"  {z.real:+.6e} {z.imag:+.6e}j    ({z.real / wc:+.4e} "
-                           f"{z.imag / wc:+.4e}j)")
+    out += ["", str(report)]
     print("\n".join(out))
     return 0
-
-
-def _assess_or_none(lin):
-    try:
-        from .theory.stability import assess
-    except ImportError:  # pragma: no cover - stability module not installed yet
-        return None
-    return assess(lin)
 
 
 def _vec(v, fmt: str = ".6f") -> str:
