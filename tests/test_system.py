@@ -13,6 +13,13 @@ import pytest
 import gyricstab as gs
 from gyricstab.errors import ConfigError, GyricstabError, ParameterError
 from gyricstab.model.config import load_system, system_from_dict, system_to_dict
+from gyricstab.model.paths import (
+    ParameterPath,
+    parse_path,
+    replace_tethers,
+    scale_value,
+    select_tethers,
+)
 from gyricstab.model.presets import plate_antenna
 
 
@@ -141,6 +148,60 @@ def test_replace_paths():
         s.replace("tethers.length", -1.0)
     with pytest.raises(ParameterError, match="path"):
         s.replace("orbit", 1.0)
+
+
+def test_parse_path_names_the_tethers():
+    s = plate_antenna(mass_tether={"stiffness": 5e3, "damping": 1.0}, stand_off=290.0)
+    assert parse_path(s, "tethers[-1].k") == ParameterPath("tethers[-1].k", "tethers", "k", (8,))
+    assert parse_path(s, "tether_P1P2.damping").tethers == (8,)
+    assert parse_path(s, "tethers[body-P2#0].length").tethers == (4,)
+    assert parse_path(s, "orbit.rate") == ParameterPath("orbit.rate", "orbit", "rate")
+    assert parse_path(s, "masses.P2.mass").target == "P2"
+    with pytest.raises(ParameterError, match=r"tethers\[9\]\.k = 9: expected a tether index"):
+        parse_path(s, "tethers[9].k")
+    with pytest.raises(ParameterError, match=r"path = 'preset\.length'"):
+        parse_path(s, "preset.length")
+
+
+def test_tethers_path_includes_the_mass_tether_today():
+    # What `tethers.<field>` means with a P1-P2 tether: every tether, that one included.
+    # Issue 11 item 5 will make it the body tethers only; this test records today's meaning.
+    s = plate_antenna(mass_tether={"stiffness": 5e3, "damping": 1.0}, stand_off=290.0)
+    p = parse_path(s, "tethers.damping")
+    assert p.selection and p.tethers == select_tethers(s) == tuple(range(9))
+    assert s.replace("tethers.damping", 3.0).mass_tether.damping == 3.0
+    assert s.get("tethers.damping") == [200.0] * 8 + [1.0]
+
+
+def test_scale_value_scales_each_tether_by_its_own_value():
+    s = plate_antenna(tether_length=(300.0, 200.0), mass_tether={"length": 500.0,
+                                                                 "stiffness": 1e3})
+    scaled = scale_value(s, "tethers.length", 2.0)
+    assert [t.length for t in scaled.tethers] == [2.0 * t.length for t in s.tethers]
+    assert scaled == replace_tethers(s, range(9), "length", [2 * t.length for t in s.tethers])
+    # stiffness of a tether given by EA is k = EA / l; scaling sets k and drops EA
+    ea = plate_antenna(EA=6e6)
+    k = scale_value(ea, "tethers[2].stiffness", 0.5).tethers[2]
+    assert (k.stiffness, k.EA) == (1e4, None)
+    assert scale_value(s, "body.mass", 3.0).body.mass == 3000.0
+    with pytest.raises(ParameterError, match=r"tethers\[0\]\.EA = None: expected a base"):
+        scale_value(s, "tethers.EA", 2.0)
+    with pytest.raises(ParameterError, match=r"orbit\.altitude = None: expected a numeric base"):
+        scale_value(s, "orbit.altitude", 2.0)
+    with pytest.raises(ParameterError, match=r"tethers\[0\]\.attach = \(.*numeric base"):
+        scale_value(s, "tethers.attach", 2.0)
+
+
+def test_replace_tethers_errors_name_the_tether():
+    s = plate_antenna(mass_tether={"length": 500.0, "stiffness": 1e3})
+    with pytest.raises(ParameterError, match=r"^tethers\[3\]\.length = -1\.0: expected a pos"):
+        replace_tethers(s, [1, 3], "length", [10.0, -1.0])
+    with pytest.raises(ParameterError, match=r"^tethers\[8\]\.attach = .*body tether"):
+        replace_tethers(s, [8], "attach", [(1.0, 0.0, 0.0)])
+    with pytest.raises(ParameterError, match=r"^tethers\.mass = None: expected a tether field"):
+        replace_tethers(s, [0], "mass", [1.0])
+    with pytest.raises(ParameterError, match="one value per tether index"):
+        replace_tethers(s, [0, 1], "length", [1.0])
 
 
 def test_cli_bad_file_is_one_line_exit_2(tmp_path):

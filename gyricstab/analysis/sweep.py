@@ -252,9 +252,10 @@ def _tether_selection(system, path: str, order) -> tuple | None:
 
 
 def _parse(system, path):
-    from ..model.system import _parse_path
+    from ..model.paths import parse_path
 
-    return _parse_path(path, system)
+    p = parse_path(system, path)
+    return p.target, p.field, (None if p.selection or p.tethers is None else p.tethers[0])
 
 
 def _build_preset(params: dict, where: str) -> TetheredSystem:

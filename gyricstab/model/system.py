@@ -27,13 +27,13 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import re
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 
 from ..errors import ParameterError
+from . import paths
 
 __all__ = [
     "MU_EARTH",
@@ -412,26 +412,20 @@ class TetheredSystem:
 
         write_system(self, path, header=header)
 
-    # -- parameter paths ----------------------------------------------------------------
+    # -- parameter paths (the language is gyricstab.model.paths) --------------------------
     def get(self, path: str) -> Any:
         """The value at a parameter path such as ``"tethers[2].length"`` (see :meth:`replace`).
 
         For a path over every tether (``"tethers.stiffness"``) the values are returned as a
-        list.
+        list.  See :func:`gyricstab.model.paths.get_value`.
+
+        Examples
+        --------
+        >>> from gyricstab.model.presets import plate_antenna
+        >>> plate_antenna().get("tethers[body-P2#0].length")
+        300.0
         """
-        target, attr, index = _parse_path(path, self)
-        if target == "tethers":
-            if attr not in _TETHER_FIELDS:
-                raise ParameterError(path, None, f"a tether field ({', '.join(_TETHER_FIELDS)})")
-            sel = range(len(self.tethers)) if index is None else [index]
-            vals = [_tether_get(self.tethers[i], attr) for i in sel]
-            return vals if index is None else vals[0]
-        if target == "name":
-            return self.name
-        obj = _resolve(self, target)
-        if attr not in {f.name for f in dataclasses.fields(obj)}:
-            raise ParameterError(path, None, f"a field of {target} ({_fields(type(obj))})")
-        return getattr(obj, attr)
+        return paths.get_value(self, path)
 
     def replace(self, path: str, value: Any) -> TetheredSystem:
         """A copy with the parameter at ``path`` set to ``value``.
@@ -441,136 +435,18 @@ class TetheredSystem:
         (every tether), ``tethers.EA``, ``tethers.length``, ``tethers.damping``,
         ``tethers[3].length`` (one, by index), ``tethers[body-P1#0].damping`` (by name),
         ``tether_P1P2.stiffness`` (the P1–P2 tether).  Setting ``stiffness`` on a tether given
-        by ``EA`` (or the converse) switches it to the new kind.
+        by ``EA`` (or the converse) switches it to the new kind.  See
+        :mod:`gyricstab.model.paths`.
 
         Raises
         ------
         ParameterError
             For an unknown path, or a value outside the parameter's domain.
+
+        Examples
+        --------
+        >>> from gyricstab.model.presets import plate_antenna
+        >>> plate_antenna().replace("masses.P1.mass", 250.0).p1.mass
+        250.0
         """
-        target, attr, index = _parse_path(path, self)
-        if target == "tethers":
-            if attr not in _TETHER_FIELDS:
-                raise ParameterError(path, value, f"a tether field ({', '.join(_TETHER_FIELDS)})")
-            sel = range(len(self.tethers)) if index is None else [index]
-            new = list(self.tethers)
-            for i in sel:
-                new[i] = _tether_set(new[i], attr, value, f"tethers[{i}].{attr}")
-            return _rebuild(self, tethers=tuple(new))
-        if target == "orbit":
-            if attr not in {f.name for f in dataclasses.fields(Orbit)}:
-                raise ParameterError(path, value, f"a field of orbit ({_fields(Orbit)})")
-            changes: dict[str, Any] = {attr: value}
-            if attr == "rate":
-                changes["altitude"] = None
-            elif attr == "altitude":
-                changes["rate"] = None
-            try:
-                return _rebuild(self, orbit=dataclasses.replace(self.orbit, **changes))
-            except ParameterError as err:
-                raise _prefixed(err, "orbit") from None
-        if target == "body":
-            if attr not in ("mass", "inertia"):
-                raise ParameterError(path, value, "body.mass or body.inertia")
-            try:
-                return _rebuild(self, body=dataclasses.replace(self.body, **{attr: value}))
-            except ParameterError as err:
-                raise _prefixed(err, "body") from None
-        if target in ("P1", "P2"):
-            if attr not in ("mass", "position"):
-                raise ParameterError(path, value, f"masses.{target}.mass or .position")
-            key = target.lower()
-            try:
-                pm = dataclasses.replace(getattr(self, key), **{attr: value})
-            except ParameterError as err:
-                raise _prefixed(err, f"masses.{target}") from None
-            return _rebuild(self, **{key: pm})
-        if target == "name":
-            return _rebuild(self, name=str(value))
-        raise ParameterError(path, value, "a known parameter path")  # pragma: no cover
-
-
-_PATH_RE = re.compile(r"^tethers(?:\[(?P<index>[^\]]+)\])?\.(?P<attr>\w+)$")
-
-
-def _fields(cls: type) -> str:
-    return ", ".join(f.name for f in dataclasses.fields(cls))
-
-
-def _parse_path(path: str, system: TetheredSystem) -> tuple[str, str, int | None]:
-    if not isinstance(path, str):
-        raise ParameterError("path", path, "a parameter path string such as 'orbit.rate'")
-    m = _PATH_RE.match(path)
-    if m:
-        idx = m.group("index")
-        index = None
-        if idx is not None:
-            if idx.lstrip("-").isdigit():
-                index = int(idx)
-                if not -len(system.tethers) <= index < len(system.tethers):
-                    last = len(system.tethers) - 1
-                    raise ParameterError(path, index, f"a tether index in 0..{last}")
-                index %= len(system.tethers)
-            else:
-                names = [t.name for t in system.tethers]
-                if idx not in names:
-                    raise ParameterError(path, idx, f"a tether index or name (one of {names})")
-                index = names.index(idx)
-        return "tethers", m.group("attr"), index
-    if path.startswith("tether_P1P2."):
-        t = system.mass_tether
-        if t is None:
-            raise ParameterError(path, None, "a system with a P1-P2 tether")
-        return "tethers", path.split(".", 1)[1], system.tethers.index(t)
-    parts = path.split(".")
-    if len(parts) == 2 and parts[0] in ("orbit", "body"):
-        return parts[0], parts[1], None
-    if len(parts) == 3 and parts[0] == "masses" and parts[1] in _MASS_NAMES:
-        return parts[1], parts[2], None
-    if path == "name":
-        return "name", "", None
-    raise ParameterError(
-        "path", path, "a parameter path: orbit.<field>, body.mass, masses.P1.mass, "
-        "tethers.<field>, tethers[i].<field>, tether_P1P2.<field>",
-    )
-
-
-def _resolve(system: TetheredSystem, target: str) -> Any:
-    if target in ("P1", "P2"):
-        return getattr(system, target.lower())
-    if target == "name":
-        return system
-    return getattr(system, target)
-
-
-_TETHER_FIELDS = ("length", "stiffness", "EA", "damping", "attach", "k")
-
-
-def _tether_get(t: Tether, attr: str) -> Any:
-    if attr == "stiffness":
-        return t.k
-    return getattr(t, attr)
-
-
-def _tether_set(t: Tether, attr: str, value: Any, field_: str) -> Tether:
-    if attr == "k":
-        attr = "stiffness"
-    if attr == "attach" and not t.is_body_tether:
-        raise ParameterError(field_, value, "a body tether (the P1-P2 tether has no attachment)")
-    changes: dict[str, Any] = {attr: value}
-    if attr == "stiffness":
-        changes["EA"] = None
-    elif attr == "EA":
-        changes["stiffness"] = None
-    try:
-        return dataclasses.replace(t, **changes)
-    except ParameterError as err:
-        raise ParameterError(field_, err.value, err.expected) from None
-
-
-def _prefixed(err: ParameterError, prefix: str) -> ParameterError:
-    return ParameterError(f"{prefix}.{err.field}", err.value, err.expected)
-
-
-def _rebuild(system: TetheredSystem, **changes: Any) -> TetheredSystem:
-    return dataclasses.replace(system, **changes)
+        return paths.replace_value(self, path, value)
