@@ -35,7 +35,7 @@ def bench_sweep(points: int = 20_000, chunk_size: int = 1024,
 
     import numpy as np
 
-    from .model.config import load_system
+    from .model.io import load_system
     from .model.presets import _reference_systems
 
     # gyricstab.analysis.sweep is the function; the module it lives in:

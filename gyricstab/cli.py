@@ -33,7 +33,7 @@ def _add_analyze(sub) -> None:
 
 def _run_analyze(args) -> int:
     from .analysis.linearize import linearize
-    from .model.config import load_system
+    from .model.io import load_system
 
     system = load_system(args.system)
     lin = linearize(system)

@@ -268,7 +268,7 @@ def test_core_does_not_import_control():
 # -- command line ---------------------------------------------------------------------------
 @pytest.fixture
 def system_file(tmp_path):
-    from gyricstab.model.config import write_system
+    from gyricstab.model.io import write_system
 
     path = tmp_path / "antenna.toml"
     write_system(gs.plate_antenna(length=120.0, width=80.0, name="cli test antenna"), path)

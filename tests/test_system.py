@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import os
 import pathlib
 import subprocess
 import sys
@@ -12,7 +13,8 @@ import pytest
 
 import gyricstab as gs
 from gyricstab.errors import ConfigError, GyricstabError, ParameterError
-from gyricstab.model.config import load_system, system_from_dict, system_to_dict
+from gyricstab.model.files import atomic_path
+from gyricstab.model.io import load_system, system_from_dict, system_to_dict
 from gyricstab.model.paths import (
     ParameterPath,
     parse_path,
@@ -39,6 +41,26 @@ def test_round_trip_is_exact(tmp_path):
         path = tmp_path / f"s{i}.toml"
         s.to_toml(path)
         assert load_system(path) == s
+
+
+def test_write_system_replaces_the_file_atomically(tmp_path):
+    path = tmp_path / "s.toml"
+    victim = tmp_path / "victim"
+    victim.write_text("keep")
+    (tmp_path / "s.toml.partial").symlink_to(victim)  # a planted link is never followed
+    plate_antenna().to_toml(path)
+    assert victim.read_text() == "keep" and load_system(path) == plate_antenna()
+    umask = os.umask(0o022)
+    os.umask(umask)
+    assert path.stat().st_mode & 0o777 == 0o666 & ~umask  # as an ordinary new file
+    # a write that fails half-way leaves the old file whole and no temporary file behind
+    with pytest.raises(RuntimeError, match="half-way"), atomic_path(path) as tmp:
+        tmp.write_text("half")
+        raise RuntimeError("half-way")
+    assert load_system(path) == plate_antenna()
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["s.toml", "s.toml.partial", "victim"]
+    with pytest.raises(FileNotFoundError):
+        plate_antenna().to_toml(tmp_path / "absent" / "s.toml")
 
 
 def test_shipped_reference_file_matches_its_preset():

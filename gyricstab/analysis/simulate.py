@@ -1458,7 +1458,7 @@ def _parse_perturb(items) -> dict:
 
 
 def _run_simulate(args) -> int:
-    from ..model.config import load_system
+    from ..model.io import load_system
 
     system = load_system(args.system)
     res = simulate(system, orbits=args.orbits, initial=_parse_perturb(args.perturb),
@@ -1491,7 +1491,7 @@ def _run_simulate(args) -> int:
 
 
 def _run_confirm(args) -> int:
-    from ..model.config import load_system
+    from ..model.io import load_system
 
     system = load_system(args.system)
     rep = confirm(system, amplitude=args.amplitude, orbits=args.orbits, modes=args.modes)

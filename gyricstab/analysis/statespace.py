@@ -448,7 +448,7 @@ def add_cli(sub) -> None:
 
 
 def _run_export(args) -> int:
-    from ..model.config import load_system
+    from ..model.io import load_system
     from .linearize import linearize
 
     _check_suffix(Path(args.output))  # before the (slower) equilibrium solve

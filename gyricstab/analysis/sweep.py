@@ -158,7 +158,8 @@ def sweep_plan(system, axes, mode: str = "grid"):
     """
     preset = None
     if isinstance(system, str | os.PathLike):
-        from ..model.config import load_system, read_toml
+        from ..model.io import load_system
+        from ..model.toml import read_toml
 
         raw = read_toml(system)
         if "preset" in raw:

@@ -34,6 +34,7 @@ import numpy as np
 
 from ..errors import ParameterError
 from . import paths
+from .tables import write_system
 
 __all__ = [
     "MU_EARTH",
@@ -406,10 +407,18 @@ class TetheredSystem:
     def to_toml(self, path, header: str | None = None) -> None:
         """Write this system as a TOML file that :func:`gyricstab.load_system` reads back exactly.
 
-        ``header`` is written as comment lines at the top.
-        """
-        from .config import write_system
+        ``header`` is written as comment lines at the top; the file is replaced atomically
+        (:func:`gyricstab.model.tables.write_system`).
 
+        Examples
+        --------
+        >>> import tempfile, pathlib
+        >>> from gyricstab.model.presets import plate_antenna
+        >>> path = pathlib.Path(tempfile.mkdtemp()) / "antenna.toml"
+        >>> plate_antenna().to_toml(path)
+        >>> path.read_text().splitlines()[0]
+        'name = "plate antenna"'
+        """
         write_system(self, path, header=header)
 
     # -- parameter paths (the language is gyricstab.model.paths) --------------------------
