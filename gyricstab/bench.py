@@ -36,12 +36,12 @@ def bench_sweep(points: int = 20_000, chunk_size: int = 1024,
     import numpy as np
 
     from .model.io import load_system
-    from .model.presets import _reference_systems
+    from .model.presets import reference_systems
 
     # gyricstab.analysis.sweep is the function; the module it lives in:
     sweep_mod = importlib.import_module("gyricstab.analysis.sweep")
     path = Path(__file__).resolve().parents[1] / "sweeps" / "systems" / f"{system}.toml"
-    base = load_system(path) if path.exists() else _reference_systems()[system][1]
+    base = load_system(path) if path.exists() else reference_systems()[system][1]
     n1 = int(np.ceil(np.sqrt(points)))
     n2 = int(np.ceil(points / n1))
     axes = {"orbit.rate": np.geomspace(0.3, 3.0, n1),

@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
+import inspect
 import math
 import os
 import pathlib
+import re
 import subprocess
 import sys
 
@@ -13,8 +15,14 @@ import pytest
 
 import gyricstab as gs
 from gyricstab.errors import ConfigError, GyricstabError, ParameterError
+from gyricstab.model import presets
 from gyricstab.model.files import atomic_path
-from gyricstab.model.io import load_system, system_from_dict, system_to_dict
+from gyricstab.model.io import (
+    load_system,
+    load_system_or_preset,
+    system_from_dict,
+    system_to_dict,
+)
 from gyricstab.model.paths import (
     ParameterPath,
     parse_path,
@@ -22,7 +30,7 @@ from gyricstab.model.paths import (
     scale_value,
     select_tethers,
 )
-from gyricstab.model.presets import plate_antenna
+from gyricstab.model.presets import build_preset, plate_antenna, preset_parameters
 
 
 def base_dict():
@@ -72,6 +80,34 @@ def test_preset_table(tmp_path):
     path = tmp_path / "p.toml"
     path.write_text('[preset]\nfamily = "plate_antenna"\nlength = 120.0\nwidth = 80.0\n')
     assert load_system(path).body.inertia_matrix[1, 1] == pytest.approx(1000.0 * 120**2 / 12)
+
+
+def test_preset_family_is_checked_once(tmp_path, monkeypatch):
+    path = tmp_path / "p.toml"
+    path.write_text('[preset]\nfamily = "dumbbell"\n')
+    msg = "[preset]: unknown family 'dumbbell'; expected 'plate_antenna'"
+    for read in (load_system, load_system_or_preset):
+        with pytest.raises(ConfigError, match=re.escape(msg)):
+            read(path)
+    with pytest.raises(ConfigError, match=re.escape(msg)):
+        build_preset({"family": "dumbbell"})
+    # a second family, registered where the check reads: system files accept it
+    small = plate_antenna(length=10.0, width=10.0)
+    monkeypatch.setattr(presets, "PRESET_FAMILIES",
+                        {**presets.PRESET_FAMILIES, "dumbbell": lambda name="": small})
+    assert load_system(path) == small
+    assert load_system_or_preset(path) == {"family": "dumbbell"}
+
+
+def test_preset_parameters_and_build_preset():
+    params = preset_parameters()
+    assert list(params) == list(inspect.signature(plate_antenna).parameters)
+    assert params["stiffness"] == 2.0e4 and params["mass_tether"] is None
+    assert build_preset({"aspect_ratio": 1.5}) == plate_antenna(aspect_ratio=1.5)
+    with pytest.raises(ParameterError, match=r"^grid\.stand_off = -1\.0"):
+        build_preset({"stand_off": -1.0}, where="grid")
+    with pytest.raises(ConfigError, match=r"^\[preset\]: .*unexpected keyword argument 'lenght'"):
+        build_preset({"lenght": 1.0})
 
 
 @pytest.mark.parametrize(

@@ -2,23 +2,18 @@
 
 from __future__ import annotations
 
-import inspect
 import math
 import os
 from pathlib import Path
 from typing import Any
 
 from ..errors import ConfigError, ParameterError
-from . import presets
-from .io import load_system
+from .io import load_system_or_preset
+from .presets import preset_table
 from .toml import check_keys as _check_keys
 from .toml import read_toml
 
 __all__ = []
-
-
-def _preset_parameters() -> set[str]:
-    return set(inspect.signature(presets.plate_antenna).parameters)
 
 
 # -- sweep specifications ---------------------------------------------------------------------
@@ -198,15 +193,9 @@ def load_sweep(path: str | Path) -> SweepSpec:
         if not isinstance(ref, str):
             raise ConfigError(f"{src}: system = {ref!r}: expected the path of a system file")
         sys_path = (path.parent / ref) if not Path(ref).is_absolute() else Path(ref)
-        raw = read_toml(sys_path)
-        if isinstance(raw, dict) and "preset" in raw:
-            system: Any = _preset_table(raw["preset"], f"{sys_path} [preset]")
-            if "name" in raw:
-                system["name"] = raw["name"]
-        else:
-            system = load_system(sys_path)
+        system: Any = load_system_or_preset(sys_path)
     else:
-        system = _preset_table(data["preset"], f"{src} [preset]")
+        system = preset_table(data["preset"], f"{src} [preset]")
     mode = data.get("mode", "grid")
     if mode not in ("grid", "zip"):
         raise ConfigError(f"{src}: mode = {mode!r}: expected 'grid' or 'zip'")
@@ -250,19 +239,6 @@ def load_sweep(path: str | Path) -> SweepSpec:
         name=str(data.get("name", path.stem)), description=str(data.get("description", "")),
         system=system, axes=axes, mode=mode, output=output, chunk_size=chunk, source=path,
     )
-
-
-def _preset_table(t: Any, where: str) -> dict[str, Any]:
-    if not isinstance(t, dict):
-        raise ConfigError(f"{where}: expected a table")
-    params = dict(t)
-    family = params.get("family", "plate_antenna")
-    if family != "plate_antenna":
-        raise ConfigError(f"{where}: unknown family {family!r}; expected 'plate_antenna'")
-    allowed = _preset_parameters() | {"family"}
-    _check_keys(params, allowed, where)
-    params["family"] = family
-    return params
 
 
 __all__ += ["CHART_KINDS", "Axis", "SweepSpec", "axis_from_dict", "load_sweep"]

@@ -9,7 +9,8 @@ A system file either spells the system out (``[orbit]``, ``[body]``, ``[masses.P
 ``[masses.P2]``, ``[[tethers]]``) or names a preset with its parameters (``[preset]`` with
 ``family = "plate_antenna"``).
 
-Reading is :func:`load_system` (a file) and :func:`system_from_dict` (parsed tables); writing
+Reading is :func:`load_system` (a file), :func:`load_system_or_preset` (a file, keeping a
+preset's parameters) and :func:`system_from_dict` (parsed tables); writing
 is :func:`write_system` and :func:`system_to_dict`, which live in
 :mod:`gyricstab.model.tables` (below the dataclasses, which write themselves with them) and
 are offered here too.
@@ -27,18 +28,18 @@ True
 from __future__ import annotations
 
 import dataclasses
-import inspect
 from pathlib import Path
 from typing import Any
 
 from ..errors import ConfigError, ParameterError
-from . import presets
+from .presets import build_preset, preset_parameters, preset_table
 from .system import Orbit, PointMass, RigidBody, Tether, TetheredSystem
 from .tables import system_to_dict, write_system
 from .toml import check_keys, read_toml
 
 __all__ = [
     "load_system",
+    "load_system_or_preset",
     "system_from_dict",
     "system_to_dict",
     "write_system",
@@ -133,23 +134,12 @@ def system_from_dict(data: dict[str, Any], source: str = "system") -> TetheredSy
 
 
 def _from_preset(table: Any, name: str | None) -> TetheredSystem:
-    check_keys(table, {"family", *_preset_parameters()}, "[preset]", required={"family"})
+    # a system file's [preset] names its family (a sweep file's may leave it out)
+    check_keys(table, {"family", *preset_parameters()}, "[preset]", required={"family"})
     params = dict(table)
-    family = params.pop("family")
-    if family != "plate_antenna":
-        raise ConfigError(f"[preset]: unknown family {family!r}; expected 'plate_antenna'")
     if name is not None:
         params["name"] = name
-    try:
-        return presets.plate_antenna(**params)
-    except ParameterError as err:
-        raise _prefix(err, "preset") from None
-    except TypeError as err:  # a value of the wrong kind
-        raise ConfigError(f"[preset]: {err}") from None
-
-
-def _preset_parameters() -> set[str]:
-    return set(inspect.signature(presets.plate_antenna).parameters)
+    return build_preset(params, "preset")
 
 
 def load_system(path: str | Path) -> TetheredSystem:
@@ -180,7 +170,47 @@ def load_system(path: str | Path) -> TetheredSystem:
     'my-antenna'
     """
     path = Path(path)
-    system = system_from_dict(read_toml(path), source=str(path))
-    if not system.name:
+    return _from_file_tables(read_toml(path), path)
+
+
+def load_system_or_preset(path: str | Path) -> TetheredSystem | dict[str, Any]:
+    """Read a system file, or, for a ``[preset]`` file, its preset parameters.
+
+    A sweep over preset parameters (``preset.aspect_ratio``) needs the parameters rather than
+    the system built from them.  They are checked as a sweep file's ``[preset]`` table is
+    (:func:`~gyricstab.model.presets.preset_table`), and carry the file's ``name`` if it has
+    one.
+
+    Returns
+    -------
+    TetheredSystem, or dict
+        The system of a spelled-out file; the parameters (with ``family``) of a preset file.
+
+    Raises
+    ------
+    ConfigError, ParameterError
+        As :func:`load_system`.
+
+    Examples
+    --------
+    >>> import tempfile, pathlib
+    >>> path = pathlib.Path(tempfile.mkdtemp()) / "p.toml"
+    >>> _ = path.write_text('name = "wide"\\n[preset]\\nfamily = "plate_antenna"\\nwidth = 80.0\\n')
+    >>> load_system_or_preset(path)
+    {'family': 'plate_antenna', 'width': 80.0, 'name': 'wide'}
+    """
+    path = Path(path)
+    raw = read_toml(path)
+    if "preset" in raw:
+        params = preset_table(raw["preset"], f"{path} [preset]")
+        if "name" in raw:
+            params["name"] = raw["name"]
+        return params
+    return _from_file_tables(raw, path)
+
+
+def _from_file_tables(raw: dict[str, Any], path: Path) -> TetheredSystem:
+    system = system_from_dict(raw, source=str(path))
+    if not system.name:  # a file without a name is named after itself
         system = dataclasses.replace(system, name=path.stem)
     return system
