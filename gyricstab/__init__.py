@@ -13,9 +13,9 @@ from .analysis.simulate import ConfirmReport, SimulationResult, confirm, simulat
 from .analysis.statespace import StateSpaceModel, to_control, to_statespace
 from .analysis.sweep import sweep
 from .core.dynamics import EquationsOfMotion
-from .model.config import Axis, load_sweep
 from .model.io import load_system
 from .model.presets import plate_antenna
+from .model.spec import Axis, load_sweep
 from .model.system import Orbit, PointMass, RigidBody, Tether, TetheredSystem
 from .theory.gyric import GyricSystem
 from .theory.stability import (

@@ -2,13 +2,18 @@
 
 from __future__ import annotations
 
+import copy
+import dataclasses
+import pickle
 from pathlib import Path
 
 import numpy as np
 import pytest
 
 from gyricstab.errors import ConfigError, ParameterError
-from gyricstab.model.config import load_sweep
+from gyricstab.model import presets
+from gyricstab.model.presets import plate_antenna
+from gyricstab.model.spec import CHART_KINDS, Axis, load_sweep
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -51,3 +56,69 @@ def test_bad_specs(tmp_path, text, err, needle):
     p.write_text(text)
     with pytest.raises(err, match=needle):
         load_sweep(p)
+
+
+def test_axis_is_frozen_and_compares_by_value():
+    a = Axis("orbit.rate", [1, 2.5], log=1)
+    assert a.values == (1.0, 2.5) and a.log is True and a.scale is False
+    assert a == Axis("orbit.rate", np.array([1.0, 2.5]), log=True)
+    assert hash(a) == hash(("orbit.rate", (1.0, 2.5), False, True))
+    assert a != Axis("orbit.rate", [1.0, 2.5]) and len({a, Axis("orbit.rate", (1, 2.5), False,
+                                                              True)}) == 1
+    assert pickle.loads(pickle.dumps(a)) == a
+    assert repr(a) == "Axis('orbit.rate', [1.0, 2.5], scale=False, log=True)"  # resume keys
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        a.values = (3.0,)
+    with pytest.raises(ParameterError, match=r"^axes\[orbit\.rate\]\.values = nan: expected fin"):
+        Axis("orbit.rate", [1.0, float("nan")])
+    with pytest.raises(ParameterError, match=r"^axes\.path = 3: expected a parameter path"):
+        Axis(3, [1.0])
+
+
+def test_sweep_spec_is_frozen(tmp_path):
+    spec = load_sweep(ROOT / "sweeps" / "aspect-tether.toml")
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        spec.mode = "zip"
+    with pytest.raises(TypeError):
+        spec.output["csv"] = tmp_path / "elsewhere.csv"
+    with pytest.raises(TypeError):
+        spec.system["length"] = 1.0  # preset parameters: read-only too
+    again = load_sweep(ROOT / "sweeps" / "aspect-tether.toml")
+    assert spec == again and hash(spec) == hash(again)
+    assert pickle.loads(pickle.dumps(spec)) == spec == copy.deepcopy(spec)
+    assert isinstance(spec.axes, tuple) and isinstance(spec.output["more_charts"], tuple)
+
+
+def test_spec_system_file_and_preset_forms(tmp_path):
+    plate_antenna(name="").to_toml(tmp_path / "sys.toml")
+    (tmp_path / "p.toml").write_text('name = "pp"\n[preset]\nfamily = "plate_antenna"\n'
+                                     'length = 90.0\n')
+    axis = '[[axes]]\npath = "orbit.rate"\nvalues = [1.0]\n'
+    (tmp_path / "a.toml").write_text('system = "sys.toml"\n' + axis)
+    (tmp_path / "b.toml").write_text('system = "p.toml"\n' + axis)
+    a, b = load_sweep(tmp_path / "a.toml"), load_sweep(tmp_path / "b.toml")
+    assert a.system == plate_antenna(name="sys")  # named after its file
+    assert b.system == {"family": "plate_antenna", "length": 90.0, "name": "pp"}
+
+
+def test_spec_preset_family_is_the_one_check(tmp_path, monkeypatch):
+    p = tmp_path / "s.toml"
+    p.write_text('[preset]\nfamily = "dumbbell"\n[[axes]]\npath = "orbit.rate"\nvalues=[1.0]\n')
+    with pytest.raises(ConfigError, match=r"\[preset\]: unknown family 'dumbbell'; expected 'pl"):
+        load_sweep(p)
+    monkeypatch.setattr(presets, "PRESET_FAMILIES",
+                        {**presets.PRESET_FAMILIES, "dumbbell": lambda name="": None})
+    assert load_sweep(p).system == {"family": "dumbbell"}
+
+
+def test_chart_kinds_are_the_command_lines():
+    # `gyricstab plot --kind` offers the kinds a spec may name (the plotting registry, when it
+    # comes, is to be tested against CHART_KINDS the same way)
+    import argparse
+
+    from gyricstab.analysis import sweep
+
+    subs = argparse.ArgumentParser().add_subparsers()
+    sweep.add_cli(subs)
+    kind = next(a for a in subs.choices["plot"]._actions if a.dest == "kind")
+    assert tuple(kind.choices) == CHART_KINDS

@@ -68,7 +68,7 @@ def test_eigenvalue_plane(runs):
 
 
 def test_save_chart(runs, tmp_path):
-    from gyricstab.model.config import Axis
+    from gyricstab.model.spec import Axis
 
     axes = [Axis("orbit.rate", [1.0]), Axis("tethers.stiffness", [1.0])]
     for kind in ("map", "k1k3", "eigenvalues"):

@@ -19,7 +19,7 @@ import gyricstab as gs
 from gyricstab import cli
 from gyricstab.analysis.sweep import COLUMNS, point_system, sweep, sweep_plan
 from gyricstab.errors import GyricstabError
-from gyricstab.model.config import Axis
+from gyricstab.model.spec import Axis
 from gyricstab.theory.stability import assess
 
 ROOT = Path(__file__).resolve().parents[1]

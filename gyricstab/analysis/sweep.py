@@ -1,7 +1,7 @@
 """Parameter sweeps: stability maps as tidy tables, evaluated in batches, in parallel.
 
 A sweep is a base system (a :class:`~gyricstab.model.system.TetheredSystem`, or the parameters of
-the ``plate_antenna`` preset) and axes (:class:`~gyricstab.model.config.Axis`: a parameter path and
+the ``plate_antenna`` preset) and axes (:class:`~gyricstab.model.spec.Axis`: a parameter path and
 its values), combined as a full grid (the first axis varies slowest) or zipped.  Every point
 becomes one row of :data:`COLUMNS`; a point that fails (no equilibrium, a slack tether, a
 solve that does not converge) becomes a row with ``status = "error"`` and the reason.
@@ -63,7 +63,7 @@ import numpy as np
 
 from ..core.dynamics import SystemArrays, system_inertia, tether_forces
 from ..errors import ConfigError, GyricstabError, ParameterError
-from ..model.config import Axis
+from ..model.spec import Axis
 from ..model.system import TetheredSystem
 
 __all__ = [
@@ -1008,7 +1008,7 @@ def _run_sweep(args) -> int:
 
 
 def _run_one_sweep(args, spec_path) -> None:
-    from ..model.config import load_sweep
+    from ..model.spec import load_sweep
 
     spec = load_sweep(spec_path)
     out = Path(args.output) if args.output else spec.output.get("csv")
