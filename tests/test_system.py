@@ -16,7 +16,7 @@ import pytest
 import gyricstab as gs
 from gyricstab.errors import ConfigError, GyricstabError, ParameterError
 from gyricstab.model import presets
-from gyricstab.model.files import atomic_path
+from gyricstab.model.files import MAX_INPUT_BYTES, atomic_path
 from gyricstab.model.io import (
     load_system,
     load_system_or_preset,
@@ -184,6 +184,45 @@ def test_invalid_toml_and_missing_file(tmp_path):
         load_system(bad)
     with pytest.raises(ConfigError, match="no such file"):
         load_system(tmp_path / "absent.toml")
+
+
+def test_input_files_are_read_within_bounds(tmp_path):
+    """Files that are not system files are a ConfigError naming the file, never a hang, an
+    unbounded read or a traceback (the file-level checks of issue 14)."""
+    fifo = tmp_path / "pipe.toml"
+    os.mkfifo(fifo)
+    # a named pipe without a writer: refused at once (a subprocess, so that a regression
+    # is a timeout here rather than a hung test run)
+    code = ("import gyricstab as gs, sys\ntry:\n    gs.load_system(sys.argv[1])\n"
+            "except gs.errors.ConfigError as e:\n    print(e)\n")
+    r = subprocess.run([sys.executable, "-c", code, str(fifo)], capture_output=True,
+                       text=True, timeout=60)
+    assert r.stdout == f"{fifo}: not a regular file (a named pipe)\n", r.stderr
+    with pytest.raises(ConfigError, match=r"^/dev/zero: not a regular file \(a character"):
+        load_system("/dev/zero")
+    big = tmp_path / "big.toml"
+    with big.open("wb") as fh:
+        fh.truncate(MAX_INPUT_BYTES + 1)  # sparse: no time to write
+    with pytest.raises(ConfigError, match=f"larger than {MAX_INPUT_BYTES} bytes"):
+        load_system(big)
+    binary = tmp_path / "bin.toml"
+    binary.write_bytes(b"name = 'x'\n\xff\xfe\x00")
+    with pytest.raises(ConfigError, match=r"not valid TOML: not UTF-8 text \(byte 11 is"):
+        load_system(binary)
+    deep = tmp_path / "deep.toml"
+    deep.write_text("x = " + "[" * 100_000 + "]" * 100_000 + "\n")
+    with pytest.raises(ConfigError, match="not valid TOML: nested too deeply"):
+        load_system(deep)
+    loop = tmp_path / "loop.toml"
+    loop.symlink_to(loop)
+    with pytest.raises(ConfigError, match=r"loop\.toml: cannot open: Too many levels"):
+        load_system(loop)
+    with pytest.raises(ConfigError, match="cannot open: File name too long"):
+        load_system(tmp_path / ("x" * 300 + ".toml"))
+    with pytest.raises(ConfigError, match="is a directory, expected a TOML file"):
+        load_system(tmp_path)
+    with pytest.raises(ConfigError, match=r"^.*absent\.toml: no such file$"):
+        gs.load_sweep(tmp_path / "absent.toml")
 
 
 def test_replace_paths():

@@ -2,7 +2,8 @@
 
 One job: the TOML format, for system files (:mod:`gyricstab.model.io`) and sweep files
 (:mod:`gyricstab.model.spec`) alike.  :func:`read_toml` is where every TOML file the package
-reads is opened; an unreadable file or invalid TOML is a
+reads is parsed (read within the bounds of :func:`~gyricstab.model.files.read_input`); an
+unreadable file, text that is not UTF-8 or not valid TOML is a
 :class:`~gyricstab.errors.ConfigError` naming the file.  :func:`check_keys` rejects an unknown
 key (a typo, with a suggestion) or a missing required one.  :func:`dumps_toml` is a small
 emitter for what our files hold (tables, arrays of tables, scalars and inline arrays), with
@@ -36,6 +37,7 @@ from pathlib import Path
 from typing import Any
 
 from ..errors import ConfigError
+from .files import read_input
 
 __all__ = ["check_keys", "dumps_toml", "read_toml"]
 
@@ -46,7 +48,9 @@ def read_toml(path: str | Path) -> dict[str, Any]:
     Raises
     ------
     ConfigError
-        No such file, a directory, or not valid TOML (the message names the file).
+        The file cannot be read (:func:`~gyricstab.model.files.read_input`: no such file, a
+        directory, not a regular file, too large), is not UTF-8 text, or is not valid TOML
+        (the message names the file).
 
     Examples
     --------
@@ -61,15 +65,18 @@ def read_toml(path: str | Path) -> dict[str, Any]:
     gyricstab.errors.ConfigError: .../absent.toml: no such file
     """
     path = Path(path)
+    data = read_input(path)
     try:
-        with path.open("rb") as fh:
-            return tomllib.load(fh)
-    except FileNotFoundError:
-        raise ConfigError(f"{path}: no such file") from None
-    except IsADirectoryError:
-        raise ConfigError(f"{path}: is a directory, expected a TOML file") from None
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as err:
+        raise ConfigError(f"{path}: not valid TOML: not UTF-8 text (byte {err.start} is "
+                          f"{data[err.start:err.start + 1]!r})") from None
+    try:
+        return tomllib.loads(text)
     except tomllib.TOMLDecodeError as err:
         raise ConfigError(f"{path}: not valid TOML: {err}") from None
+    except RecursionError:
+        raise ConfigError(f"{path}: not valid TOML: nested too deeply") from None
 
 
 def check_keys(
