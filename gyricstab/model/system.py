@@ -1,10 +1,14 @@
 """The configuration of a tethered antenna: orbit, rigid body, end masses and tethers.
 
-All classes here are frozen dataclasses holding plain floats and tuples, validated on
-construction: a bad value raises :class:`~gyricstab.errors.ParameterError` naming the field
-and showing the value.  Units are SI (kg, m, s, N, rad).  Vectors and the inertia matrix are
-resolved in the body frame F_R (axis 1 along-track, axis 2 negative orbit normal, axis 3 nadir
-at equilibrium).
+One job: the frozen dataclasses that describe a system, and their validation.  All classes
+here hold plain floats and tuples, validated on construction: a bad value raises
+:class:`~gyricstab.errors.ParameterError` naming the field and showing the value.
+:meth:`TetheredSystem.get` and :meth:`TetheredSystem.replace` speak the parameter-path
+language of :mod:`gyricstab.model.paths`, and :meth:`TetheredSystem.to_toml` writes the
+file that :mod:`gyricstab.model.io` reads.
+
+Units are SI (kg, m, s, N, rad).  Vectors and the inertia matrix are resolved in the body
+frame F_R (axis 1 along-track, axis 2 negative orbit normal, axis 3 nadir at equilibrium).
 
 Examples
 --------
