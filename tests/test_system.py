@@ -2,8 +2,11 @@
 
 from __future__ import annotations
 
+import inspect
 import math
+import os
 import pathlib
+import re
 import subprocess
 import sys
 
@@ -12,8 +15,22 @@ import pytest
 
 import gyricstab as gs
 from gyricstab.errors import ConfigError, GyricstabError, ParameterError
-from gyricstab.model.config import load_system, system_from_dict, system_to_dict
-from gyricstab.model.presets import plate_antenna
+from gyricstab.model import presets
+from gyricstab.model.files import MAX_INPUT_BYTES, atomic_path
+from gyricstab.model.io import (
+    load_system,
+    load_system_or_preset,
+    system_from_dict,
+    system_to_dict,
+)
+from gyricstab.model.paths import (
+    ParameterPath,
+    parse_path,
+    replace_tethers,
+    scale_value,
+    select_tethers,
+)
+from gyricstab.model.presets import build_preset, plate_antenna, preset_parameters
 
 
 def base_dict():
@@ -34,6 +51,26 @@ def test_round_trip_is_exact(tmp_path):
         assert load_system(path) == s
 
 
+def test_write_system_replaces_the_file_atomically(tmp_path):
+    path = tmp_path / "s.toml"
+    victim = tmp_path / "victim"
+    victim.write_text("keep")
+    (tmp_path / "s.toml.partial").symlink_to(victim)  # a planted link is never followed
+    plate_antenna().to_toml(path)
+    assert victim.read_text() == "keep" and load_system(path) == plate_antenna()
+    umask = os.umask(0o022)
+    os.umask(umask)
+    assert path.stat().st_mode & 0o777 == 0o666 & ~umask  # as an ordinary new file
+    # a write that fails half-way leaves the old file whole and no temporary file behind
+    with pytest.raises(RuntimeError, match="half-way"), atomic_path(path) as tmp:
+        tmp.write_text("half")
+        raise RuntimeError("half-way")
+    assert load_system(path) == plate_antenna()
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["s.toml", "s.toml.partial", "victim"]
+    with pytest.raises(FileNotFoundError):
+        plate_antenna().to_toml(tmp_path / "absent" / "s.toml")
+
+
 def test_shipped_reference_file_matches_its_preset():
     s = load_system(pathlib.Path(__file__).parents[1] / "sweeps/systems/reference-antenna.toml")
     assert s == plate_antenna(name="reference antenna")
@@ -43,6 +80,34 @@ def test_preset_table(tmp_path):
     path = tmp_path / "p.toml"
     path.write_text('[preset]\nfamily = "plate_antenna"\nlength = 120.0\nwidth = 80.0\n')
     assert load_system(path).body.inertia_matrix[1, 1] == pytest.approx(1000.0 * 120**2 / 12)
+
+
+def test_preset_family_is_checked_once(tmp_path, monkeypatch):
+    path = tmp_path / "p.toml"
+    path.write_text('[preset]\nfamily = "dumbbell"\n')
+    msg = "[preset]: unknown family 'dumbbell'; expected 'plate_antenna'"
+    for read in (load_system, load_system_or_preset):
+        with pytest.raises(ConfigError, match=re.escape(msg)):
+            read(path)
+    with pytest.raises(ConfigError, match=re.escape(msg)):
+        build_preset({"family": "dumbbell"})
+    # a second family, registered where the check reads: system files accept it
+    small = plate_antenna(length=10.0, width=10.0)
+    monkeypatch.setattr(presets, "PRESET_FAMILIES",
+                        {**presets.PRESET_FAMILIES, "dumbbell": lambda name="": small})
+    assert load_system(path) == small
+    assert load_system_or_preset(path) == {"family": "dumbbell"}
+
+
+def test_preset_parameters_and_build_preset():
+    params = preset_parameters()
+    assert list(params) == list(inspect.signature(plate_antenna).parameters)
+    assert params["stiffness"] == 2.0e4 and params["mass_tether"] is None
+    assert build_preset({"aspect_ratio": 1.5}) == plate_antenna(aspect_ratio=1.5)
+    with pytest.raises(ParameterError, match=r"^grid\.stand_off = -1\.0"):
+        build_preset({"stand_off": -1.0}, where="grid")
+    with pytest.raises(ConfigError, match=r"^\[preset\]: .*unexpected keyword argument 'lenght'"):
+        build_preset({"lenght": 1.0})
 
 
 @pytest.mark.parametrize(
@@ -121,6 +186,45 @@ def test_invalid_toml_and_missing_file(tmp_path):
         load_system(tmp_path / "absent.toml")
 
 
+def test_input_files_are_read_within_bounds(tmp_path):
+    """Files that are not system files are a ConfigError naming the file, never a hang, an
+    unbounded read or a traceback (the file-level checks of issue 14)."""
+    fifo = tmp_path / "pipe.toml"
+    os.mkfifo(fifo)
+    # a named pipe without a writer: refused at once (a subprocess, so that a regression
+    # is a timeout here rather than a hung test run)
+    code = ("import gyricstab as gs, sys\ntry:\n    gs.load_system(sys.argv[1])\n"
+            "except gs.errors.ConfigError as e:\n    print(e)\n")
+    r = subprocess.run([sys.executable, "-c", code, str(fifo)], capture_output=True,
+                       text=True, timeout=60)
+    assert r.stdout == f"{fifo}: not a regular file (a named pipe)\n", r.stderr
+    with pytest.raises(ConfigError, match=r"^/dev/zero: not a regular file \(a character"):
+        load_system("/dev/zero")
+    big = tmp_path / "big.toml"
+    with big.open("wb") as fh:
+        fh.truncate(MAX_INPUT_BYTES + 1)  # sparse: no time to write
+    with pytest.raises(ConfigError, match=f"larger than {MAX_INPUT_BYTES} bytes"):
+        load_system(big)
+    binary = tmp_path / "bin.toml"
+    binary.write_bytes(b"name = 'x'\n\xff\xfe\x00")
+    with pytest.raises(ConfigError, match=r"not valid TOML: not UTF-8 text \(byte 11 is"):
+        load_system(binary)
+    deep = tmp_path / "deep.toml"
+    deep.write_text("x = " + "[" * 100_000 + "]" * 100_000 + "\n")
+    with pytest.raises(ConfigError, match="not valid TOML: nested too deeply"):
+        load_system(deep)
+    loop = tmp_path / "loop.toml"
+    loop.symlink_to(loop)
+    with pytest.raises(ConfigError, match=r"loop\.toml: cannot open: Too many levels"):
+        load_system(loop)
+    with pytest.raises(ConfigError, match="cannot open: File name too long"):
+        load_system(tmp_path / ("x" * 300 + ".toml"))
+    with pytest.raises(ConfigError, match="is a directory, expected a TOML file"):
+        load_system(tmp_path)
+    with pytest.raises(ConfigError, match=r"^.*absent\.toml: no such file$"):
+        gs.load_sweep(tmp_path / "absent.toml")
+
+
 def test_replace_paths():
     s = plate_antenna(mass_tether={"stiffness": 5e3, "damping": 1.0}, stand_off=290.0)
     assert s.replace("tethers[3].length", 123.0).tethers[3].length == 123.0
@@ -141,6 +245,60 @@ def test_replace_paths():
         s.replace("tethers.length", -1.0)
     with pytest.raises(ParameterError, match="path"):
         s.replace("orbit", 1.0)
+
+
+def test_parse_path_names_the_tethers():
+    s = plate_antenna(mass_tether={"stiffness": 5e3, "damping": 1.0}, stand_off=290.0)
+    assert parse_path(s, "tethers[-1].k") == ParameterPath("tethers[-1].k", "tethers", "k", (8,))
+    assert parse_path(s, "tether_P1P2.damping").tethers == (8,)
+    assert parse_path(s, "tethers[body-P2#0].length").tethers == (4,)
+    assert parse_path(s, "orbit.rate") == ParameterPath("orbit.rate", "orbit", "rate")
+    assert parse_path(s, "masses.P2.mass").target == "P2"
+    with pytest.raises(ParameterError, match=r"tethers\[9\]\.k = 9: expected a tether index"):
+        parse_path(s, "tethers[9].k")
+    with pytest.raises(ParameterError, match=r"path = 'preset\.length'"):
+        parse_path(s, "preset.length")
+
+
+def test_tethers_path_includes_the_mass_tether_today():
+    # What `tethers.<field>` means with a P1-P2 tether: every tether, that one included.
+    # Issue 11 item 5 will make it the body tethers only; this test records today's meaning.
+    s = plate_antenna(mass_tether={"stiffness": 5e3, "damping": 1.0}, stand_off=290.0)
+    p = parse_path(s, "tethers.damping")
+    assert p.selection and p.tethers == select_tethers(s) == tuple(range(9))
+    assert s.replace("tethers.damping", 3.0).mass_tether.damping == 3.0
+    assert s.get("tethers.damping") == [200.0] * 8 + [1.0]
+
+
+def test_scale_value_scales_each_tether_by_its_own_value():
+    s = plate_antenna(tether_length=(300.0, 200.0), mass_tether={"length": 500.0,
+                                                                 "stiffness": 1e3})
+    scaled = scale_value(s, "tethers.length", 2.0)
+    assert [t.length for t in scaled.tethers] == [2.0 * t.length for t in s.tethers]
+    assert scaled == replace_tethers(s, range(9), "length", [2 * t.length for t in s.tethers])
+    # stiffness of a tether given by EA is k = EA / l; scaling sets k and drops EA
+    ea = plate_antenna(EA=6e6)
+    k = scale_value(ea, "tethers[2].stiffness", 0.5).tethers[2]
+    assert (k.stiffness, k.EA) == (1e4, None)
+    assert scale_value(s, "body.mass", 3.0).body.mass == 3000.0
+    with pytest.raises(ParameterError, match=r"tethers\[0\]\.EA = None: expected a base"):
+        scale_value(s, "tethers.EA", 2.0)
+    with pytest.raises(ParameterError, match=r"orbit\.altitude = None: expected a numeric base"):
+        scale_value(s, "orbit.altitude", 2.0)
+    with pytest.raises(ParameterError, match=r"tethers\[0\]\.attach = \(.*numeric base"):
+        scale_value(s, "tethers.attach", 2.0)
+
+
+def test_replace_tethers_errors_name_the_tether():
+    s = plate_antenna(mass_tether={"length": 500.0, "stiffness": 1e3})
+    with pytest.raises(ParameterError, match=r"^tethers\[3\]\.length = -1\.0: expected a pos"):
+        replace_tethers(s, [1, 3], "length", [10.0, -1.0])
+    with pytest.raises(ParameterError, match=r"^tethers\[8\]\.attach = .*body tether"):
+        replace_tethers(s, [8], "attach", [(1.0, 0.0, 0.0)])
+    with pytest.raises(ParameterError, match=r"^tethers\.mass = None: expected a tether field"):
+        replace_tethers(s, [0], "mass", [1.0])
+    with pytest.raises(ParameterError, match="one value per tether index"):
+        replace_tethers(s, [0, 1], "length", [1.0])
 
 
 def test_cli_bad_file_is_one_line_exit_2(tmp_path):
