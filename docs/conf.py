@@ -17,11 +17,13 @@ extensions = [
     "sphinx.ext.autodoc",
     "sphinx.ext.autosummary",
     "sphinx.ext.mathjax",
+    "sphinx-mathjax-offline",  # MathJax shipped with the site, not loaded from a CDN
     "sphinx.ext.intersphinx",
     "numpydoc",
     "myst_parser",
     "cliref",
     "measured",
+    "offline",
 ]
 source_suffix = {".rst": "restructuredtext", ".md": "markdown"}
 exclude_patterns = ["_build", "_ext", "_templates"]

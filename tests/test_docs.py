@@ -135,3 +135,22 @@ if __name__ == "__main__":
         f"ran {len(python_blocks())} blocks of {TUTORIAL.relative_to(ROOT)}; figures in docs/img/",
         file=sys.stderr,
     )
+
+
+def test_offline_check_finds_remote_assets():
+    """The docs build fails on a page that loads a remote script or stylesheet
+    (docs/_ext/offline.py): its scanner must see them, and must not flag local assets or
+    ordinary links."""
+    sys.path.insert(0, str(ROOT / "docs" / "_ext"))
+    try:
+        import offline
+    finally:
+        sys.path.pop(0)
+    page = ('<link rel="stylesheet" href="_static/furo.css">'
+            '<script defer src="_static/mathjax/tex-chtml.js"></script>'
+            '<script src="https://cdn.jsdelivr.net/npm/mathjax@3/es5/tex-mml-chtml.js"></script>'
+            '<link rel="stylesheet" href="//fonts.googleapis.com/css">'
+            '<a href="https://github.com/">a link</a><img src="https://x/y.png">')
+    assert offline.remote_assets(page) == [
+        "https://cdn.jsdelivr.net/npm/mathjax@3/es5/tex-mml-chtml.js", "//fonts.googleapis.com/css"]
+
