@@ -11,7 +11,7 @@ import pandas as pd
 import pytest
 
 import gyricstab as gs
-from gyricstab import plotting
+from gyricstab.analysis import plotting
 from gyricstab.analysis.sweep import sweep
 
 
