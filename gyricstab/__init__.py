@@ -12,6 +12,7 @@ from .analysis.linearize import LinearizedSystem, linearize
 from .analysis.simulate import ConfirmReport, SimulationResult, confirm, simulate
 from .analysis.statespace import StateSpaceModel, to_control, to_statespace
 from .analysis.sweep import sweep
+from .analysis.sweepio import read_sweep
 from .core.dynamics import EquationsOfMotion
 from .model.config import Axis, load_sweep, load_system
 from .model.presets import plate_antenna
@@ -57,6 +58,7 @@ __all__ = [
     "load_sweep",
     "load_system",
     "plate_antenna",
+    "read_sweep",
     "simulate",
     "sweep",
     "to_control",

@@ -1,5 +1,7 @@
 """Benchmarks (not tests): ``gyricstab bench`` prints timings and ratios.
 
+One job: time the hot paths, through public functions only.
+
 :func:`bench_sweep` measures, in one process, the per-point time of a sweep against bare
 ``numpy.linalg.eigvals`` on as many 18x18 matrices, and the speed-up of 2 worker processes
 over 1 on a sweep of at least 20,000 points.
@@ -19,9 +21,9 @@ def bench_sweep(points: int = 20_000, chunk_size: int = 1024,
     The sweep is orbit rate (0.3 .. 3 w_c) x tether stiffness (3e3 .. 3e4 N/m) of the
     shipped system ``system`` (``sweeps/systems/<system>.toml``; by default the reference
     antenna, whose every point drifts in yaw).  The baseline is bare
-    ``numpy.linalg.eigvals`` on the very 18x18 state matrices the sweep builds (recorded in
-    an untimed run), in chunks of the same size, in the same process.  Every timing is the
-    best of two, after a small warm-up sweep.
+    ``numpy.linalg.eigvals`` on the very 18x18 state matrices the sweep builds (made, untimed,
+    by :func:`~gyricstab.analysis.sweep.chunk_state_matrices`), in chunks of the same size,
+    in the same process.  Every timing is the best of two, after a small warm-up sweep.
 
     Returns
     -------
@@ -30,19 +32,22 @@ def bench_sweep(points: int = 20_000, chunk_size: int = 1024,
         ``speedup_2_workers`` (target >= 1.7), ``points``, ``not_batched`` (points that went
         through :func:`gyricstab.assess` one by one: ``df.attrs["fallback_rows"]`` of the
         sweep).
+
+    Examples
+    --------
+    >>> out = bench_sweep(points=16, verbose=False)     # one chunk: a few seconds
+    >>> out["points"], out["not_batched"], out["ratio"] > 0
+    (16, 0, True)
     """
-    import importlib
     from pathlib import Path
 
     import numpy as np
 
+    from .analysis.sweep import chunk_state_matrices, sweep, sweep_plan
     from .model.config import load_system
-    from .model.presets import _reference_systems
 
-    # gyricstab.analysis.sweep is the function; the module it lives in:
-    sweep_mod = importlib.import_module("gyricstab.analysis.sweep")
     path = Path(__file__).resolve().parents[1] / "sweeps" / "systems" / f"{system}.toml"
-    base = load_system(path) if path.exists() else _reference_systems()[system][1]
+    base = load_system(path) if path.exists() else _reference_system(system)
     n1 = int(np.ceil(np.sqrt(points)))
     n2 = int(np.ceil(points / n1))
     axes = {"orbit.rate": np.geomspace(0.3, 3.0, n1),
@@ -56,36 +61,19 @@ def bench_sweep(points: int = 20_000, chunk_size: int = 1024,
         best = float("inf")
         for _ in range(2):
             t0 = time.perf_counter()
-            df = sweep_mod.sweep(base, axes, workers=workers, chunk_size=chunk_size,
-                                 progress=False)
+            df = sweep(base, axes, workers=workers, chunk_size=chunk_size, progress=False)
             best = min(best, time.perf_counter() - t0)
         calls["n"] = len(df.attrs["fallback_rows"])
         return best
 
     small = {k: v[:4] for k, v in axes.items()}
-    sweep_mod.sweep(base, small, workers=1, chunk_size=chunk_size, progress=False)  # warm-up
+    sweep(base, small, workers=1, chunk_size=chunk_size, progress=False)  # warm-up
     t_sweep = timed(1)
-    # the baseline: bare eigvals on the very state matrices the sweep built, recorded in a
-    # second (untimed) run, in chunks of the same size
-    from .theory import stability
-
-    stacks = []
-
-    real_classify = stability.classify_batch
-
-    def recording(Km, Gm, Dm, *args, **kwargs):
-        A = np.zeros((Km.shape[0], 18, 18))
-        A[:, :9, 9:] = np.eye(9)
-        A[:, 9:, :9] = -Km
-        A[:, 9:, 9:] = -(Gm + Dm)
-        stacks.append(A)
-        return real_classify(Km, Gm, Dm, *args, **kwargs)
-
-    stability.classify_batch = recording
-    try:
-        sweep_mod.sweep(base, axes, workers=1, chunk_size=chunk_size, progress=False)
-    finally:
-        stability.classify_batch = real_classify
+    # the baseline: bare eigvals on the very state matrices the sweep builds (made, untimed,
+    # by the sweep's own steps), in chunks of the same size
+    plan = sweep_plan(base, axes)
+    stacks = [chunk_state_matrices(plan, a, min(a + chunk_size, plan.n_points))
+              for a in range(0, plan.n_points, chunk_size)]
     t_eig = float("inf")
     for _ in range(2):
         t0 = time.perf_counter()
@@ -107,12 +95,24 @@ def bench_sweep(points: int = 20_000, chunk_size: int = 1024,
 
 
 def bench_all() -> dict:
-    """Every benchmark there is: the sweep's, and ``bench_simulate`` when it exists."""
-    results = {"sweep": bench_sweep()}
-    fn = globals().get("bench_simulate")
-    if fn is not None:
-        results["simulate"] = fn()
-    return results
+    """Every benchmark there is: the sweep's and the simulator's; prints them.
+
+    Returns
+    -------
+    dict
+        ``{"sweep": bench_sweep(), "simulate": bench_simulate()}``.
+    """
+    return {"sweep": bench_sweep(), "simulate": bench_simulate()}
+
+
+def _reference_system(name: str):
+    """A shipped system by name, where the package is installed without sweeps/systems.
+
+    MERGE: ``from .model.presets import reference_systems`` (public there).
+    """
+    from .model.presets import _reference_systems
+
+    return _reference_systems()[name][1]
 
 
 def add_cli(sub) -> None:
@@ -135,6 +135,12 @@ def bench_simulate(orbits: float = 1.0, verbose: bool = True) -> dict:
     dict
         ``analytic_s_per_orbit``, ``fd_s_per_orbit``, ``ratio`` (fd / analytic),
         ``nfev_analytic``, ``nfev_fd``, ``orbits``.
+
+    Examples
+    --------
+    >>> out = bench_simulate(orbits=0.01, verbose=False)
+    >>> out["nfev_fd"] > out["nfev_analytic"] > 0
+    True
     """
     from .analysis.simulate import simulate
     from .model.presets import plate_antenna

@@ -1,10 +1,14 @@
-"""Parameter sweeps: stability maps as tidy tables, evaluated in batches, in parallel.
+"""Parameter sweeps: stability maps as tidy tables, evaluated in batches.
 
-A sweep is a base system (a :class:`~gyricstab.model.system.TetheredSystem`, or the parameters of
-the ``plate_antenna`` preset) and axes (:class:`~gyricstab.model.config.Axis`: a parameter path and
-its values), combined as a full grid (the first axis varies slowest) or zipped.  Every point
-becomes one row of :data:`COLUMNS`; a point that fails (no equilibrium, a slack tether, a
-solve that does not converge) becomes a row with ``status = "error"`` and the reason.
+One job: the sweep engine.  A sweep is a base system (a
+:class:`~gyricstab.model.system.TetheredSystem`, or the parameters of the ``plate_antenna``
+preset) and axes (:class:`~gyricstab.model.config.Axis`: a parameter path and its values),
+combined as a full grid (the first axis varies slowest) or zipped: its plan
+(:func:`sweep_plan`).  Every point becomes one row of :data:`COLUMNS`; a point that fails (no
+equilibrium, a slack tether, a solve that does not converge) becomes a row with
+``status = "error"`` and the reason.  :func:`sweep` runs a plan chunk by chunk
+(:func:`evaluate_chunk`) through :mod:`gyricstab.analysis.sweepio`, which runs the chunks (in
+this process, local processes or Dask) and streams their rows to CSV.
 
 How a chunk of points is evaluated (no per-point Python work on the common path):
 
@@ -48,16 +52,15 @@ from __future__ import annotations
 
 import hashlib
 import inspect
-import json
 import math
 import os
+import re
 import sys
 import warnings
-from collections import deque
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -65,6 +68,18 @@ from ..core.dynamics import SystemArrays, system_inertia, tether_forces
 from ..errors import ConfigError, GyricstabError, ParameterError
 from ..model.config import Axis
 from ..model.system import TetheredSystem
+from ..theory.stability import StabilityWarning, assess, classify_batch, coordinate_label
+from .equilibrium import solve_positions
+from .linearize import COORDINATES, eq54_matrices, linearize
+from .sweepio import SweepStream, dask_client, progress_bar, read_sweep, run_chunks
+from .sweepschema import (
+    COLUMNS,
+    FORMAT_VERSION,
+    MODE_COLUMNS,
+    empty_columns,
+    empty_frame,
+    typed_points,
+)
 
 __all__ = [
     "COLUMNS",
@@ -72,31 +87,20 @@ __all__ = [
     "MODE_COLUMNS",
     "SEPARATION",
     "Axis",
+    "SweepPlan",
     "add_cli",
+    "chunk_state_matrices",
     "evaluate_chunk",
     "point_system",
     "sweep",
     "sweep_plan",
 ]
 
-#: The result columns after the axis columns, in order.
-COLUMNS = (
-    "verdict", "theorem", "max_real_rad_s", "max_real_per_wc", "min_damping_ratio",
-    "stiffness_negative", "stiffness_zero", "damping_pervasive", "min_tension_N", "k1", "k3",
-    "status", "message",
-)
-#: Columns of the modes table after the axis columns.
-MODE_COLUMNS = (
-    "point", "mode", "branch", "frequency_rad_s", "frequency_per_wc", "growth_rate_rad_s",
-    "damping_ratio", "label", "krein",
-)
 #: Points per chunk (the unit of work, of streaming and of resuming).
 DEFAULT_CHUNK_SIZE = 1024
 #: A real part decides on the cheap path only beyond this many eigenvalue resolutions.
 SEPARATION = 10.0
 
-_EPS = np.finfo(float).eps
-_FORMAT_VERSION = 1
 _BATCH_ITER = 30
 _TETHER_ATTRS = {"length": "length", "stiffness": "stiffness", "k": "stiffness", "EA": "EA",
                  "damping": "damping"}
@@ -105,27 +109,138 @@ _FAST_SIMPLE = {"orbit.rate", "orbit.altitude", "orbit.eccentricity", "body.mass
 
 
 # ------------------------------------------------------------------------------------------
-# the plan: base system, axes, points
+# MERGE: the pieces the sweep borrows until their public homes exist.  Each one is called
+# from here only; at the merge each body becomes the one line in its docstring.
 # ------------------------------------------------------------------------------------------
+def _path_tethers(system: TetheredSystem, path: str) -> tuple[int, ...]:
+    """Indices in ``system.tethers`` of the tethers a tether path names.
+
+    MERGE: ``return parse_path(system, path).tethers`` (model/paths.py).
+    """
+    from ..model.system import _parse_path
+
+    _, _, index = _parse_path(path, system)
+    return tuple(range(len(system.tethers))) if index is None else (index,)
+
+
+def _principal_axes_aligned(inertia: np.ndarray) -> np.ndarray:
+    """Whether F_R is a principal frame of each ``inertia`` (the check of
+    :func:`~gyricstab.analysis.equilibrium.equilibrium`, batched).
+
+    MERGE: ``from ..core.eq53 import principal_axes_aligned``.
+    """
+    diag = np.abs(np.diagonal(inertia, axis1=-2, axis2=-1))
+    off = np.abs(inertia[..., [0, 0, 1], [1, 2, 2]]).max(-1)
+    return off <= 1e-9 * diag.max(-1)
+
+
+def _mass_normalize(M, G, D, K) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """``(L^-1, Gm, Dm, Km)`` with ``M = L L^T``, ``Xm = L^-1 X L^-T`` made exactly
+    (skew-)symmetric, as :func:`gyricstab.assess` does.
+
+    MERGE: ``from ..theory.spectral import mass_normalize`` (same return order).
+    """
+    Li = np.linalg.inv(np.linalg.cholesky(M))
+    LiT = np.swapaxes(Li, -1, -2)
+    Km = Li @ K @ LiT
+    Km = 0.5 * (Km + np.swapaxes(Km, -1, -2))
+    Gm = Li @ G @ LiT
+    Gm = 0.5 * (Gm - np.swapaxes(Gm, -1, -2))
+    Dm = Li @ D @ LiT
+    Dm = 0.5 * (Dm + np.swapaxes(Dm, -1, -2))
+    return Li, Gm, Dm, Km
+
+
+def _state_matrix(Km, Gm, Dm) -> np.ndarray:
+    """``[[0, I], [-Km, -(Gm + Dm)]]`` of a stack of mass-normalized systems.
+
+    MERGE: ``from ..theory.spectral import normalized_state_matrix``.
+    """
+    A = np.zeros((Km.shape[0], 18, 18))
+    A[:, :9, 9:] = np.eye(9)
+    A[:, 9:, :9] = -Km
+    A[:, 9:, 9:] = -(Gm + Dm)
+    return A
+
+
+def _krein_energy(Y: np.ndarray, Gm: np.ndarray, om: np.ndarray) -> np.ndarray:
+    """``Re y^H (2 w I - i Gm) y`` of mass-normalized mode shapes (rows of ``Y``): its sign
+    is the Krein signature, as in :class:`gyricstab.StabilityReport`'s modes.
+
+    MERGE: ``from ..theory.spectral import krein_energy`` (it takes ``(Y, Gm, om)``).
+    """
+    return np.real(np.einsum("ki,ki->k", np.conj(Y), 2 * om[:, None] * Y - 1j * (Y @ Gm.T)))
+
+
+def _rigid_k1_k3(dI: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``k1 = (I2 - I3)/I1``, ``k3 = (I2 - I1)/I3`` from the principal moments ``dI``
+    (..., 3), as :class:`gyricstab.StabilityReport` defines them.
+
+    MERGE: no public home yet (assess computes its own); theory/modes could hold one.
+    """
+    k1 = (dI[:, 1] - dI[:, 2]) / dI[:, 0]
+    k3 = (dI[:, 1] - dI[:, 0]) / dI[:, 2]
+    return k1, k3
+
+
 def _preset_defaults() -> dict[str, Any]:
+    """The ``plate_antenna`` parameters and their defaults (MERGE: model/presets'
+    ``preset_parameters()``)."""
     from ..model.presets import plate_antenna
 
     return {k: p.default for k, p in inspect.signature(plate_antenna).parameters.items()}
 
 
+# ------------------------------------------------------------------------------------------
+# the plan: base system, axes, points
+# ------------------------------------------------------------------------------------------
 @dataclass(frozen=True)
-class _Plan:
-    system: TetheredSystem  # the base system (built from the preset when there is one)
-    preset: tuple | None  # sorted preset parameters (key, value) or None
+class SweepPlan:
+    """A validated sweep: its base system, axes, and how points are numbered.
+
+    Made by :func:`sweep_plan`.  Point ``i`` (0-based, in row order) has the axis values
+    ``values(i, i + 1)[0]``; :func:`point_system` builds its system.
+
+    Attributes
+    ----------
+    system : TetheredSystem
+        The base system (built from the preset when there is one).
+    preset : tuple or None
+        The preset parameters, sorted ``(name, value)`` pairs, or None.
+    axes : tuple of Axis
+    mode : {"grid", "zip"}
+    shape : tuple of int
+        The grid's shape (one entry for a zip).
+    n_points : int
+    fast : bool
+        Whether the chunk arrays are set by array operations from the base system (else one
+        system is built per point).
+    tether_sel : tuple
+        Per axis: the internal tether indices it sets, or None.
+
+    Examples
+    --------
+    >>> import gyricstab as gs
+    >>> plan = sweep_plan(gs.plate_antenna(), {"orbit.rate": [0.5, 1.0, 2.0],
+    ...                                        "body.mass": [500.0, 1000.0]})
+    >>> plan.shape, plan.n_points, plan.columns
+    ((3, 2), 6, ['orbit.rate', 'body.mass'])
+    >>> plan.values(3, 5).tolist()
+    [[1.0, 1000.0], [2.0, 500.0]]
+    """
+
+    system: TetheredSystem
+    preset: tuple | None
     axes: tuple[Axis, ...]
     mode: str
     shape: tuple[int, ...]
     n_points: int
     fast: bool
-    tether_sel: tuple  # per axis: internal tether indices (or None)
+    tether_sel: tuple
 
     @property
     def columns(self) -> list[str]:
+        """The axis columns of the tables, in axis order."""
         return [a.column for a in self.axes]
 
     def values(self, start: int, stop: int) -> np.ndarray:
@@ -139,12 +254,14 @@ class _Plan:
                         -1).reshape(len(idx), len(self.axes))
 
     def fingerprint(self, chunk_size: int, modes: bool) -> str:
-        text = repr((_FORMAT_VERSION, self.system, self.preset, self.axes, self.mode,
+        """What a partial run must match to be resumed (the plan, the chunking, the
+        tables, the files' format version)."""
+        text = repr((FORMAT_VERSION, self.system, self.preset, self.axes, self.mode,
                      chunk_size, modes))
         return hashlib.sha256(text.encode()).hexdigest()
 
 
-def sweep_plan(system, axes, mode: str = "grid"):
+def sweep_plan(system, axes, mode: str = "grid") -> SweepPlan:
     """Validate a sweep and return its plan (used by :func:`sweep`; exposed for tools).
 
     ``system`` is a TetheredSystem, a dict of ``plate_antenna`` parameters (optionally with
@@ -155,8 +272,32 @@ def sweep_plan(system, axes, mode: str = "grid"):
     ------
     ConfigError, ParameterError
         Unknown path, empty axis, a value outside its domain, zipped axes of unequal length.
+
+    Examples
+    --------
+    >>> import gyricstab as gs
+    >>> plan = sweep_plan({"length": 120.0, "width": 80.0}, {"preset.end_mass": [50.0, 80.0]})
+    >>> plan.n_points, plan.preset
+    (2, (('length', 120.0), ('width', 80.0)))
     """
-    preset = None
+    base, preset = _base_system(system)
+    axes = _axes(axes)
+    _check_axes(axes, mode, preset)
+    shape = tuple(len(a) for a in axes) if mode == "grid" else (len(axes[0]),)
+    order = SystemArrays.from_system(base).order
+    sel = tuple(_tether_selection(base, a.path, order) for a in axes)
+    fast = preset is None or not any(a.path.startswith("preset.") for a in axes)
+    if any(s is None and not a.path.startswith("preset.") and a.path not in _FAST_SIMPLE
+           for a, s in zip(axes, sel, strict=True)):
+        fast = False
+    plan = SweepPlan(system=base, preset=preset, axes=axes, mode=mode, shape=shape,
+                     n_points=int(np.prod(shape)), fast=fast, tether_sel=sel)
+    _check_values(plan)
+    return plan
+
+
+def _base_system(system) -> tuple[TetheredSystem, tuple | None]:
+    """The base system and the sorted preset parameters (None without a preset)."""
     if isinstance(system, str | os.PathLike):
         from ..model.config import load_system, read_toml
 
@@ -174,12 +315,14 @@ def sweep_plan(system, axes, mode: str = "grid"):
             if k not in known:
                 raise ConfigError(f"preset parameter {k!r}: expected one of {sorted(known)}")
         preset = tuple(sorted(params.items(), key=lambda kv: kv[0]))
-        base = _build_preset(dict(preset), "preset")
-    elif isinstance(system, TetheredSystem):
-        base = system
-    else:
-        raise ParameterError("system", type(system).__name__,
-                             "a TetheredSystem, preset parameters (dict) or a system file path")
+        return _build_preset(dict(preset), "preset"), preset
+    if isinstance(system, TetheredSystem):
+        return system, None
+    raise ParameterError("system", type(system).__name__,
+                         "a TetheredSystem, preset parameters (dict) or a system file path")
+
+
+def _axes(axes) -> tuple[Axis, ...]:
     if isinstance(axes, Mapping):
         axes = [a if isinstance(a, Axis) else Axis(p, np.atleast_1d(a).tolist())
                 for p, a in axes.items()]
@@ -189,6 +332,10 @@ def sweep_plan(system, axes, mode: str = "grid"):
     for a in axes:
         if not isinstance(a, Axis):
             raise ParameterError("axes", a, "Axis objects or a mapping path -> values")
+    return axes
+
+
+def _check_axes(axes: tuple[Axis, ...], mode: str, preset) -> None:
     paths = [a.path for a in axes]
     dup = sorted({p for p in paths if paths.count(p) > 1})
     if dup:
@@ -210,51 +357,28 @@ def sweep_plan(system, axes, mode: str = "grid"):
             if name not in numeric:
                 raise ParameterError(a.path, None,
                                      f"a numeric plate_antenna parameter (one of {numeric})")
-    shape = tuple(len(a) for a in axes) if mode == "grid" else (len(axes[0]),)
-    n_points = int(np.prod(shape))
-    order = SystemArrays.from_system(base).order
-    sel = []
-    fast = preset is None or not any(a.path.startswith("preset.") for a in axes)
-    for a in axes:
-        s = _tether_selection(base, a.path, order)
-        sel.append(s)
-        if a.path.startswith("preset."):
-            continue
-        if s is None and a.path not in _FAST_SIMPLE:
-            fast = False
-    plan = _Plan(system=base, preset=preset, axes=axes, mode=mode, shape=shape,
-                 n_points=n_points, fast=fast, tether_sel=tuple(sel))
-    # every value on the base system: a bad value is a spec error, before any work
-    for i, a in enumerate(axes):
+
+
+def _check_values(plan: SweepPlan) -> None:
+    """Every axis value on the base system: a bad value is a spec error, before any work."""
+    n = len(plan.axes)
+    for i, a in enumerate(plan.axes):
         for v in a.values:
-            vals = [v if j == i else None for j in range(len(axes))]
             try:
-                point_system(plan, vals)
+                point_system(plan, [v if j == i else None for j in range(n)])
             except ParameterError as err:
                 raise ParameterError(a.column, v, f"{err.expected} ({err.field})") from None
             except GyricstabError:
                 pass  # a point failure (e.g. a designed length), reported as a row
-    return plan
 
 
 def _tether_selection(system, path: str, order) -> tuple | None:
     """Internal tether indices a tether path sets (None when not a tether path)."""
-    import re
-
     m = re.match(r"^(tethers(?:\[[^\]]+\])?|tether_P1P2)\.(\w+)$", path)
     if not m or m.group(2) not in _TETHER_ATTRS:
         return None
-    _, _, index = _parse(system, path)
     inv = {sys_i: k for k, sys_i in enumerate(order)}
-    if index is None:
-        return tuple(range(len(order)))
-    return (inv[index],)
-
-
-def _parse(system, path):
-    from ..model.system import _parse_path
-
-    return _parse_path(path, system)
+    return tuple(sorted(inv[i] for i in _path_tethers(system, path)))
 
 
 def _build_preset(params: dict, where: str) -> TetheredSystem:
@@ -266,11 +390,18 @@ def _build_preset(params: dict, where: str) -> TetheredSystem:
         raise ParameterError(f"{where}.{err.field}", err.value, err.expected) from None
 
 
-def point_system(plan: _Plan, values) -> TetheredSystem:
+def point_system(plan: SweepPlan, values) -> TetheredSystem:
     """The system at one point (``values`` per axis; ``None`` keeps the base value).
 
     This is what the batched path computes without building systems; the fallback, the error
     messages and the tests use it.
+
+    Examples
+    --------
+    >>> import gyricstab as gs
+    >>> plan = sweep_plan(gs.plate_antenna(), {"orbit.rate": [0.5, 2.0]})
+    >>> point_system(plan, [2.0]).orbit.mean_motion
+    2.0
     """
     if plan.preset is not None:
         params = dict(plan.preset)
@@ -314,16 +445,57 @@ def _apply(system: TetheredSystem, axis: Axis, v: float) -> TetheredSystem:
 
 
 # ------------------------------------------------------------------------------------------
-# batched evaluation of one chunk
+# a chunk's arrays
 # ------------------------------------------------------------------------------------------
-def _batch_arrays(plan: _Plan, vals: np.ndarray) -> tuple[SystemArrays, np.ndarray]:
+class _Batch(NamedTuple):
+    """The points of a chunk that go into the batched path."""
+
+    arrays: SystemArrays  # batch dimension: the points ``ok``
+    guess: np.ndarray  # (len(ok), 2, 3) starting positions
+    ok: np.ndarray  # their positions in the chunk
+
+
+class _PointSystems:
+    """The systems of a chunk's points, built on demand and kept (``system_at(i)``)."""
+
+    def __init__(self, plan: SweepPlan, vals: np.ndarray):
+        self.plan, self.vals, self.built = plan, vals, {}
+
+    def __call__(self, i: int) -> TetheredSystem:
+        if i not in self.built:
+            self.built[i] = point_system(self.plan, self.vals[i])
+        return self.built[i]
+
+
+def _batch(plan: SweepPlan, vals: np.ndarray, cols: dict, system_at: _PointSystems):
+    """The chunk's batch: set from the base system by array operations (fast plans), or
+    stacked from one system per point; a point whose system cannot be built is an error row
+    (in ``cols``).  None when no point is left."""
+    if plan.fast:
+        arrays, guess = _fast_arrays(plan, vals)
+        return _Batch(arrays, guess, np.arange(vals.shape[0]))
+    good, items, guesses = [], [], []
+    for i in range(vals.shape[0]):
+        try:
+            s = system_at(i)
+        except GyricstabError as err:
+            _error(cols, i, err)
+            continue
+        good.append(i)
+        items.append(SystemArrays.from_system(s))
+        guesses.append([s.p1.position, s.p2.position])
+    if not good:
+        return None
+    return _Batch(SystemArrays.stack(items), np.array(guesses, dtype=float),
+                  np.array(good, dtype=int))
+
+
+def _fast_arrays(plan: SweepPlan, vals: np.ndarray) -> tuple[SystemArrays, np.ndarray]:
     """Arrays of a chunk set by array operations from the base system (fast path)."""
     s = plan.system
     base = SystemArrays.from_system(s)
     n = vals.shape[0]
-    order = base.order
-    tethers = [s.tethers[i] for i in order]
-    nt = len(tethers)
+    tethers = [s.tethers[i] for i in base.order]  # internal order: body tethers, then P1-P2
     L = np.tile(np.array([t.length for t in tethers], dtype=float), (n, 1))
     K = np.tile(np.array([t.k for t in tethers], dtype=float), (n, 1))
     D = np.tile(np.array([t.damping for t in tethers], dtype=float), (n, 1))
@@ -362,7 +534,7 @@ def _batch_arrays(plan: _Plan, vals: np.ndarray) -> tuple[SystemArrays, np.ndarr
             i = int(p[8]) - 1
             masses[:, i] = masses[:, i] * v if a.scale else v
     K = np.where(np.isnan(EA), K, EA / L)
-    nb = base.tether_mass.shape[0]
+    nb = base.tether_mass.shape[0]  # the body tethers; a P1-P2 tether is column nb
     arrays = SystemArrays(
         body_mass=body_mass, body_inertia=np.broadcast_to(base.body_inertia, (n, 3, 3)),
         masses=masses, tether_mass=base.tether_mass,
@@ -373,135 +545,163 @@ def _batch_arrays(plan: _Plan, vals: np.ndarray) -> tuple[SystemArrays, np.ndarr
         pp_d=D[:, nb] if base.has_pp else np.broadcast_to(base.pp_d, (n,)),
         rate=rate, eccentricity=ecc, order=base.order, names=base.names,
     )
-    assert nt == nb + int(base.has_pp)
     guess = np.broadcast_to(np.array([s.p1.position, s.p2.position]), (n, 2, 3))
     return arrays, guess
 
 
-def _empty_columns(n: int) -> dict[str, np.ndarray]:
-    out: dict[str, np.ndarray] = {}
-    for c in COLUMNS:
-        if c in ("verdict", "theorem", "status", "message"):
-            out[c] = np.full(n, "", dtype=object)
-        elif c == "damping_pervasive":
-            out[c] = np.full(n, None, dtype=object)
-        elif c in ("stiffness_negative", "stiffness_zero"):
-            out[c] = np.full(n, -1, dtype=np.int64)
-        else:
-            out[c] = np.full(n, np.nan)
-    return out
+# ------------------------------------------------------------------------------------------
+# batched evaluation of one chunk
+# ------------------------------------------------------------------------------------------
+class _Equilibria(NamedTuple):
+    p: np.ndarray  # (m, 2, 3) positions
+    min_tension: np.ndarray  # (m,)
+    inertia: np.ndarray  # (m, 3, 3) system inertia
+    fine: np.ndarray  # (m,) converged, taut, principal axes, finite: go on batched
 
 
-def evaluate_chunk(plan: _Plan, start: int, stop: int, modes: bool = False) -> dict:
+def _equilibria(batch: _Batch) -> _Equilibria:
+    """The batch's equilibria and the checks that keep a point on the batched path."""
+    arrays = batch.arrays
+    with np.errstate(all="ignore"):
+        # points slower than _BATCH_ITER go to equilibrium() one by one (same answer, and
+        # the batch does not wait for them)
+        p, _, _, conv = solve_positions(arrays, batch.guess, max_iter=_BATCH_ITER)
+        _, tens = tether_forces(arrays, p, None, tension_only=False)
+        I = system_inertia(arrays, p)
+    min_t = tens.min(-1) if tens.shape[-1] else np.full(len(batch.ok), np.nan)
+    fine = conv & (min_t > 0) & _principal_axes_aligned(I) & np.all(np.isfinite(p), (-2, -1))
+    return _Equilibria(p, min_t, I, fine)
+
+
+class _Normalized(NamedTuple):
+    Li: np.ndarray  # L^-1, M = L L^T
+    Gm: np.ndarray
+    Dm: np.ndarray
+    Km: np.ndarray  # L^-1 (K + C + g) L^-T
+
+
+def _normalized(arrays: SystemArrays, p: np.ndarray) -> _Normalized:
+    """Eq. 54 of the points, mass-normalized."""
+    mats = eq54_matrices(arrays, p)
+    M = 0.5 * (mats["mass"] + np.swapaxes(mats["mass"], -1, -2))
+    G = 0.5 * (mats["gyric"] - np.swapaxes(mats["gyric"], -1, -2))
+    D = 0.5 * (mats["damping"] + np.swapaxes(mats["damping"], -1, -2))
+    Ks = mats["elastic"] + mats["centrifugal"] + mats["gravity"]
+    Ks = 0.5 * (Ks + np.swapaxes(Ks, -1, -2))
+    return _Normalized(*_mass_normalize(M, G, D, Ks))
+
+
+class _Batched(NamedTuple):
+    """Steps 1-3 of a chunk (see the module's notes)."""
+
+    batch: _Batch
+    eq: _Equilibria
+    sub: np.ndarray  # positions in the batch of the points that reach the classifier
+    arrays: SystemArrays | None  # their arrays (None when there are none)
+    normalized: _Normalized | None  # their mass-normalized Eq. 54
+
+
+def _batched_points(plan: SweepPlan, vals: np.ndarray, cols: dict, system_at):
+    """Steps 1-3 for a chunk's points; None when no point of the chunk has arrays."""
+    batch = _batch(plan, vals, cols, system_at)
+    if batch is None:
+        return None
+    eq = _equilibria(batch)
+    sub = np.nonzero(eq.fine)[0]
+    if not len(sub):
+        return _Batched(batch, eq, sub, None, None)
+    arrays = batch.arrays.take(sub)
+    return _Batched(batch, eq, sub, arrays, _normalized(arrays, eq.p[sub]))
+
+
+def evaluate_chunk(plan: SweepPlan, start: int, stop: int, modes: bool = False) -> dict:
     """Evaluate points ``start .. stop-1`` of a plan: the row columns (and mode data).
 
     Returns a dict ``{"columns": {name: array}, "modes": list or None, "fallback": list}``;
     ``fallback`` lists the points (positions in the chunk) that went one by one through
     :func:`gyricstab.linearize` and :func:`gyricstab.assess` instead of the batched path.
     Deterministic (the same points give the same numbers whatever else is in the chunk).
-    """
-    from ..theory.stability import classify_batch
 
+    Examples
+    --------
+    >>> import gyricstab as gs
+    >>> plan = sweep_plan(gs.plate_antenna(length=120.0, width=80.0),
+    ...                   {"tethers.stiffness": [2e4, 100.0]})
+    >>> res = evaluate_chunk(plan, 0, 2)
+    >>> res["columns"]["status"].tolist(), res["fallback"]
+    (['ok', 'error'], [1])
+    """
     vals = plan.values(start, stop)
     n = vals.shape[0]
-    cols = _empty_columns(n)
+    cols = empty_columns(n)
     todo = np.zeros(n, dtype=bool)  # -> per-point fallback
-    built: dict[int, TetheredSystem] = {}
-    if plan.fast:
-        arrays, guess = _batch_arrays(plan, vals)
-        ok = np.arange(n)
-    else:
-        good, items, guesses = [], [], []
-        for i in range(n):
-            try:
-                s = point_system(plan, vals[i])
-            except GyricstabError as err:
-                _error(cols, i, err)
-                continue
-            built[i] = s
-            good.append(i)
-            items.append(SystemArrays.from_system(s))
-            guesses.append([s.p1.position, s.p2.position])
-        ok = np.array(good, dtype=int)
-        if not len(ok):
-            return {"columns": cols, "modes": [None] * n if modes else None, "fallback": []}
-        arrays = SystemArrays.stack(items)
-        guess = np.array(guesses, dtype=float)
-    mode_data: list = [None] * n if modes else None
-
-    def system_at(i: int) -> TetheredSystem:
-        if i not in built:
-            built[i] = point_system(plan, vals[i])
-        return built[i]
-
-    from .equilibrium import solve_positions
-    from .linearize import eq54_matrices
-
-    with np.errstate(all="ignore"):
-        # points slower than _BATCH_ITER go to equilibrium() one by one (same answer, and
-        # the batch does not wait for them)
-        p, _, _, conv = solve_positions(arrays, guess, max_iter=_BATCH_ITER)
-        _, tens = tether_forces(arrays, p, None, tension_only=False)
-        I = system_inertia(arrays, p)
-    diag = np.abs(np.diagonal(I, axis1=-2, axis2=-1))
-    off = np.abs(I[..., [0, 0, 1], [1, 2, 2]]).max(-1)
-    min_t = tens.min(-1) if tens.shape[-1] else np.full(len(ok), np.nan)
-    fine = conv & (min_t > 0) & (off <= 1e-9 * diag.max(-1)) & np.all(np.isfinite(p), (-2, -1))
-    for j in np.nonzero(~fine)[0]:
-        todo[ok[j]] = True  # equilibrium() gives the core's own message (or succeeds)
-    sub = np.nonzero(fine)[0]
-    if len(sub):
-        idx = ok[sub]
-        arr = arrays.take(sub)
-        ps = p[sub]
-        mats = eq54_matrices(arr, ps)
-        M = 0.5 * (mats["mass"] + np.swapaxes(mats["mass"], -1, -2))
-        G = 0.5 * (mats["gyric"] - np.swapaxes(mats["gyric"], -1, -2))
-        D = 0.5 * (mats["damping"] + np.swapaxes(mats["damping"], -1, -2))
-        Ks = mats["elastic"] + mats["centrifugal"] + mats["gravity"]
-        Ks = 0.5 * (Ks + np.swapaxes(Ks, -1, -2))
-        Li = np.linalg.inv(np.linalg.cholesky(M))
-        LiT = np.swapaxes(Li, -1, -2)
-        Km = Li @ Ks @ LiT
-        Km = 0.5 * (Km + np.swapaxes(Km, -1, -2))
-        Gm = Li @ G @ LiT
-        Gm = 0.5 * (Gm - np.swapaxes(Gm, -1, -2))
-        Dm = Li @ D @ LiT
-        Dm = 0.5 * (Dm + np.swapaxes(Dm, -1, -2))
-        fast = classify_batch(Km, Gm, Dm, separation=SEPARATION)
-        rate = arr.rate
-        dI = np.diagonal(I[sub], axis1=-2, axis2=-1)
-        k1 = (dI[:, 1] - dI[:, 2]) / dI[:, 0]
-        k3 = (dI[:, 1] - dI[:, 0]) / dI[:, 2]
-        dec = fast["decided"]
-        todo[idx[~dec]] = True
-        at, d = idx[dec], dec
-        cols["verdict"][at] = fast["verdict"][d]
-        cols["theorem"][at] = fast["theorem"][d]
-        cols["max_real_rad_s"][at] = fast["max_real"][d]
-        cols["max_real_per_wc"][at] = fast["max_real"][d] / rate[d]
-        cols["min_damping_ratio"][at] = fast["min_damping_ratio"][d]
-        cols["stiffness_negative"][at] = fast["n_neg"][d]
-        cols["stiffness_zero"][at] = fast["n_zero"][d]
-        cols["damping_pervasive"][at] = fast["pervasive"][d]
-        cols["min_tension_N"][at] = min_t[sub[d]]
-        cols["k1"][at] = k1[d]
-        cols["k3"][at] = k3[d]
-        cols["status"][at] = "ok"
-        if modes:
-            m = len(sub)
-            A = np.zeros((m, 18, 18))
-            A[:, :9, 9:] = np.eye(9)
-            A[:, 9:, :9] = -Km
-            A[:, 9:, 9:] = -(Gm + Dm)
-            w, X = np.linalg.eig(A)
-            mdat = _mode_data(w, X, Li, Gm, rate)
-            for jj, i in enumerate(idx):
-                mode_data[i] = mdat[jj]
+    mode_data: list | None = [None] * n if modes else None
+    system_at = _PointSystems(plan, vals)
+    found = _batched_points(plan, vals, cols, system_at)
+    if found is not None:
+        batch, eq, sub, arrays, nm = found
+        todo[batch.ok[~eq.fine]] = True  # equilibrium() gives the core's own message
+        if nm is not None:
+            idx = batch.ok[sub]
+            rate = arrays.rate
+            decided = _classify(cols, idx, nm, rate, eq.min_tension[sub], eq.inertia[sub])
+            todo[idx[~decided]] = True
+            if modes:
+                A = _state_matrix(nm.Km, nm.Gm, nm.Dm)
+                w, X = np.linalg.eig(A)
+                for i, d in zip(idx, _mode_data(w, X, nm.Li, nm.Gm, rate), strict=True):
+                    mode_data[i] = d
     fallback = [int(i) for i in np.nonzero(todo)[0]]
     for i in fallback:
         _fallback(cols, i, system_at)
     return {"columns": cols, "modes": mode_data, "fallback": fallback}
+
+
+def _classify(cols: dict, idx: np.ndarray, nm: _Normalized, rate: np.ndarray,
+              min_t: np.ndarray, inertia: np.ndarray) -> np.ndarray:
+    """The batched verdicts of points ``idx`` of the chunk, written into ``cols`` where
+    decided; returns the decided mask."""
+    fast = classify_batch(nm.Km, nm.Gm, nm.Dm, separation=SEPARATION)
+    k1, k3 = _rigid_k1_k3(np.diagonal(inertia, axis1=-2, axis2=-1))
+    d = fast["decided"]
+    at = idx[d]
+    cols["verdict"][at] = fast["verdict"][d]
+    cols["theorem"][at] = fast["theorem"][d]
+    cols["max_real_rad_s"][at] = fast["max_real"][d]
+    cols["max_real_per_wc"][at] = fast["max_real"][d] / rate[d]
+    cols["min_damping_ratio"][at] = fast["min_damping_ratio"][d]
+    cols["stiffness_negative"][at] = fast["n_neg"][d]
+    cols["stiffness_zero"][at] = fast["n_zero"][d]
+    cols["damping_pervasive"][at] = fast["pervasive"][d]
+    cols["min_tension_N"][at] = min_t[d]
+    cols["k1"][at] = k1[d]
+    cols["k3"][at] = k3[d]
+    cols["status"][at] = "ok"
+    return d
+
+
+def chunk_state_matrices(plan: SweepPlan, start: int, stop: int) -> np.ndarray:
+    """The mass-normalized state matrices ``[[0, I], [-Km, -(Gm + Dm)]]`` that the batched
+    classifier sees for points ``start .. stop-1`` (those whose batched equilibrium holds;
+    the others have none), in point order.
+
+    The benchmark times bare eigenvalues on them; they are built by the very steps of
+    :func:`evaluate_chunk`.
+
+    Examples
+    --------
+    >>> import gyricstab as gs
+    >>> plan = sweep_plan(gs.plate_antenna(length=120.0, width=80.0),
+    ...                   {"tethers.stiffness": [2e4, 100.0, 3e4]})
+    >>> chunk_state_matrices(plan, 0, 3).shape      # the slack point has no equilibrium
+    (2, 18, 18)
+    """
+    vals = plan.values(start, stop)
+    found = _batched_points(plan, vals, empty_columns(vals.shape[0]), _PointSystems(plan, vals))
+    if found is None or found.normalized is None:
+        return np.zeros((0, 18, 18))
+    nm = found.normalized
+    return _state_matrix(nm.Km, nm.Gm, nm.Dm)
 
 
 def _error(cols, i: int, err: Exception) -> None:
@@ -512,19 +712,13 @@ def _error(cols, i: int, err: Exception) -> None:
 
 def _fallback(cols, i: int, system_at) -> None:
     """One point through gs.linearize + gs.assess (the ambiguous and the failing points)."""
-    from ..theory.stability import StabilityWarning, assess
-    from .linearize import linearize
-
     try:
         system = system_at(i)
         lin = linearize(system)
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always", StabilityWarning)
             r = assess(lin)
-    except GyricstabError as err:
-        _error(cols, i, err)
-        return
-    except np.linalg.LinAlgError as err:
+    except (GyricstabError, np.linalg.LinAlgError) as err:
         _error(cols, i, err)
         return
     zetas = [m.damping_ratio for m in r.modes if not math.isnan(m.damping_ratio)]
@@ -545,11 +739,11 @@ def _fallback(cols, i: int, system_at) -> None:
     cols["message"][i] = "; ".join(msgs)
 
 
+# ------------------------------------------------------------------------------------------
+# mode data and branch tracking (modes table)
+# ------------------------------------------------------------------------------------------
 def _mode_data(w, X, Li, Gm, rate) -> list:
-    """Per point: (frequency, growth, zeta, label, krein, mass-normalized shapes)."""
-    from ..theory.stability import coordinate_label
-    from .linearize import COORDINATES
-
+    """Per point: (frequency, growth, zeta, label, krein, mass-normalized shapes, w_c)."""
     out = []
     L = np.linalg.inv(Li)
     for j in range(w.shape[0]):
@@ -564,8 +758,7 @@ def _mode_data(w, X, Li, Gm, rate) -> list:
         part = np.real(np.conj(U) * Mu) / np.where(ke > 0, ke, 1.0)[:, None]
         labels = [coordinate_label(COORDINATES[int(k)]) for k in np.argmax(part, -1)]
         om = lam.imag
-        energy = np.real(np.einsum("ki,ki->k", np.conj(Y), 2 * om[:, None] * Y
-                                   - 1j * (Y @ Gm[j].T)))
+        energy = _krein_energy(Y, Gm[j], om)
         krein = np.where(om > 0, np.sign(energy), 0).astype(int)
         absl = np.abs(lam)
         with np.errstate(all="ignore"):
@@ -576,9 +769,6 @@ def _mode_data(w, X, Li, Gm, rate) -> list:
     return out
 
 
-# ------------------------------------------------------------------------------------------
-# branch tracking (modes table)
-# ------------------------------------------------------------------------------------------
 class _Tracker:
     """Assigns branch ids by MAC with the neighbouring point (previous point on the same
     line of the grid's last axis; the first point of a line against the first of the last)."""
@@ -619,37 +809,19 @@ class _Tracker:
 
 
 # ------------------------------------------------------------------------------------------
-# tables, files
+# a chunk's tables
 # ------------------------------------------------------------------------------------------
-def _frame(plan: _Plan, start: int, stop: int, cols: dict):
+def _frame(plan: SweepPlan, start: int, stop: int, cols: dict):
     import pandas as pd
 
     vals = plan.values(start, stop)
     data: dict[str, Any] = {c: vals[:, j] for j, c in enumerate(plan.columns)}
     for c in COLUMNS:
         data[c] = cols[c]
-    df = pd.DataFrame(data)
-    return _typed(df, plan.columns)
+    return typed_points(pd.DataFrame(data), plan.columns)
 
 
-def _typed(df, axis_columns):
-    import pandas as pd
-
-    for c in axis_columns:
-        df[c] = df[c].astype(float)
-    for c in ("max_real_rad_s", "max_real_per_wc", "min_damping_ratio", "min_tension_N", "k1",
-              "k3"):
-        df[c] = df[c].astype(float)
-    for c in ("stiffness_negative", "stiffness_zero"):
-        s = pd.Series(df[c], dtype="Int64")
-        df[c] = s.mask(s < 0)
-    df["damping_pervasive"] = pd.array(df["damping_pervasive"].astype(object), dtype="boolean")
-    for c in ("verdict", "theorem", "status", "message"):
-        df[c] = df[c].fillna("").astype(str)
-    return df
-
-
-def _mode_frame(plan: _Plan, start: int, stop: int, mdata: list, tracker: _Tracker):
+def _mode_frame(plan: SweepPlan, start: int, stop: int, mdata: list, tracker: _Tracker):
     import pandas as pd
 
     vals = plan.values(start, stop)
@@ -675,181 +847,8 @@ def _mode_frame(plan: _Plan, start: int, stop: int, mdata: list, tracker: _Track
     return pd.DataFrame(rows)
 
 
-class _Stream:
-    """A CSV written chunk by chunk to ``<path>.partial`` and renamed when complete.
-
-    ``<path>.partial.json`` records after every chunk how many chunks are in and the byte
-    length of each file, so a rerun of an interrupted sweep truncates to the last complete
-    chunk and goes on from there.  ``<path>.partial.fallback`` keeps, one line per chunk, the
-    rows that left the batched path (``df.attrs["fallback_rows"]`` of a resumed run).
-    """
-
-    def __init__(self, path: Path, modes_path: Path | None, fingerprint: str):
-        self.path = Path(path)
-        self.modes_path = Path(modes_path) if modes_path is not None else None
-        self.partial = self.path.with_name(self.path.name + ".partial")
-        self.mpartial = (self.modes_path.with_name(self.modes_path.name + ".partial")
-                         if self.modes_path else None)
-        self.meta = self.path.with_name(self.path.name + ".partial.json")
-        self.fpartial = self.path.with_name(self.path.name + ".partial.fallback")
-        self.fingerprint = fingerprint
-        self.chunks_done = 0
-        self.tracker_state = None
-        self.fallback_rows: list[int] = []
-
-    def open(self) -> int:
-        """Resume if a matching partial run exists; returns the number of chunks done."""
-        try:
-            meta = json.loads(self.meta.read_text())
-        except (OSError, ValueError):
-            meta = None
-        if (meta and meta.get("fingerprint") == self.fingerprint and self.partial.exists()
-                and (self.mpartial is None or self.mpartial.exists())
-                and self.fpartial.exists() and "fallback_bytes" in meta):
-            with open(self.partial, "r+b") as fh:
-                fh.truncate(meta["bytes"])
-            with open(self.fpartial, "r+b") as fh:
-                fh.truncate(meta["fallback_bytes"])
-            self.fallback_rows = [int(x) for x in self.fpartial.read_text().split()]
-            if self.mpartial is not None:
-                with open(self.mpartial, "r+b") as fh:
-                    fh.truncate(meta["modes_bytes"])
-                st = self.meta.with_suffix(".npz")
-                if st.exists():
-                    self.tracker_state = _load_state(st)
-            self.chunks_done = int(meta["chunks"])
-            return self.chunks_done
-        self.path.parent.mkdir(parents=True, exist_ok=True)
-        for f in (self.partial, self.mpartial, self.fpartial):
-            if f is not None:
-                f.parent.mkdir(parents=True, exist_ok=True)
-                f.write_bytes(b"")
-        self.chunks_done = 0
-        self._write_meta()
-        return 0
-
-    def append(self, frame, mframe, header: bool, tracker_state=None,
-               fallback: tuple[int, ...] = ()) -> None:
-        self.fallback_rows.extend(fallback)
-        texts = [(f, df.to_csv(index=False, header=header, lineterminator="\n"))
-                 for f, df in ((self.partial, frame), (self.mpartial, mframe)) if f is not None]
-        texts.append((self.fpartial, " ".join(str(i) for i in fallback) + "\n"))
-        for f, text in texts:
-            with open(f, "a", encoding="utf-8", newline="") as fh:
-                fh.write(text)
-                fh.flush()
-                os.fsync(fh.fileno())
-        self.chunks_done += 1
-        if tracker_state is not None:
-            _save_state(self.meta.with_suffix(".npz"), tracker_state)
-        self._write_meta()
-
-    def _write_meta(self) -> None:
-        meta = {"fingerprint": self.fingerprint, "chunks": self.chunks_done,
-                "bytes": self.partial.stat().st_size if self.partial.exists() else 0,
-                "modes_bytes": (self.mpartial.stat().st_size
-                                if self.mpartial is not None and self.mpartial.exists() else 0),
-                "fallback_bytes": self.fpartial.stat().st_size if self.fpartial.exists() else 0}
-        tmp = self.meta.with_name(self.meta.name + ".tmp")
-        tmp.write_text(json.dumps(meta))
-        os.replace(tmp, self.meta)
-
-    def finish(self) -> None:
-        os.replace(self.partial, self.path)
-        if self.mpartial is not None:
-            os.replace(self.mpartial, self.modes_path)
-        for f in (self.meta, self.meta.with_suffix(".npz"), self.fpartial):
-            if f.exists():
-                f.unlink()
-
-
-def _save_state(path: Path, st: dict) -> None:
-    arrays = {"next_id": np.array(st["next_id"])}
-    for key in ("prev", "line_first"):
-        if st[key] is not None:
-            arrays[f"{key}_Y"], arrays[f"{key}_ids"] = st[key]
-    tmp = path.with_name(path.name + ".tmp.npz")
-    np.savez(tmp, **arrays)
-    os.replace(tmp, path)
-
-
-def _load_state(path: Path) -> dict:
-    with np.load(path) as z:
-        st = {"next_id": int(z["next_id"])}
-        for key in ("prev", "line_first"):
-            st[key] = (z[f"{key}_Y"], z[f"{key}_ids"]) if f"{key}_Y" in z else None
-    return st
-
-
-def _read_csv(path, axis_columns):
-    import pandas as pd
-
-    df = pd.read_csv(path, keep_default_na=False, na_values={
-        c: [""] for c in (*axis_columns, "max_real_rad_s", "max_real_per_wc",
-                          "min_damping_ratio", "min_tension_N", "k1", "k3",
-                          "stiffness_negative", "stiffness_zero", "damping_pervasive")})
-    df["damping_pervasive"] = df["damping_pervasive"].map(
-        lambda v: None if (v is None or (isinstance(v, float) and math.isnan(v)))
-        else (v if isinstance(v, bool) else str(v) == "True"))
-    df["stiffness_negative"] = df["stiffness_negative"].fillna(-1)
-    df["stiffness_zero"] = df["stiffness_zero"].fillna(-1)
-    return _typed(df, axis_columns)
-
-
 # ------------------------------------------------------------------------------------------
-# executors
-# ------------------------------------------------------------------------------------------
-def _ordered(plan, chunks: list[tuple[int, int]], modes: bool, workers: int, client):
-    """Results of the chunks, in order, with a bounded number in flight."""
-    if client is not None:
-        remote = client.scatter(plan, broadcast=True)
-        window = max(2 * len(client.scheduler_info().get("workers", {})), 2)
-        pending: deque = deque()
-        it = iter(chunks)
-        for c in it:
-            pending.append(client.submit(evaluate_chunk, remote, c[0], c[1], modes, pure=False))
-            if len(pending) >= window:
-                break
-        while pending:
-            yield pending.popleft().result()
-            nxt = next(it, None)
-            if nxt is not None:
-                pending.append(client.submit(evaluate_chunk, remote, nxt[0], nxt[1], modes,
-                                             pure=False))
-        return
-    if workers <= 1 or len(chunks) <= 1:
-        for a, b in chunks:
-            yield evaluate_chunk(plan, a, b, modes)
-        return
-    import multiprocessing as mp
-    from concurrent.futures import ProcessPoolExecutor
-
-    # fork where the platform has it: a script without a __main__ guard keeps working
-    ctx = mp.get_context("fork" if "fork" in mp.get_all_start_methods() else "spawn")
-    with ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as pool:
-        pending = deque()
-        it = iter(chunks)
-        for c in it:
-            pending.append(pool.submit(evaluate_chunk, plan, c[0], c[1], modes))
-            if len(pending) >= 2 * workers:
-                break
-        while pending:
-            yield pending.popleft().result()
-            nxt = next(it, None)
-            if nxt is not None:
-                pending.append(pool.submit(evaluate_chunk, plan, nxt[0], nxt[1], modes))
-
-
-def _progress_enabled(progress) -> bool:
-    if progress is not None:
-        return bool(progress)
-    if os.environ.get("CI"):
-        return False
-    return sys.stderr.isatty()
-
-
-# ------------------------------------------------------------------------------------------
-# the public entry point
+# the public entry point: plan -> executor -> stream
 # ------------------------------------------------------------------------------------------
 def sweep(system, axes, mode: str = "grid", *, workers: int | None = None, client=None,
           scheduler: str | None = None, path=None, modes_path=None,
@@ -875,6 +874,7 @@ def sweep(system, axes, mode: str = "grid", *, workers: int | None = None, clien
     path : str or Path, optional
         Stream the rows to this CSV (via ``<path>.partial``, renamed when complete).  Running
         the same sweep again after an interruption resumes where it stopped.
+        :func:`gyricstab.read_sweep` reads it back.
     modes_path : str or Path, optional
         Also write the modes table (:data:`MODE_COLUMNS`, branches tracked by MAC); needs
         ``path``.
@@ -911,50 +911,27 @@ def sweep(system, axes, mode: str = "grid", *, workers: int | None = None, clien
     >>> df["message"][1][:17]
     'SlackTetherError:'
     """
-    import pandas as pd
-
     plan = sweep_plan(system, axes, mode)
-    if not (isinstance(chunk_size, int) and chunk_size > 0):
-        raise ParameterError("chunk_size", chunk_size, "a positive integer")
-    if modes_path is not None and path is None:
-        raise ParameterError("modes_path", str(modes_path), "also a path for the point table")
-    if workers is None:
-        workers = os.cpu_count() or 1
-    if not (isinstance(workers, int) and workers >= 1):
-        raise ParameterError("workers", workers, "a positive integer")
+    workers = _check_run(chunk_size, path, modes_path, workers)
     own_client = None
     if scheduler is not None and client is None:
-        try:
-            from dask.distributed import Client
-        except ImportError:  # pragma: no cover
-            raise ConfigError("scheduler: dask.distributed is not installed "
-                              "(pip install 'gyricstab[dask]')") from None
-        own_client = client = Client(scheduler)
+        own_client = client = dask_client(scheduler)
     want_modes = modes_path is not None
     bounds = [(a, min(a + chunk_size, plan.n_points))
               for a in range(0, plan.n_points, chunk_size)]
-    stream = None
-    done = 0
     tracker = _Tracker(plan.shape, plan.mode)
+    stream, done = None, 0
     if path is not None:
-        stream = _Stream(Path(path), modes_path, plan.fingerprint(chunk_size, want_modes))
-        done = stream.open()
-        if done:
-            if stream.tracker_state is not None:
-                tracker.restore(stream.tracker_state)
-            if True:  # always say so (one line on stderr)
-                have = min(done * chunk_size, plan.n_points)
-                print(f"gyricstab sweep: resuming {stream.partial}: {have} of {plan.n_points} "
-                      "points already done", file=sys.stderr)
-    frames = []
+        stream = SweepStream(Path(path), modes_path, plan.fingerprint(chunk_size, want_modes))
+        done = _resume(stream, tracker, chunk_size, plan.n_points)
+    frames: list = []
     fallback_rows: list[int] = []
-    from tqdm import tqdm
-
-    bar = tqdm(total=plan.n_points, initial=min(done * chunk_size, plan.n_points),
-               unit="pt", disable=not _progress_enabled(progress), file=sys.stderr,
-               desc="sweep")
+    keep = stream is None or not done  # else the frame is read back from the file
+    bar = progress_bar(plan.n_points, min(done * chunk_size, plan.n_points), progress)
     try:
-        for k, res in enumerate(_ordered(plan, bounds[done:], want_modes, workers, client)):
+        results = run_chunks(evaluate_chunk, plan, bounds[done:], want_modes,
+                             workers=workers, client=client)
+        for k, res in enumerate(results):
             a, b = bounds[done + k]
             frame = _frame(plan, a, b, res["columns"])
             mframe = _mode_frame(plan, a, b, res["modes"], tracker) if want_modes else None
@@ -964,20 +941,53 @@ def sweep(system, axes, mode: str = "grid", *, workers: int | None = None, clien
                 stream.append(frame, mframe, header=(done + k == 0),
                               tracker_state=tracker.state() if want_modes else None,
                               fallback=fallback)
-            if stream is None or not done:
+            if keep:
                 frames.append(frame)
             bar.update(b - a)
     finally:
         bar.close()
         if own_client is not None:
             own_client.close()
+    return _result(plan, stream, done, frames, fallback_rows)
+
+
+def _check_run(chunk_size, path, modes_path, workers) -> int:
+    """Validate the run options; returns the number of workers."""
+    if not (isinstance(chunk_size, int) and chunk_size > 0):
+        raise ParameterError("chunk_size", chunk_size, "a positive integer")
+    if modes_path is not None and path is None:
+        raise ParameterError("modes_path", str(modes_path), "also a path for the point table")
+    if workers is None:
+        workers = os.cpu_count() or 1
+    if not (isinstance(workers, int) and workers >= 1):
+        raise ParameterError("workers", workers, "a positive integer")
+    return workers
+
+
+def _resume(stream: SweepStream, tracker: _Tracker, chunk_size: int, n_points: int) -> int:
+    """Open the stream; on a resume restore the tracker and say so (one line on stderr).
+    Returns the chunks already done."""
+    done = stream.open()
+    if done:
+        if stream.tracker_state is not None:
+            tracker.restore(stream.tracker_state)
+        have = min(done * chunk_size, n_points)
+        print(f"gyricstab sweep: resuming {stream.partial}: {have} of {n_points} points "
+              "already done", file=sys.stderr)
+    return done
+
+
+def _result(plan: SweepPlan, stream, done: int, frames: list, fallback_rows: list[int]):
+    """The returned frame: the chunks' frames, or (after a resume) the file read back."""
+    import pandas as pd
+
     if stream is not None:
         stream.finish()
         fallback_rows = stream.fallback_rows
     if stream is not None and done:
-        df = _read_csv(stream.path, plan.columns)
+        df = read_sweep(stream.path)
     elif not frames:
-        df = _typed(pd.DataFrame({c: [] for c in (*plan.columns, *COLUMNS)}), plan.columns)
+        df = typed_points(empty_frame(plan.columns, COLUMNS), plan.columns)
     else:
         df = pd.concat(frames, ignore_index=True)
     df.attrs["fallback_rows"] = tuple(sorted(fallback_rows))
