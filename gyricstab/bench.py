@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import time
 
-__all__ = ["add_cli", "bench_all", "bench_simulate", "bench_sweep"]
+__all__ = ["bench_all", "bench_simulate", "bench_sweep"]
 
 
 def bench_sweep(points: int = 20_000, chunk_size: int = 1024,
@@ -113,13 +113,6 @@ def _reference_system(name: str):
     from .model.presets import _reference_systems
 
     return _reference_systems()[name][1]
-
-
-def add_cli(sub) -> None:
-    """Register ``gyricstab bench``."""
-    p = sub.add_parser("bench", help="benchmarks: sweep cost vs bare eigenvalues, speed-ups",
-                       description="Run the benchmarks and print timings and ratios.")
-    p.set_defaults(func=lambda args: (bench_all(), 0)[1])
 
 
 def bench_simulate(orbits: float = 1.0, verbose: bool = True) -> dict:
