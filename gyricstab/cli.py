@@ -87,6 +87,8 @@ def _vec(v, fmt: str = ".6f") -> str:
 
 # -- sweep, plot ----------------------------------------------------------------------------
 def _add_sweep(sub) -> None:
+    from .analysis.plotting import CHARTS
+
     p = sub.add_parser(
         "sweep", help="run a sweep file into a CSV (and a chart, and a modes table)",
         description="Evaluate every point of SPEC.toml (docs/sweeps.md): one CSV row per point "
@@ -110,7 +112,7 @@ def _add_sweep(sub) -> None:
     q.add_argument("csv", metavar="out.csv")
     q.add_argument("--x", required=True, help="axis column for the horizontal axis")
     q.add_argument("--y", help="axis column for the vertical axis (stability map)")
-    q.add_argument("--kind", choices=("map", "loci", "k1k3", "eigenvalues"), default=None,
+    q.add_argument("--kind", choices=tuple(CHARTS), default=None,
                    help="chart (default: map with --y, else loci from --modes)")
     q.add_argument("--modes", help="modes CSV (loci and eigenvalue charts)")
     q.add_argument("-o", "--output", required=True, help="PNG to write")
@@ -132,7 +134,7 @@ def _run_sweep(args) -> int:
 
 
 def _run_one_sweep(args, spec_path) -> None:
-    from .analysis.plotting import save_chart
+    from .analysis.plotting import needs_modes, save_chart
     from .analysis.sweep import DEFAULT_CHUNK_SIZE, sweep
     from .model.config import load_sweep
 
@@ -145,7 +147,7 @@ def _run_one_sweep(args, spec_path) -> None:
     kind = spec.output.get("chart_kind", "map")
     more = [] if args.chart else list(spec.output.get("more_charts", []))
     kinds = ([kind] if chart is not None else []) + [k for k, _ in more]
-    if modes is None and any(k in ("loci", "eigenvalues") for k in kinds):
+    if modes is None and any(needs_modes(k) for k in kinds):
         modes = out.with_name(out.stem + "-modes.csv")
     df = sweep(spec.system, spec.axes, spec.mode, workers=args.workers,
                scheduler=args.scheduler, path=out, modes_path=modes,
@@ -167,7 +169,7 @@ def _run_one_sweep(args, spec_path) -> None:
 
 
 def _run_plot(args) -> int:
-    from .analysis.plotting import save_chart
+    from .analysis.plotting import needs_modes, save_chart
     from .analysis.sweep import COLUMNS
     from .analysis.sweepio import read_sweep
     from .model.config import Axis
@@ -186,7 +188,7 @@ def _run_plot(args) -> int:
     if args.y:
         axes.append(Axis(args.y.removeprefix("scale:"), sorted(set(df[args.y])),
                          scale=args.y.startswith("scale:"), log=args.logy))
-    if kind in ("loci", "eigenvalues") and not args.modes:
+    if needs_modes(kind) and not args.modes:
         beside = path.with_name(path.stem + "-modes.csv")  # where `gyricstab sweep` puts it
         if not beside.exists():
             raise ConfigError(f"--kind {kind}: draws the modes table: give --modes MODES.csv "

@@ -11,8 +11,11 @@ import pandas as pd
 import pytest
 
 import gyricstab as gs
+from gyricstab import cli
 from gyricstab.analysis import plotting
 from gyricstab.analysis.sweep import sweep
+from gyricstab.errors import ConfigError
+from gyricstab.model.config import CHART_KINDS, Axis
 
 
 @pytest.fixture(scope="module")
@@ -68,9 +71,39 @@ def test_eigenvalue_plane(runs):
 
 
 def test_save_chart(runs, tmp_path):
-    from gyricstab.model.config import Axis
-
     axes = [Axis("orbit.rate", [1.0]), Axis("tethers.stiffness", [1.0])]
     for kind in ("map", "k1k3", "eigenvalues"):
         p = plotting.save_chart(runs[0], axes, kind, tmp_path / f"{kind}.png", modes=runs[1])
         assert p.stat().st_size > 1000
+    p = plotting.save_chart(None, [Axis("tethers.damping", [1.0])], "loci",
+                            tmp_path / "loci.png", modes=runs[2])
+    assert p.stat().st_size > 1000
+    assert sorted(f.name for f in tmp_path.iterdir()) == [
+        "eigenvalues.png", "k1k3.png", "loci.png", "map.png"]  # no temporary file left
+
+
+def test_the_registry_names_the_spec_chart_kinds(capsys):
+    """The sweep files' chart kinds (the model validates them and cannot import plotting)
+    are the registry's, in order; so are the command line's --kind choices."""
+    assert tuple(plotting.CHARTS) == CHART_KINDS
+    assert all(k == v.name for k, v in plotting.CHARTS.items())
+    assert {k for k in CHART_KINDS if plotting.needs_modes(k)} == {"loci", "eigenvalues"}
+    parser = cli.build_parser()
+    for k in CHART_KINDS:
+        assert parser.parse_args(["plot", "o.csv", "--x", "a", "-o", "o.png",
+                                  "--kind", k]).kind == k
+    with pytest.raises(SystemExit):
+        parser.parse_args(["plot", "--help"])
+    assert "--kind {" + ",".join(CHART_KINDS) + "}" in capsys.readouterr().out
+
+
+def test_save_chart_refuses_what_a_kind_cannot_draw(runs, tmp_path):
+    one = [Axis("orbit.rate", [1.0])]
+    with pytest.raises(ConfigError, match=r"chart_kind = 'map' needs two axes \(or --y\); "
+                                          r"the sweep has 1: \['orbit.rate'\]"):
+        plotting.save_chart(runs[0], one, "map", tmp_path / "m.png")
+    with pytest.raises(ConfigError, match="chart_kind = 'loci' draws the modes table"):
+        plotting.save_chart(runs[0], one, "loci", tmp_path / "l.png")
+    with pytest.raises(ConfigError, match=r"chart_kind = 'pie': expected one of \['map'"):
+        plotting.save_chart(runs[0], one, "pie", tmp_path / "p.png")
+    assert list(tmp_path.iterdir()) == []

@@ -1,7 +1,10 @@
 """Charts of sweeps (matplotlib): stability maps, loci, the (k1, k3) plane, eigenvalues.
 
-Every function takes ``ax=None`` (then it makes a new figure) and returns the Axes; none of
-them calls ``show()``.  :func:`save_chart` draws one chart into a PNG for the command line.
+One job: draw a sweep's tables.  Every drawing function takes ``ax=None`` (then it makes a
+new figure) and returns the Axes; none of them calls ``show()``.  :data:`CHARTS` is the
+registry of chart kinds (one :class:`ChartKind` each: its drawing function, the tables it
+draws, the options it needs); :func:`save_chart` draws one kind into a PNG through it, for
+the command line and the sweep files.
 
 Examples
 --------
@@ -19,16 +22,27 @@ Examples
 
 from __future__ import annotations
 
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
 from pathlib import Path
+from types import MappingProxyType
+from typing import Any
 
 import numpy as np
 
+# MERGE: atomic_path becomes gyricstab.model.files.atomic_path (same signature)
+from .sweepio import atomic_path, read_sweep
+
 __all__ = [
+    "CHARTS",
     "VERDICT_COLORS",
+    "ChartData",
+    "ChartKind",
     "axis_label",
     "eigenvalue_plane",
     "k1k3_plane",
     "loci",
+    "needs_modes",
     "save_chart",
     "stability_map",
 ]
@@ -341,48 +355,192 @@ def eigenvalue_plane(modes, color_by: str, ax=None, log_color: bool | None = Non
     return ax
 
 
+# ------------------------------------------------------------------------------------------
+# the chart kinds: one entry each
+# ------------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class ChartData:
+    """What a chart kind's drawing function gets: the tables and the chosen axes.
+
+    ``points`` is the points table, ``modes`` the modes table (each None when the kind does
+    not draw it), ``x`` and ``y`` the axis columns (``y`` None when not given), ``logs`` the
+    log flag of each axis column (None: decide from the values).
+    """
+
+    points: Any
+    modes: Any
+    x: str
+    y: str | None
+    logs: Mapping[str, bool | None]
+
+
+@dataclass(frozen=True)
+class ChartKind:
+    """One kind of chart :func:`save_chart` draws.
+
+    Attributes
+    ----------
+    name : str
+        Its name: ``chart_kind`` in a sweep file, ``--kind`` on the command line.
+    draw : callable
+        ``draw(figure, data: ChartData) -> Axes``: draws the chart into a new matplotlib
+        Figure; returns the Axes that takes the title.
+    tables : tuple of str
+        The tables it draws: ``"points"``, ``"modes"``.
+    options : tuple of str
+        The chart options it needs beyond ``x`` (which defaults to the first axis): ``"y"``
+        (defaults to the second axis; an error when the sweep has one).
+    figsize : (float, float)
+        Figure size [inch].
+    summary : str
+        One line saying what it shows.
+
+    Examples
+    --------
+    >>> CHARTS["map"].tables, CHARTS["map"].options
+    (('points',), ('y',))
+    >>> needs_modes("loci"), needs_modes("k1k3")
+    (True, False)
+    """
+
+    name: str
+    draw: Callable[[Any, ChartData], Any]
+    tables: tuple[str, ...]
+    options: tuple[str, ...]
+    figsize: tuple[float, float]
+    summary: str
+
+
+def _draw_map(fig, data: ChartData):
+    ax = fig.subplots()
+    stability_map(data.points, data.x, data.y, ax=ax, logx=data.logs.get(data.x),
+                  logy=data.logs.get(data.y))
+    return ax
+
+
+def _draw_loci(fig, data: ChartData):
+    a1, a2 = fig.subplots(2, 1, sharex=True)
+    loci(data.modes, data.x, ax=a1, quantity="frequency_per_wc", logx=data.logs.get(data.x))
+    loci(data.modes, data.x, ax=a2, quantity="damping_ratio", logx=data.logs.get(data.x))
+    a1.set_xlabel("")
+    a2.get_legend().remove()
+    return a1
+
+
+def _draw_k1k3(fig, data: ChartData):
+    ax = fig.subplots()
+    k1k3_plane(data.points, ax=ax)
+    return ax
+
+
+def _draw_eigenvalues(fig, data: ChartData):
+    ax = fig.subplots()
+    eigenvalue_plane(data.modes, data.x, ax=ax, log_color=data.logs.get(data.x))
+    return ax
+
+
+#: The chart kinds, by name, in the order of ``--kind``'s choices.  Their names are also
+#: :data:`gyricstab.model.config.CHART_KINDS` (the model validates sweep files and cannot
+#: import this module; a test holds the two equal).  A new kind is one entry here (its
+#: drawing function, tables, options) and its name there.
+CHARTS: Mapping[str, ChartKind] = MappingProxyType({k.name: k for k in (
+    ChartKind("map", _draw_map, ("points",), ("y",), (8.0, 5.5),
+              "stability map over two axes: regions by verdict, contours of max Re / w_c"),
+    ChartKind("loci", _draw_loci, ("modes",), (), (8.0, 7.0),
+              "mode loci over one axis: frequency / w_c and damping ratio per branch"),
+    ChartKind("k1k3", _draw_k1k3, ("points",), (), (8.0, 5.5),
+              "the points in the rigid body's (k1, k3) plane"),
+    ChartKind("eigenvalues", _draw_eigenvalues, ("modes",), (), (8.0, 5.5),
+              "eigenvalues in the complex plane, coloured by the first axis"),
+)})
+
+
+def needs_modes(kind: str) -> bool:
+    """Whether the chart kind ``kind`` draws the modes table.
+
+    Examples
+    --------
+    >>> [k for k in CHARTS if needs_modes(k)]
+    ['loci', 'eigenvalues']
+    """
+    return "modes" in _chart_kind(kind).tables
+
+
+def _chart_kind(kind: str) -> ChartKind:
+    try:
+        return CHARTS[kind]
+    except (KeyError, TypeError):
+        from ..errors import ConfigError
+
+        raise ConfigError(f"chart_kind = {kind!r}: expected one of {list(CHARTS)}") from None
+
+
 def save_chart(df, axes, kind: str, path, modes=None, x: str | None = None,
                y: str | None = None, title: str | None = None) -> Path:
     """Draw one chart of a sweep into a PNG (used by ``gyricstab sweep --chart`` and
-    ``gyricstab plot``); returns the path."""
-    import pandas as pd
+    ``gyricstab plot``); returns the path.
+
+    Parameters
+    ----------
+    df : pandas.DataFrame
+        The points table.
+    axes : sequence of Axis
+        The sweep's axes (their columns, and whether to draw them logarithmically).
+    kind : str
+        A chart kind: a key of :data:`CHARTS`.
+    path : str or Path
+        The PNG to write (atomically: a temporary file, then a rename).
+    modes : pandas.DataFrame or path, optional
+        The modes table, for the kinds that draw it.
+    x, y : str, optional
+        Axis columns (default: the first and second axes).
+    title : str, optional
+
+    Raises
+    ------
+    ConfigError
+        An unknown kind; a map of a one-axis sweep without ``y``; no modes table for a kind
+        that draws one.
+
+    Examples
+    --------
+    >>> import matplotlib
+    >>> matplotlib.use("Agg")
+    >>> import tempfile, pathlib
+    >>> import gyricstab as gs
+    >>> axes = [gs.Axis("orbit.rate", [0.5, 2.0]), gs.Axis("tethers.stiffness", [1e4, 3e4])]
+    >>> df = gs.sweep(gs.plate_antenna(length=120.0, width=80.0), axes, progress=False)
+    >>> png = save_chart(df, axes, "map", pathlib.Path(tempfile.mkdtemp()) / "map.png")
+    >>> png.stat().st_size > 1000
+    True
+    """
     from matplotlib.figure import Figure
 
+    from ..errors import ConfigError
+
+    chart = _chart_kind(kind)
     cols = [a.column for a in axes]
     x = x or cols[0]
     logs = {a.column: (a.log or None) for a in axes}
     path = Path(path)
-    if kind in ("loci", "eigenvalues"):
-        mdf = modes if isinstance(modes, pd.DataFrame) else pd.read_csv(modes)
-    if kind == "loci":
-        fig = Figure(figsize=(8.0, 7.0), layout="constrained")
-        a1, a2 = fig.subplots(2, 1, sharex=True)
-        loci(mdf, x, ax=a1, quantity="frequency_per_wc", logx=logs.get(x))
-        loci(mdf, x, ax=a2, quantity="damping_ratio", logx=logs.get(x))
-        a1.set_xlabel("")
-        a2.get_legend().remove()
-        ax = a1
-    else:
-        fig = Figure(figsize=(8.0, 5.5), layout="constrained")
-        ax = fig.subplots()
-        if kind == "map":
-            if len(cols) < 2 and y is None:
-                from ..errors import ConfigError
-
-                raise ConfigError(f"chart_kind = 'map' needs two axes (or --y); the sweep "
-                                  f"has {len(cols)}: {cols}")
-            y = y or cols[1]
-            stability_map(df, x, y, ax=ax, logx=logs.get(x), logy=logs.get(y))
-        elif kind == "k1k3":
-            k1k3_plane(df, ax=ax)
-        else:
-            eigenvalue_plane(mdf, x, ax=ax, log_color=logs.get(x))
+    if "y" in chart.options:
+        if len(cols) < 2 and y is None:
+            raise ConfigError(f"chart_kind = {kind!r} needs two axes (or --y); the sweep "
+                              f"has {len(cols)}: {cols}")
+        y = y or cols[1]
+    mdf = None
+    if "modes" in chart.tables:
+        if modes is None:
+            raise ConfigError(f"chart_kind = {kind!r} draws the modes table: give modes "
+                              "(a modes CSV of the sweep, or its DataFrame)")
+        mdf = modes if hasattr(modes, "columns") else read_sweep(modes)
+    data = ChartData(points=df if "points" in chart.tables else None, modes=mdf, x=x, y=y,
+                     logs=logs)
+    fig = Figure(figsize=chart.figsize, layout="constrained")
+    ax = chart.draw(fig, data)
     if title:
         ax.set_title(title, fontsize=9)
     path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(path.stem + ".partial" + path.suffix)
-    fig.savefig(tmp, dpi=120)
-    import os
-
-    os.replace(tmp, path)
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, dpi=120)
     return path
