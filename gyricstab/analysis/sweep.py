@@ -37,6 +37,9 @@ How a chunk of points is evaluated (no per-point Python work on the common path)
 ``damping_pervasive`` is empty on unstable rows decided by the cheap path (the verdict did not
 need it).
 
+Eq. 54 holds on a circular orbit: a sweep refuses a non-zero ``orbit.eccentricity`` (of the
+base system or at any axis value) before any work.
+
 Examples
 --------
 >>> import gyricstab as gs
@@ -105,6 +108,8 @@ _TETHER_ATTRS = {"length": "length", "stiffness": "stiffness", "k": "stiffness",
                  "damping": "damping"}
 _FAST_SIMPLE = {"orbit.rate", "orbit.altitude", "orbit.eccentricity", "body.mass",
                 "masses.P1.mass", "masses.P2.mass"}
+_CIRCULAR = ("0 (a sweep evaluates Eq. 54, which holds on a circular orbit; use simulate "
+             "for eccentric orbits)")
 
 
 # ------------------------------------------------------------------------------------------
@@ -270,7 +275,8 @@ def sweep_plan(system, axes, mode: str = "grid") -> SweepPlan:
     Raises
     ------
     ConfigError, ParameterError
-        Unknown path, empty axis, a value outside its domain, zipped axes of unequal length.
+        Unknown path, empty axis, a value outside its domain, zipped axes of unequal length,
+        a non-zero ``orbit.eccentricity`` (of the base system or at an axis value).
 
     Examples
     --------
@@ -278,8 +284,13 @@ def sweep_plan(system, axes, mode: str = "grid") -> SweepPlan:
     >>> plan = sweep_plan({"length": 120.0, "width": 80.0}, {"preset.end_mass": [50.0, 80.0]})
     >>> plan.n_points, plan.preset
     (2, (('length', 120.0), ('width', 80.0)))
+    >>> sweep_plan(gs.plate_antenna(), {"orbit.eccentricity": [0.0, 0.3]})
+    Traceback (most recent call last):
+    ...
+    gyricstab.errors.ParameterError: orbit.eccentricity = 0.3: expected 0 (a sweep ...
     """
     base, preset = _base_system(system)
+    _require_circular(base)
     axes = _axes(axes)
     _check_axes(axes, mode, preset)
     shape = tuple(len(a) for a in axes) if mode == "grid" else (len(axes[0]),)
@@ -319,6 +330,12 @@ def _base_system(system) -> tuple[TetheredSystem, tuple | None]:
         return system, None
     raise ParameterError("system", type(system).__name__,
                          "a TetheredSystem, preset parameters (dict) or a system file path")
+
+
+def _require_circular(system: TetheredSystem) -> None:
+    e = system.orbit.eccentricity
+    if e != 0.0:
+        raise ParameterError("orbit.eccentricity", e, _CIRCULAR)
 
 
 def _axes(axes) -> tuple[Axis, ...]:
@@ -364,11 +381,12 @@ def _check_values(plan: SweepPlan) -> None:
     for i, a in enumerate(plan.axes):
         for v in a.values:
             try:
-                point_system(plan, [v if j == i else None for j in range(n)])
+                s = point_system(plan, [v if j == i else None for j in range(n)])
             except ParameterError as err:
                 raise ParameterError(a.column, v, f"{err.expected} ({err.field})") from None
             except GyricstabError:
-                pass  # a point failure (e.g. a designed length), reported as a row
+                continue  # a point failure (e.g. a designed length), reported as a row
+            _require_circular(s)
 
 
 def _tether_selection(system, path: str, order) -> tuple | None:
@@ -525,7 +543,7 @@ def _fast_arrays(plan: SweepPlan, vals: np.ndarray) -> tuple[SystemArrays, np.nd
         elif p == "orbit.altitude":
             h = o.altitude * v if a.scale else v
             rate = np.sqrt(o.mu / (o.radius + h) ** 3)
-        elif p == "orbit.eccentricity":
+        elif p == "orbit.eccentricity":  # only 0 gets here (sweep_plan)
             ecc = ecc * v if a.scale else v.copy()
         elif p == "body.mass":
             body_mass = body_mass * v if a.scale else v.copy()
@@ -858,7 +876,7 @@ def sweep(system, axes, mode: str = "grid", *, workers: int | None = None, clien
     ----------
     system : TetheredSystem, dict or path
         The base system; a dict of ``plate_antenna`` parameters (needed for ``preset.*``
-        axes); or a system TOML file.
+        axes); or a system TOML file.  Its orbit must be circular (Eq. 54).
     axes : mapping path -> values, or sequence of Axis
         In order; the first axis varies slowest in a grid.  ``Axis(..., scale=True)``
         multiplies the base value (column ``scale:<path>``).
@@ -898,7 +916,8 @@ def sweep(system, axes, mode: str = "grid", *, workers: int | None = None, clien
     Raises
     ------
     ConfigError, ParameterError
-        A bad sweep (unknown path, empty axis, bad value): before any work starts.
+        A bad sweep (unknown path, empty axis, bad value, an eccentric orbit): before any
+        work starts.
 
     Examples
     --------
