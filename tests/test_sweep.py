@@ -19,7 +19,14 @@ import pytest
 
 import gyricstab as gs
 from gyricstab import cli
-from gyricstab.analysis.sweep import COLUMNS, point_system, sweep, sweep_plan
+from gyricstab.analysis.sweep import (
+    COLUMNS,
+    MODE_COLUMNS,
+    chunk_state_matrices,
+    point_system,
+    sweep,
+    sweep_plan,
+)
 from gyricstab.errors import GyricstabError
 from gyricstab.model.config import Axis
 from gyricstab.theory.stability import StabilityWarning, assess
@@ -221,6 +228,8 @@ def test_fallback_rows_survive_an_interrupted_and_resumed_sweep(tmp_path, monkey
     assert "resuming" in capsys.readouterr().err
     assert resumed.attrs["fallback_rows"] == (2, 3, 6)
     assert out.read_text() == (tmp_path / "fresh.csv").read_text()
+    # the resumed frame is read back from the file: the same frame, dtypes and all
+    pd.testing.assert_frame_equal(resumed, fresh, check_exact=True)
     assert sorted(p.name for p in tmp_path.iterdir()) == ["fresh.csv", "out.csv"]
 
 
@@ -501,3 +510,71 @@ def test_cli_refuses_an_eccentric_system(tmp_path, capsys):
     assert err.startswith("gyricstab sweep: error: orbit.eccentricity = 0.3: expected 0")
     assert err.count("\n") == 1 and "Traceback" not in err
     assert not (tmp_path / "o.csv").exists() and not (tmp_path / "o.csv.partial").exists()
+
+
+# -- reading a sweep back ----------------------------------------------------------------
+def test_read_sweep_gives_back_the_frame(tmp_path):
+    """read_sweep(path) is the frame the sweep returned: same values, same dtypes, missing
+    values where they were (Int64 counts on error rows, boolean damping_pervasive on the
+    unstable rows decided on the batched path); the modes table with integer columns."""
+    system = gs.load_system(SYSTEMS / "plate-120x80.toml")
+    axes = {"tethers.stiffness": [100.0, 177.82794100389228, 316.2277660168379, 3e3],
+            "tethers.damping": [0.0, 10.0]}
+    df = sweep(system, axes, workers=1, progress=False, path=tmp_path / "p.csv",
+               modes_path=tmp_path / "m.csv")
+    # slack (error) rows, unstable rows decided batched (pervasiveness not needed), stable
+    # rows with and without pervasive damping: every kind of missing and present value
+    assert df["status"].tolist().count("error") == 2
+    assert df["stiffness_negative"].isna().sum() == 2
+    assert set(df["damping_pervasive"].astype(object).map(repr)) == {"<NA>", "True", "False"}
+    assert ((df["verdict"] == "unstable") & df["damping_pervasive"].isna()).any()
+    back = gs.read_sweep(tmp_path / "p.csv")
+    pd.testing.assert_frame_equal(back, df, check_exact=True)
+    assert str(back["stiffness_zero"].dtype) == "Int64"
+    assert str(back["damping_pervasive"].dtype) == "boolean"
+    modes = gs.read_sweep(tmp_path / "m.csv")
+    assert len(modes) >= 9
+    assert list(modes.columns) == [*axes, *MODE_COLUMNS]
+    assert modes["point"].dtype == modes["krein"].dtype == np.int64
+    assert modes["label"].map(type).eq(str).all()
+    pd.testing.assert_frame_equal(modes, pd.read_csv(tmp_path / "m.csv"), check_exact=True)
+
+
+def test_read_sweep_refuses_what_is_not_a_sweep_table(tmp_path, capsys):
+    bad = tmp_path / "x.csv"
+    bad.write_text("a,b\n1,2\n")
+    with pytest.raises(gs.errors.ConfigError, match=r"x.csv: not a sweep table: no column"):
+        gs.read_sweep(bad)
+    with pytest.raises(gs.errors.ConfigError, match="no such file"):
+        gs.read_sweep(tmp_path / "missing.csv")
+    garbled = tmp_path / "g.csv"
+    garbled.write_text("orbit.rate," + ",".join(COLUMNS) + "\n1.0,ok,,fast" + "," * 10 + "\n")
+    with pytest.raises(gs.errors.ConfigError, match=r"g.csv: not a sweep table \(ValueError"):
+        gs.read_sweep(garbled)
+    assert cli.main(["plot", str(bad), "--x", "a", "-o", str(tmp_path / "x.png")]) == 2
+    err = capsys.readouterr().err
+    assert "not a sweep table" in err and err.count("\n") == 1
+
+
+# -- the benchmark's matrices ------------------------------------------------------------
+def test_chunk_state_matrices_are_those_of_the_points():
+    """The state matrices the benchmark times are those of the points' linear models: their
+    eigenvalues are gs.linearize(point).eigenvalues() (mass normalization is a similarity);
+    a point without an equilibrium has none."""
+    system = gs.plate_antenna(length=120.0, width=80.0)
+    axes = {"orbit.rate": [0.5, 2.0], "tethers.stiffness": [100.0, 3e3, 3e4]}
+    plan = sweep_plan(system, axes)
+    A = chunk_state_matrices(plan, 0, plan.n_points)
+    vals = plan.values(0, plan.n_points)
+    solved = []
+    for v in vals:
+        try:
+            solved.append(gs.linearize(point_system(plan, v)))
+        except GyricstabError:
+            pass
+    assert 0 < len(solved) == A.shape[0] < len(vals)
+    for a, lin in zip(A, solved, strict=True):
+        lam = np.linalg.eigvals(a)
+        ref = lin.eigenvalues()
+        np.testing.assert_allclose(lam[np.lexsort((lam.real, lam.imag))], ref, rtol=0,
+                                   atol=1e-9 * np.abs(ref).max())
