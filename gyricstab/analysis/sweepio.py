@@ -287,17 +287,24 @@ class PartialFiles:
         """The files of a sweep writing ``path`` (and ``modes_path``)."""
         path = Path(path)
         modes_path = Path(modes_path) if modes_path is not None else None
-        beside = lambda p, ext: p.with_name(p.name + ext)  # noqa: E731
-        sidecar = beside(path, ".partial.json")
-        return cls(path=path, modes_path=modes_path, partial=beside(path, ".partial"),
-                   modes_partial=beside(modes_path, ".partial") if modes_path else None,
-                   sidecar=sidecar, fallback=beside(path, ".partial.fallback"),
+        sidecar = _beside(path, ".partial.json")
+        return cls(path=path, modes_path=modes_path, partial=_beside(path, ".partial"),
+                   modes_partial=_beside(modes_path, ".partial") if modes_path else None,
+                   sidecar=sidecar, fallback=_beside(path, ".partial.fallback"),
                    tracker=sidecar.with_suffix(".npz"))
 
     def tables(self) -> tuple[Path, ...]:
         """The partial files that receive rows (and the fallback rows), in writing order."""
         return tuple(f for f in (self.partial, self.modes_partial, self.fallback)
                      if f is not None)
+
+
+def _beside(path: Path, ext: str) -> Path:
+    return path.with_name(path.name + ext)
+
+
+def _size(path: Path | None) -> int:
+    return path.stat().st_size if path is not None and path.exists() else 0
 
 
 class SweepStream:
@@ -410,10 +417,9 @@ class SweepStream:
 
     def _write_sidecar(self) -> None:
         f = self.files
-        size = lambda p: p.stat().st_size if p is not None and p.exists() else 0  # noqa: E731
         meta = {"fingerprint": self.fingerprint, "chunks": self.chunks_done,
-                "bytes": size(f.partial), "modes_bytes": size(f.modes_partial),
-                "fallback_bytes": size(f.fallback)}
+                "bytes": _size(f.partial), "modes_bytes": _size(f.modes_partial),
+                "fallback_bytes": _size(f.fallback)}
         with atomic_path(f.sidecar) as tmp:
             tmp.write_text(json.dumps(meta))
 
