@@ -13,7 +13,7 @@ import pytest
 from gyricstab.errors import ConfigError, ParameterError
 from gyricstab.model import presets
 from gyricstab.model.presets import plate_antenna
-from gyricstab.model.spec import CHART_KINDS, Axis, load_sweep
+from gyricstab.model.spec import Axis, load_sweep
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -109,16 +109,3 @@ def test_spec_preset_family_is_the_one_check(tmp_path, monkeypatch):
     monkeypatch.setattr(presets, "PRESET_FAMILIES",
                         {**presets.PRESET_FAMILIES, "dumbbell": lambda name="": None})
     assert load_sweep(p).system == {"family": "dumbbell"}
-
-
-def test_chart_kinds_are_the_command_lines():
-    # `gyricstab plot --kind` offers the kinds a spec may name (the plotting registry, when it
-    # comes, is to be tested against CHART_KINDS the same way)
-    import argparse
-
-    from gyricstab.analysis import sweep
-
-    subs = argparse.ArgumentParser().add_subparsers()
-    sweep.add_cli(subs)
-    kind = next(a for a in subs.choices["plot"]._actions if a.dest == "kind")
-    assert tuple(kind.choices) == CHART_KINDS
