@@ -12,8 +12,6 @@ from __future__ import annotations
 import pathlib
 from html.parser import HTMLParser
 
-from sphinx.errors import ExtensionError
-
 REMOTE = ("http://", "https://", "//")
 
 
@@ -56,6 +54,8 @@ def check_offline(app, exc) -> None:
         for url in remote_assets(page.read_text(encoding="utf-8", errors="replace")):
             bad.append(f"{page.relative_to(app.outdir)}: {url}")
     if bad:
+        from sphinx.errors import ExtensionError  # here: the scanner is tested without Sphinx
+
         raise ExtensionError("pages load remote assets (the docs must read offline):\n  "
                              + "\n  ".join(bad))
 
