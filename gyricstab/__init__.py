@@ -7,6 +7,7 @@ damped gyric systems to it.
 """
 
 from . import errors
+from .analysis.boundary import boundary
 from .analysis.confirm import ConfirmReport, confirm
 from .analysis.equilibrium import Equilibrium, design_lengths, equilibrium
 from .analysis.linearize import LinearizedSystem, linearize
@@ -50,6 +51,7 @@ __all__ = [
     "TetheredSystem",
     "__version__",
     "assess",
+    "boundary",
     "confirm",
     "design_lengths",
     "equilibrium",
