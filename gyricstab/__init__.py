@@ -11,6 +11,7 @@ from .analysis.boundary import boundary
 from .analysis.confirm import ConfirmReport, confirm
 from .analysis.equilibrium import Equilibrium, design_lengths, equilibrium
 from .analysis.linearize import LinearizedSystem, linearize
+from .analysis.margins import MarginsReport, margins
 from .analysis.simresult import SimulationResult
 from .analysis.simulate import simulate
 from .analysis.statespace import StateSpaceModel, to_control, to_statespace
@@ -39,6 +40,7 @@ __all__ = [
     "Equilibrium",
     "GyricSystem",
     "LinearizedSystem",
+    "MarginsReport",
     "Mode",
     "Orbit",
     "PointMass",
@@ -61,6 +63,7 @@ __all__ = [
     "linearize",
     "load_sweep",
     "load_system",
+    "margins",
     "plate_antenna",
     "simulate",
     "sweep",
