@@ -200,6 +200,132 @@ def _run_export(args) -> int:
     return 0
 
 
+# -- margins, boundary -----------------------------------------------------------------------
+def _add_margins_and_boundary(sub) -> None:
+    """Register ``gyricstab margins`` and ``gyricstab boundary``."""
+    p = sub.add_parser(
+        "margins",
+        help="nearest critical values of each parameter, and eigenvalue sensitivities",
+        description="For the design SYSTEM.toml: per parameter (each tether group's stiffness, "
+        "length and damping, the end masses, the body's principal moments, the orbit) the "
+        "nearest values below and above the design where the stability verdict changes (as "
+        "factors on the design's value, with the mechanism and the mode), and d lambda / d ln p "
+        "and d zeta / d ln p of the least damped modes.",
+    )
+    p.add_argument("system", metavar="SYSTEM.toml", help="system file (docs/configuration.md)")
+    p.add_argument("--path", action="append", metavar="P", dest="paths",
+                   help="a parameter to examine (a path such as tethers.stiffness, or "
+                   "P1-tethers.length, body.I2); repeat for several (default: all)")
+    p.add_argument("--span", type=float, default=10.0,
+                   help="search each side to 1/SPAN and SPAN times the design (default 10)")
+    p.add_argument("--modes", type=int, default=3,
+                   help="least damped modes with sensitivities (default 3)")
+    p.add_argument("--json", action="store_true", help="print one JSON document instead")
+    p.add_argument("--chart", metavar="margins.png", help="save the tornado chart")
+    p.set_defaults(func=_run_margins)
+    b = sub.add_parser(
+        "boundary",
+        help="critical values of one parameter, or the boundary curve through a second",
+        description="The values of parameter P of SYSTEM.toml between LO and HI where the "
+        "stability verdict changes, each refined to 1e-8 relative, with the verdicts on both "
+        "sides, the mechanism (divergence, flutter, krein_collision, equilibrium_lost) and the "
+        "mode. With --along, the boundary curve traced through a second parameter.",
+    )
+    b.add_argument("system", metavar="SYSTEM.toml", help="system file (docs/configuration.md)")
+    b.add_argument("--path", required=True, metavar="P",
+                   help="the parameter (e.g. tethers.length, orbit.rate, P2-tethers.stiffness)")
+    b.add_argument("--bounds", required=True, nargs=2, type=float, metavar=("LO", "HI"))
+    b.add_argument("--relative", action="store_true",
+                   help="LO and HI are factors on the design's value(s) of P")
+    b.add_argument("--along", nargs=4, metavar=("P2", "V1", "V2", "N"),
+                   help="trace the boundary through N values of P2 from V1 to V2")
+    b.add_argument("--log", action="store_true", help="geometric spacing of the --along values")
+    b.add_argument("--samples", type=int, default=9, help="values scanned (default 9)")
+    b.add_argument("--rtol", type=float, default=1e-8, help="relative tolerance (default 1e-8)")
+    b.add_argument("-o", "--output", metavar="out.csv",
+                   help="write the crossings (or the traced curve) as CSV")
+    b.add_argument("--json", action="store_true", help="print one JSON document instead")
+    b.set_defaults(func=_run_boundary)
+
+
+def _run_margins(args) -> int:
+    from .analysis.margins import margins
+    from .model.io import load_system
+
+    rep = margins(load_system(args.system), args.paths, span=args.span, modes=args.modes)
+    if args.json:
+        print(json.dumps(rep.to_dict(), indent=2))
+    else:
+        print(rep)
+    if args.chart:
+        _save_figure(rep.plot, args.chart)
+        if not args.json:
+            print(f"wrote {args.chart}")
+    return 0
+
+
+def _along_values(along, log: bool) -> tuple[str, list[float]]:
+    import numpy as np
+
+    name, v1, v2, n = along
+    try:
+        first, last = float(v1), float(v2)
+    except ValueError:
+        raise ParameterError("--along", along[1:3], "two numbers V1 V2") from None
+    if not n.isdigit() or int(n) < 1:
+        raise ParameterError("--along N", n, "a positive integer")
+    if log and not (first > 0 and last > 0):
+        raise ParameterError("--along", [first, last], "positive V1, V2 with --log")
+    space = np.geomspace if log else np.linspace
+    return name, space(first, last, int(n)).tolist()
+
+
+def _run_boundary(args) -> int:
+    from .analysis.boundary import boundary
+    from .model.files import atomic_write_text
+    from .model.io import load_system
+
+    system = load_system(args.system)
+    along = None if args.along is None else _along_values(args.along, args.log)
+    res = boundary(system, args.path, tuple(args.bounds), along=along, relative=args.relative,
+                   samples=args.samples, rtol=args.rtol)
+    if along is None:
+        table = res.to_pandas()
+        if args.json:
+            print(json.dumps(res.to_dict(), indent=2))
+        else:
+            print(res)
+    else:
+        table = res
+        if args.json:
+            from .theory.modes import to_jsonable
+
+            doc = {"attrs": to_jsonable(dict(res.attrs)),
+                   "rows": to_jsonable(res.to_dict(orient="records"))}
+            print(json.dumps(doc, indent=2))
+        else:
+            ok = res[res["status"] == "refined"]
+            print(f"{args.path} traced through {len(along[1])} values of {along[0]}: "
+                  f"{len(ok)} refined points, {res.attrs['evaluations']} evaluations")
+            print(res.to_string(index=False, max_rows=40))
+    if args.output:
+        atomic_write_text(args.output, table.to_csv(index=False))
+        if not args.json:
+            print(f"wrote {args.output}")
+    return 0
+
+
+def _save_figure(draw, path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    ax = draw()
+    ax.figure.savefig(path, dpi=120)
+    plt.close(ax.figure)
+
+
 # -- the parser ---------------------------------------------------------------------------
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``gyricstab`` (also used to generate the CLI reference)."""
@@ -214,6 +340,7 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     _add_analyze(sub)
     _add_export(sub)
+    _add_margins_and_boundary(sub)
     # The other subcommands (simulate, confirm, sweep, plot, bench) register here, one
     # function each, from the module that still holds their command-line glue.
     for register in _registrars():
