@@ -1116,7 +1116,8 @@ def _scan_and_locate(ev: _Evaluator, name: str, lo: float, hi: float, samples: i
 
 
 def boundary_of(family, bounds, *, name: str = "p", along=None, samples: int = 9,
-                rtol: float = 1e-8, atol: float | None = None, spacing: str = "auto"):
+                rtol: float = 1e-8, atol: float | None = None, spacing: str = "auto",
+                relative: bool = False):
     """The critical values of the parameter of a family of models, inside ``bounds``.
 
     The engine of :func:`boundary`, for any parametrization: ``family(value)`` returns a
@@ -1143,6 +1144,8 @@ def boundary_of(family, bounds, *, name: str = "p", along=None, samples: int = 9
         at 0).
     spacing : {"auto", "linear", "log"}
         Of the scan; ``auto``: geometric when ``0 < lo`` and ``hi / lo >= 10``.
+    relative : bool
+        The values are factors on a design's value (recorded in the result).
 
     Returns
     -------
@@ -1170,10 +1173,12 @@ def boundary_of(family, bounds, *, name: str = "p", along=None, samples: int = 9
         raise ParameterError("rtol", rtol, "a relative tolerance in [4 eps, 1)")
     if along is not None:
         name2, values = _check_along(along)
-        return _trace(family, name, lo, hi, name2, values, samples, float(rtol), atol,
-                      spacing)
+        df = _trace(family, name, lo, hi, name2, values, samples, float(rtol), atol, spacing)
+        df.attrs["relative"] = bool(relative)
+        return df
     ev = _Evaluator(family)
-    return _scan_and_locate(ev, name, lo, hi, samples, spacing, float(rtol), atol, False)
+    return _scan_and_locate(ev, name, lo, hi, samples, spacing, float(rtol), atol,
+                            bool(relative))
 
 
 def _check_samples(samples) -> int:
@@ -1236,7 +1241,8 @@ def boundary(system: TetheredSystem, path, bounds, *, along=None, relative: bool
         With ``along``: one row per value of ``path2`` and branch (columns ``path2``, ``path``
         and :data:`CURVE_COLUMNS`; ``path`` is nan where the branch has no crossing inside the
         bounds); ``df.attrs`` holds ``evaluations``, ``assessments``, ``path``, ``along``,
-        ``bounds``.  ``df.to_csv(f, index=False)`` writes it; :func:`draw_boundary` draws it.
+        ``bounds``, ``rtol``, ``relative``.  ``df.to_csv(f, index=False)`` writes it;
+        :func:`draw_boundary` draws it.
 
     Raises
     ------
@@ -1268,7 +1274,7 @@ def boundary(system: TetheredSystem, path, bounds, *, along=None, relative: bool
     _check_family_at(par.build, hi, par.name, "hi")
     if along is None:
         return boundary_of(par.build, (lo, hi), name=par.name, samples=samples, rtol=rtol,
-                           atol=atol, spacing=spacing)
+                           atol=atol, spacing=spacing, relative=par.relative)
     if isinstance(path, Parameter):
         raise ParameterError("path", path.name, "a path or derived name with along (for a "
                              "parametrization of your own, use boundary_of)")
@@ -1282,7 +1288,8 @@ def boundary(system: TetheredSystem, path, bounds, *, along=None, relative: bool
         return parameter(par2.build(u), par.name, relative=relative).build(v)
 
     return boundary_of(family, (lo, hi), name=par.name, along=(par2.name, values),
-                       samples=samples, rtol=rtol, atol=atol, spacing=spacing)
+                       samples=samples, rtol=rtol, atol=atol, spacing=spacing,
+                       relative=par.relative)
 
 
 def _valid_edge(family, good: float, bad: float, rtol: float = 1e-9) -> float:
