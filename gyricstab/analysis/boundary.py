@@ -423,13 +423,6 @@ class _Evaluator:
         return NO_EQUILIBRIUM if pt.model is None else pt.report(self).verdict
 
 
-class _Shared:
-    """Counters shared by the evaluators of a trace (one per value of the second parameter)."""
-
-    def __init__(self):
-        self.assessments = 0
-
-
 # ---------------------------------------------------------------------------------------
 # indicators
 # ---------------------------------------------------------------------------------------
