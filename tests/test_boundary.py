@@ -385,9 +385,28 @@ def test_nearest_crossings_stop_at_the_valid_range():
 
 
 # ---------------------------------------------------------------- the command line
+class _Run:
+    def __init__(self, returncode, stdout, stderr):
+        self.returncode, self.stdout, self.stderr = returncode, stdout, stderr
+
+
 def _cli(*args):
-    return subprocess.run([sys.executable, "-m", "gyricstab", *args], capture_output=True,
-                          text=True, cwd=ROOT, timeout=600)
+    """``gyricstab ARGS`` in this process (the command line's own entry point)."""
+    import contextlib
+    import io
+
+    from gyricstab.cli import main
+
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        code = main(list(args))
+    return _Run(code, out.getvalue(), err.getvalue())
+
+
+def test_the_subcommands_are_registered():
+    r = subprocess.run([sys.executable, "-m", "gyricstab", "--help"], capture_output=True,
+                       text=True, cwd=ROOT, timeout=600)
+    assert r.returncode == 0 and "boundary" in r.stdout and "margins" in r.stdout
 
 
 def test_cli_boundary_json_and_csv(tmp_path):
