@@ -7,9 +7,11 @@ damped gyric systems to it.
 """
 
 from . import errors
+from .analysis.boundary import boundary
 from .analysis.confirm import ConfirmReport, confirm
 from .analysis.equilibrium import Equilibrium, design_lengths, equilibrium
 from .analysis.linearize import LinearizedSystem, linearize
+from .analysis.margins import MarginsReport, margins
 from .analysis.simresult import SimulationResult
 from .analysis.simulate import simulate
 from .analysis.statespace import StateSpaceModel, to_control, to_statespace
@@ -39,6 +41,7 @@ __all__ = [
     "Equilibrium",
     "GyricSystem",
     "LinearizedSystem",
+    "MarginsReport",
     "Mode",
     "Orbit",
     "PointMass",
@@ -51,6 +54,7 @@ __all__ = [
     "TetheredSystem",
     "__version__",
     "assess",
+    "boundary",
     "confirm",
     "design_lengths",
     "equilibrium",
@@ -60,6 +64,7 @@ __all__ = [
     "linearize",
     "load_sweep",
     "load_system",
+    "margins",
     "plate_antenna",
     "read_sweep",
     "simulate",
