@@ -26,7 +26,7 @@ from ..theory.modes import Mode
 from ..theory.spectral import sort_order
 from .linearize import linearize
 
-__all__ = ["linear_modes", "mode_initial_state"]
+__all__ = ["linear_modes", "mode_initial_state", "refined_eigenvalue"]
 
 _AXES = ("roll", "pitch", "yaw")
 
@@ -144,3 +144,61 @@ def mode_initial_state(mode: Mode, amplitude: float, rate: float) -> np.ndarray:
         return np.real(amplitude * rate / v[k] * mode.vector)
     alpha = amplitude / v[k]
     return np.real(alpha * v)
+
+
+def _pencil_root(M, C, K, v, near: complex) -> complex:
+    """The root nearest ``near`` of the scalar quadratic ``v^H (s^2 M + s C + K) v = 0``."""
+    vh = v.conj()
+    m, c, k = vh @ M @ v, vh @ C @ v, vh @ K @ v
+    disc = np.sqrt(c * c - 4.0 * m * k + 0j)
+    roots = ((-c + disc) / (2.0 * m), (-c - disc) / (2.0 * m))
+    return complex(min(roots, key=lambda z: abs(z - near)))
+
+
+def refined_eigenvalue(lin, mode: Mode) -> tuple[complex, float]:
+    """The eigenvalue of ``mode`` from the quadratic pencil of Eq. 54, and its uncertainty.
+
+    ``numpy.linalg.eig`` of the 18 x 18 state matrix gives each eigenvalue to about
+    ``eps ||A|| kappa``: with tether modes thousands of times faster than the orbit that is
+    1e-8 w_c or more, above the real part of a weakly damped attitude mode (1e-11 w_c in LEO).
+    The eigenvector is good to far better than that, and the pencil's scalar form
+    ``v^H (s^2 M + s (G + D) + K) v = 0`` then gives the real part to the accuracy of v: its
+    damping term ``v^H D v`` is computed directly, not as a small difference of large
+    numbers.  One step of inverse iteration on the pencil refines v; the change of the
+    root's real part is returned as its uncertainty.
+
+    Parameters
+    ----------
+    lin : LinearizedSystem
+    mode : Mode
+        From :func:`linear_modes` (a non-drift mode).
+
+    Returns
+    -------
+    (value, uncertainty) : (complex, float)
+        The refined eigenvalue [rad/s] and the uncertainty of its real part [rad/s].
+
+    Examples
+    --------
+    >>> import gyricstab as gs
+    >>> s = gs.plate_antenna(length=120.0, width=80.0)
+    >>> lin = gs.linearize(s)
+    >>> pitch = next(m for m in linear_modes(s, lin) if m.label == "pitch"
+    ...              and m.frequency > 0)
+    >>> lam, err = refined_eigenvalue(lin, pitch)
+    >>> bool(abs(lam - pitch.eigenvalue) < 1e-9), bool(err < 1e-9 * abs(lam.real))
+    (True, True)
+    """
+    M, C, K = lin.mass, lin.gyric + lin.damping, lin.stiffness
+    v = np.asarray(mode.vector[0:9], dtype=complex)
+    v = v / np.linalg.norm(v)
+    lam0 = _pencil_root(M, C, K, v, complex(mode.eigenvalue))
+    try:
+        Q = lam0 * lam0 * M + lam0 * C + K
+        w = np.linalg.solve(Q, M @ v)
+    except np.linalg.LinAlgError:  # the shift is an eigenvalue to the last bit
+        return lam0, 0.0
+    if not np.all(np.isfinite(w)) or not np.linalg.norm(w) > 0:
+        return lam0, 0.0
+    lam1 = _pencil_root(M, C, K, w / np.linalg.norm(w), lam0)
+    return lam1, abs(lam1.real - lam0.real)

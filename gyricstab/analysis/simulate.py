@@ -25,6 +25,15 @@ Default absolute tolerance
     ``atol = rtol * scale`` per component, with scale ``w_c`` [rad/s] for w_R, ``w_c L``
     [m/s] for p_i', 1 [rad] for theta and ``L`` [m] for p_i, where ``L`` is the largest
     end-mass distance from the body at equilibrium.
+Integrating the deviation
+    A state of tethers hundreds of metres long stores each end-mass position to about
+    3e-14 m; a stiff tether (k = 2e4 N/m) turns that into a tension noise of about
+    6e-10 N, which a small attitude motion in a weak orbit (tension changes of 1e-5 N at
+    800 km) cannot be resolved below: an ``rtol`` of 1e-10 then forces the step size down
+    without end.  ``formulation="deviation"`` integrates ``x = Y - Y_eq`` instead and
+    computes each tether's stretch as ``s - s_eq = (2 e_eq . xi + xi . xi) / (s + s_eq)``
+    from the end mass's departure xi, so the motion is resolved relative to its own size;
+    the outputs are the same quantities (``Y = Y_eq + x``).
 Jacobi integral
     :func:`jacobi_integral` (of :func:`gyricstab.core.energy.jacobi_integral`): conserved by
     the undamped motion on a circular orbit, decreased by tether damping.
@@ -61,9 +70,10 @@ from .linearize import linearize
 from .linmodes import linear_modes, mode_initial_state
 from .simresult import SimulationResult
 
-__all__ = ["jacobi_integral", "simulate"]
+__all__ = ["jacobi_integral", "simulate", "span_rates"]
 
 _METHODS = ("Radau", "BDF", "LSODA", "RK45", "DOP853", "RK23")
+_FORMULATIONS = ("absolute", "deviation")
 _IMPLICIT = ("Radau", "BDF")
 
 # SimulationResult.status codes (as in scipy's OdeResult, plus the chattering stop)
@@ -89,6 +99,47 @@ def jacobi_integral(system, Y: np.ndarray, tension_only: bool = True) -> np.ndar
     return energy.jacobi_integral(SystemArrays.from_system(system), Y, tension_only)
 
 
+def span_rates(system, Y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The rate of change s' [m/s] of every tether's span at states ``Y`` (N, 18), and the
+    tethers' damping coefficients d [N s/m], in the order of ``system.tethers``.
+
+    A taut tether dissipates ``d s'^2`` [W]: the Jacobi integral decreases at the sum of
+    these (:func:`jacobi_integral`).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> import gyricstab as gs
+    >>> from gyricstab.core.dynamics import EquationsOfMotion
+    >>> s = gs.plate_antenna()
+    >>> Y = EquationsOfMotion(s).equilibrium_state(gs.equilibrium(s))[None].copy()
+    >>> Y[0, 5] = 0.1                                   # P1 moving at 0.1 m/s along 3
+    >>> rates, d = span_rates(s, Y)
+    >>> rates.shape, bool(np.all(rates[0, :4] > 0)), bool(np.all(rates[0, 4:] == 0))
+    ((1, 8), True, True)
+    """
+    a = SystemArrays.from_system(system)
+    Y = np.asarray(Y, dtype=float).reshape(-1, 18)
+    p = Y[:, 12:18].reshape(-1, 2, 3)
+    v = Y[:, 3:9].reshape(-1, 2, 3)
+    cols = []
+    for j, m in enumerate(a.tether_mass):
+        x = p[:, m] - a.attach[j]
+        cols.append((x * v[:, m]).sum(1) / np.linalg.norm(x, axis=1))
+    d = [float(x) for x in a.d]
+    if a.has_pp:
+        x = p[:, 1] - p[:, 0]
+        cols.append((x * (v[:, 1] - v[:, 0])).sum(1) / np.linalg.norm(x, axis=1))
+        d.append(float(a.pp_d))
+    rates = np.stack(cols, 1) if cols else np.zeros((len(Y), 0))
+    order = list(a.order)
+    out = np.empty_like(rates)
+    out[:, order] = rates
+    damp = np.empty(len(d))
+    damp[order] = d
+    return out, damp
+
+
 # --------------------------------------------------------------------------------------
 # simulate()
 # --------------------------------------------------------------------------------------
@@ -109,6 +160,8 @@ def simulate(
     jacobian: str = "analytic",
     euler_limit: float = math.radians(89.0),
     max_switches: int = 10000,
+    formulation: str = "absolute",
+    progress=None,
 ) -> SimulationResult:
     """Integrate the nonlinear equations of motion (Eq. 39) from a perturbed equilibrium.
 
@@ -155,6 +208,16 @@ def simulate(
     max_switches : int
         Most slack/taut transitions allowed (guards against chattering; more stop the
         integration with ``status`` 2).
+    formulation : {"absolute", "deviation"}
+        What the integrator carries: the state Y itself (default), or its departure
+        ``x = Y - Y_eq`` from the equilibrium, with each tether's stretch computed from the
+        departure (module notes).  With ``"deviation"``, ``rtol`` and ``atol`` apply to x:
+        a small motion is then resolved relative to its own size, not to the equilibrium's
+        (``atol`` defaults to ``rtol`` times the natural scales times the size of the
+        starting perturbation in those scales).
+    progress : callable, optional
+        Called as ``progress(t)`` [s] as the integration advances (at most about 200 times
+        a run), e.g. to update a progress bar.
 
     Returns
     -------
@@ -183,24 +246,183 @@ def simulate(
     """
     duration = _checked_span(system, duration, orbits, method, jacobian, rtol,
                              samples_per_orbit)
+    if formulation not in _FORMULATIONS:
+        raise ParameterError("formulation", formulation, "'absolute' or 'deviation'")
+    if progress is not None and not callable(progress):
+        raise ParameterError("progress", progress, "a callable progress(t) or None")
     n = system.orbit.mean_motion
     period = 2.0 * math.pi / n
     eq = solve_equilibrium(system)
     lin = linearize(system, eq) if mode is not None else None
     rhs = FastRHS(system, tension_only=tension_only)
     x0 = _perturbation_from(initial, mode, amplitude, system, lin, n)
-    y0 = _initial_state(eq, x0, rhs.orbit(0.0)[0], euler_limit)
-    options = {"rtol": rtol,
-               "atol": _checked_atol(atol, rtol, n, float(np.abs(eq.positions).max()))}
+    nu0 = rhs.orbit(0.0)[0]
+    y0 = _initial_state(eq, x0, nu0, euler_limit)
+    L = float(np.abs(eq.positions).max())
+    if formulation == "deviation":
+        reference = _initial_state(eq, np.zeros(18), nu0, euler_limit)
+        model = DeviationModel(rhs, reference)
+        start = y0 - reference
+        start[9:12], start[3:9], start[12:18] = x0[0:3], x0[12:18], x0[3:9]  # exact
+        if atol is None:
+            size = max(float(np.max(np.abs(start) / _natural_scale(n, L))), 1e-300)
+            atol = rtol * size * _natural_scale(n, L)
+    else:
+        model, start = rhs, y0
+    options = {"rtol": rtol, "atol": _checked_atol(atol, rtol, n, L)}
     t_eval = _output_times(t_eval, duration, period, samples_per_orbit)
     if max_step is not None:
         if not max_step > 0:
             raise ParameterError("max_step", max_step, "a positive time [s]")
         options["max_step"] = max_step
     tension_scale = float(np.max(np.abs(eq.tensions))) if eq.tensions.size else 0.0
-    run = _integrate(rhs, y0, duration, t_eval, method, jacobian, options, euler_limit,
-                     max_switches, tension_scale, period)
+    run = _integrate(model, start, duration, t_eval, method, jacobian, options, euler_limit,
+                     max_switches, tension_scale, period, progress)
+    if formulation == "deviation":
+        run.Y = run.Y + reference
     return _make_result(system, rhs, eq, x0, run, method)
+
+
+def _natural_scale(n: float, L: float) -> np.ndarray:
+    """The natural size of each state component: w_c, w_c L, 1 rad, L (module notes)."""
+    return np.concatenate([[n] * 3, [n * L] * 6, [1.0] * 3, [L] * 6])
+
+
+class DeviationModel:
+    """``x' = f(t, Y_eq + x)`` on the departure ``x = Y - Y_eq``, with each taut tether's
+    tension computed from the departure (see the module notes), and its Jacobian.
+
+    It offers what the integration loop calls on :class:`~gyricstab.core.fastrhs.FastRHS`
+    (``f``, ``jac``, ``tensions``, ``tension_event``, ``n_tethers``, ``tension_only``), on x.
+
+    Parameters
+    ----------
+    rhs : FastRHS
+    reference : ndarray (18,)
+        The state Y_eq the departure is measured from.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> import gyricstab as gs
+    >>> from gyricstab.core.fastrhs import FastRHS
+    >>> s = gs.plate_antenna(altitude=800e3)
+    >>> rhs = FastRHS(s)
+    >>> Yeq = rhs.eom.equilibrium_state(gs.equilibrium(s))
+    >>> dev = DeviationModel(rhs, Yeq)
+    >>> x = np.zeros(18)
+    >>> x[14] = 1e-9                                  # P1 1 nm further from the plate
+    >>> pull = dev.f(0.0, x)[5] - dev.f(0.0, 0.0 * x)[5]   # its acceleration along 3
+    >>> exact = -(4 * 2e4 / 200.0) * 1e-9 * (1 + 200 / 1000)   # 4 tethers, k = 2e4 N/m
+    >>> bool(abs(pull / exact - 1) < 0.1)
+    True
+    """
+
+    def __init__(self, rhs: FastRHS, reference: np.ndarray):
+        self.rhs = rhs
+        self.reference = np.asarray(reference, dtype=float)
+        self.tension_only = rhs.tension_only
+        self.n_tethers = rhs.n_tethers
+        self.arrays = a = rhs.arrays
+        ref = self.reference.tolist()
+        self._body = []
+        for m, att, k in zip(a.tether_mass, a.attach, a.k, strict=True):
+            o = 12 + 3 * int(m)
+            e = [ref[o + i] - float(att[i]) for i in range(3)]
+            self._body.append((int(m), o, e, math.sqrt(e[0] ** 2 + e[1] ** 2 + e[2] ** 2),
+                               float(k), [float(x) for x in att]))
+        self._pp = None
+        if a.has_pp:
+            e = [ref[15 + i] - ref[12 + i] for i in range(3)]
+            self._pp = (e, math.sqrt(e[0] ** 2 + e[1] ** 2 + e[2] ** 2), float(a.pp_k))
+        self._IRi = np.linalg.inv(a.body_inertia).tolist()
+        mi = np.linalg.inv(a.reduced_masses)
+        self._mi = (float(mi[0, 0]), float(mi[0, 1]), float(mi[1, 1]))
+
+    @property
+    def nfev(self) -> int:
+        return self.rhs.nfev
+
+    def state(self, x) -> np.ndarray:
+        """The state ``Y = Y_eq + x``."""
+        return self.reference + x
+
+    def f(self, t: float, x, active=None) -> np.ndarray:
+        """``x' = f(t, Y_eq + x)`` with the tensions from the departure."""
+        Y = self.reference + x
+        out = self.rhs.f(t, Y, active)
+        if active is None:
+            active = [T > 0.0 or not self.tension_only for T in self.rhs.tensions(Y)]
+        xs = x.tolist()
+        Ys = Y.tolist()
+        F = [0.0] * 6  # force corrections on P1, P2 [N]
+        for j, (m, o, e0, s0, k, att) in enumerate(self._body):
+            xi = xs[o:o + 3]
+            e = [Ys[o + i] - att[i] for i in range(3)]
+            if not active[j]:
+                continue
+            s = math.sqrt(e[0] * e[0] + e[1] * e[1] + e[2] * e[2])
+            ds = (2.0 * (e0[0] * xi[0] + e0[1] * xi[1] + e0[2] * xi[2])
+                  + xi[0] * xi[0] + xi[1] * xi[1] + xi[2] * xi[2]) / (s + s0)
+            g = k * ((s0 - s) + ds) / s  # the tension the rounded span s missed, over s
+            for i in range(3):
+                F[3 * m + i] -= g * e[i]
+        if self._pp is not None and active[self.n_tethers - 1]:
+            e0, s0, k = self._pp
+            xi = [xs[15 + i] - xs[12 + i] for i in range(3)]
+            e = [Ys[15 + i] - Ys[12 + i] for i in range(3)]
+            s = math.sqrt(e[0] * e[0] + e[1] * e[1] + e[2] * e[2])
+            ds = (2.0 * (e0[0] * xi[0] + e0[1] * xi[1] + e0[2] * xi[2])
+                  + xi[0] * xi[0] + xi[1] * xi[1] + xi[2] * xi[2]) / (s + s0)
+            g = k * ((s0 - s) + ds) / s
+            for i in range(3):
+                F[i] += g * e[i]
+                F[3 + i] -= g * e[i]
+        if any(F):
+            out[0:9] += self._solve_forces(Ys, F)
+        return out
+
+    __call__ = f
+
+    def _solve_forces(self, Y, F) -> np.ndarray:
+        """The accelerations (w', p1'', p2'') that forces F on P1, P2 add (Eq. 30a)."""
+        x1, x2, x3, z1, z2, z3 = Y[12:18]
+        r11, r12, r13, r21, r22, r23 = F
+        q1 = -(x2 * r13 - x3 * r12) - (z2 * r23 - z3 * r22)
+        q2 = -(x3 * r11 - x1 * r13) - (z3 * r21 - z1 * r23)
+        q3 = -(x1 * r12 - x2 * r11) - (z1 * r22 - z2 * r21)
+        Ri = self._IRi
+        wd1 = Ri[0][0] * q1 + Ri[0][1] * q2 + Ri[0][2] * q3
+        wd2 = Ri[1][0] * q1 + Ri[1][1] * q2 + Ri[1][2] * q3
+        wd3 = Ri[2][0] * q1 + Ri[2][1] * q2 + Ri[2][2] * q3
+        n11, n12, n22 = self._mi
+        return np.array([
+            wd1, wd2, wd3,
+            n11 * r11 + n12 * r21 + (x2 * wd3 - x3 * wd2),
+            n11 * r12 + n12 * r22 + (x3 * wd1 - x1 * wd3),
+            n11 * r13 + n12 * r23 + (x1 * wd2 - x2 * wd1),
+            n12 * r11 + n22 * r21 + (z2 * wd3 - z3 * wd2),
+            n12 * r12 + n22 * r22 + (z3 * wd1 - z1 * wd3),
+            n12 * r13 + n22 * r23 + (z1 * wd2 - z2 * wd1),
+        ])
+
+    def jac(self, t: float, x, active=None) -> np.ndarray:
+        """The Jacobian (that of :meth:`FastRHS.jac` at ``Y_eq + x``)."""
+        return self.rhs.jac(t, self.reference + x, active)
+
+    def tensions(self, x) -> list[float]:
+        """Each tether's smooth tension [N] at ``Y_eq + x`` (internal order)."""
+        return self.rhs.tensions(self.reference + np.asarray(x))
+
+    def tension_event(self, j: int):
+        """The event function of tether j on x."""
+        ev = self.rhs.tension_event(j)
+        ref = self.reference
+
+        def dev_event(t, x):
+            return ev(t, ref + x)
+
+        return dev_event
 
 
 # -- the starting state -------------------------------------------------------------------
@@ -349,11 +571,21 @@ def _events(rhs: FastRHS, euler_limit: float) -> list:
     return events
 
 
-def _integrate_segment(rhs: FastRHS, flags: tuple, t0: float, t1: float, y0, t_eval, events,
-                       method: str, jacobian: str, options: dict):
+def _integrate_segment(rhs, flags: tuple, t0: float, t1: float, y0, t_eval, events,
+                       method: str, jacobian: str, options: dict, progress=None):
     """solve_ivp from t0 to t1 with the tether pattern ``flags`` held."""
-    def fun(t, y):
-        return rhs.f(t, y, flags)
+    if progress is None:
+        def fun(t, y):
+            return rhs.f(t, y, flags)
+    else:
+        step = (t1 - t0) / 200.0
+        mark = [t0 + step]
+
+        def fun(t, y):
+            if t >= mark[0]:
+                mark[0] = t + step
+                progress(t)
+            return rhs.f(t, y, flags)
 
     kwargs = dict(options)
     if jacobian == "analytic" and (method in _IMPLICIT or method == "LSODA"):
@@ -409,9 +641,9 @@ def _switching(rhs: FastRHS, t_ev: float, y_ev, hits: list, active: list, flags:
     return switch
 
 
-def _integrate(rhs: FastRHS, y0, duration: float, t_eval, method: str, jacobian: str,
+def _integrate(rhs, y0, duration: float, t_eval, method: str, jacobian: str,
                options: dict, euler_limit: float, max_switches: int, tension_scale: float,
-               period: float) -> _Run:
+               period: float, progress=None) -> _Run:
     """Integrate segment by segment, switching tethers at their events, until the end of
     the span or a stop (Euler guard, chattering, solver failure)."""
     n_t = rhs.n_tethers
@@ -432,7 +664,7 @@ def _integrate(rhs: FastRHS, y0, duration: float, t_eval, method: str, jacobian:
             events[j].direction = -1.0 if tethers.active[j] else 1.0
         flags = tuple(tethers.active)
         sol = _integrate_segment(rhs, flags, t_now, duration, y_now, t_eval, events, method,
-                                 jacobian, options)
+                                 jacobian, options, progress)
         sol_t = np.asarray(sol.t, dtype=float).reshape(-1)
         sol_y = np.asarray(sol.y, dtype=float).reshape(18, -1)
         keep = sol_t > last_recorded
@@ -468,6 +700,8 @@ def _integrate(rhs: FastRHS, y0, duration: float, t_eval, method: str, jacobian:
         if t_now >= duration:
             break
     wall = time.perf_counter() - start
+    if progress is not None:
+        progress(float(t_out[-1][-1]) if t_out and t_out[-1].size else t_now)
     tethers.close()
     t_all = np.concatenate(t_out) if t_out else np.zeros(0)
     Y_all = np.concatenate(y_out) if y_out else np.zeros((0, 18))
