@@ -8,19 +8,31 @@ from __future__ import annotations
 
 import math
 import re
+from pathlib import Path
 
 import numpy as np
 import pytest
 
 import gyricstab as gs
-from gyricstab.analysis.confirm import confirm
-from gyricstab.analysis.linmodes import linear_modes
-from gyricstab.analysis.simulate import jacobi_integral, simulate
+from gyricstab.analysis.confirm import (
+    CONFIRMED,
+    NOT_CONFIRMED,
+    NOT_RESOLVED,
+    OUTCOMES,
+    confirm,
+)
+from gyricstab.analysis.linmodes import linear_modes, refined_eigenvalue
+from gyricstab.analysis.simulate import jacobi_integral, simulate, span_rates
 from gyricstab.cli import main
 from gyricstab.core.fastrhs import FastRHS
 from gyricstab.errors import ParameterError, SimulationError
 
+ROOT = Path(__file__).resolve().parents[1]
+SYSTEMS = ROOT / "sweeps" / "systems"
 STABLE = dict(length=120.0, width=80.0)
+# the new user's design of issue 10: 800 km, tether modes 14,000 times faster than the orbit
+DESIGN_800KM = dict(length=150.0, width=60.0, mass=2000.0, end_mass=500.0, tether_length=200.0,
+                    stiffness=2e4, altitude=800e3)
 UNSTABLE = dict(length=120.0, width=80.0, end_mass=2.0, tether_length=75.0)
 
 
@@ -60,8 +72,12 @@ def test_confirm_fails_when_only_the_decay_rate_differs():
     rep = confirm(gs.plate_antenna(**STABLE, damping=2000.0), amplitude=0.15, rtol=1e-8)
     assert [r["label"] for r in rep.rows] == ["yaw", "pitch", "roll"]
     for r in rep.rows:
-        assert r["resolved"] and r["freq_rel_diff"] <= 0.01  # no frequency disagrees
-    pitch = rep.rows[1]
+        assert r["freq_rel_diff"] <= 0.01  # no frequency disagrees
+    pitch, roll = rep.rows[1], rep.rows[2]
+    assert pitch["resolved"]
+    # at 0.15 rad roll's fit leaves 6 % unexplained and its real part moves with the span
+    # (fit -1.9e-4, energy -7.1e-5): not resolved, and so not counted either way
+    assert roll["fit_residual"] > 0.03 and not roll["resolved"] and roll["agree"] is None
     assert pitch["fit_residual"] < 0.01  # the fit describes the motion (measured 0.2 %)
     assert pitch["nonlinear_real"] < pitch["linear_real"] < 0
     assert pitch["real_rel_diff"] > 0.025  # measured 3.3 %, beyond rate_tol = 2 %
@@ -70,7 +86,7 @@ def test_confirm_fails_when_only_the_decay_rate_differs():
     res = rep.results[1]
     measured = _peak_decay_rate(res.t, res.perturbation()[:, 1])
     assert measured < 1.025 * pitch["linear_real"]  # faster decay; measured 4.6 %
-    assert not rep.agree
+    assert not rep.agree and rep.outcome == NOT_CONFIRMED
     assert rep.verdict.startswith("NOT CONFIRMED") and f"{pitch['mode']} (pitch)" in rep.verdict
 
 
@@ -92,22 +108,126 @@ def test_confirm_says_not_confirmed_where_the_models_differ():
     # 0.4 rad is far outside the linear range: the libration frequencies fall by 3-4 %
     rep = confirm(gs.plate_antenna(**STABLE), amplitude=0.4, periods=4)
     assert not rep.agree and rep.verdict.startswith("NOT CONFIRMED")
-    assert all(r["resolved"] and not r["agree"] for r in rep.rows)
+    assert rep.outcome == NOT_CONFIRMED
+    assert all(r["agree"] is False for r in rep.rows)  # the frequencies decide
     # reached: 4.1 %, 4.0 %, 2.8 % (yaw, pitch, roll)
     assert all(r["freq_rel_diff"] > 0.02 for r in rep.rows)
     assert "NO" in str(rep)
 
 
 def test_confirm_holds_the_real_parts_to_rate_tol():
-    # the frequencies agree to 3e-9 and the real parts to 1e-5: a real-part tolerance below
-    # that must reject every mode, whatever the frequencies say
+    # Over 4 periods the real parts are resolved to 7e-6, 1.1e-4, 9e-6 of their size (yaw,
+    # pitch, roll): a tolerance below that cannot be met, whatever the frequencies say.  That
+    # is "not resolved", never "agree" (the old rule called a difference below the
+    # resolution a disagreement); a tolerance above it confirms.
     system = gs.plate_antenna(**STABLE)
     rep = confirm(system, periods=4, rate_tol=1e-6)
     assert all(r["freq_rel_diff"] < 1e-7 for r in rep.rows)
-    assert all(r["real_rel_diff"] > 1e-6 for r in rep.rows)
-    assert not rep.agree and not any(r["agree"] for r in rep.rows)
-    assert rep.verdict.startswith("NOT CONFIRMED")
-    assert confirm(system, periods=4, rate_tol=1e-4).agree
+    assert all(r["real_resolution"] > 1e-6 * abs(r["linear_real"]) for r in rep.rows)
+    assert not any(r["agree"] for r in rep.rows) and not any(r["resolved"] for r in rep.rows)
+    assert rep.outcome == NOT_RESOLVED and not rep.agree
+    assert rep.verdict.startswith("NOT RESOLVED") and "2 (pitch) in 2.4 orbits" in rep.verdict
+    loose = confirm(system, periods=4, rate_tol=1e-3)
+    assert loose.agree and all(r["resolved"] for r in loose.rows)
+
+
+def test_confirm_resolves_leo_real_parts_relative_to_their_own_size():
+    """The LEO antenna's pitch: linear real part -1.9e-11 w_c, the fit of the motion
+    -2.8e-7 w_c (the old rule called that 'agree').  The fit cannot resolve it (its decay over
+    6 orbits is 1e-9, the integration knows the amplitude to ~1e-5): alone it says 'not
+    resolved'.  The energy balance resolves it and agrees with the pencil of Eq. 54 to 1e-5
+    of its size, where the state matrix's eig is 2e-3 off (eig resolves 8e-9 w_c)."""
+    system = gs.load_system(SYSTEMS / "leo-antenna.toml")
+    n = system.orbit.mean_motion
+    fit_only = confirm(system, energy=False)
+    pitch = next(r for r in fit_only.rows if r["label"] == "pitch")
+    assert abs(pitch["nonlinear_real"] / pitch["linear_real"]) > 100
+    assert pitch["real_method"] == "fit" and not pitch["resolved"] and pitch["agree"] is None
+    assert pitch["real_resolution"] > 5 * abs(pitch["nonlinear_real"])  # reached 9.7
+    assert fit_only.outcome == NOT_RESOLVED and not fit_only.agree
+    assert f"{pitch['mode']} (pitch) in 5.92 orbits" in fit_only.verdict
+    assert "not resolved in 5.92 orbits" in str(fit_only)
+    rep = confirm(system)
+    pitch = next(r for r in rep.rows if r["label"] == "pitch")
+    assert pitch["real_method"] == "energy" and pitch["resolved"] and pitch["agree"]
+    assert pitch["linear_real"] == pytest.approx(-1.9115e-11 * n, rel=1e-4)
+    assert abs(pitch["nonlinear_real"] / pitch["linear_real"] - 1) < 1e-4  # reached 1.5e-6
+    assert pitch["real_resolution"] < 1e-3 * abs(pitch["linear_real"])
+    assert abs(pitch["linear_real_eig"] / pitch["linear_real"] - 1) > 1e-3  # eig: 2e-3 off
+    assert rep.outcome == CONFIRMED
+
+
+@pytest.mark.parametrize("name", ["plate-120x80", "leo-plate-120x80", "light-masses",
+                                  "800 km design"])
+def test_confirm_confirms_realistic_designs_with_its_defaults(name):
+    system = (gs.plate_antenna(**DESIGN_800KM) if name == "800 km design" else
+              gs.load_system(SYSTEMS / f"{name}.toml"))
+    rep = confirm(system)
+    assert rep.outcome == CONFIRMED and rep.agree, str(rep)
+    assert rep.verdict.startswith("CONFIRMED")
+    for r in rep.rows:
+        assert r["resolved"] and r["agree"] is True
+        if not math.isnan(r["linear_drift"]):
+            continue
+        # each real part to 2 % of its own size, resolved to 2 % of it
+        assert r["real_resolution"] <= 0.02 * abs(r["linear_real"])
+        assert abs(r["nonlinear_real"] - r["linear_real"]) <= (
+            0.02 * abs(r["linear_real"]) + r["real_resolution"])
+    if name == "light-masses":
+        # yaw (-1.8e-9 w_c) beside roll and pitch growing at 1.7 w_c: they are removed from the
+        # motion every 1.3 s, 5e-5 of it at most, so it is followed for 10 periods
+        yaw = rep.rows[-1]
+        assert yaw["label"] == "yaw" and 0 < yaw["removed"] < 1e-3
+        assert yaw["span_orbits"] > 10 and rep.results[-1].meta["segments"] > 10
+
+
+def test_confirm_outcome_is_machine_readable():
+    assert OUTCOMES == ("confirmed", "not_confirmed", "not_resolved")
+    good = confirm(gs.plate_antenna(**STABLE), periods=4)
+    assert good.outcome == CONFIRMED and good.agree is True
+    assert good.to_pandas()["resolved"].tolist() == [True, True, True]
+    bad = confirm(gs.plate_antenna(**STABLE), amplitude=0.4, periods=4)
+    assert bad.outcome == NOT_CONFIRMED and bad.agree is False
+    for rep in (good, bad):
+        assert rep.outcome in OUTCOMES
+        assert rep.verdict.startswith(rep.outcome.replace("_", " ").upper() + ":")
+
+
+def test_refined_eigenvalue_matches_eig_where_eig_resolves_it():
+    system = gs.plate_antenna(**STABLE)
+    lin = gs.linearize(system)
+    for m in linear_modes(system, lin):
+        if m.is_drift:
+            continue
+        lam, err = refined_eigenvalue(lin, m)
+        assert abs(lam - m.eigenvalue) < 1e-9 * max(abs(m.eigenvalue), 1.0)
+        assert err <= 1e-6 * max(abs(lam.real), 1e-12)
+
+
+def test_energy_balance_of_the_damped_motion():
+    """dJ/dt = -sum d s'^2: the identity the energy measurement of confirm rests on."""
+    system = gs.plate_antenna(**STABLE, damping=2000.0)
+    res = simulate(system, orbits=2.0, initial={"theta2": 0.01, "theta1": 0.01},
+                   samples_per_orbit=2000, rtol=1e-10)
+    rates, d = span_rates(system, res.Y)
+    power = (d * rates**2).sum(1)
+    dissipated = np.concatenate([[0.0], np.cumsum(0.5 * (power[1:] + power[:-1])
+                                                  * np.diff(res.t))])
+    lost = res.jacobi[0] - res.jacobi
+    assert lost[-1] > 0
+    assert np.abs(lost - dissipated).max() <= 1e-3 * lost[-1]
+
+
+def test_deviation_formulation_follows_the_absolute_one():
+    system = gs.plate_antenna(**STABLE)
+    kw = dict(orbits=1.0, initial={"theta2": 1e-4, "theta1": 1e-4}, samples_per_orbit=50,
+              rtol=1e-10)
+    a = simulate(system, **kw)
+    b = simulate(system, formulation="deviation", **kw)
+    da, db = a.perturbation()[:, :3], b.perturbation()[:, :3]
+    assert np.abs(da - db).max() <= 1e-6 * np.abs(da).max()
+    with pytest.raises(ParameterError, match="formulation"):
+        simulate(system, orbits=1.0, formulation="relative")
 
 
 def test_square_antenna_drifts_in_yaw():
