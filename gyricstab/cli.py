@@ -80,19 +80,41 @@ def _add_simulate_and_confirm(sub) -> None:
                    help="perturbation of a coordinate (theta1 [rad], p1_x [m], ...) or rate "
                    "(theta1_dot [rad/s], ...); repeat for several")
     p.add_argument("--method", default="Radau", help="solve_ivp method (default Radau)")
-    p.add_argument("--rtol", type=float, default=1e-9, help="relative tolerance")
-    p.add_argument("--samples", type=int, default=200, help="output samples per orbit")
+    p.add_argument("--rtol", type=float, default=1e-9,
+                   help="relative tolerance (default 1e-9)")
+    p.add_argument("--samples", type=int, default=200,
+                   help="output samples per orbit (default 200)")
     p.add_argument("-o", "--output", metavar="sim.csv", help="write the time history as CSV")
     p.add_argument("--chart", metavar="sim.png", help="save the chart")
+    p.add_argument("-q", "--quiet", action="store_true",
+                   help="no progress bar (shown on a terminal when a run takes over 2 s)")
     p.set_defaults(func=_run_simulate)
-    c = sub.add_parser("confirm", help="linear eigenvalues against the nonlinear simulation",
-                       description="Start the nonlinear simulation along each attitude mode "
-                       "of SYSTEM.toml and compare the fitted frequency and growth rate with "
-                       "the linear eigenvalue (exit 1 if they disagree).")
+    c = sub.add_parser(
+        "confirm", help="linear eigenvalues against the nonlinear simulation",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+        description="Start the nonlinear simulation along each attitude mode of SYSTEM.toml "
+        "and compare the measured frequency and growth rate with the linear eigenvalue.\n"
+        "A real part is compared relative to its own size where the simulated span resolves "
+        "it\n(from the fit of the motion or from its energy balance); else the mode is 'not "
+        "resolved'.",
+        epilog="exit status: 0 confirmed, 1 not confirmed (a mode disagrees), 3 not resolved "
+        "(none\ndisagrees, some could not be resolved), 2 bad input or a stopped simulation.")
     c.add_argument("system", metavar="SYSTEM.toml")
-    c.add_argument("--amplitude", type=float, default=1e-4, help="mode amplitude [rad]")
-    c.add_argument("--orbits", type=float, default=None, help="span per mode [orbits]")
-    c.add_argument("--modes", choices=("attitude", "all"), default="attitude")
+    c.add_argument("--amplitude", type=float, default=1e-4,
+                   help="mode amplitude [rad] (default 1e-4)")
+    c.add_argument("--orbits", type=float, default=None,
+                   help="span per mode [orbits] (default: 10 periods of the mode, or until a "
+                   "growing mode grew 100-fold)")
+    c.add_argument("--modes", choices=("attitude", "all"), default="attitude",
+                   help="which modes (default attitude)")
+    c.add_argument("--freq-tol", type=float, default=0.01,
+                   help="relative frequency tolerance (default 0.01)")
+    c.add_argument("--rate-tol", type=float, default=0.02,
+                   help="real-part tolerance, relative to its own size (default 0.02)")
+    c.add_argument("--rtol", type=float, default=1e-9,
+                   help="integration tolerance (default 1e-9)")
+    c.add_argument("-q", "--quiet", action="store_true",
+                   help="no progress bar (shown on a terminal when a run takes over 2 s)")
     c.set_defaults(func=_run_confirm)
 
 
@@ -118,8 +140,13 @@ def _run_simulate(args) -> int:
     from .model.config import load_system
 
     system = load_system(args.system)
-    res = simulate(system, orbits=args.orbits, initial=_parse_perturb(args.perturb),
-                   method=args.method, rtol=args.rtol, samples_per_orbit=args.samples)
+    initial = _parse_perturb(args.perturb)
+    period = system.orbit.period
+    with _OrbitBar(not args.quiet and sys.stderr.isatty(), args.orbits) as bar:
+        res = simulate(system, orbits=args.orbits, initial=initial, method=args.method,
+                       rtol=args.rtol, samples_per_orbit=args.samples,
+                       progress=None if bar is None else
+                       (lambda t: bar.update(round(t / period, 3) - bar.n)))
     if len(res.t):
         print(f"{system.name}: {res.orbits[-1]:.4g} orbits in {res.wall_time:.3g} s "
               f"({res.nfev} f evals, {res.method})")
@@ -151,14 +178,41 @@ def _run_simulate(args) -> int:
     return 0
 
 
+class _OrbitBar:
+    """A tqdm bar over simulated orbits on stderr (shown after 2 s), or None."""
+
+    def __init__(self, show: bool, total: float):
+        self.show, self.total, self.bar = show, total, None
+
+    def __enter__(self):
+        if self.show:
+            from tqdm.auto import tqdm
+
+            self.bar = tqdm(total=self.total, unit="orbit", delay=2.0, file=sys.stderr,
+                            leave=False)
+        return self.bar
+
+    def __exit__(self, *exc):
+        if self.bar is not None:
+            self.bar.close()
+        return False
+
+
+#: Exit status of ``gyricstab confirm`` by :attr:`ConfirmReport.outcome`.
+CONFIRM_EXIT = {"confirmed": 0, "not_confirmed": 1, "not_resolved": 3}
+
+
 def _run_confirm(args) -> int:
+    """Confirm; the exit status says the outcome (:data:`CONFIRM_EXIT`)."""
     from .analysis.confirm import confirm
     from .model.config import load_system
 
     system = load_system(args.system)
-    rep = confirm(system, amplitude=args.amplitude, orbits=args.orbits, modes=args.modes)
+    rep = confirm(system, amplitude=args.amplitude, orbits=args.orbits, modes=args.modes,
+                  freq_tol=args.freq_tol, rate_tol=args.rate_tol, rtol=args.rtol,
+                  progress=False if args.quiet else None)
     print(rep)
-    return 0 if rep.agree else 1
+    return CONFIRM_EXIT[rep.outcome]
 
 
 # -- export ---------------------------------------------------------------------------------

@@ -370,6 +370,24 @@ def test_simulate_command(tmp_path, capsys):
     assert "error: initial['theta9']" in capsys.readouterr().err
 
 
+def test_confirm_command_exit_status(tmp_path, capsys):
+    from gyricstab.cli import CONFIRM_EXIT, build_parser
+    from gyricstab.model.config import write_system
+
+    assert CONFIRM_EXIT == {CONFIRMED: 0, NOT_CONFIRMED: 1, NOT_RESOLVED: 3}
+    path = str(tmp_path / "plate.toml")
+    write_system(gs.plate_antenna(**STABLE), path)
+    assert main(["confirm", path, "--quiet"]) == 0
+    out = capsys.readouterr()
+    assert out.out.splitlines()[-1].startswith("CONFIRMED") and out.err == ""
+    assert main(["confirm", path, "-q", "--amplitude", "0.4", "--orbits", "20"]) == 1
+    assert capsys.readouterr().out.splitlines()[-1].startswith("NOT CONFIRMED")
+    assert main(["confirm", path, "-q", "--rate-tol", "1e-9"]) == 3
+    assert capsys.readouterr().out.splitlines()[-1].startswith("NOT RESOLVED")
+    helptext = build_parser()._subparsers._group_actions[0].choices["confirm"].format_help()
+    assert "0 confirmed, 1 not confirmed" in helptext and "3 not resolved" in helptext
+
+
 def test_bad_arguments():
     system = gs.plate_antenna()
     with pytest.raises(ParameterError, match="theta4"):
