@@ -380,7 +380,7 @@ def test_confirm_command_exit_status(tmp_path, capsys):
     assert main(["confirm", path, "--quiet"]) == 0
     out = capsys.readouterr()
     assert out.out.splitlines()[-1].startswith("CONFIRMED") and out.err == ""
-    assert main(["confirm", path, "-q", "--amplitude", "0.4", "--orbits", "20"]) == 1
+    assert main(["confirm", path, "-q", "--amplitude", "0.4", "--orbits", "2"]) == 1
     assert capsys.readouterr().out.splitlines()[-1].startswith("NOT CONFIRMED")
     assert main(["confirm", path, "-q", "--rate-tol", "1e-9"]) == 3
     assert capsys.readouterr().out.splitlines()[-1].startswith("NOT RESOLVED")

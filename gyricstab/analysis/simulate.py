@@ -70,7 +70,7 @@ from .linearize import linearize
 from .linmodes import linear_modes, mode_initial_state
 from .simresult import SimulationResult
 
-__all__ = ["jacobi_integral", "simulate", "span_rates"]
+__all__ = ["DeviationModel", "jacobi_integral", "simulate", "span_rates"]
 
 _METHODS = ("Radau", "BDF", "LSODA", "RK45", "DOP853", "RK23")
 _FORMULATIONS = ("absolute", "deviation")
