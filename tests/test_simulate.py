@@ -372,7 +372,7 @@ def test_simulate_command(tmp_path, capsys):
 
 def test_confirm_command_exit_status(tmp_path, capsys):
     from gyricstab.cli import CONFIRM_EXIT, build_parser
-    from gyricstab.model.config import write_system
+    from gyricstab.model.io import write_system
 
     assert CONFIRM_EXIT == {CONFIRMED: 0, NOT_CONFIRMED: 1, NOT_RESOLVED: 3}
     path = str(tmp_path / "plate.toml")
