@@ -31,6 +31,7 @@ __all__ = [
     "cross",
     "dcm_123",
     "dot",
+    "euler_123_from_dcm",
     "euler_rate_matrix",
     "euler_rate_matrix_dot",
     "euler_rates",
@@ -145,6 +146,42 @@ def dcm_123(theta: np.ndarray) -> np.ndarray:
         ],
         -2,
     )
+
+
+def euler_123_from_dcm(C: np.ndarray) -> np.ndarray:
+    """The 1-2-3 Euler angles ``theta`` of a direction cosine matrix ``C = C_RO(theta)``.
+
+    The inverse of :func:`dcm_123` (Eq. 34): ``theta2 = asin(C31)``,
+    ``theta1 = atan2(-C32, C33)``, ``theta3 = atan2(-C21, C11)``.  Of the two angle triples
+    that give the same ``C``, the one with ``theta2`` in [-pi/2, pi/2] is returned, the other
+    two angles in (-pi, pi].  Singular at ``theta2 = +-pi/2`` (gimbal lock), where only
+    ``theta1 +- theta3`` is determined.
+
+    Parameters
+    ----------
+    C : array_like, shape (..., 3, 3)
+        A rotation matrix (F_O components -> F_R components).
+
+    Returns
+    -------
+    numpy.ndarray, shape (..., 3)
+        [rad].
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> theta = np.array([[0.1, -0.2, 0.3], [-3.0, 1.5, 2.0]])
+    >>> bool(np.allclose(euler_123_from_dcm(dcm_123(theta)), theta, rtol=0, atol=1e-14))
+    True
+    >>> euler_123_from_dcm(np.eye(3))
+    array([0., 0., 0.])
+    """
+    C = np.asarray(C)
+    th2 = np.arcsin(np.clip(C[..., 2, 0], -1.0, 1.0))
+    th1 = np.arctan2(-C[..., 2, 1], C[..., 2, 2])
+    th3 = np.arctan2(-C[..., 1, 0], C[..., 0, 0])
+    out = np.stack([th1, th2, th3], -1) + 0.0  # (+ 0.0: no negative zeros)
+    return np.where(out <= -np.pi, out + 2.0 * np.pi, out)  # (-pi, pi]
 
 
 def euler_rate_matrix(theta: np.ndarray) -> np.ndarray:

@@ -12,6 +12,13 @@ gives ``T < 0``.  :func:`tether_forces` sums these on P1 and P2; :func:`tether_s
 :func:`tether_damping` are their derivatives at rest, the tether blocks of Eq. 47 (with the
 paper's misprint corrected, docs/errata.md).
 
+**Stiff tethers.**  At rest the law is ``T = k (s - l)``.  In low orbit a stiff tether's
+strain ``(s - l) / l`` can be 1e-10; ``s`` formed in double carries an error of a few ulps
+of itself, i.e. 1e-6 of the stretch.  :func:`tether_spans` forms the stretch exactly from
+the positions (given as a double-double ``p_hi + p_lo``, :mod:`gyricstab.core.exact`), and
+:func:`rest_tensions` is the law at rest on that stretch; :func:`tether_stiffness` given
+the tensions builds the geometric part ``T / s`` from them rather than from ``1 - l/s``.
+
 Everything is batched over leading dimensions and passes complex arguments through (for
 complex-step differentiation).
 
@@ -37,12 +44,15 @@ import math
 import numpy as np
 
 from .arrays import SystemArrays
+from .exact import two_prod, two_sum
 from .kinematics import dot
 
 __all__ = [
+    "rest_tensions",
     "tension",
     "tether_damping",
     "tether_forces",
+    "tether_spans",
     "tether_stiffness",
     "tether_tension",
     "unstrained_length",
@@ -181,6 +191,134 @@ def tether_forces(
     return forces, np.concatenate(tensions, -1)
 
 
+def tether_spans(arrays: SystemArrays, p_hi: np.ndarray, p_lo: np.ndarray | None = None):
+    """Every tether's span vector, span and stretch ``s - l``, the stretch resolved to rounding.
+
+    Parameters
+    ----------
+    arrays : SystemArrays
+    p_hi : array (..., 2, 3)
+        End-mass positions [m, F_R]; complex values (complex step) take the plain formula
+        ``|x| - l``.
+    p_lo : array (..., 2, 3), optional
+        Their parts below one ulp: the positions are the unevaluated sum ``p_hi + p_lo``
+        (zero when omitted).
+
+    Returns
+    -------
+    x : array (..., n_tethers, 3)
+        The spans [m]: attachment to end mass (body tethers), P1 to P2 (the P1–P2 tether).
+    s : array (..., n_tethers)
+        Their lengths ``l + stretch`` [m].
+    stretch : array (..., n_tethers)
+        ``s - l`` [m], with a relative error of a few eps however small the strain.
+    k, length : array (..., n_tethers)
+        Stiffness [N/m] and unstrained length [m].
+
+    All in the internal order (body tethers, then the P1–P2 tether).
+
+    Notes
+    -----
+    ``x = p - a`` is formed exactly as ``x_hi + x_lo`` (:func:`~gyricstab.core.exact.two_sum`);
+    then ``|x|^2 - l^2 = sum(x_hi^2) - l^2 + 2 x_hi . x_lo + |x_lo|^2``, with the squares split
+    into exact products and the large terms added by a cascaded two-sum, so the cancellation
+    between ``|x|^2`` and ``l^2`` loses nothing; finally ``s - l = (|x|^2 - l^2) / (s + l)``.
+    A plain ``sqrt(x . x) - l`` has an error of about ``eps s``, i.e. ``eps / strain``
+    relative.
+
+    Examples
+    --------
+    >>> import dataclasses
+    >>> from fractions import Fraction
+    >>> import numpy as np
+    >>> from gyricstab.model.presets import plate_antenna
+    >>> a = SystemArrays.from_system(plate_antenna())
+    >>> p = np.array([[1.0, 2.0, 300.0], [0.0, 0.0, -300.0]])
+    >>> span = float(np.sqrt(((p[0] - a.attach[0]) ** 2).sum()))
+    >>> a = dataclasses.replace(a, length=np.full(8, span * (1.0 - 1e-12)))   # strain 1e-12
+    >>> x, s, stretch, k, length = tether_spans(a, p)
+    >>> l = float(length[0])                 # the exact stretch, from |x|^2 - l^2 in fractions
+    >>> rho = sum((Fraction(float(p[0, i])) - Fraction(float(a.attach[0, i]))) ** 2
+    ...           for i in range(3)) - Fraction(l) ** 2
+    >>> exact = float(rho) / (span + l)
+    >>> bool(abs(stretch[0] - exact) <= 4e-16 * exact)
+    True
+    >>> plain = float(np.sqrt(x[0] @ x[0])) - l                # formed in double
+    >>> bool(abs(plain - exact) > 1e-6 * exact)
+    True
+    """
+    p_hi = np.asarray(p_hi)
+    idx = arrays.tether_mass
+    x_hi = p_hi[..., idx, :]
+    y_hi = np.broadcast_to(arrays.attach, x_hi.shape)
+    k, length = np.asarray(arrays.k), np.asarray(arrays.length)
+    lo = None if p_lo is None else np.asarray(p_lo)
+    x_lo = None if lo is None else lo[..., idx, :]
+    y_lo = None
+    if arrays.has_pp:
+        x_hi = np.concatenate([x_hi, p_hi[..., 1:2, :]], -2)
+        y_hi = np.concatenate([y_hi, p_hi[..., 0:1, :]], -2)
+        if lo is not None:
+            x_lo = np.concatenate([x_lo, lo[..., 1:2, :]], -2)
+            y_lo = np.concatenate([np.zeros_like(lo[..., idx, :]), lo[..., 0:1, :]], -2)
+        k = np.concatenate([np.broadcast_to(k, (*np.shape(arrays.pp_k), k.shape[-1])),
+                            np.asarray(arrays.pp_k)[..., None]], -1)
+        length = np.concatenate([np.broadcast_to(length, k.shape[:-1] + length.shape[-1:]),
+                                 np.asarray(arrays.pp_length)[..., None]], -1)
+    if np.iscomplexobj(x_hi) or (x_lo is not None and np.iscomplexobj(x_lo)):
+        x = x_hi - y_hi
+        if x_lo is not None:
+            x = x + (x_lo if y_lo is None else x_lo - y_lo)
+        s = np.sqrt(dot(x, x))
+        return x, s, s - length, k, length
+    d_hi, d_lo = two_sum(x_hi, -y_hi)
+    if x_lo is not None:
+        d_lo = d_lo + (x_lo if y_lo is None else x_lo - y_lo)
+    q_hi, q_lo = two_prod(d_hi, d_hi)
+    l_hi, l_lo = two_prod(length, length)
+    acc, comp = q_hi[..., 0], 0.0
+    for term in (q_hi[..., 1], q_hi[..., 2], -l_hi):
+        acc, err = two_sum(acc, term)
+        comp = comp + err
+    rho = acc + (comp + (q_lo.sum(-1) - l_lo) + 2.0 * dot(d_hi, d_lo) + dot(d_lo, d_lo))
+    stretch = rho / (np.sqrt(dot(d_hi, d_hi)) + length)
+    return d_hi + d_lo, length + stretch, stretch, k, length
+
+
+def rest_tensions(arrays: SystemArrays, p_hi: np.ndarray, p_lo: np.ndarray | None = None):
+    """The tension law at rest, ``T = k (s - l)``, on the stretch of :func:`tether_spans`.
+
+    The smooth (two-sided) law: a slack tether shows up with a negative tension.
+
+    Parameters
+    ----------
+    arrays : SystemArrays
+    p_hi, p_lo : array (..., 2, 3)
+        End-mass positions ``p_hi + p_lo`` [m, F_R] (``p_lo`` optional).
+
+    Returns
+    -------
+    tensions : array (..., n_tethers)
+        [N], internal order (body tethers, then P1–P2).
+    x : array (..., n_tethers, 3)
+        The spans [m].
+    s : array (..., n_tethers)
+        Their lengths [m].
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from gyricstab.model.presets import plate_antenna
+    >>> a = SystemArrays.from_system(plate_antenna())
+    >>> p = np.array([[0.0, 0.0, 300.0], [0.0, 0.0, -300.0]])
+    >>> T, x, s = rest_tensions(a, p)
+    >>> bool(np.allclose(T, tether_forces(a, p, tension_only=False)[1], rtol=1e-12, atol=0))
+    True
+    """
+    x, s, stretch, k, _ = tether_spans(arrays, p_hi, p_lo)
+    return k * stretch, x, s
+
+
 def _axial_block(s_vec: np.ndarray, k, length) -> np.ndarray:
     """``k [(1 - l/s) 1 + (l/s) u u^T]`` for tether spans ``s_vec`` (..., 3)."""
     s = np.sqrt(dot(s_vec, s_vec))
@@ -211,7 +349,7 @@ def _assemble(arrays: SystemArrays, body_blocks: np.ndarray, pp_block) -> np.nda
     return out
 
 
-def tether_stiffness(arrays: SystemArrays, p: np.ndarray) -> np.ndarray:
+def tether_stiffness(arrays: SystemArrays, p: np.ndarray, tensions=None) -> np.ndarray:
     """Elastic stiffness of the tethers, ``-dT/dp`` (6x6 over (p1, p2)), at positions p.
 
     For each taut tether of stiffness k, unstrained length l, span s and direction u this is
@@ -220,11 +358,19 @@ def tether_stiffness(arrays: SystemArrays, p: np.ndarray) -> np.ndarray:
     docs/errata.md).  The smooth (two-sided) law is used: at an equilibrium every tether is
     taut.
 
+    Given the ``tensions``, the same matrix is built as ``(T/s)(1 - u u^T) + k u u^T``
+    (``T = k (s - l)``): its geometric part ``T / s`` is then as accurate as the tensions,
+    where ``1 - l/s`` formed in double is good to ``eps / strain`` only (a stiff tether in
+    low orbit, strain 1e-10: 1e-6).
+
     Parameters
     ----------
     arrays : SystemArrays
     p : array (..., 2, 3)
         End-mass positions [m, F_R].
+    tensions : array (..., n_tethers), optional
+        The tensions at ``p`` [N], internal order (body tethers, then P1–P2), e.g. from
+        :func:`rest_tensions` with the positions' low parts.
 
     Returns
     -------
@@ -239,7 +385,20 @@ def tether_stiffness(arrays: SystemArrays, p: np.ndarray) -> np.ndarray:
     >>> K = tether_stiffness(a, np.array([[0.0, 0.0, 300.0], [0.0, 0.0, -300.0]]))
     >>> K.shape, bool(np.allclose(K, K.T))
     ((6, 6), True)
+    >>> T, _, _ = rest_tensions(a, np.array([[0.0, 0.0, 300.0], [0.0, 0.0, -300.0]]))
+    >>> K_T = tether_stiffness(a, np.array([[0.0, 0.0, 300.0], [0.0, 0.0, -300.0]]), T)
+    >>> bool(np.allclose(K_T, K, rtol=1e-13, atol=0))
+    True
     """
+    if tensions is not None:
+        x, s, _, k, _ = tether_spans(arrays, p)
+        u = x / s[..., None]
+        uu = u[..., :, None] * u[..., None, :]
+        blocks = ((np.asarray(tensions) / s)[..., None, None] * (np.eye(3) - uu)
+                  + k[..., None, None] * uu)
+        nb = arrays.tether_mass.shape[0]
+        pp = blocks[..., nb, :, :] if arrays.has_pp else None
+        return _assemble(arrays, blocks[..., :nb, :, :], pp)
     body = _axial_block(p[..., arrays.tether_mass, :] - arrays.attach, arrays.k, arrays.length)
     pp = None
     if arrays.has_pp:
