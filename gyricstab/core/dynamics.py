@@ -274,5 +274,8 @@ class EquationsOfMotion:
         return self.mass_matrix(q[3:9]) @ v_dot - rhs
 
     def equilibrium_state(self, eq) -> np.ndarray:
-        """The state Y at an :class:`~gyricstab.Equilibrium` (circular orbit)."""
-        return np.concatenate([-self._n * E2, np.zeros(6), np.zeros(3), eq.p1, eq.p2])
+        """The state Y at an :class:`~gyricstab.Equilibrium` (circular orbit): at rest in F_O
+        at the attitude ``eq.attitude`` (``w_R = -w_c o2``, the orbit's rate in F_R)."""
+        theta = np.asarray(getattr(eq, "attitude", np.zeros(3)), dtype=float)
+        w = -self._n * (dcm_123(theta)[:, 1] if theta.any() else E2)
+        return np.concatenate([w, np.zeros(6), theta, eq.p1, eq.p2])

@@ -35,24 +35,44 @@ array([ True,  True,  True])
 from __future__ import annotations
 
 import dataclasses
+import itertools
 
 import numpy as np
 
 from ..errors import EquilibriumError, ParameterError, SlackTetherError
-from .arrays import SystemArrays
-from .tethers import tether_forces, tether_stiffness, unstrained_length
+from .arrays import SystemArrays, system_inertia
+from .exact import dd_add
+from .kinematics import cross, dcm_123, dot, euler_123_from_dcm, euler_rate_matrix
+from .tethers import rest_tensions, tether_forces, tether_stiffness, unstrained_length
 
 __all__ = [
+    "ALIGNED_ATOL",
+    "ANGLE_NAMES",
+    "ATTITUDE_ROWS",
+    "AXIS_NAMES",
+    "DEGENERATE_RTOL",
+    "LAGRANGE",
     "PRINCIPAL_RTOL",
+    "TENSION_RTOL",
     "TIDAL",
+    "RelativeEquilibrium",
+    "assignment_of",
+    "assignment_stability",
+    "attitude_conditioning",
     "balance",
     "balance_jacobian",
     "design_lengths",
     "design_tensions",
+    "half_turns",
     "newton_step",
     "principal_axes_aligned",
+    "principal_guess",
+    "relative_equilibrium_jacobian",
+    "relative_equilibrium_residual",
     "residual_torque",
+    "solve_equilibrium",
     "solve_positions",
+    "solve_relative_equilibrium",
     "tidal_stiffness",
 ]
 
@@ -457,3 +477,901 @@ def design_lengths(system, p1, p2):
         p1=dataclasses.replace(system.p1, position=tuple(p[0].tolist())),
         p2=dataclasses.replace(system.p2, position=tuple(p[1].tolist())),
     )
+
+
+# ==========================================================================================
+# Relative equilibria at any attitude (tilted), with the stretch resolved (stiff tethers)
+# ==========================================================================================
+#: ``(k, l)`` of the attitude rows: row j is the product ``o_k . I . o_l`` of axis j
+#: (``I'23, I'13, I'12``), the one whose torque is about orbital axis j.
+ATTITUDE_ROWS = ((1, 2), (0, 2), (0, 1))
+
+#: The Lagrange assignment as ranks of the principal moments (0 the smallest) about
+#: (along-track, orbit-normal, nadir): the largest about the orbit normal, the smallest about
+#: nadir.
+LAGRANGE = (1, 2, 0)
+
+#: Relative accuracy the tensions of :func:`solve_equilibrium` are held to.
+TENSION_RTOL = 1e-8
+
+#: Relative gap of two principal moments at or below which they count as equal (a family of
+#: equilibria; one Euler angle is pinned).
+DEGENERATE_RTOL = 1e-10
+
+#: Largest attitude offset [rad], as estimated from the products of inertia at theta = 0,
+#: that the nadir solve reports as zero (the attitude offsets "zero to rounding").
+ALIGNED_ATOL = 1e-12
+
+#: The names of the Euler angles and of the orbital axes they turn about (index 0, 1, 2).
+ANGLE_NAMES = ("roll theta1", "pitch theta2", "yaw theta3")
+AXIS_NAMES = ("along-track", "orbit-normal", "nadir")
+
+_EPS = np.finfo(float).eps
+_PERMS = np.array(list(itertools.permutations(range(3))))
+_SIGNS = np.array([s for s in itertools.product((1.0, -1.0), repeat=3) if np.prod(s) > 0])
+
+
+def _pieces(arrays: SystemArrays, theta, p_hi, p_lo=None) -> dict:
+    """Everything the residual and the Jacobian share, at attitude theta and positions p."""
+    C = dcm_123(theta)  # columns o_k: the orbital axes in F_R
+    p = p_hi if p_lo is None else p_hi + p_lo
+    c = np.einsum("...ij,...jk->...ik", arrays.reduced_masses, p)
+    inertia = system_inertia(arrays, p)
+    tension, x, s = rest_tensions(arrays, p_hi, p_lo)
+    each = (tension / s)[..., None] * x  # |force| along each span
+    nb = arrays.tether_mass.shape[0]
+    forces = -np.einsum("mt,...ti->...mi", arrays.one_hot, each[..., :nb, :])
+    if arrays.has_pp:
+        f1 = each[..., nb, :]  # pulls P1 towards P2
+        forces = forces + np.stack([f1, -f1], -2)
+    o2, o3 = C[..., None, :, 1], C[..., None, :, 2]
+    w2 = (np.asarray(arrays.rate) ** 2)[..., None, None]
+    tidal = o2 * dot(o2, c)[..., None] - 3.0 * o3 * dot(o3, c)[..., None]
+    inertia_O = np.einsum("...ki,...kl,...lj->...ij", C, inertia, C)  # C^T I C
+    r_att = np.stack([inertia_O[..., k, l] for k, l in ATTITUDE_ROWS], -1)
+    return {"C": C, "p": p, "c": c, "inertia": inertia, "inertia_O": inertia_O,
+            "tension": tension, "x": x, "s": s, "r_force": forces - w2 * tidal,
+            "r_att": r_att}
+
+
+def relative_equilibrium_residual(arrays: SystemArrays, theta, p_hi, p_lo=None):
+    """The nine equations of a relative equilibrium at attitude ``theta`` (Eq. 53 generalized).
+
+    At rest relative to F_O (constant ``theta`` and ``p_i``, ``w_R = -w_c o2``, circular
+    orbit) Eq. 30a reduces to
+
+    * attitude: ``3 w_c^2 o3 x (I o3) - w_c^2 o2 x (I o2) = 0``, which resolved in F_O is
+      :func:`residual_torque` of the system inertia in F_O, ``I' = C^T I C``
+      (``C = C_RO(theta)``): the three products ``I'23, I'13, I'12`` must vanish;
+    * end mass i: ``T_i(p) - w_c^2 (o2 o2^T - 3 o3 o3^T) c_i = 0`` with ``o_k = C e_k`` the
+      orbital axes in F_R (at ``theta = 0`` this is :func:`balance`).
+
+    Parameters
+    ----------
+    arrays : SystemArrays
+    theta : array (..., 3)
+        1-2-3 Euler angles of F_R relative to F_O [rad].
+    p_hi, p_lo : array (..., 2, 3)
+        End-mass positions ``p_hi + p_lo`` [m, F_R] (``p_lo`` optional, see
+        :func:`~gyricstab.core.tethers.tether_spans`).
+
+    Returns
+    -------
+    r_att : array (..., 3)
+        ``(I'23, I'13, I'12)`` [kg m^2].
+    r_force : array (..., 2, 3)
+        Force imbalance on each end mass [N, F_R].
+    tensions : array (..., n_tethers)
+        [N], internal order, on the resolved stretch (two-sided law).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from gyricstab.model.presets import plate_antenna
+    >>> a = SystemArrays.from_system(plate_antenna())
+    >>> p, *_ = solve_positions(a, [[0, 0, 300.0], [0, 0, -300.0]])
+    >>> r_att, r_force, T = relative_equilibrium_residual(a, np.zeros(3), p)
+    >>> bool(np.abs(r_att).max() == 0.0), bool(np.abs(r_force).max() < 1e-9 * T.max())
+    (True, True)
+    >>> r_att, _, _ = relative_equilibrium_residual(a, np.array([0.1, 0.0, 0.0]), p)
+    >>> bool(abs(r_att[0]) > 1e5)          # a roll offset: o2 . I . o3 = 0
+    True
+    """
+    pc = _pieces(arrays, theta, p_hi, p_lo)
+    return pc["r_att"], pc["r_force"], pc["tension"]
+
+
+def relative_equilibrium_jacobian(arrays: SystemArrays, theta, p, pieces=None) -> np.ndarray:
+    """Analytic Jacobian (..., 9, 9) of :func:`relative_equilibrium_residual`.
+
+    Rows ``(I'23, I'13, I'12, r_1, r_2)``, columns ``(theta1..3, p1, p2)``.  With
+    ``dC = -[Pi dtheta]^x C`` (Eqs. 34–35) the orbital axes move as ``do_k = o_k x (Pi
+    dtheta)``; ``dI = sum_m [2 (c_m . dp_m) 1 - c_m dp_m^T - dp_m c_m^T]``; the tethers'
+    stiffness is :func:`~gyricstab.core.tethers.tether_stiffness` built from the tensions.
+    So
+
+    * ``d(o_k^T I o_l)/dtheta = do_k^T I o_l + o_k^T I do_l``,
+      ``d(o_k^T I o_l)/dp_m = -[(c_m . o_l) o_k + (c_m . o_k) o_l]^T``;
+    * ``dr_i/dp = -K - w_c^2 mu (x) F``, ``dr_i/dtheta = -w_c^2 dF c_i`` with
+      ``F = o2 o2^T - 3 o3 o3^T`` and ``dF c = do2 (o2.c) + o2 (do2.c) - 3 [do3 (o3.c) +
+      o3 (do3.c)]``.
+
+    At ``theta = 0`` the force block is :func:`balance_jacobian`.
+
+    Parameters
+    ----------
+    arrays : SystemArrays
+    theta : array (..., 3)
+    p : array (..., 2, 3)
+    pieces : dict, optional
+        Internal: the shared pieces of the residual at the same point.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from gyricstab.model.presets import plate_antenna
+    >>> a = SystemArrays.from_system(plate_antenna(length=120.0, width=80.0))
+    >>> th, p = np.array([0.02, -0.01, 0.3]), np.array([[1.0, 2.0, 290.0], [0.0, -1.0, -285.0]])
+    >>> J = relative_equilibrium_jacobian(a, th, p)
+    >>> x0, h = np.concatenate([th, p.ravel()]), 1e-30
+    >>> cols = []
+    >>> for j in range(9):
+    ...     x = x0.astype(complex)
+    ...     x[j] += 1j * h
+    ...     ra, rf, _ = relative_equilibrium_residual(a, x[:3], x[3:].reshape(2, 3))
+    ...     cols.append(np.concatenate([ra, rf.ravel()]).imag / h)
+    >>> err = np.abs(J - np.array(cols).T) / np.abs(J).max(1, keepdims=True)
+    >>> bool(err.max() < 1e-12)
+    True
+    """
+    pc = pieces if pieces is not None else _pieces(arrays, theta, p)
+    C, c, inertia = pc["C"], pc["c"], pc["inertia"]
+    shape = C.shape[:-2]
+    Pi = euler_rate_matrix(theta)
+    o = np.swapaxes(C, -1, -2)  # o[..., k, :] = o_k
+    dO = cross(o[..., :, None, :], np.swapaxes(Pi, -1, -2)[..., None, :, :])  # [k, j]: do_k/dth_j
+    Io = np.einsum("...ab,...kb->...ka", inertia, o)  # I o_k
+    J = np.zeros((*shape, 9, 9), dtype=np.result_type(C, inertia, float))
+    for row, (k, l) in enumerate(ATTITUDE_ROWS):
+        J[..., row, 0:3] = (dot(dO[..., k, :, :], Io[..., l, None, :])
+                            + dot(dO[..., l, :, :], Io[..., k, None, :]))
+        for m in range(2):
+            ok_c = dot(o[..., k, :], c[..., m, :])[..., None]
+            ol_c = dot(o[..., l, :], c[..., m, :])[..., None]
+            J[..., row, 3 + 3 * m:6 + 3 * m] = -(ol_c * o[..., k, :] + ok_c * o[..., l, :])
+    w2 = np.asarray(arrays.rate) ** 2
+    mu = arrays.reduced_masses
+    K = tether_stiffness(arrays, pc["p"], pc["tension"])
+    o2, o3 = o[..., 1, :], o[..., 2, :]
+    F = o2[..., :, None] * o2[..., None, :] - 3.0 * o3[..., :, None] * o3[..., None, :]
+    tidal = w2[..., None, None, None, None] * mu[..., :, :, None, None] * F[..., None, None, :, :]
+    J[..., 3:9, 3:9] = -K - np.swapaxes(tidal, -3, -2).reshape(*shape, 6, 6)
+    d2, d3 = dO[..., 1, :, :], dO[..., 2, :, :]
+    for i in range(2):
+        ci = c[..., i, :]
+        o2c = dot(o2, ci)[..., None, None]
+        o3c = dot(o3, ci)[..., None, None]
+        dFc = (d2 * o2c + o2[..., None, :] * dot(d2, ci[..., None, :])[..., None]
+               - 3.0 * (d3 * o3c + o3[..., None, :] * dot(d3, ci[..., None, :])[..., None]))
+        J[..., 3 + 3 * i:6 + 3 * i, 0:3] = -w2[..., None, None] * np.swapaxes(dFc, -1, -2)
+    return J
+
+
+# -- the principal-axis assignment ----------------------------------------------------------
+def assignment_of(moments_O: np.ndarray) -> np.ndarray:
+    """Ranks (0 = smallest) of the moments about (along-track, orbit-normal, nadir).
+
+    Parameters
+    ----------
+    moments_O : array (..., 3)
+        The diagonal of the system inertia in F_O at an equilibrium [kg m^2].
+
+    Returns
+    -------
+    numpy.ndarray (..., 3) of int
+        E.g. ``(1, 2, 0)`` (:data:`LAGRANGE`): the middle moment about along-track, the
+        largest about the orbit normal, the smallest about nadir.
+
+    Examples
+    --------
+    >>> assignment_of([3.5e7, 3.6e7, 1.7e6])
+    array([1, 2, 0])
+    """
+    m = np.asarray(moments_O, dtype=float)
+    return np.argsort(np.argsort(m, axis=-1, kind="stable"), axis=-1, kind="stable")
+
+
+def principal_guess(inertia: np.ndarray, assignment=None) -> tuple[np.ndarray, np.ndarray]:
+    """The attitude that puts the principal axes of ``inertia`` (F_R) on the orbital axes.
+
+    Parameters
+    ----------
+    inertia : array (..., 3, 3)
+        System inertia in F_R [kg m^2] (e.g. at the nadir force balance).
+    assignment : 3 ints, optional
+        The ranks of the principal moments wanted about (along-track, orbit-normal, nadir)
+        (:func:`assignment_of`).  By default the assignment *continued from the design*:
+        the permutation that keeps each body axis nearest its own orbital axis (largest
+        ``sum_k |v_pi(k) . e_k|``, ``v_r`` the principal axis of rank r).
+
+    Returns
+    -------
+    theta : array (..., 3)
+        1-2-3 Euler angles [rad]: of the four attitudes with that assignment (related by
+        half-turns about the orbital axes), the one of least rotation.
+    ranks : array (..., 3) of int
+        The assignment taken.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> c, s = np.cos(0.3), np.sin(0.3)
+    >>> R = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+    >>> theta, ranks = principal_guess(R @ np.diag([2.0, 3.0, 1.0]) @ R.T)
+    >>> theta.round(12), ranks
+    (array([ 0. ,  0. , -0.3]), array([1, 2, 0]))
+    """
+    lam, V = np.linalg.eigh(inertia)  # V[..., :, r]: axis of the moment of rank r, F_R
+    shape = lam.shape[:-1]
+    if assignment is None:
+        score = np.abs(V[..., np.arange(3)[None, :], _PERMS]).sum(-1)  # (..., 6)
+        perm = _PERMS[np.argmax(score, -1)]
+    else:
+        perm = np.broadcast_to(np.asarray(assignment, dtype=int), (*shape, 3))
+    cols = np.take_along_axis(V, perm[..., None, :], -1)  # column k: the axis put on o_k
+    cols = cols * np.where(np.linalg.det(cols) < 0, -1.0, 1.0)[..., None, None]
+    cand = cols[..., None, :, :] * _SIGNS[:, None, :]  # the 4 sign choices of det +1
+    best = np.argmax(np.trace(cand, axis1=-2, axis2=-1), -1)  # least rotation: largest trace
+    Cb = np.take_along_axis(cand, best[..., None, None, None], -3)[..., 0, :, :]
+    return euler_123_from_dcm(Cb), perm
+
+
+def half_turns(theta0: np.ndarray) -> np.ndarray:
+    """The four attitudes (..., 4, 3) related to ``theta0`` by half-turns about o1, o2, o3.
+
+    A half-turn of the whole deformed system about an orbital axis maps a relative equilibrium
+    to another one with the same end-mass positions in F_R (``diag(0, 1, -3)`` and the three
+    products of inertia in F_O are invariant under it): ``C_RO -> C_RO H``.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> np.degrees(half_turns(np.zeros(3))).round(6) + 0.0
+    array([[  0.,   0.,   0.],
+           [180.,   0.,   0.],
+           [180.,   0., 180.],
+           [  0.,   0., 180.]])
+    """
+    C = dcm_123(theta0)
+    H = np.array([np.eye(3), np.diag([1.0, -1.0, -1.0]), np.diag([-1.0, 1.0, -1.0]),
+                  np.diag([-1.0, -1.0, 1.0])])
+    return euler_123_from_dcm(C[..., None, :, :] @ H)
+
+
+def assignment_stability(moments_O: np.ndarray) -> np.ndarray:
+    """The rigid-body gravity-gradient verdict of an assignment of principal moments.
+
+    ``k1 = (I2 - I3) / I1``, ``k3 = (I2 - I1) / I3`` with I1, I2, I3 about (along-track,
+    orbit-normal, nadir) (Hughes, *Spacecraft Attitude Dynamics*, sec. 9.3): pitch needs
+    ``k1 > k3``, roll-yaw ``k1 k3 > 0`` and ``1 + 3 k1 + k1 k3 > 4 sqrt(k1 k3)``.
+
+    Parameters
+    ----------
+    moments_O : array (..., 3)
+        Principal moments about (along-track, orbit-normal, nadir) [kg m^2].
+
+    Returns
+    -------
+    numpy.ndarray (...) of str
+        ``"lagrange"`` (``k1 > k3 > 0``: the largest moment about the orbit normal, the
+        smallest about nadir), ``"debra-delp"`` (``k3 < k1 < 0`` with the roll-yaw
+        conditions: stable only gyroscopically, and lost to any pervasive damping by the
+        Kelvin–Tait–Chetaev theorem), ``"unstable-pitch"`` or ``"unstable-roll-yaw"``.
+
+    Examples
+    --------
+    >>> assignment_stability([[2.0, 3.0, 1.5], [3.0, 2.0, 1.5], [1.0, 3.0, 2.0]])
+    array(['lagrange', 'unstable-roll-yaw', 'unstable-pitch'], dtype='<U17')
+    """
+    m = np.asarray(moments_O, dtype=float)
+    I1, I2, I3 = m[..., 0], m[..., 1], m[..., 2]
+    k1, k3 = (I2 - I3) / I1, (I2 - I1) / I3
+    prod = k1 * k3
+    with np.errstate(invalid="ignore"):
+        roll_yaw = (prod > 0) & (1.0 + 3.0 * k1 + prod > 4.0 * np.sqrt(np.abs(prod)))
+    out = np.where(~(k1 > k3), "unstable-pitch",
+                   np.where(~roll_yaw, "unstable-roll-yaw",
+                            np.where(k3 > 0, "lagrange", "debra-delp")))
+    return np.asarray(out, dtype="<U17")
+
+
+# -- Newton on the nine equations, batched ----------------------------------------------------
+@dataclasses.dataclass
+class _Iterate:
+    """The unknowns of a batch, updated in place: attitude and positions ``p_hi + p_lo``."""
+
+    theta: np.ndarray  # (n, 3)
+    p_hi: np.ndarray  # (n, 2, 3)
+    p_lo: np.ndarray  # (n, 2, 3)
+
+    def copy(self) -> _Iterate:
+        return _Iterate(self.theta.copy(), self.p_hi.copy(), self.p_lo.copy())
+
+
+def _scales(arrays: SystemArrays, p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Fixed scales of the equations: trace(I)/2 [kg m^2] and the tidal force 3 w^2 |c| [N]."""
+    inertia = system_inertia(arrays, p)
+    i_scale = np.trace(inertia, axis1=-2, axis2=-1) / 2.0
+    c = np.einsum("...ij,...jk->...ik", arrays.reduced_masses, p)
+    f_scale = 3.0 * np.asarray(arrays.rate) ** 2 * np.max(np.sqrt(dot(c, c)), -1)
+    return i_scale, np.maximum(f_scale, np.finfo(float).tiny)
+
+
+def _pinned_rows(pinned: np.ndarray) -> np.ndarray:
+    """(n, 9): the rows replaced by ``theta_j - pin_j`` (a pinned angle)."""
+    return np.concatenate([pinned, np.zeros((pinned.shape[0], 6), dtype=bool)], -1)
+
+
+def _scaled(pc, theta, pinned, pin_value, i_scale, f_scale) -> np.ndarray:
+    n = theta.shape[0]
+    r = np.empty((n, 9))
+    r[:, 0:3] = np.where(pinned, theta - pin_value, pc["r_att"] / i_scale[:, None])
+    r[:, 3:9] = pc["r_force"].reshape(n, 6) / f_scale[:, None]
+    return r
+
+
+def _converged(arrays, pc, r, f_scale, ftol, atol) -> np.ndarray:
+    """Force imbalance on each end mass <= ftol x its tension scale (the sum of |T| on it, or
+    the tidal force if larger), and every (scaled) attitude row <= atol."""
+    nb = arrays.tether_mass.shape[0]
+    tsum = np.abs(pc["tension"][..., :nb]) @ arrays.one_hot.T  # (n, 2)
+    if arrays.has_pp:
+        tsum = tsum + np.abs(pc["tension"][..., nb:])
+    scale = np.maximum(tsum, f_scale[:, None])
+    rf = pc["r_force"]
+    return ((np.sqrt(dot(rf, rf)) / scale).max(-1) <= ftol) & (np.abs(r[:, 0:3]).max(-1) <= atol)
+
+
+def _inverse(J: np.ndarray) -> np.ndarray:
+    """J^-1 for a stack; the pseudo-inverse where J is singular (a free direction stays)."""
+    with np.errstate(all="ignore"):
+        try:
+            inv = np.linalg.inv(J)
+            bad = ~np.all(np.isfinite(inv), (-2, -1))
+        except np.linalg.LinAlgError:
+            inv = np.empty_like(J)
+            bad = np.ones(J.shape[0], dtype=bool)
+    if bad.any():
+        inv[bad] = np.linalg.pinv(J[bad], rcond=1e-13)
+    return inv
+
+
+def _take(pc: dict, keep) -> dict:
+    return {k: v[keep] for k, v in pc.items()}
+
+
+def _newton(arrays, it: _Iterate, pinned, pin_value, i_scale, f_scale, *, max_iter=60,
+            ftol=1e-13, atol=1e-13) -> tuple[np.ndarray, np.ndarray]:
+    """Damped Newton on the scaled nine equations, in place on ``it``, batched.
+
+    The step is ``-J^-1 r`` (the pseudo-inverse where J is singular or the step absurd: a
+    free direction stays where it is); the line search backtracks on the natural level
+    function ``|W J_k^-1 r(x_k + t dx)|`` (Deuflhard), which must fall by ``(1 - t/4)``, W
+    weighting theta by the inertia radius.  (With stiff tethers a force-norm test rejects the
+    full step again and again: a sideways move y stretches a tether by ``y^2 / 2s``, a large
+    force that the next step removes by a tiny move.)  Positions are updated exactly
+    (double-double).  Converged (:func:`_converged`) before each step, or at the rounding
+    floor: a full step that no longer halves a residual already below 1e-10.  Members leave
+    the batch as they converge, or when the line search fails.  Returns ``iterations,
+    converged`` (n,).
+    """
+    n = it.theta.shape[0]
+    iterations = np.zeros(n, dtype=int)
+    converged = np.zeros(n, dtype=bool)
+    live = np.arange(n)
+    a = arrays
+    rad = np.sqrt(i_scale / arrays.total_mass)  # inertia radius [m]
+    pc = _pieces(a, it.theta, it.p_hi, it.p_lo)
+    r = _scaled(pc, it.theta, pinned, pin_value, i_scale, f_scale)
+    stalled = np.zeros(n, dtype=bool)
+    for k in range(max_iter + 1):
+        done = _converged(a, pc, r, f_scale[live], ftol, atol) | stalled
+        converged[live[done]] = True
+        if done.any():
+            keep = ~done
+            live, a, pc, r = live[keep], a.take(keep), _take(pc, keep), r[keep]
+        if not len(live) or k == max_iter:
+            break
+        th, ph, pl = it.theta[live], it.p_hi[live], it.p_lo[live]
+        pin, pv = pinned[live], pin_value[live]
+        isc, fsc = i_scale[live], f_scale[live]
+        J = relative_equilibrium_jacobian(a, th, pc["p"], pc)
+        J[:, 0:3, :] /= isc[:, None, None]
+        J[:, 3:9, :] /= fsc[:, None, None]
+        J = np.where(_pinned_rows(pin)[:, :, None], np.broadcast_to(np.eye(9), J.shape), J)
+        Jinv = _inverse(J)
+        step = -(Jinv @ r[..., None])[..., 0]
+        size = np.abs(ph).max((-2, -1)) + 1.0
+        bad = (np.abs(step[:, 0:3]).max(-1) > np.pi) | (np.abs(step[:, 3:9]).max(-1) > 10 * size)
+        if bad.any():  # nearly singular: LU amplified a free direction; minimum-norm step
+            Jinv[bad] = np.linalg.pinv(J[bad], rcond=1e-13)
+            step[bad] = -(Jinv[bad] @ r[bad][..., None])[..., 0]
+        wgt = np.concatenate([np.broadcast_to(rad[live][:, None], (len(live), 3)),
+                              np.ones((len(live), 6))], -1)
+        merit = np.sqrt(dot(wgt * step, wgt * step))
+        t = np.ones(len(live))
+        for _ in range(40):
+            th_t = th + t[:, None] * step[:, 0:3]
+            ph_t, pl_t = dd_add(ph, pl, t[:, None, None] * step[:, 3:9].reshape(-1, 2, 3))
+            pc_t = _pieces(a, th_t, ph_t, pl_t)
+            r_t = _scaled(pc_t, th_t, pin, pv, isc, fsc)
+            corr = wgt * (Jinv @ r_t[..., None])[..., 0]
+            m_t = np.sqrt(dot(corr, corr))
+            ok = (((m_t <= (1.0 - 0.25 * t) * merit) | (m_t <= 1e-14 * (size + 1.0))
+                   | (t < 1e-9)) & np.isfinite(m_t))
+            if ok.all():
+                break
+            t = np.where(ok, t, 0.5 * t)
+        it.theta[live], it.p_hi[live], it.p_lo[live] = th_t, ph_t, pl_t
+        iterations[live] += 1
+        r_norm, r_prev = np.sqrt(dot(r_t, r_t)), np.sqrt(dot(r, r))
+        pc, r = pc_t, r_t
+        stalled = (r_norm > 0.5 * r_prev) & (t == 1.0) & (r_norm <= 1e-10)
+        lost = t < 1e-9  # the line search failed: stop there, not converged
+        if lost.any():
+            keep = ~lost
+            live, a, pc, r, stalled = live[keep], a.take(keep), _take(pc, keep), r[keep], \
+                stalled[keep]
+    return iterations, converged
+
+
+def _robust_newton(arrays, it: _Iterate, pinned, pin_value, i_scale, f_scale, *, max_iter=60,
+                   ftol=1e-13, atol=1e-13, budget=15, soft_strain=1e-2, ratio=100.0):
+    """:func:`_newton` for ``budget`` iterations; then, where it failed, a continuation in the
+    tether stiffness from the starting point.
+
+    Stiff tethers make the force balance strongly nonlinear across the tethers (a sideways
+    move y stretches a tether by ``y^2 / 2s``), so Newton's basin shrinks like
+    ``sqrt(s (s - l))``.  A member that has not converged restarts with every stiffness
+    scaled down to a strain of about ``soft_strain``, then stiffened by ``ratio`` per stage
+    up to its own: each stage moves the masses by about the previous stretch, well inside
+    the next one's basin.  Returns ``iterations, converged``.
+    """
+    start = it.copy()
+    its, conv = _newton(arrays, it, pinned, pin_value, i_scale, f_scale,
+                        max_iter=min(budget, max_iter), ftol=ftol, atol=atol)
+    if conv.all() or max_iter <= budget:
+        return its, conv
+    bad = np.flatnonzero(~conv)
+    a = arrays.take(bad)
+    sub = _Iterate(start.theta[bad].copy(), start.p_hi[bad].copy(), start.p_lo[bad].copy())
+    pin, pv, isc, fsc = pinned[bad], pin_value[bad], i_scale[bad], f_scale[bad]
+    # the strain the tidal load would cause: 3 w^2 |c| / (sum of k on the mass x its length)
+    k_sum = np.abs(a.k) @ a.one_hot.T if a.k.shape[-1] else np.zeros((len(bad), 2))
+    if a.has_pp:
+        k_sum = k_sum + np.abs(np.asarray(a.pp_k))[:, None]
+    lmax = np.max(a.length, -1) if a.length.shape[-1] else np.asarray(a.pp_length)
+    strain = fsc / np.maximum(k_sum.min(-1) * lmax, np.finfo(float).tiny)
+    factor = np.minimum(1.0, strain / soft_strain)
+    total = its[bad].copy()
+    while True:
+        stage = dataclasses.replace(a, k=a.k * factor[:, None],
+                                    pp_k=np.asarray(a.pp_k) * factor)
+        final = bool(np.all(factor >= 1.0))
+        it_s, conv_s = _newton(stage, sub, pin, pv, isc, fsc, max_iter=max_iter - budget,
+                               ftol=ftol if final else 1e-9, atol=atol if final else 1e-9)
+        total += it_s
+        if final:
+            break
+        factor = np.minimum(1.0, factor * ratio)
+    it.theta[bad], it.p_hi[bad], it.p_lo[bad] = sub.theta, sub.p_hi, sub.p_lo
+    its, conv = its.copy(), conv.copy()
+    its[bad], conv[bad] = total, conv_s
+    return its, conv
+
+
+# -- the solvers ------------------------------------------------------------------------------
+@dataclasses.dataclass(frozen=True)
+class RelativeEquilibrium:
+    """A batch of relative equilibria (leading dimensions as ``arrays.rate``).
+
+    Attributes
+    ----------
+    attitude : array (..., 3)
+        1-2-3 Euler angles theta0 of F_R relative to F_O [rad] (Eq. 34), ``theta2`` in
+        [-pi/2, pi/2], the others in (-pi, pi].  Zero (exactly) for a nadir-aligned design.
+    p : array (..., 2, 3)
+        End-mass positions [m, F_R] (the doubles nearest ``p + p_lo``).
+    p_lo : array (..., 2, 3)
+        The positions' parts below one ulp of ``p`` [m]: zero from the plain double solve.
+    tensions : array (..., n_tethers)
+        [N], internal order (body tethers, then P1–P2), two-sided law (slack: negative).
+    residual_force : array (...)
+        Largest force-imbalance component on an end mass [N].
+    residual_torque : array (..., 3)
+        :func:`residual_torque` of the system inertia in F_O [N m, F_O].
+    inertia, inertia_O : array (..., 3, 3)
+        The system's centroidal inertia in F_R and in F_O (``C^T I C``: diagonal at a
+        relative equilibrium) [kg m^2].
+    assignment : array (..., 3) of int
+        :func:`assignment_of` the moments about (along-track, orbit-normal, nadir).
+    pinned : array (...) of int
+        Where two principal moments coincide (relative gap <= :data:`DEGENERATE_RTOL`): the
+        Euler angle held at 0 (0 roll, 1 pitch, 2 yaw: the angle about the orbital axis
+        nearest the principal axis of the distinct moment); else -1.
+    iterations : array (...) of int
+        Newton iterations, every stage included.
+    converged, taut : array (...) of bool
+        Converged; every tension > 0.
+    method : array (...) of str
+        ``"nadir"`` (:func:`solve_positions`: aligned, tensions resolved in double),
+        ``"nadir-resolved"`` (aligned; positions as double-doubles for a stiff tether's
+        stretch, angles held at 0) or ``"tilted"`` (all nine unknowns).
+    """
+
+    attitude: np.ndarray
+    p: np.ndarray
+    p_lo: np.ndarray
+    tensions: np.ndarray
+    residual_force: np.ndarray
+    residual_torque: np.ndarray
+    inertia: np.ndarray
+    inertia_O: np.ndarray
+    assignment: np.ndarray
+    pinned: np.ndarray
+    iterations: np.ndarray
+    converged: np.ndarray
+    taut: np.ndarray
+    method: np.ndarray
+
+    def take(self, idx) -> RelativeEquilibrium:
+        """The members ``idx`` of a flat batch."""
+        return RelativeEquilibrium(**{f.name: np.asarray(getattr(self, f.name))[idx]
+                                      for f in dataclasses.fields(self)})
+
+
+def _degenerate_pin(inertia: np.ndarray, rtol: float) -> np.ndarray:
+    """(n,) the Euler angle to pin where two principal moments coincide, else -1: the angle
+    about the orbital axis nearest the principal axis of the distinct moment (small tilt)."""
+    lam, V = np.linalg.eigh(inertia)
+    top = np.maximum(np.abs(lam[:, 2]), np.finfo(float).tiny)
+    gaps = np.diff(lam, axis=-1) / top[:, None]  # (n, 2): lam1 - lam0, lam2 - lam1
+    degenerate = gaps.min(-1) <= rtol
+    distinct = np.where(gaps[:, 0] <= gaps[:, 1], 2, 0)  # rank of the distinct moment
+    v = V[np.arange(len(lam)), :, distinct]
+    return np.where(degenerate, np.argmax(np.abs(v), -1), -1)
+
+
+def _aligned(inertia: np.ndarray) -> np.ndarray:
+    """(n,) F_R is the equilibrium attitude to :data:`ALIGNED_ATOL`: each product of inertia
+    within ALIGNED_ATOL of the gap between its two moments (the small-angle offset
+    ``I_ij / (I_ii - I_jj)``), and within :data:`PRINCIPAL_RTOL` of the largest moment."""
+    off = np.abs(inertia[..., [0, 0, 1], [1, 2, 2]])
+    d = np.diagonal(inertia, axis1=-2, axis2=-1)
+    gap = np.abs(d[..., [0, 0, 1]] - d[..., [1, 2, 2]])
+    return np.all(off <= ALIGNED_ATOL * gap, -1) & principal_axes_aligned(inertia)
+
+
+def _finish(af, it: _Iterate, iterations, converged, pinned_idx, method) -> RelativeEquilibrium:
+    pc = _pieces(af, it.theta, it.p_hi, it.p_lo)
+    IO = pc["inertia_O"]
+    T = pc["tension"]
+    return RelativeEquilibrium(
+        attitude=it.theta, p=it.p_hi, p_lo=it.p_lo, tensions=T,
+        residual_force=np.abs(pc["r_force"]).max((-2, -1)),
+        residual_torque=residual_torque(IO, af.rate), inertia=pc["inertia"], inertia_O=IO,
+        assignment=assignment_of(np.diagonal(IO, axis1=-2, axis2=-1)), pinned=pinned_idx,
+        iterations=iterations, converged=converged,
+        taut=np.all(T > 0, -1) if T.shape[-1] else np.ones(len(T), dtype=bool),
+        method=np.full(len(T), method, dtype="<U14"),
+    )
+
+
+def _reshape(sol: RelativeEquilibrium, batch: tuple) -> RelativeEquilibrium:
+    def shp(x):
+        x = np.asarray(x)
+        return x.reshape(tuple(batch) + x.shape[1:])
+
+    return RelativeEquilibrium(**{f.name: shp(getattr(sol, f.name))
+                                  for f in dataclasses.fields(sol)})
+
+
+def _flat(arrays: SystemArrays, guess) -> tuple[SystemArrays, np.ndarray, tuple]:
+    batch = np.shape(arrays.rate)
+    n = int(np.prod(batch)) if batch else 1
+    p0 = np.array(np.broadcast_to(guess, (*batch, 2, 3)), dtype=float).reshape(n, 2, 3)
+    af = arrays if batch == (n,) else arrays.flatten()
+    return af, p0, batch
+
+
+def solve_relative_equilibrium(
+    arrays: SystemArrays, guess, *, nadir: bool = False, start: str = "principal",
+    assignment=None, pin: str | int | None = "auto", degenerate_rtol: float = DEGENERATE_RTOL,
+    balanced=False, max_iter: int = 60, ftol: float = 1e-13, atol: float = 1e-13,
+) -> RelativeEquilibrium:
+    """Solve for a relative equilibrium: the attitude and the end-mass positions, batched.
+
+    Newton's method on the nine equations of :func:`relative_equilibrium_residual` with the
+    analytic Jacobian (:func:`relative_equilibrium_jacobian`), the positions carried as
+    double-doubles so that a stiff tether's stretch, hence its tension, is resolved at any
+    strain; it stops on the force residual (``ftol`` of the tensions on each end mass) and
+    the products of inertia (``atol`` of trace(I)/2), then takes one more step.  Where Newton
+    fails within 15 iterations it restarts with a continuation in tether stiffness.
+
+    Stages: (1) unless ``balanced``, a loose nadir force balance (angles at 0); (2) the
+    degeneracy test: where two principal moments of the system inertia there coincide
+    (relative gap <= ``degenerate_rtol``), the equilibria form a family and the Jacobian is
+    singular: the Euler angle about the axis of the distinct moment is pinned at 0 and the
+    product of inertia in the degenerate plane dropped; (3) the start: the attitude that puts
+    the principal axes on the orbital axes with the assignment continued from the design
+    (:func:`principal_guess`), or ``theta = 0``; (4) Newton, a polishing step, and the
+    canonical angles.
+
+    Parameters
+    ----------
+    arrays : SystemArrays
+        One system or a batch.
+    guess : array (..., 2, 3)
+        Starting end-mass positions [m, F_R] (broadcast to the batch).
+    nadir : bool
+        Hold all three angles at 0 (an aligned design whose tensions need resolving).
+    start : {"principal", "zero"}
+        The starting attitude (ignored with ``nadir``).
+    assignment : 3 ints, optional
+        Another principal-axis assignment (ranks about along-track, orbit-normal, nadir,
+        :func:`assignment_of`); implies ``start="principal"``.
+    pin : "auto", int or None
+        ``"auto"``: pin as in stage (2); an int: always pin that angle; None: never.
+    degenerate_rtol : float
+    balanced : bool or array (...) of bool
+        ``guess`` already balances the end masses at ``theta = 0`` (skips stage 1).
+    max_iter : int
+    ftol, atol : float
+
+    Returns
+    -------
+    RelativeEquilibrium
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from gyricstab.model.presets import plate_antenna
+    >>> body = [[6e5, 0.0, 2e4], [0.0, 1.2e6, 0.0], [2e4, 0.0, 1.7e6]]   # a product I13
+    >>> a = SystemArrays.from_system(plate_antenna().replace("body.inertia", body))
+    >>> sol = solve_relative_equilibrium(a, [[0, 0, 300.0], [0, 0, -300.0]])
+    >>> np.degrees(sol.attitude).round(4) + 0.0, bool(sol.converged), str(sol.method)
+    (array([0.    , 0.0441, 0.    ]), True, 'tilted')
+    >>> bool(np.abs(sol.residual_torque).max() < 1e-9)        # [N m]
+    True
+    """
+    af, p0, batch = _flat(arrays, guess)
+    n = len(p0)
+    it = _Iterate(np.zeros((n, 3)), p0.copy(), np.zeros_like(p0))
+    all_pinned = np.ones((n, 3), dtype=bool)
+    zeros3 = np.zeros((n, 3))
+    total = np.zeros(n, dtype=int)
+    if not nadir:
+        pre = ~np.broadcast_to(np.asarray(balanced, dtype=bool), batch).reshape(n)
+        if pre.any():
+            i_s, f_s = _scales(af, p0)
+            sub = _Iterate(it.theta[pre], it.p_hi[pre], it.p_lo[pre])
+            k, _ = _robust_newton(af.take(pre), sub, all_pinned[pre], zeros3[pre], i_s[pre],
+                                  f_s[pre], max_iter=max_iter, ftol=1e-6, atol=np.inf)
+            it.p_hi[pre], it.p_lo[pre] = sub.p_hi, sub.p_lo
+            total[pre] += k
+    i_scale, f_scale = _scales(af, it.p_hi)
+    inertia = system_inertia(af, it.p_hi)
+    degenerate = _degenerate_pin(inertia, degenerate_rtol)
+    if nadir:
+        pinned = all_pinned
+    else:
+        if pin == "auto":
+            pin_idx = degenerate
+        else:
+            pin_idx = np.full(n, -1 if pin is None else int(pin))
+        pinned = pin_idx[:, None] == np.arange(3)[None, :]
+        if start == "principal" or assignment is not None:
+            theta, _ = principal_guess(inertia, assignment)
+            if assignment is None:  # a family: start on its member at theta = 0
+                theta = np.where((pin_idx >= 0)[:, None], 0.0, theta)
+            it.theta = np.where(pinned, 0.0, theta)
+        elif start != "zero":
+            raise ParameterError("start", start, "'principal' or 'zero'")
+    k, conv = _robust_newton(af, it, pinned, zeros3, i_scale, f_scale, max_iter=max_iter,
+                             ftol=ftol, atol=atol)
+    total += k
+    if max_iter > 1:  # one more step: the angles then sit at rounding even where a small
+        k, _ = _newton(af, it, pinned, zeros3, i_scale, f_scale, max_iter=1, ftol=0.0,
+                       atol=0.0)  # principal-moment gap amplifies the tolerance
+        total += k
+    it.theta = euler_123_from_dcm(dcm_123(it.theta))
+    sol = _finish(af, it, total, conv, degenerate, "nadir-resolved" if nadir else "tilted")
+    return _reshape(sol, batch)
+
+
+def _tensions_resolved(arrays, p, r, tensions, rtol: float) -> np.ndarray:
+    """(n,) whether the double solve of :func:`solve_positions` holds every tension to
+    :data:`TENSION_RTOL`.
+
+    A tension ``k (s - l)`` evaluated at double positions p is off by ``k`` times the error
+    of its stretch, which has two parts:
+
+    * rounding: p is the double nearest the solution (``eps/2 |p|``), and ``s = |p - a|``
+      formed in double is good to about ``1.75 eps s``; with ``s <= |p| + |a|`` both are
+      below ``4 eps (|p| + |a|)``;
+    * the solve: Newton stops when the step (or the next one, by quadratic convergence) is
+      below ``rtol (|p| + 1)``, and is then that close.
+
+    So the relative error is at most ``(4 eps (|p| + |a|) + rtol (|p| + 1)) / (s - l)``.  Where
+    that bound exceeds TENSION_RTOL / 10 (a strain below about 1e-4), the solve's part is
+    measured instead of bounded: one Newton correction ``dp = -J^-1 r(p)`` at the solution
+    (second-order accurate), whose axial part ``u . dp`` is the stretch's error, and the
+    tension counts as resolved when ``(|u . dp| + 4 eps (|p| + |a|)) / (s - l)`` is at most
+    TENSION_RTOL / 4.  The rounding part alone needs a strain above about
+    ``16 eps / TENSION_RTOL = 3.6e-7`` (for ``|a| << |p| ~ s``): below it, positions in double
+    cannot hold the tension to 1e-8 at all.
+    """
+    n = len(p)
+    nb = arrays.tether_mass.shape[0]
+    k = np.broadcast_to(arrays.k, (n, nb))
+    if arrays.has_pp:
+        k = np.concatenate([k, np.broadcast_to(arrays.pp_k, (n,))[:, None]], -1)
+    if not k.shape[-1]:
+        return np.ones(n, dtype=bool)
+    with np.errstate(all="ignore"):
+        stretch = np.where(k > 0, tensions / np.where(k > 0, k, 1.0), np.inf)
+        size_p = np.abs(p).max((-2, -1))
+        size_a = (np.abs(arrays.attach).max((-2, -1)) if nb else np.zeros(n))
+        floor = 4.0 * _EPS * (size_p + size_a)
+        pnorm = np.sqrt(np.sum(p**2, axis=(-2, -1)))
+        bound = (floor + rtol * (pnorm + 1.0)) / stretch.min(-1)
+    ok = bound <= TENSION_RTOL / 10.0
+    check = np.flatnonzero(~ok & (stretch.min(-1) > 0))
+    if len(check):
+        a = arrays.take(check)
+        q = p[check]
+        dp = newton_step(balance_jacobian(a, q), r[check].reshape(-1, 6, 1)).reshape(-1, 2, 3)
+        x = q[:, a.tether_mass, :] - a.attach
+        moves = dp[:, a.tether_mass, :]
+        if a.has_pp:
+            x = np.concatenate([x, (q[:, 1] - q[:, 0])[:, None]], 1)
+            moves = np.concatenate([moves, (dp[:, 1] - dp[:, 0])[:, None]], 1)
+        with np.errstate(all="ignore"):
+            ds = np.abs(dot(x, moves)) / np.sqrt(dot(x, x))
+            est = ((ds + floor[check, None]) / stretch[check]).max(-1)
+        ok[check] = est <= TENSION_RTOL / 4.0
+    return ok
+
+
+def solve_equilibrium(arrays: SystemArrays, guess, max_iter: int = 100,
+                      rtol: float = 1e-13) -> RelativeEquilibrium:
+    """The relative equilibrium of every member of a batch: the fast solve where it suffices.
+
+    First :func:`solve_positions` (the end-mass partitions of Eq. 53 at ``theta = 0``, in
+    double) for the whole batch.  Its result stands where the design is aligned (each
+    product of inertia at most :data:`ALIGNED_ATOL` of its moment gap: the attitude offset is
+    zero to rounding) and the double positions hold every tension to :data:`TENSION_RTOL`
+    (:func:`_tensions_resolved`); a slack aligned member stands too (the slack is the
+    answer).  The other members go to :func:`solve_relative_equilibrium`, started from the
+    double solve where it converged: with the angles held at 0 (``"nadir-resolved"``) where
+    the design is aligned, with all nine unknowns (``"tilted"``) where it is not.  So an
+    aligned design in a sweep pays for nothing but the checks.
+
+    Parameters
+    ----------
+    arrays : SystemArrays
+        One system or a batch.
+    guess : array (..., 2, 3)
+        Starting end-mass positions [m, F_R].
+    max_iter : int
+        Newton iterations allowed per stage.
+    rtol : float
+        The step tolerance of :func:`solve_positions`.
+
+    Returns
+    -------
+    RelativeEquilibrium
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from gyricstab.model.presets import plate_antenna
+    >>> a = SystemArrays.stack([SystemArrays.from_system(s) for s in (
+    ...     plate_antenna(), plate_antenna(altitude=500e3, EA=3e8))])
+    >>> sol = solve_equilibrium(a, [[0, 0, 300.0], [0, 0, -300.0]])
+    >>> sol.method.tolist(), sol.attitude.tolist()[1]
+    (['nadir', 'nadir-resolved'], [0.0, 0.0, 0.0])
+    >>> float(sol.tensions[1, 0] / (1e6 * 300.0))       # the stiff tether's strain
+    1.8...e-10
+    """
+    af, p0, batch = _flat(arrays, guess)
+    n = len(p0)
+    p, _, iterations, conv = solve_positions(af, p0, max_iter=max_iter, rtol=rtol)
+    with np.errstate(all="ignore"):
+        r, tens = balance(af, p)
+        inertia = system_inertia(af, p)
+    finite = np.all(np.isfinite(p), (-2, -1)) & np.all(np.isfinite(tens), -1)
+    solved = conv & finite
+    aligned = solved & _aligned(np.where(finite[:, None, None], inertia, 0.0))
+    taut = np.all(tens > 0, -1) if tens.shape[-1] else np.ones(n, dtype=bool)
+    fast = aligned.copy()
+    maybe = np.flatnonzero(aligned & taut)
+    if len(maybe):
+        fast[maybe] = _tensions_resolved(af.take(maybe), p[maybe], r[maybe], tens[maybe], rtol)
+    pinned = np.full(n, -1)
+    if finite.any():
+        pinned[finite] = _degenerate_pin(inertia[finite], DEGENERATE_RTOL)
+    sol = RelativeEquilibrium(
+        attitude=np.zeros((n, 3)), p=p, p_lo=np.zeros_like(p), tensions=tens,
+        residual_force=np.abs(r).max((-2, -1)), residual_torque=residual_torque(inertia, af.rate),
+        inertia=inertia, inertia_O=inertia,
+        assignment=assignment_of(np.diagonal(inertia, axis1=-2, axis2=-1)), pinned=pinned,
+        iterations=iterations, converged=conv, taut=taut,
+        method=np.full(n, "nadir", dtype="<U14"),
+    )
+    if fast.all():
+        return _reshape(sol, batch)
+    fields = {f.name: np.array(getattr(sol, f.name)) for f in dataclasses.fields(sol)}
+    for members, nadir in ((np.flatnonzero(~fast & aligned), True),
+                           (np.flatnonzero(~fast & ~aligned), False)):
+        if not len(members):
+            continue
+        start = np.where(solved[members][:, None, None], p[members], p0[members])
+        part = solve_relative_equilibrium(af.take(members), start, nadir=nadir,
+                                          balanced=solved[members], max_iter=min(max_iter, 60))
+        for name in fields:
+            value = getattr(part, name)
+            fields[name][members] = value + iterations[members] if name == "iterations" \
+                else value
+    return _reshape(RelativeEquilibrium(**fields), batch)
+
+
+def attitude_conditioning(arrays: SystemArrays, attitude, p) -> tuple[np.ndarray, np.ndarray]:
+    """How firmly the attitude is held at a relative equilibrium, and its neutral direction.
+
+    The reduced attitude Jacobian ``S = J_aa - J_ap J_pp^+ J_pa`` of
+    :func:`relative_equilibrium_jacobian` (the end masses re-balanced for each change of
+    attitude), scaled by trace(I)/2: its singular values are the relative gaps between the
+    deformed system's principal moments, and a zero marks a family of equilibria.  The right
+    singular vector of the smallest is the neutral direction ``dtheta`` (sign: its largest
+    entry positive), with the end masses following as ``dp = -J_pp^+ J_pa dtheta``.
+
+    Parameters
+    ----------
+    arrays : SystemArrays
+    attitude : array (..., 3)
+        [rad].
+    p : array (..., 2, 3)
+        [m, F_R].
+
+    Returns
+    -------
+    gaps : array (..., 3)
+        The singular values of ``S / (trace(I)/2)``, descending.
+    neutral : array (..., 9)
+        ``(dtheta [rad], dp1, dp2 [m])`` per radian of the smallest.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from gyricstab.model.presets import plate_antenna
+    >>> a = SystemArrays.from_system(plate_antenna())             # square: I1 = I2
+    >>> p, *_ = solve_positions(a, [[0, 0, 300.0], [0, 0, -300.0]])
+    >>> gaps, neutral = attitude_conditioning(a, np.zeros(3), p)
+    >>> gaps.round(2) + 0.0, neutral.round(12) + 0.0                # yaw about nadir is free
+    (array([0.72, 0.67, 0.  ]), array([0., 0., 1., 0., 0., 0., 0., 0., 0.]))
+    """
+    af, p0, batch = _flat(arrays, p)
+    th = np.broadcast_to(attitude, (*batch, 3)).reshape(-1, 3)
+    J = relative_equilibrium_jacobian(af, th, p0)
+    i_scale, _ = _scales(af, p0)
+    Jpp_inv = np.linalg.pinv(J[:, 3:9, 3:9], rcond=1e-13)
+    S = J[:, 0:3, 0:3] - J[:, 0:3, 3:9] @ Jpp_inv @ J[:, 3:9, 0:3]
+    _, sv, Vt = np.linalg.svd(S)
+    dth = Vt[:, -1, :]
+    big = np.take_along_axis(dth, np.argmax(np.abs(dth), -1)[:, None], -1)
+    dth = dth * np.where(big < 0, -1.0, 1.0)
+    dp = -(Jpp_inv @ J[:, 3:9, 0:3] @ dth[..., None])[..., 0]
+    gaps = sv / i_scale[:, None]
+    neutral = np.concatenate([dth, dp], -1)
+    return gaps.reshape(*batch, 3), neutral.reshape(*batch, 9)

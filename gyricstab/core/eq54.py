@@ -32,18 +32,24 @@ Examples
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 
 from .arrays import SystemArrays, system_inertia
 from .dynamics import solve_mass
-from .kinematics import E2, E3, skew
+from .kinematics import E2, E3, dcm_123, euler_rate_matrix, skew
 from .tethers import tether_damping, tether_stiffness
 
 __all__ = [
     "COORDINATES",
     "STATE_NAMES",
     "eq54_matrices",
+    "eq54_relative",
     "mass_inverse",
+    "relative_to_absolute",
+    "rotate_positions",
+    "rotated_arrays",
     "state_matrix",
 ]
 
@@ -79,7 +85,7 @@ def _blocks(a11, a1i, ai1, aij) -> np.ndarray:
     return out
 
 
-def eq54_matrices(arrays: SystemArrays, p: np.ndarray) -> dict[str, np.ndarray]:
+def eq54_matrices(arrays: SystemArrays, p: np.ndarray, tensions=None) -> dict[str, np.ndarray]:
     """The six matrices of Eq. 54 at end-mass positions ``p`` (..., 2, 3), batched.
 
     Parameters
@@ -89,6 +95,10 @@ def eq54_matrices(arrays: SystemArrays, p: np.ndarray) -> dict[str, np.ndarray]:
     p : array (..., 2, 3)
         End-mass positions [m, F_R]; they should be an equilibrium (then C and g are
         symmetric and G skew), e.g. from :func:`gyricstab.core.eq53.solve_positions`.
+    tensions : array (..., n_tethers), optional
+        The tensions there [N], internal order: the elastic block is then built from them
+        (:func:`~gyricstab.core.tethers.tether_stiffness`), as accurate as they are, for
+        stiff tethers whose ``1 - l/s`` in double is not.
 
     Returns
     -------
@@ -151,13 +161,147 @@ def eq54_matrices(arrays: SystemArrays, p: np.ndarray) -> dict[str, np.ndarray]:
 
     zeros = np.zeros((*I.shape[:-2], 9, 9))
     elastic = zeros.copy()
-    elastic[..., 3:, 3:] = tether_stiffness(arrays, p)
+    elastic[..., 3:, 3:] = tether_stiffness(arrays, p, tensions)
     damping = zeros
     damping[..., 3:, 3:] = tether_damping(arrays, p)
     return {
         "mass": mass, "gyric": gyric, "damping": damping, "elastic": elastic,
         "centrifugal": centrifugal, "gravity": gravity,
     }
+
+
+def rotated_arrays(arrays: SystemArrays, attitude) -> SystemArrays:
+    """The same system described in the body-fixed frame F_R' that is F_O at the attitude.
+
+    With ``C = C_RO(attitude)`` (Eq. 34) a vector's components go as ``x' = C^T x``: the
+    body inertia becomes ``C^T I_R C`` and the attachment points ``C^T a``; everything else
+    (masses, tethers, orbit) is unchanged.  Eqs. 24–39 are written in a body-fixed frame and
+    hold in any constant one, so at a relative equilibrium with attitude ``theta0`` the
+    rotated system is an ordinary nadir-aligned design at its own Eq. 53 equilibrium
+    (``theta' = 0``, positions :func:`rotate_positions`).
+
+    Parameters
+    ----------
+    arrays : SystemArrays
+    attitude : array (..., 3)
+        1-2-3 Euler angles of F_R relative to F_O [rad] (broadcast with the batch).
+
+    Returns
+    -------
+    SystemArrays
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from gyricstab.model.presets import plate_antenna
+    >>> a = SystemArrays.from_system(plate_antenna(length=120.0, width=80.0))
+    >>> r = rotated_arrays(a, np.array([0.0, 0.0, np.pi / 2]))     # a quarter-turn in yaw
+    >>> np.diag(r.body_inertia).round(3), r.attach[0].round(12) + 0.0
+    (array([1200000.   ,  533333.333, 1733333.333]), array([-40.,  60.,   0.]))
+    """
+    C = dcm_123(attitude)
+    inertia = np.einsum("...ki,...kl,...lj->...ij", C, arrays.body_inertia, C)
+    attach = np.einsum("...ki,...tk->...ti", C, arrays.attach)
+    return dataclasses.replace(arrays, body_inertia=inertia, attach=attach)
+
+
+def rotate_positions(attitude, p: np.ndarray) -> np.ndarray:
+    """End-mass positions in F_R': ``p' = C_RO(attitude)^T p`` (..., 2, 3) [m].
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> p = np.array([[1.0, 0.0, 300.0], [0.0, 0.0, -300.0]])
+    >>> rotate_positions(np.array([0.0, 0.0, np.pi / 2]), p).round(12) + 0.0
+    array([[   0.,    1.,  300.],
+           [   0.,    0., -300.]])
+    """
+    return np.einsum("...ki,...mk->...mi", dcm_123(attitude), p)
+
+
+def eq54_relative(arrays: SystemArrays, attitude, p, tensions=None) -> dict[str, np.ndarray]:
+    """Eq. 54 about a relative equilibrium at any attitude, in coordinates relative to it.
+
+    The coordinates are ``dq = (dtheta', dp1', dp2')``: the 1-2-3 Euler angles of the
+    body-fixed frame F_R' (:func:`rotated_arrays`: F_R' is F_O at the equilibrium) relative to
+    F_O, and the end-mass displacements in F_R' components.  The matrices are
+    :func:`eq54_matrices` of the rotated system at ``p' = C^T p``; they are the exact
+    linearization of the nonlinear equations in those coordinates (the equations are
+    covariant under a constant change of body frame) and have the symmetry of Eq. 54 (M, D,
+    K, C, g symmetric, G skew).  At ``attitude = 0`` they are :func:`eq54_matrices` itself.
+    The map to the absolute coordinates is :func:`relative_to_absolute`.
+
+    Parameters
+    ----------
+    arrays : SystemArrays
+    attitude : array (..., 3)
+        The equilibrium attitude theta0 [rad].
+    p : array (..., 2, 3)
+        The equilibrium positions [m, F_R].
+    tensions : array (..., n_tethers), optional
+        The tensions there [N] (see :func:`eq54_matrices`).
+
+    Returns
+    -------
+    dict of str to numpy.ndarray
+        As :func:`eq54_matrices`.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from gyricstab.core.eq53 import solve_relative_equilibrium
+    >>> from gyricstab.model.presets import plate_antenna
+    >>> body = [[6e5, 0.0, 2e4], [0.0, 1.2e6, 0.0], [2e4, 0.0, 1.7e6]]
+    >>> a = SystemArrays.from_system(plate_antenna().replace("body.inertia", body))
+    >>> sol = solve_relative_equilibrium(a, [[0, 0, 300.0], [0, 0, -300.0]])
+    >>> m = eq54_relative(a, sol.attitude, sol.p, sol.tensions)
+    >>> M = m["mass"]
+    >>> bool(np.abs(M - M.T).max() <= 1e-15 * np.abs(M).max()), float(M[0, 2])  # I'13 = 0
+    (True, 0.0)
+    """
+    attitude = np.asarray(attitude, dtype=float)
+    if not attitude.any():
+        return eq54_matrices(arrays, p, tensions)
+    return eq54_matrices(rotated_arrays(arrays, attitude), rotate_positions(attitude, p),
+                         tensions)
+
+
+def relative_to_absolute(attitude) -> tuple[np.ndarray, np.ndarray]:
+    """``(T, R)`` (..., 9, 9): ``dq = T dq'`` and the equations' rows ``res = R res'``.
+
+    ``dq = (dtheta, dp1, dp2)`` are the package's absolute coordinates (Euler angles of F_R
+    relative to F_O, positions in F_R), ``dq'`` those of :func:`eq54_relative`.  From
+    ``C_RO(theta) = C0 C_R'O(theta')`` and ``dC = -[Pi dtheta]^x C`` (Eq. 35),
+    ``Pi(theta0) dtheta = C0 dtheta'`` at ``theta' = 0``, and ``dp = C0 dp'``:
+    ``T = blockdiag(Pi(theta0)^-1 C0, C0, C0)``; the rows (F_R components of torques and
+    forces) go as ``R = blockdiag(C0, C0, C0)``.  So a linearization in the absolute
+    coordinates, ``(M, G + D, K + C + g)``, gives the relative one as ``R^T (.) T``: not a
+    congruence (``T != R``), which is why the absolute one is not symmetric.
+
+    Parameters
+    ----------
+    attitude : array (..., 3)
+        theta0 [rad]; ``cos(theta2) != 0``.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> T, R = relative_to_absolute(np.zeros(3))
+    >>> bool(np.array_equal(T, np.eye(9)) and np.array_equal(R, np.eye(9)))
+    True
+    """
+    attitude = np.asarray(attitude, dtype=float)
+    C = dcm_123(attitude)
+    Pi = euler_rate_matrix(attitude)
+    shape = C.shape[:-2]
+    T = np.zeros((*shape, 9, 9))
+    R = np.zeros((*shape, 9, 9))
+    T[..., 0:3, 0:3] = np.linalg.solve(Pi, C)
+    for b in range(3):
+        R[..., 3 * b:3 * b + 3, 3 * b:3 * b + 3] = C
+        if b:
+            T[..., 3 * b:3 * b + 3, 3 * b:3 * b + 3] = C
+    return T, R
 
 
 def mass_inverse(arrays: SystemArrays, p: np.ndarray) -> np.ndarray:
