@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import dataclasses
-import re
 
 import numpy as np
 import pytest
@@ -13,7 +12,7 @@ import gyricstab as gs
 from gyricstab.core.arrays import SystemArrays, system_inertia
 from gyricstab.core.eq53 import residual_torque, solve_positions
 from gyricstab.core.tethers import tether_forces
-from gyricstab.errors import ConvergenceError, EquilibriumError, SlackTetherError
+from gyricstab.errors import ConvergenceError, SlackTetherError
 from gyricstab.model.presets import plate_antenna
 
 
@@ -91,21 +90,29 @@ def test_slack_tether_is_named():
         gs.equilibrium(s)
 
 
-def test_non_diagonal_inertia_reports_residual_torque():
+def test_non_diagonal_inertia_tilts_the_equilibrium_to_cancel_the_nadir_torque():
     # body products of inertia I12 = 1e3, I13 = 2e4, I23 = 5e2 (the end masses of the square
-    # plate add none), w_c = 2: the torque w_c^2 (-4 I23, 3 I13, I12) = (-8e3, 2.4e5, 4e3)
+    # plate add none), w_c = 2: held at theta = 0 the torque would be w_c^2 (-4 I23, 3 I13,
+    # I12) = (-8e3, 2.4e5, 4e3) N m (issue 11: such designs used to be refused); the
+    # equilibrium is tilted instead, and its torque is zero to rounding
     s = plate_antenna().replace("body.inertia", [[900000.0, 1e3, 2e4], [1e3, 900000.0, 5e2],
                                                   [2e4, 5e2, 1666666.0]])
     s = s.replace("orbit.rate", 2.0)
-    with pytest.raises(EquilibriumError) as info:
-        gs.equilibrium(s)
-    msg = str(info.value)
-    assert "not diagonal" in msg
-    assert "(I12, I13, I23 = 1000, 20000, 500 kg m^2)" in msg
-    shown = re.search(r"\(-4 I23, 3 I13, I12\) = \[([^\]]*)\] N m", msg)
-    assert shown, msg
-    torque = np.array(shown.group(1).split(), dtype=float)
-    np.testing.assert_array_equal(torque, [-4 * 4.0 * 5e2, 3 * 4.0 * 2e4, 4.0 * 1e3])
+    eq = gs.equilibrium(s)
+    nadir = residual_torque(eq.system_inertia, 2.0)  # the products move little with theta
+    np.testing.assert_allclose(residual_torque(s.body.inertia_matrix, 2.0),
+                               [-4 * 4.0 * 5e2, 3 * 4.0 * 2e4, 4.0 * 1e3], rtol=1e-15)
+    assert eq.tilted and eq.method == "tilted" and eq.pinned is None
+    assert np.abs(eq.attitude_torque).max() <= 1e-12 * np.abs(nadir).max()
+    # the orbital inertia is diagonal (to rounding of trace(I)) and the EOM are at rest
+    off = eq.orbital_inertia[[1, 0, 0], [2, 2, 1]]
+    assert np.abs(off).max() <= 1e-13 * np.trace(eq.orbital_inertia)
+    eom = gs.EquationsOfMotion(s)
+    dY = eom(0.0, eom.equilibrium_state(eq))
+    force = np.abs(eq.tensions).sum()
+    assert np.abs(dY[0:3]).max() * 9e5 <= 1e-12 * np.abs(eq.positions).max() * force
+    assert np.abs(dY[3:9]).max() * 200.0 <= 1e-12 * force
+    assert np.abs(dY[9:18]).max() == 0.0
 
 
 def _tilted_system(rate=1.3):
@@ -169,15 +176,22 @@ def test_residual_torque_is_the_torque_of_the_nonlinear_equations():
     np.testing.assert_allclose(r[0:3], 0.0, rtol=0, atol=1e-12 * scale)
 
 
-def test_equilibrium_raises_with_the_residual_torque_of_a_tilted_system():
+def test_equilibrium_of_a_tilted_system_is_at_rest_in_the_nonlinear_equations():
+    """The system of the test above, whose nadir state feels the torque residual_torque:
+    its equilibrium has all three attitude offsets, cancels that torque, and the nonlinear
+    equations stay at rest there (issue 11: it used to be refused with that torque)."""
     s, arrays, p = _tilted_system()
     torque = residual_torque(system_inertia(arrays, p), 1.3)
-    with pytest.raises(EquilibriumError) as info:
-        gs.equilibrium(s)
-    shown = re.search(r"\(-4 I23, 3 I13, I12\) = \[([^\]]*)\] N m", str(info.value))
-    assert shown, str(info.value)
-    np.testing.assert_allclose(np.array(shown.group(1).split(), dtype=float), torque,
-                               rtol=1e-4)  # as printed (np.array2string, precision 4)
+    eq = gs.equilibrium(s)
+    assert np.all(np.abs(eq.attitude) > 1e-4)  # roll, pitch and yaw offsets [rad]
+    assert np.abs(eq.attitude_torque).max() <= 1e-12 * np.abs(torque).max()
+    eom = gs.EquationsOfMotion(s)
+    dY = eom(0.0, eom.equilibrium_state(eq))
+    force = np.abs(eq.tensions).sum()
+    assert np.abs(dY[0:3]).max() * np.abs(s.body.inertia_matrix).max() <= \
+        1e-12 * np.abs(eq.positions).max() * force
+    assert np.abs(dY[3:9]).max() * np.abs(s.reduced_masses).max() <= 1e-12 * force
+    assert np.abs(dY[9:18]).max() == 0.0
 
 
 def test_non_convergence_says_how_far_it_got():

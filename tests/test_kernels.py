@@ -223,16 +223,21 @@ def test_principal_axes_check_at_its_threshold():
                                       [True, True, False])
 
 
-def test_equilibrium_reports_the_residual_torque_of_the_kernel():
+def test_equilibrium_cancels_the_residual_torque_of_the_kernel():
+    """A body with products of inertia: at theta = 0 the kernel's torque is (2e4, 6e4, 3e3)
+    N m (w_c = 1); the equilibrium tilts until it vanishes (issue 11: it used to be refused
+    with that torque in the message)."""
     s = gs.plate_antenna().replace("body.inertia", [[900000.0, 3e3, 2e4], [3e3, 900000.0, -5e3],
                                                    [2e4, -5e3, 1666666.0]])
-    with pytest.raises(gs.errors.EquilibriumError) as info:
-        gs.equilibrium(s)
     a = SystemArrays.from_system(s)
     p, *_ = solve_positions(a, [s.p1.position, s.p2.position])
     torque = residual_torque(system_inertia(a, p), 1.0)
     np.testing.assert_allclose(torque, [2e4, 6e4, 3e3], rtol=1e-12)  # w_c = 1, -4 (-5e3), ...
-    assert np.array2string(torque, precision=4) in str(info.value)
+    eq = gs.equilibrium(s)
+    assert eq.tilted
+    np.testing.assert_allclose(eq.attitude_torque, 0.0, rtol=0, atol=1e-12 * 6e4)
+    np.testing.assert_allclose(residual_torque(eq.orbital_inertia, 1.0), eq.attitude_torque,
+                               rtol=0, atol=1e-12 * 6e4)
 
 
 # -- design ---------------------------------------------------------------------------------

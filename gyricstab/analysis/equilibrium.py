@@ -1,11 +1,12 @@
-"""The nadir-pointing equilibrium of Eq. 53 of one system, and the inverse (design) problem.
+"""The equilibrium of one system (Eq. 53, at any attitude), and the inverse (design) problem.
 
 One job: the validating layer over the kernels of :mod:`gyricstab.core.eq53`.
-:func:`equilibrium` solves the end-mass partitions of Eq. 53 for p, checks that every tether
-is taut and that the attitude partition holds (the system's centroidal inertia diagonal in
-F_R), and returns an :class:`Equilibrium`; each failure is an error that says what to change.
-:func:`design_lengths` solves the inverse problem: the unstrained lengths that put the masses
-where wanted.
+:func:`equilibrium` solves for the relative equilibrium: the end-mass positions and, where
+the system's centroidal inertia is not diagonal in F_R, the attitude offsets (the body tilts
+until the deformed system's principal axes lie on the orbital axes); it checks that every
+tether is taut and returns an :class:`Equilibrium`; each failure is an error that says what
+to change.  :func:`design_lengths` solves the inverse problem: the unstrained lengths that
+put the masses where wanted.
 
 Examples
 --------
@@ -13,27 +14,34 @@ Examples
 >>> eq = equilibrium(plate_antenna())
 >>> [round(float(x), 3) for x in eq.p1]
 [0.0, 0.0, 293.88]
->>> bool(eq.tensions.min() > 0)
-True
+>>> bool(eq.tensions.min() > 0), eq.attitude.tolist()
+(True, [0.0, 0.0, 0.0])
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
 from ..core import eq53
-from ..core.arrays import SystemArrays, system_inertia
-from ..core.eq53 import balance, principal_axes_aligned, residual_torque, solve_positions
-from ..errors import ConvergenceError, EquilibriumError, ParameterError, SlackTetherError
+from ..core.arrays import SystemArrays
+from ..core.eq53 import (
+    ANGLE_NAMES,
+    AXIS_NAMES,
+    LAGRANGE,
+    assignment_stability,
+    attitude_conditioning,
+    solve_equilibrium,
+)
+from ..errors import ConvergenceError, ParameterError, SlackTetherError
 
-__all__ = ["Equilibrium", "design_lengths", "equilibrium"]
+__all__ = ["Equilibrium", "assignment_report", "design_lengths", "equilibrium"]
 
 
 @dataclass(frozen=True)
 class Equilibrium:
-    """A solved equilibrium (Eq. 53).
+    """A solved relative equilibrium (Eq. 53; the attitude offsets where the design needs them).
 
     Attributes
     ----------
@@ -44,13 +52,39 @@ class Equilibrium:
         Tension of each tether [N], in the order of ``system.tethers``.
     tether_names : tuple of str
     system_inertia : ndarray (3, 3)
-        Centroidal inertia of the whole system [kg m^2] (diagonal at an equilibrium).
+        Centroidal inertia of the whole system in F_R [kg m^2] (diagonal when the attitude
+        is zero; see :attr:`orbital_inertia`).
     residual : float
         Largest force imbalance on an end mass [N] after the solve.
     attitude_torque : ndarray (3,)
-        Residual gravity-gradient torque ``w_c^2 (-4 I23, 3 I13, I12)`` [N m].
+        The gravity-gradient torque left, ``w_c^2 (-4 I'23, 3 I'13, I'12)`` of the inertia in
+        F_O [N m, F_O]: zero to rounding at the equilibrium.
     iterations : int
         Newton iterations used.
+    attitude : ndarray (3,)
+        The attitude offsets: the 1-2-3 Euler angles of F_R relative to F_O at the
+        equilibrium [rad] (Eq. 34; ``theta2`` in [-pi/2, pi/2], the others in (-pi, pi]).
+        Exactly zero for a nadir-aligned design.  In degrees: :attr:`attitude_deg`.
+    orbital_inertia : ndarray (3, 3)
+        The system inertia in F_O, ``C^T I C`` [kg m^2]: diagonal, its diagonal the principal
+        moments about (along-track, orbit-normal, nadir).
+    assignment : tuple of 3 int
+        Ranks (0 the smallest) of those moments: the principal-axis assignment taken, the one
+        continued from the design (each body axis kept nearest its own orbital axis).
+        ``(1, 2, 0)`` is the Lagrange one (:data:`~gyricstab.core.eq53.LAGRANGE`).
+    pinned : str or None
+        Where two principal moments coincide (a square plate, I1 = I2) the equilibria form a
+        family: the Euler angle held at 0 to pick one, e.g. ``"yaw theta3"``.
+    neutral : ndarray (9,) or None
+        With ``pinned``: the neutral direction along the family, ``(dtheta [rad], dp1, dp2
+        [m])`` per radian (for the square plate a turn of the whole system about nadir,
+        ``(0, 0, 1, 0, ...)``).
+    method : str
+        How it was solved (:class:`~gyricstab.core.eq53.RelativeEquilibrium`): ``"nadir"``,
+        ``"nadir-resolved"`` (a stiff tether's stretch resolved) or ``"tilted"``.
+    tensions_resolved : bool
+        The tensions come from the resolved stretch (then Eq. 54's elastic block is built
+        from them, :func:`~gyricstab.linearize`).
 
     Examples
     --------
@@ -60,6 +94,8 @@ class Equilibrium:
     (array([  0.  ,   0.  , 293.88]), array([   0.  ,    0.  , -293.88]))
     >>> round(eq.tension("body-P2#3"), 1), round(eq.min_tension, 1)   # [N]
     (45340.1, 45340.1)
+    >>> eq.assignment, eq.pinned, eq.neutral[:3]     # the square plate: I1 = I2
+    ((1, 2, 0), 'yaw theta3', array([0., 0., 1.]))
     """
 
     system: object
@@ -71,6 +107,13 @@ class Equilibrium:
     residual: float
     attitude_torque: np.ndarray
     iterations: int
+    attitude: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    orbital_inertia: np.ndarray | None = None
+    assignment: tuple[int, int, int] = LAGRANGE
+    pinned: str | None = None
+    neutral: np.ndarray | None = None
+    method: str = "nadir"
+    tensions_resolved: bool = False
 
     @property
     def positions(self) -> np.ndarray:
@@ -82,29 +125,143 @@ class Equilibrium:
         """The smallest tether tension [N]."""
         return float(self.tensions.min()) if self.tensions.size else float("nan")
 
+    @property
+    def attitude_deg(self) -> np.ndarray:
+        """:attr:`attitude` in degrees (roll, pitch, yaw)."""
+        return np.degrees(self.attitude)
+
+    @property
+    def tilted(self) -> bool:
+        """Whether the attitude offsets are not all zero."""
+        return bool(np.any(self.attitude != 0.0))
+
+    @property
+    def principal_moments(self) -> np.ndarray:
+        """The moments about (along-track, orbit-normal, nadir) [kg m^2]."""
+        inertia = self.system_inertia if self.orbital_inertia is None else self.orbital_inertia
+        return np.diagonal(inertia).copy()
+
+    def assignment_report(self) -> dict:
+        """:func:`assignment_report` of :attr:`principal_moments` (the one taken, and whether
+        another assignment is the stable one)."""
+        return assignment_report(self.principal_moments)
+
+    def describe(self) -> str:
+        """The attitude, the assignment, the pinned angle and the neutral direction, in words.
+
+        Examples
+        --------
+        >>> import gyricstab as gs
+        >>> print(gs.equilibrium(gs.plate_antenna(length=80.0, width=120.0)).describe())
+        attitude offsets (1-2-3 Euler angles of F_R relative to F_O): roll 0, pitch 0, \
+yaw 0 deg. Principal moments about along-track, orbit-normal, nadir: 3.567e+07, 3.5e+07, \
+1.733e+06 kg m^2 (assignment (2, 1, 0), continued from the design: unstable-roll-yaw as a \
+rigid body). The Lagrange assignment (1, 2, 0) (largest moment about the orbit normal, \
+smallest about nadir) is the stable one, reached by a quarter-turn about nadir.
+        """
+        deg = self.attitude_deg + 0.0
+        text = ("attitude offsets (1-2-3 Euler angles of F_R relative to F_O): "
+                f"roll {deg[0]:.6g}, pitch {deg[1]:.6g}, yaw {deg[2]:.6g} deg. "
+                "Principal moments about along-track, orbit-normal, nadir: "
+                + ", ".join(f"{m:.4g}" for m in self.principal_moments) + " kg m^2 ")
+        rep = self.assignment_report()
+        text += (f"(assignment {self.assignment}, continued from the design: "
+                 f"{rep['region']} as a rigid body).")
+        if rep["message"]:
+            text += " " + rep["message"] + "."
+        if self.pinned is not None and self.neutral is not None:
+            nu = np.round(self.neutral, 12) + 0.0
+            dth = ", ".join(f"{v:.3g}" for v in nu[:3])
+            text += (f" Two principal moments coincide, so the equilibria form a family: "
+                     f"{self.pinned} is held at 0 to pick one (the product of inertia in the "
+                     f"degenerate plane is dropped); the neutral direction is dtheta = ({dth})"
+                     f" rad with |dp| = {np.abs(nu[3:]).max():.3g} m per rad.")
+        return text
+
     def __repr__(self) -> str:
+        deg = ", ".join(f"{v:.6g}" for v in self.attitude_deg + 0.0)
         return (f"Equilibrium({self.system.name!r}, p1={np.round(self.p1, 6).tolist()}, "
-                f"p2={np.round(self.p2, 6).tolist()}, min tension {self.min_tension:.6g} N, "
-                f"{self.iterations} iterations)")
+                f"p2={np.round(self.p2, 6).tolist()}, attitude=({deg}) deg, min tension "
+                f"{self.min_tension:.6g} N, {self.iterations} iterations)")
 
     def tension(self, name: str) -> float:
         """Tension [N] of the tether called ``name``."""
         return float(self.tensions[self.tether_names.index(name)])
 
     def to_dict(self) -> dict:
-        """JSON-safe summary."""
+        """JSON-safe summary (the attitude in rad and deg, the assignment, the pinned angle)."""
         return {
             "p1_m": self.p1.tolist(),
             "p2_m": self.p2.tolist(),
+            "attitude_rad": self.attitude.tolist(),
+            "attitude_deg": (self.attitude_deg + 0.0).tolist(),
             "tensions_N": dict(zip(self.tether_names, self.tensions.tolist(), strict=True)),
             "system_inertia_kg_m2": self.system_inertia.tolist(),
+            "principal_moments_kg_m2": self.principal_moments.tolist(),
+            "assignment": list(self.assignment),
+            "assignment_region": self.assignment_report()["region"],
+            "pinned": self.pinned,
+            "neutral": None if self.neutral is None else self.neutral.tolist(),
+            "method": self.method,
             "residual_N": self.residual,
             "iterations": self.iterations,
         }
 
 
+def assignment_report(moments) -> dict:
+    """The principal-axis assignment of ``moments`` and whether another one is the stable one.
+
+    Parameters
+    ----------
+    moments : array_like (3,)
+        The principal moments about (along-track, orbit-normal, nadir) [kg m^2].
+
+    Returns
+    -------
+    dict
+        ``taken`` (ranks, :func:`~gyricstab.core.eq53.assignment_of`), ``region`` (its
+        rigid-body verdict, :func:`~gyricstab.core.eq53.assignment_stability`), ``table``
+        (every assignment and its verdict), ``other_is_stable`` (the one taken is not the
+        Lagrange one) and ``message`` (which quarter-turn reaches the Lagrange assignment;
+        empty when it is the one taken).  The verdict is that of a rigid body with these
+        moments: Eq. 54 with the theorems (:func:`~gyricstab.assess`) is the real one.
+
+    Examples
+    --------
+    >>> rep = assignment_report([3.0, 2.0, 1.5])
+    >>> rep["taken"], rep["region"], rep["other_is_stable"]
+    ((2, 1, 0), 'unstable-roll-yaw', True)
+    >>> rep["message"]
+    'The Lagrange assignment (1, 2, 0) (largest moment about the orbit normal, smallest about \
+nadir) is the stable one, reached by a quarter-turn about nadir'
+    """
+    m = np.asarray(moments, dtype=float)
+    ranks = tuple(int(x) for x in eq53.assignment_of(m))
+    srt = np.sort(m)
+    perms = [(0, 1, 2), (0, 2, 1), (1, 0, 2), (1, 2, 0), (2, 0, 1), (2, 1, 0)]
+    table = {p: str(assignment_stability(srt[list(p)])) for p in perms}
+    region = table[ranks]
+    message = ""
+    if region != "lagrange":
+        stay = [AXIS_NAMES[k] for k in range(3) if ranks[k] == LAGRANGE[k]]
+        how = (f"a quarter-turn about {stay[0]}" if len(stay) == 1 else
+               "two quarter-turns (a cyclic exchange of the three axes)")
+        message = (f"The Lagrange assignment {LAGRANGE} (largest moment about the orbit "
+                   f"normal, smallest about nadir) is the stable one, reached by {how}")
+    return {"taken": ranks, "region": region, "table": table,
+            "other_is_stable": region != "lagrange", "message": message}
+
+
 def equilibrium(system, max_iter: int = 100) -> Equilibrium:
-    """Solve Eq. 53 for the end-mass positions of ``system`` and check the attitude partition.
+    """Solve for the relative equilibrium of ``system``: end-mass positions and attitude.
+
+    Where the system's centroidal inertia is diagonal in F_R the equilibrium is the
+    nadir-pointing one of Eq. 53 (attitude zero).  Otherwise the body tilts until the
+    deformed system's principal axes lie on the orbital axes: the three attitude offsets are
+    solved for beside the positions (:func:`gyricstab.core.eq53.solve_equilibrium`), with the
+    principal-axis assignment continued from the design.  Where two principal moments
+    coincide, one angle is held at 0 and the neutral direction reported.  Stiff tethers
+    (strains down to 1e-10 and below) get tensions accurate to 1e-8.
 
     Parameters
     ----------
@@ -117,7 +274,7 @@ def equilibrium(system, max_iter: int = 100) -> Equilibrium:
         as its starting state at periapsis (t = 0).  Eq. 54 does not hold there:
         :func:`~gyricstab.linearize` refuses such an orbit.
     max_iter : int
-        Newton iterations allowed.
+        Newton iterations allowed (per stage).
 
     Returns
     -------
@@ -129,8 +286,6 @@ def equilibrium(system, max_iter: int = 100) -> Equilibrium:
         The Newton iteration did not converge (the message gives the residual reached).
     SlackTetherError
         A tether would be slack (tension <= 0) at equilibrium; the message names it.
-    EquilibriumError
-        The system's centroidal inertia is not diagonal in F_R (residual torque given).
 
     Examples
     --------
@@ -138,19 +293,24 @@ def equilibrium(system, max_iter: int = 100) -> Equilibrium:
     >>> eq = equilibrium(plate_antenna(tether_length=250.0))
     >>> eq.iterations < 20
     True
+    >>> body = [[6e5, 0.0, 2e4], [0.0, 1.2e6, 0.0], [2e4, 0.0, 1.7e6]]   # a product I13
+    >>> eq = equilibrium(plate_antenna().replace("body.inertia", body))
+    >>> eq.attitude_deg.round(4) + 0.0, eq.method              # pitched by 0.044 deg
+    (array([0.    , 0.0441, 0.    ]), 'tilted')
     """
     arrays = SystemArrays.from_system(system)
     guess = np.array([system.p1.position, system.p2.position])
-    p, residual, iterations, converged = solve_positions(arrays, guess, max_iter=max_iter)
-    _, tens = balance(arrays, p)
-    if not bool(converged):
+    sol = solve_equilibrium(arrays, guess, max_iter=max_iter)
+    p = sol.p
+    if not bool(sol.converged):
         raise ConvergenceError(
-            f"equilibrium search did not converge in {int(iterations)} Newton iterations: "
-            f"force imbalance {float(residual):.3g} N at p1 = {np.round(p[0], 6).tolist()} m, "
-            f"p2 = {np.round(p[1], 6).tolist()} m; try a starting position nearer the "
-            "expected one (masses.P1.position, masses.P2.position)"
+            f"equilibrium search did not converge in {int(sol.iterations)} Newton iterations: "
+            f"force imbalance {float(sol.residual_force):.3g} N at p1 = "
+            f"{np.round(p[0], 6).tolist()} m, p2 = {np.round(p[1], 6).tolist()} m, attitude "
+            f"{np.round(np.degrees(sol.attitude), 6).tolist()} deg; try a starting position "
+            "nearer the expected one (masses.P1.position, masses.P2.position)"
         )
-    tensions = arrays.in_system_order(tens)
+    tensions = arrays.in_system_order(sol.tensions)
     names = tuple(t.name for t in system.tethers)
     slack = [(n, float(x)) for n, x in zip(names, tensions, strict=True) if x <= 0.0]
     if slack:
@@ -162,20 +322,17 @@ def equilibrium(system, max_iter: int = 100) -> Equilibrium:
         else:
             hint = "lengthen the other tethers, shorten these, or remove them"
         raise SlackTetherError(f"tether(s) {which} would be slack at equilibrium: {hint}")
-    inertia = system_inertia(arrays, p)
-    torque = residual_torque(inertia, arrays.rate)
-    if not principal_axes_aligned(inertia):
-        raise EquilibriumError(
-            "the system's centroidal inertia is not diagonal in F_R (I12, I13, I23 = "
-            f"{inertia[0, 1]:.6g}, {inertia[0, 2]:.6g}, {inertia[1, 2]:.6g} kg m^2), so F_R "
-            "cannot stay parallel to the orbital frame: the residual gravity-gradient torque "
-            f"w_c^2 (-4 I23, 3 I13, I12) = {np.array2string(torque, precision=4)} N m. "
-            "Align the body's inertia so that the system's principal axes are F_R."
-        )
+    pinned, neutral = None, None
+    if int(sol.pinned) >= 0:
+        pinned = ANGLE_NAMES[int(sol.pinned)]
+        _, neutral = attitude_conditioning(arrays, sol.attitude, p)
     return Equilibrium(
         system=system, p1=p[0].copy(), p2=p[1].copy(), tensions=tensions,
-        tether_names=names, system_inertia=inertia, residual=float(residual),
-        attitude_torque=torque, iterations=int(iterations),
+        tether_names=names, system_inertia=sol.inertia, residual=float(sol.residual_force),
+        attitude_torque=sol.residual_torque, iterations=int(sol.iterations),
+        attitude=np.asarray(sol.attitude, dtype=float), orbital_inertia=sol.inertia_O,
+        assignment=tuple(int(r) for r in sol.assignment), pinned=pinned, neutral=neutral,
+        method=str(sol.method), tensions_resolved=str(sol.method) != "nadir",
     )
 
 

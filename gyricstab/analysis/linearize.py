@@ -3,9 +3,19 @@
     M0 dq'' + (G + D) dq' + (K + C + g) dq = 0,    dq = (dtheta, dp1, dp2)
 
 One job: :func:`linearize` checks that Eq. 54 applies (a circular orbit), solves the
-equilibrium and wraps the matrices of :func:`gyricstab.core.eq54.eq54_matrices` into a
+equilibrium and wraps the matrices of :func:`gyricstab.core.eq54.eq54_relative` into a
 :class:`LinearizedSystem`, the object the theory, the state-space export and the reports
 work on.
+
+**The coordinates.**  They are relative to the equilibrium, in the body-fixed frame F_R'
+that coincides with the orbital frame F_O there: ``dtheta`` are the 1-2-3 Euler angles of
+F_R' relative to F_O (roll, pitch, yaw about the along-track, orbit-normal and nadir axes),
+``dp_i`` the end-mass displacements in F_R' components.  For a nadir-aligned equilibrium
+(attitude zero) F_R' is F_R and these are the paper's coordinates.  About a tilted
+equilibrium (attitude theta0) F_R' is F_R turned by ``C_RO(theta0)^T``, and the matrices are
+Eq. 54 of the system described in F_R' (:func:`~gyricstab.core.eq54.rotated_arrays`): the
+exact linearization, with the symmetry the theorems need, where a linearization in the
+absolute angles would not have it.  :meth:`LinearizedSystem.to_absolute` gives the map.
 
 Examples
 --------
@@ -27,7 +37,16 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..core.arrays import SystemArrays
-from ..core.eq54 import COORDINATES, eq54_matrices, mass_inverse, state_matrix
+from ..core.eq54 import (
+    COORDINATES,
+    eq54_relative,
+    mass_inverse,
+    relative_to_absolute,
+    rotate_positions,
+    rotated_arrays,
+    state_matrix,
+)
+from ..core.kinematics import dcm_123
 from ..errors import ParameterError
 from .equilibrium import Equilibrium, equilibrium
 
@@ -41,10 +60,14 @@ class LinearizedSystem:
     Attributes
     ----------
     mass, gyric, damping, elastic, centrifugal, gravity : ndarray (9, 9)
-        M0, G, D, K, C and g, in SI units on dq = (dtheta [rad], dp1 [m], dp2 [m]).
+        M0, G, D, K, C and g, in SI units on dq = (dtheta [rad], dp1 [m], dp2 [m]), the
+        coordinates relative to the equilibrium in the frame :attr:`frame` (F_R' : F_O at
+        the equilibrium; F_R itself when the equilibrium attitude is zero).
     equilibrium : Equilibrium
     coordinates : tuple of str
-        ``theta1``, ``theta2``, ``theta3``, ``p1_x`` to ``p2_z``.
+        ``theta1``, ``theta2``, ``theta3``, ``p1_x`` to ``p2_z``: ``theta1..3`` are the
+        1-2-3 Euler angles of F_R' relative to F_O (roll, pitch, yaw about the orbital
+        axes), ``p*`` the end-mass displacements in F_R' components.
 
     Examples
     --------
@@ -89,15 +112,51 @@ class LinearizedSystem:
         return self.system.orbit.mean_motion
 
     @property
+    def attitude(self) -> np.ndarray:
+        """The equilibrium attitude theta0 [rad] (1-2-3 Euler angles of F_R relative to F_O)."""
+        return np.asarray(self.equilibrium.attitude, dtype=float)
+
+    @property
+    def frame(self) -> str:
+        """The frame the coordinates are resolved in: ``"F_R"`` (the equilibrium attitude is
+        zero: F_R' = F_R) or ``"F_R'"`` (the body-fixed frame equal to F_O at the tilted
+        equilibrium, ``x' = C_RO(theta0)^T x``)."""
+        return "F_R'" if np.any(self.attitude != 0.0) else "F_R"
+
+    @property
+    def rotation(self) -> np.ndarray:
+        """``C0 = C_RO(theta0)`` (3 x 3): F_R' components to F_R components, ``x = C0 x'``."""
+        return dcm_123(self.attitude)
+
+    @property
     def system_inertia(self) -> np.ndarray:
-        """The system's centroidal inertia at equilibrium [kg m^2]."""
-        return self.equilibrium.system_inertia
+        """The system's centroidal inertia at equilibrium in the coordinates' frame [kg m^2]
+        (F_R', i.e. F_O: diagonal, the principal moments about the orbital axes)."""
+        eq = self.equilibrium
+        if eq.orbital_inertia is None:
+            return eq.system_inertia
+        return eq.orbital_inertia
+
+    def rotated_positions(self) -> np.ndarray:
+        """The equilibrium positions in the coordinates' frame, ``p' = C0^T p`` (2, 3) [m]."""
+        return rotate_positions(self.attitude, self.equilibrium.positions)
+
+    def to_absolute(self) -> tuple[np.ndarray, np.ndarray]:
+        """``(T, R)``: ``dq_abs = T dq`` and ``res_abs = R res`` (9 x 9 each), see
+        :func:`gyricstab.core.eq54.relative_to_absolute`.
+
+        ``dq_abs`` are the absolute coordinates of the nonlinear equations (Euler angles of
+        F_R relative to F_O, positions in F_R); the identity for a nadir-aligned equilibrium.
+        """
+        return relative_to_absolute(self.attitude)
 
     def mass_inverse(self) -> np.ndarray:
         """M0^-1, computed through the structure of M0 (see
         :func:`gyricstab.core.eq54.mass_inverse`)."""
         arrays = SystemArrays.from_system(self.system)
-        return mass_inverse(arrays, self.equilibrium.positions)
+        if self.frame == "F_R":
+            return mass_inverse(arrays, self.equilibrium.positions)
+        return mass_inverse(rotated_arrays(arrays, self.attitude), self.rotated_positions())
 
     def state_matrix(self) -> np.ndarray:
         """A = [[0, 1], [-M0^-1 (K + C + g), -M0^-1 (G + D)]] on x = (dq, dq') (18 x 18)."""
@@ -177,6 +236,10 @@ def linearize(system, eq: Equilibrium | None = None) -> LinearizedSystem:
     >>> lin = gs.linearize(gs.plate_antenna())
     >>> round(float(lin.mass[0, 0]))   # I1 of the system [kg m^2]
     35379470
+    >>> body = [[6e5, 0.0, 2e4], [0.0, 1.2e6, 0.0], [2e4, 0.0, 1.7e6]]   # a tilted one
+    >>> lin = gs.linearize(gs.plate_antenna().replace("body.inertia", body))
+    >>> lin.frame, float(lin.mass[0, 2]), bool(max(lin.eigenvalues().real) < 0)
+    ("F_R'", 0.0, True)
     """
     e = system.orbit.eccentricity
     if e != 0.0:
@@ -185,5 +248,8 @@ def linearize(system, eq: Equilibrium | None = None) -> LinearizedSystem:
     if eq is None:
         eq = equilibrium(system)
     arrays = SystemArrays.from_system(system)
-    mats = eq54_matrices(arrays, eq.positions)
+    tensions = None
+    if getattr(eq, "tensions_resolved", False):  # the stiff-tether case: T/s from T
+        tensions = np.asarray(eq.tensions)[list(arrays.order)]
+    mats = eq54_relative(arrays, getattr(eq, "attitude", np.zeros(3)), eq.positions, tensions)
     return LinearizedSystem(equilibrium=eq, **mats)
