@@ -32,6 +32,8 @@ def _add_analyze(sub) -> None:
 
 
 def _run_analyze(args) -> int:
+    import numpy as np
+
     from .analysis.linearize import linearize
     from .model.config import load_system
 
@@ -55,6 +57,22 @@ def _run_analyze(args) -> int:
            f"period {system.orbit.period:.6g} s)", "", "equilibrium (Eq. 53):"]
     out.append(f"  p1 = {_vec(eq.p1)} m   p2 = {_vec(eq.p2)} m   "
                f"({eq.iterations} Newton iterations, force residual {eq.residual:.2e} N)")
+    out.append(f"  attitude (roll, pitch, yaw: 1-2-3 Euler angles of F_R relative to F_O) = "
+               f"{_vec(eq.attitude_deg + 0.0, '.6g')} deg"
+               + ("" if eq.tilted else "   (nadir-aligned)"))
+    out.append(f"  principal moments about along-track, orbit-normal, nadir = "
+               f"{_vec(eq.principal_moments, '.6g')} kg m^2")
+    rep = eq.assignment_report()
+    out.append(f"  principal-axis assignment {eq.assignment} (continued from the design): "
+               f"{rep['region']} as a rigid body")
+    if rep["message"]:
+        out.append(f"    {rep['message']}")
+    if eq.pinned is not None:
+        out.append(f"  two principal moments coincide: {eq.pinned} held at 0; neutral "
+                   f"direction dtheta = {_vec(np.round(eq.neutral[:3], 12) + 0.0, '.3g')}, "
+                   f"|dp| = {np.abs(eq.neutral[3:]).max():.3g} m per rad")
+    if lin.frame != "F_R":
+        out.append("  Eq. 54 coordinates: relative to the equilibrium, in F_R' (= F_O there)")
     I = eq.system_inertia
     out.append(f"  system inertia diag = {_vec(I.diagonal(), '.6g')} kg m^2")
     out.append("  tensions:")

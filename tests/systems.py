@@ -58,3 +58,76 @@ def dumbbell(rate: float = 1.0, stiffness: float = 1e4) -> gs.TetheredSystem:
         p2=gs.PointMass(100.0, (0.0, 0.0, -100.0)),
         tethers=(gs.Tether("P1", "P2", length=199.0, stiffness=stiffness),),
     )
+
+
+def random_design(seed: int, *, rate: float | None = 1.0, altitude: float | None = None,
+                  tilt_deg: float = 10.0, pp: bool | None = None, stiffness_scale: float = 3.0,
+                  offset: float = 6.0) -> gs.TetheredSystem:
+    """A random asymmetric design, reproducible from ``seed`` (issue 11's "new user" designs).
+
+    A box body turned by a random rotation of up to ``tilt_deg`` (so its inertia has products
+    of inertia in F_R), 3-4 tethers on P1 and 3-5 on P2 attached at random body points,
+    unequal end masses (100-320 kg), stiffnesses (``stiffness_scale`` x 5e3..3e4 N/m) and
+    dampings, a P1-P2 tether at random (or as ``pp`` says); the lengths are designed
+    (:func:`gyricstab.design_lengths`) so that the tethers are taut at the nadir force
+    balance with the masses at random points ``offset`` m off the nadir axis.  Redrawn
+    until that design exists.  The tilted equilibrium of a design need not be taut.
+    """
+    from scipy.spatial.transform import Rotation
+
+    from gyricstab.errors import GyricstabError
+
+    rng = np.random.default_rng(seed)
+    for _ in range(200):
+        a, b, c = rng.uniform(60, 140), rng.uniform(60, 140), rng.uniform(2, 12)
+        m_body = rng.uniform(600, 1500)
+        moments = m_body / 12.0 * np.array([b * b + c * c, a * a + c * c, a * a + b * b])
+        R = Rotation.from_rotvec(np.radians(tilt_deg) * rng.uniform(-1, 1, 3) / np.sqrt(3))
+        R = R.as_matrix()
+        inertia = R @ np.diag(moments) @ R.T
+        m1, m2 = rng.uniform(100, 320, 2)
+        p1 = np.array([*rng.uniform(-offset, offset, 2), rng.uniform(200, 320)])
+        p2 = np.array([*rng.uniform(-offset, offset, 2), -rng.uniform(180, 300)])
+        tethers = []
+        for mass, n_t in (("P1", rng.integers(3, 5)), ("P2", rng.integers(3, 6))):
+            for _ in range(n_t):
+                att = (rng.uniform(-a / 2, a / 2), rng.uniform(-b / 2, b / 2),
+                       rng.uniform(-c / 2, c / 2))
+                tethers.append(gs.Tether("body", mass, length=100.0,
+                                         stiffness=stiffness_scale * rng.uniform(5e3, 3e4),
+                                         damping=rng.uniform(10, 250), attach=att))
+        if (bool(rng.integers(0, 2)) if pp is None else pp):
+            tethers.append(gs.Tether("P1", "P2", length=100.0,
+                                     stiffness=stiffness_scale * rng.uniform(2e3, 1e4),
+                                     damping=rng.uniform(5, 60)))
+        orbit = gs.Orbit(altitude=altitude) if altitude is not None else gs.Orbit(rate=rate)
+        system = gs.TetheredSystem(
+            orbit=orbit, body=gs.RigidBody(m_body, inertia),
+            p1=gs.PointMass(m1, tuple(p1)), p2=gs.PointMass(m2, tuple(p2)),
+            tethers=tuple(tethers), name=f"random-{seed}",
+        )
+        try:
+            return gs.design_lengths(system, p1, p2)
+        except GyricstabError:
+            continue
+    raise RuntimeError(f"no taut design for seed {seed}")  # pragma: no cover
+
+
+def v_bridle(EA: float = 3e8, altitude: float = 500e3, length: float = 300.0,
+             plate=(100.0, 100.0)) -> gs.TetheredSystem:
+    """A plate whose end masses each hang from two tethers at (+-L/2, 0, 0): a V bridle.
+
+    Along the orbit normal (y) the masses are held only by the tethers' geometric stiffness
+    T/s and the tidal field: the modes that feel the tension itself.
+    """
+    from gyricstab.model.presets import plate_inertia
+
+    L, W = plate
+    h = float(np.sqrt(length**2 - (L / 2) ** 2))
+    tethers = [gs.Tether("body", who, length=length, EA=EA, damping=5.0,
+                         attach=(sx * L / 2, 0.0, 0.0))
+               for who in ("P1", "P2") for sx in (1.0, -1.0)]
+    return gs.TetheredSystem(
+        orbit=gs.Orbit(altitude=altitude), body=gs.RigidBody(1000.0, plate_inertia(1000.0, L, W)),
+        p1=gs.PointMass(200.0, (0.0, 0.0, h)), p2=gs.PointMass(200.0, (0.0, 0.0, -h)),
+        tethers=tuple(tethers), name="V bridle")

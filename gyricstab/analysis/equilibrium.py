@@ -221,10 +221,11 @@ def assignment_report(moments) -> dict:
     dict
         ``taken`` (ranks, :func:`~gyricstab.core.eq53.assignment_of`), ``region`` (its
         rigid-body verdict, :func:`~gyricstab.core.eq53.assignment_stability`), ``table``
-        (every assignment and its verdict), ``other_is_stable`` (the one taken is not the
-        Lagrange one) and ``message`` (which quarter-turn reaches the Lagrange assignment;
-        empty when it is the one taken).  The verdict is that of a rigid body with these
-        moments: Eq. 54 with the theorems (:func:`~gyricstab.assess`) is the real one.
+        (every assignment and its verdict), ``other_is_stable`` (another assignment, the
+        Lagrange one, is the stable one) and ``message`` (which quarter-turn reaches it; for
+        equal moments, that none does; empty when the one taken is the Lagrange one).  The
+        verdict is that of a rigid body with these moments: Eq. 54 with the theorems
+        (:func:`~gyricstab.assess`) is the real one.
 
     Examples
     --------
@@ -242,14 +243,17 @@ nadir) is the stable one, reached by a quarter-turn about nadir'
     table = {p: str(assignment_stability(srt[list(p)])) for p in perms}
     region = table[ranks]
     message = ""
-    if region != "lagrange":
+    if region == "marginal":
+        message = ("Two principal moments are equal: the assignment is on a boundary of the "
+                   "rigid-body regions (a neutral direction), and no quarter-turn changes that")
+    elif region != "lagrange":
         stay = [AXIS_NAMES[k] for k in range(3) if ranks[k] == LAGRANGE[k]]
         how = (f"a quarter-turn about {stay[0]}" if len(stay) == 1 else
                "two quarter-turns (a cyclic exchange of the three axes)")
         message = (f"The Lagrange assignment {LAGRANGE} (largest moment about the orbit "
                    f"normal, smallest about nadir) is the stable one, reached by {how}")
     return {"taken": ranks, "region": region, "table": table,
-            "other_is_stable": region != "lagrange", "message": message}
+            "other_is_stable": region not in ("lagrange", "marginal"), "message": message}
 
 
 def equilibrium(system, max_iter: int = 100) -> Equilibrium:

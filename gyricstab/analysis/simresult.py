@@ -139,7 +139,20 @@ class SimulationResult:
         return self.q[:, k] if k < 9 else self.qdot[:, k - 9]
 
     def perturbation(self) -> np.ndarray:
-        """(N, 18) departure (dq, dq') from the equilibrium."""
+        """(N, 18) departure (dq, dq') from the equilibrium, in the coordinates of the linear
+        model (about a tilted equilibrium: relative to it, in the frame F_R' that is F_O
+        there, :func:`gyricstab.core.eq54.relative_state`)."""
+        attitude = np.asarray(getattr(self.equilibrium, "attitude", np.zeros(3)), dtype=float)
+        if attitude.any():
+            from ..core.eq54 import relative_state
+
+            nu_dot = np.full(len(self.t), self.orbit_rate)
+            if self.system.orbit.eccentricity != 0.0:
+                from ..core.dynamics import EquationsOfMotion
+
+                eom = EquationsOfMotion(self.system)
+                nu_dot = np.array([eom.orbit_state(t)[1] for t in self.t])
+            return relative_state(attitude, self.equilibrium.positions, self.Y, nu_dot)
         q0 = np.concatenate([np.zeros(3), self.equilibrium.p1, self.equilibrium.p2])
         return np.concatenate([self.q - q0, self.qdot], 1)
 

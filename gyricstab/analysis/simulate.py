@@ -1,13 +1,20 @@
 """Nonlinear simulation of the tethered antenna (Eq. 39): :func:`simulate`.
 
 :func:`simulate` integrates the first-order equations ``Y' = f(t, Y)`` of
-:mod:`gyricstab.core.dynamics` from the nadir-pointing equilibrium plus a perturbation, with an
+:mod:`gyricstab.core.dynamics` from the equilibrium plus a perturbation, with an
 implicit (stiff) method and the analytic Jacobian of :class:`gyricstab.core.fastrhs.FastRHS`,
 and returns a :class:`~gyricstab.analysis.simresult.SimulationResult`.
 
 The state is ``Y = (w_R, p1', p2', theta, p1, p2)`` (see :mod:`gyricstab.core.dynamics`).  Results
 are reported in the coordinates of the linear model, ``theta1 .. p2_z`` [rad, m] and their
 rates ``theta1_dot .. p2_z_dot`` [rad/s, m/s].
+
+Tilted equilibria
+    Where the equilibrium has attitude offsets (:attr:`~gyricstab.Equilibrium.attitude`),
+    the motion starts there, at rest in F_O; a perturbation (``initial``, ``mode``) is given
+    in the coordinates of the linear model, relative to the equilibrium in the frame F_R'
+    that is F_O there (:mod:`gyricstab.analysis.linearize`), and mapped exactly onto the
+    state (:func:`gyricstab.core.eq54.absolute_state`).
 
 Tension-only tethers
     Each tether is integrated as either *taut* (tension ``k (s - l) + d s'``) or *slack*
@@ -51,7 +58,7 @@ import numpy as np
 
 from ..core import energy
 from ..core.arrays import SystemArrays
-from ..core.eq54 import STATE_NAMES
+from ..core.eq54 import STATE_NAMES, absolute_state
 from ..core.fastrhs import FastRHS
 from ..core.kinematics import coordinates_from_states, state_from_coordinates
 from ..core.tethers import tether_forces
@@ -255,12 +262,19 @@ def _perturbation_from(initial, mode, amplitude, system, lin, rate) -> np.ndarra
 
 
 def _initial_state(eq, x0: np.ndarray, nu_dot: float, euler_limit: float) -> np.ndarray:
-    """The state Y(0) (18,): the equilibrium plus x0, the orbit rate at t = 0 being nu_dot."""
-    q0 = np.concatenate([np.zeros(3), eq.p1, eq.p2]) + x0[0:9]
-    if abs(q0[1]) >= euler_limit:
-        raise ParameterError("initial['theta2']", q0[1],
+    """The state Y(0) (18,): the equilibrium plus x0, the orbit rate at t = 0 being nu_dot
+    (about a tilted equilibrium, x0 relative to it: :func:`~gyricstab.core.eq54.absolute_state`)."""
+    attitude = np.asarray(getattr(eq, "attitude", np.zeros(3)), dtype=float)
+    if attitude.any():
+        Y = absolute_state(attitude, eq.positions, x0, nu_dot)
+        theta2 = Y[10]
+    else:
+        q0 = np.concatenate([np.zeros(3), eq.p1, eq.p2]) + x0[0:9]
+        theta2 = q0[1]
+    if abs(theta2) >= euler_limit:
+        raise ParameterError("initial['theta2']", theta2,
                              f"|theta2| < {math.degrees(euler_limit):.4g} deg (Euler limit)")
-    return state_from_coordinates(q0, x0[9:18], nu_dot)
+    return Y if attitude.any() else state_from_coordinates(q0, x0[9:18], nu_dot)
 
 
 def _checked_atol(atol, rtol: float, n: float, L: float):

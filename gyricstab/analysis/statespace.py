@@ -34,6 +34,19 @@ which is the Jacobian of :meth:`gyricstab.core.dynamics.EquationsOfMotion.input_
 equilibrium; the tests check A and B against complex-step derivatives of the nonlinear
 equations.
 
+**Frames.**  The inputs and the outputs are resolved in the body frame F_R: a couple and
+forces as body-mounted actuators apply them, and the coordinates (or states) as body-mounted
+sensors see them, so each input and its output are power-conjugate (``tau . theta_dot`` and
+``F_i . p_i_dot`` are powers).  The states are those of the
+:class:`~gyricstab.analysis.linearize.LinearizedSystem`: relative to the equilibrium, in the
+frame F_R' that coincides with F_O there.  For a nadir-aligned equilibrium (attitude zero)
+F_R' = F_R and nothing is rotated.  About a tilted one (attitude theta0,
+``C0 = C_RO(theta0)``), ``B = [0; M0^-1 Bq'(p') blockdiag(C0^T)]`` (the inputs turned into
+F_R'; :func:`input_matrix`) and ``C = blockdiag(C0)`` selects (the outputs turned back into
+F_R: ``theta1..3`` are then the F_R components of the small rotation from the equilibrium
+attitude, ``p1_x..`` the F_R components of the displacements).
+:attr:`StateSpaceModel.state_frame` says which.
+
 **Orbit time.**  ``time_unit="orbit"`` measures time in radians of orbit, ``nu = w_c t``
 (one orbit is ``2 pi``): ``dx/dnu = (A / w_c) x + (B / w_c) u``.  Only the time axis changes:
 the states keep their SI units (rad, m, rad/s, m/s) and the inputs theirs (N m, N), so a gain
@@ -123,6 +136,9 @@ class StateSpaceModel:
         w_c [rad/s].
     name : str
         Name of the system (used as the python-control system name).
+    state_frame : str
+        The frame of the states: ``"F_R"`` (nadir-aligned equilibrium) or ``"F_R'"`` (a
+        tilted one; see the module notes).  Inputs and outputs are in F_R either way.
 
     Examples
     --------
@@ -144,6 +160,7 @@ class StateSpaceModel:
     time_unit: str
     orbit_rate: float
     name: str
+    state_frame: str = "F_R"
 
     @property
     def nstates(self) -> int:
@@ -255,7 +272,9 @@ def input_matrix(lin: LinearizedSystem) -> np.ndarray:
     """The generalized input matrix Bq (9 x 9) at the equilibrium of ``lin``.
 
     The generalized force of ``u = (tau, F1, F2)`` [N m, N, N; F_R] on the coordinates
-    (theta, p1, p2) is ``Bq @ u`` (see the module notes for its blocks).
+    (theta, p1, p2) of ``lin`` is ``Bq @ u`` (see the module notes for its blocks; about a
+    tilted equilibrium they are taken at ``p' = C0^T p`` and the inputs turned into F_R' by
+    ``C0^T``).
 
     Examples
     --------
@@ -268,7 +287,7 @@ def input_matrix(lin: LinearizedSystem) -> np.ndarray:
     True
     """
     arrays = SystemArrays.from_system(lin.system)
-    p = np.asarray(lin.equilibrium.positions, dtype=float).reshape(2, 3)
+    p = np.asarray(lin.rotated_positions(), dtype=float).reshape(2, 3)
     m = arrays.masses
     m_total = float(arrays.total_mass)
     c = arrays.reduced_masses @ p
@@ -280,6 +299,8 @@ def input_matrix(lin: LinearizedSystem) -> np.ndarray:
         for j in range(2):
             rows = slice(3 + 3 * j, 6 + 3 * j)
             Bq[rows, cols] = (float(i == j) - m[j] / m_total) * np.eye(3)
+    if lin.frame != "F_R":
+        Bq = Bq @ np.kron(np.eye(3), lin.rotation.T)  # inputs given in F_R
     return Bq
 
 
@@ -345,7 +366,8 @@ def to_statespace(
         ``"force_P2"`` (three inputs each, see the module notes).  Default all nine.
     outputs : "coordinates", "states" or sequence of str
         The 9 coordinates (default), all 18 states, or the named states (``"theta3"``,
-        ``"p1_x_dot"``, ...).  C selects them; D = 0.
+        ``"p1_x_dot"``, ...).  C selects them (resolved in F_R, see the module notes);
+        D = 0.
     time_unit : {"s", "orbit"}
         ``"s"``: time in seconds; ``"orbit"``: time ``nu = w_c t`` [rad of orbit], i.e.
         A / w_c and B / w_c on the same (SI) states and inputs.
@@ -384,12 +406,14 @@ def to_statespace(
         A = A / wc
         B = B / wc
     C = np.eye(18)[rows]
+    if lin.frame != "F_R":  # outputs in F_R, like the inputs
+        C = np.kron(np.eye(6), lin.rotation)[rows]
     D = np.zeros((len(rows), len(cols)))
     name = lin.system.name or "gyricstab"
     return StateSpaceModel(
         A=_frozen(A), B=_frozen(B), C=_frozen(C), D=_frozen(D), state_names=STATE_NAMES,
         input_names=input_names, output_names=output_names, time_unit=time_unit,
-        orbit_rate=wc, name=name,
+        orbit_rate=wc, name=name, state_frame=lin.frame,
     )
 
 

@@ -748,7 +748,7 @@ def half_turns(theta0: np.ndarray) -> np.ndarray:
     return euler_123_from_dcm(C[..., None, :, :] @ H)
 
 
-def assignment_stability(moments_O: np.ndarray) -> np.ndarray:
+def assignment_stability(moments_O: np.ndarray, rtol: float = DEGENERATE_RTOL) -> np.ndarray:
     """The rigid-body gravity-gradient verdict of an assignment of principal moments.
 
     ``k1 = (I2 - I3) / I1``, ``k3 = (I2 - I1) / I3`` with I1, I2, I3 about (along-track,
@@ -759,6 +759,8 @@ def assignment_stability(moments_O: np.ndarray) -> np.ndarray:
     ----------
     moments_O : array (..., 3)
         Principal moments about (along-track, orbit-normal, nadir) [kg m^2].
+    rtol : float
+        Two moments within ``rtol`` of the largest count as equal.
 
     Returns
     -------
@@ -766,12 +768,15 @@ def assignment_stability(moments_O: np.ndarray) -> np.ndarray:
         ``"lagrange"`` (``k1 > k3 > 0``: the largest moment about the orbit normal, the
         smallest about nadir), ``"debra-delp"`` (``k3 < k1 < 0`` with the roll-yaw
         conditions: stable only gyroscopically, and lost to any pervasive damping by the
-        Kelvin–Tait–Chetaev theorem), ``"unstable-pitch"`` or ``"unstable-roll-yaw"``.
+        Kelvin–Tait–Chetaev theorem), ``"unstable-pitch"``, ``"unstable-roll-yaw"``, or
+        ``"marginal"``: two moments are equal (on a boundary of the regions; e.g. a square
+        plate, ``I1 = I2``: k3 = 0, yaw neutral).
 
     Examples
     --------
-    >>> assignment_stability([[2.0, 3.0, 1.5], [3.0, 2.0, 1.5], [1.0, 3.0, 2.0]])
-    array(['lagrange', 'unstable-roll-yaw', 'unstable-pitch'], dtype='<U17')
+    >>> assignment_stability([[2.0, 3.0, 1.5], [3.0, 2.0, 1.5], [1.0, 3.0, 2.0],
+    ...                       [3.0, 3.0, 1.5]])
+    array(['lagrange', 'unstable-roll-yaw', 'unstable-pitch', 'marginal'], dtype='<U17')
     """
     m = np.asarray(moments_O, dtype=float)
     I1, I2, I3 = m[..., 0], m[..., 1], m[..., 2]
@@ -782,7 +787,10 @@ def assignment_stability(moments_O: np.ndarray) -> np.ndarray:
     out = np.where(~(k1 > k3), "unstable-pitch",
                    np.where(~roll_yaw, "unstable-roll-yaw",
                             np.where(k3 > 0, "lagrange", "debra-delp")))
-    return np.asarray(out, dtype="<U17")
+    top = np.abs(m).max(-1)
+    equal = ((np.abs(I1 - I2) <= rtol * top) | (np.abs(I2 - I3) <= rtol * top)
+             | (np.abs(I1 - I3) <= rtol * top))
+    return np.asarray(np.where(equal, "marginal", out), dtype="<U17")
 
 
 # -- Newton on the nine equations, batched ----------------------------------------------------

@@ -38,15 +38,27 @@ import numpy as np
 
 from .arrays import SystemArrays, system_inertia
 from .dynamics import solve_mass
-from .kinematics import E2, E3, dcm_123, euler_rate_matrix, skew
+from .kinematics import (
+    E2,
+    E3,
+    angular_velocity,
+    dcm_123,
+    euler_123_from_dcm,
+    euler_rate_matrix,
+    euler_rates,
+    skew,
+)
 from .tethers import tether_damping, tether_stiffness
 
 __all__ = [
     "COORDINATES",
     "STATE_NAMES",
+    "absolute_state",
     "eq54_matrices",
     "eq54_relative",
     "mass_inverse",
+    "relative_state",
+    "relative_state_map",
     "relative_to_absolute",
     "rotate_positions",
     "rotated_arrays",
@@ -302,6 +314,105 @@ def relative_to_absolute(attitude) -> tuple[np.ndarray, np.ndarray]:
         if b:
             T[..., 3 * b:3 * b + 3, 3 * b:3 * b + 3] = C
     return T, R
+
+
+def relative_state_map(attitude, rate: float) -> np.ndarray:
+    """``Phi`` (18 x 18) with ``dY = Phi x``: relative first-order states to the nonlinear ones.
+
+    ``x = (dq', dq'_dot)`` are the states of Eq. 54 in the coordinates of
+    :func:`eq54_relative`; ``Y = (w_R, p1', p2', theta, p1, p2)`` the state of
+    :class:`~gyricstab.core.dynamics.EquationsOfMotion`.  At the equilibrium (attitude
+    theta0, ``C0 = C_RO(theta0)``, ``o2 = C0 e2``, circular orbit of rate w_c):
+    ``dtheta = Pi(theta0)^-1 C0 dtheta'``, ``dp = C0 dp'``, ``dp_dot = C0 dp'_dot`` and, from
+    ``w_R = C0 Pi(theta') theta'_dot - w_c C_RO(theta) e2`` with ``do2 = o2 x C0 dtheta'``,
+    ``dw_R = C0 dtheta'_dot - w_c [o2 x] C0 dtheta'``.  The linearization of the nonlinear
+    equations is ``Phi^-1 (dY'/dY) Phi`` (the tests hold it to the state matrix).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> Phi = relative_state_map(np.zeros(3), 2.0)
+    >>> Phi[0:3, 0:3]                     # dw_R = dtheta_dot - w_c e2 x dtheta
+    array([[ 0.,  0., -2.],
+           [ 0.,  0.,  0.],
+           [ 2.,  0.,  0.]])
+    """
+    attitude = np.asarray(attitude, dtype=float)
+    C0 = dcm_123(attitude)
+    Phi = np.zeros((18, 18))
+    Phi[0:3, 0:3] = -float(rate) * skew(C0[:, 1]) @ C0
+    Phi[0:3, 9:12] = C0
+    for b in range(2):
+        Phi[3 + 3 * b:6 + 3 * b, 12 + 3 * b:15 + 3 * b] = C0
+        Phi[12 + 3 * b:15 + 3 * b, 3 + 3 * b:6 + 3 * b] = C0
+    Phi[9:12, 0:3] = np.linalg.solve(euler_rate_matrix(attitude), C0)
+    return Phi
+
+
+def absolute_state(attitude, positions, x, nu_dot: float) -> np.ndarray:
+    """The nonlinear state ``Y`` (18,) of a relative state ``x = (dq', dq'_dot)`` (18,), exactly.
+
+    ``C_RO(theta) = C0 C_R'O(dtheta')``, ``p = p0 + C0 dp'``, ``p_dot = C0 dp'_dot`` (rates
+    seen in the body), ``w_R = C0 Pi(dtheta') dtheta'_dot - nu' C_RO(theta) e2`` (Eqs.
+    35–36), with ``C0 = C_RO(attitude)`` and ``nu'`` the orbit rate at that instant.
+    :func:`relative_state` is the inverse.
+
+    Parameters
+    ----------
+    attitude : array (3,)
+        The equilibrium attitude theta0 [rad].
+    positions : array (2, 3)
+        The equilibrium positions [m, F_R].
+    x : array (18,)
+        ``(dtheta', dp1', dp2', dtheta'_dot, dp1'_dot, dp2'_dot)``.
+    nu_dot : float
+        [rad/s].
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> th0, p0 = np.array([0.1, -0.2, 0.7]), np.array([[1.0, 2.0, 300.0], [0.0, 0.0, -290.0]])
+    >>> x = np.linspace(-1e-3, 1e-3, 18)
+    >>> Y = absolute_state(th0, p0, x, 1.1)
+    >>> bool(np.allclose(relative_state(th0, p0, Y[None], np.array([1.1]))[0], x, rtol=0,
+    ...                  atol=1e-13))      # (the positions: to rounding of 300 m)
+    True
+    """
+    C0 = dcm_123(np.asarray(attitude, dtype=float))
+    x = np.asarray(x, dtype=float)
+    C = C0 @ dcm_123(x[0:3])
+    theta = euler_123_from_dcm(C)
+    omega = C0 @ angular_velocity(x[0:3], x[9:12])
+    w = omega - nu_dot * C[:, 1]
+    p = np.asarray(positions, dtype=float).ravel() + np.kron(np.eye(2), C0) @ x[3:9]
+    pdot = np.kron(np.eye(2), C0) @ x[12:18]
+    return np.concatenate([w, pdot, theta, p])
+
+
+def relative_state(attitude, positions, Y, nu_dot) -> np.ndarray:
+    """The relative states ``x`` (N, 18) of nonlinear states ``Y`` (N, 18), exactly.
+
+    The inverse of :func:`absolute_state`; ``nu_dot`` (N,) is the orbit rate at each state.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> Y = absolute_state(np.zeros(3), np.zeros((2, 3)), np.r_[1e-3, np.zeros(17)], 1.0)
+    >>> relative_state(np.zeros(3), np.zeros((2, 3)), Y[None], np.ones(1))[0, :3]
+    array([0.001, 0.   , 0.   ])
+    """
+    C0 = dcm_123(np.asarray(attitude, dtype=float))
+    Y = np.asarray(Y, dtype=float)
+    C = dcm_123(Y[:, 9:12])
+    rel = np.swapaxes(C0, -1, -2) @ C  # C_R'O
+    dtheta = euler_123_from_dcm(rel)
+    omega = Y[:, 0:3] + np.asarray(nu_dot)[:, None] * C[:, :, 1]  # Omega in F_R
+    omega_rel = omega @ C0  # C0^T Omega, F_R'
+    dp = (Y[:, 12:18] - np.asarray(positions, dtype=float).ravel()).reshape(-1, 2, 3) @ C0
+    dpdot = Y[:, 3:9].reshape(-1, 2, 3) @ C0
+    n = len(Y)
+    return np.concatenate([dtheta, dp.reshape(n, 6), euler_rates(dtheta, omega_rel),
+                           dpdot.reshape(n, 6)], 1)
 
 
 def mass_inverse(arrays: SystemArrays, p: np.ndarray) -> np.ndarray:
