@@ -292,7 +292,7 @@ def test_core_does_not_import_control():
 # -- command line ---------------------------------------------------------------------------
 @pytest.fixture
 def system_file(tmp_path):
-    from gyricstab.model.config import write_system
+    from gyricstab.model.io import write_system
 
     path = tmp_path / "antenna.toml"
     write_system(gs.plate_antenna(length=120.0, width=80.0, name="cli test antenna"), path)
@@ -334,7 +334,7 @@ def test_state_space_of_an_eccentric_orbit_is_refused_at_linearize():
 
 
 def test_export_cli_refuses_an_eccentric_orbit(tmp_path, capsys):
-    from gyricstab.model.config import write_system
+    from gyricstab.model.io import write_system
 
     path = tmp_path / "eccentric.toml"
     write_system(gs.plate_antenna().replace("orbit.eccentricity", 0.3), path)

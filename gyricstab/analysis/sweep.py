@@ -1,7 +1,7 @@
 """Parameter sweeps: stability maps as tidy tables, evaluated in batches, in parallel.
 
 A sweep is a base system (a :class:`~gyricstab.model.system.TetheredSystem`, or the parameters of
-the ``plate_antenna`` preset) and axes (:class:`~gyricstab.model.config.Axis`: a parameter path and
+the ``plate_antenna`` preset) and axes (:class:`~gyricstab.model.spec.Axis`: a parameter path and
 its values), combined as a full grid (the first axis varies slowest) or zipped.  Every point
 becomes one row of :data:`COLUMNS`; a point that fails (no equilibrium, a slack tether, a
 solve that does not converge) becomes a row with ``status = "error"`` and the reason.
@@ -64,7 +64,7 @@ import numpy as np
 from ..core.arrays import SystemArrays, system_inertia
 from ..core.tethers import tether_forces
 from ..errors import ConfigError, GyricstabError, ParameterError
-from ..model.config import Axis
+from ..model.spec import Axis
 from ..model.system import TetheredSystem
 
 __all__ = [
@@ -159,7 +159,8 @@ def sweep_plan(system, axes, mode: str = "grid"):
     """
     preset = None
     if isinstance(system, str | os.PathLike):
-        from ..model.config import load_system, read_toml
+        from ..model.io import load_system
+        from ..model.toml import read_toml
 
         raw = read_toml(system)
         if "preset" in raw:
@@ -253,9 +254,10 @@ def _tether_selection(system, path: str, order) -> tuple | None:
 
 
 def _parse(system, path):
-    from ..model.system import _parse_path
+    from ..model.paths import parse_path
 
-    return _parse_path(path, system)
+    p = parse_path(system, path)
+    return p.target, p.field, (None if p.selection or p.tethers is None else p.tethers[0])
 
 
 def _build_preset(params: dict, where: str) -> TetheredSystem:
@@ -1029,7 +1031,7 @@ def _run_sweep(args) -> int:
 
 
 def _run_one_sweep(args, spec_path) -> None:
-    from ..model.config import load_sweep
+    from ..model.spec import load_sweep
 
     spec = load_sweep(spec_path)
     out = Path(args.output) if args.output else spec.output.get("csv")
