@@ -540,7 +540,7 @@ def test_simulation_stays_at_rest_at_a_tilted_equilibrium():
 
 def test_analyze_reports_the_attitude_in_degrees(tmp_path, capsys):
     from gyricstab.cli import main
-    from gyricstab.model.config import write_system
+    from gyricstab.model.io import write_system
 
     path = tmp_path / "tilted.toml"
     write_system(random_design(SEEDS[0]), path)
