@@ -142,7 +142,7 @@ def test_jacobian_matches_complex_step_off_the_solution(seed):
             x[j] += 1j * H
             ra, rf, _ = relative_equilibrium_residual(c.arrays, x[:3], x[3:].reshape(2, 3))
             Jc[:, j] = np.concatenate([ra, rf.ravel()]).imag / H
-        # reached: 1.2e-14 of each row's largest entry
+        # reached: 8e-15 of each row's largest entry
         assert (np.abs(J - Jc) / np.abs(Jc).max(1, keepdims=True)).max() <= 1e-12
 
 
@@ -161,10 +161,10 @@ def test_batched_solve_equals_one_by_one_and_keeps_the_fast_path():
     assert np.degrees(np.abs(sol.attitude[[0, 2, 3, 4]])).max(-1).min() > 0.01
     for i, a in enumerate(items):
         one = solve_equilibrium(a, guess)
-        # reached: identical, or 2e-16 rad and 3e-14 m
+        # reached: identical to the last bit
         assert np.abs(one.attitude - sol.attitude[i]).max() <= 1e-13
         assert np.abs(one.p - sol.p[i]).max() <= 1e-11
-    assert sol.iterations.max() <= 12  # reached 5 .. 8 (the fast solve's included)
+    assert sol.iterations.max() <= 12  # reached 5 .. 10 (the fast solve's included)
 
 
 @pytest.mark.parametrize("seed", SEEDS)
@@ -175,21 +175,21 @@ def test_tilted_state_is_at_rest_in_both_nonlinear_models(seed):
     dY = c.eom(0.0, c.Y)
     force = np.abs(c.eq.tensions).sum()
     size = np.abs(c.p).max()
-    # reached: body angular acceleration x I_R <= 4e-15 of size x sum |T|; end-mass
-    # accelerations x mu <= 2e-15 of sum |T|; the Euler-angle rates exactly zero
+    # reached: body angular acceleration x I_R <= 6e-15 of size x sum |T|; end-mass
+    # accelerations x mu <= 5.4e-14 of sum |T| (the state in double); Euler-angle rates 0
     assert np.abs(dY[0:3]).max() * np.abs(c.arrays.body_inertia).max() <= 1e-12 * size * force
     assert np.abs(dY[3:9]).max() * np.abs(c.arrays.reduced_masses).max() <= 1e-12 * force
     assert np.abs(dY[9:18]).max() == 0.0
     m, x = c.independent
     f = m.rhs(0.0, x)
     trans = np.concatenate([f[3:6], f[15:18], f[21:24]]) * np.repeat([m.m_body, *m.m], 3)
-    # reached: 6e-15 (forces), 3e-15 (torque)
+    # reached: <= 4e-14 (forces and torque)
     assert np.abs(trans).max() <= 1e-12 * force
     assert np.abs(f[9:12]).max() * np.abs(m.inertia).max() <= 1e-12 * size * force
     assert np.abs(f[6:9]).max() <= 1e-12 * m.w
     # and the residual torque of the kernel is zero to rounding
     I_scale = np.trace(c.eq.orbital_inertia) * float(c.arrays.rate) ** 2
-    assert np.abs(c.eq.attitude_torque).max() <= 1e-13 * I_scale  # reached 5e-17
+    assert np.abs(c.eq.attitude_torque).max() <= 1e-13 * I_scale  # reached 2e-17
 
 
 def test_half_turns_are_equilibria_too():
@@ -217,7 +217,7 @@ def test_eq54_relative_has_the_symmetry_the_theorems_need(seed):
     assert lin.frame == "F_R'"
     for key in ("mass", "damping", "elastic", "centrifugal", "gravity"):
         m = getattr(lin, key)
-        assert np.abs(m - m.T).max() <= 1e-14 * np.abs(m).max()  # reached 1e-16
+        assert np.abs(m - m.T).max() <= 1e-14 * np.abs(m).max()  # reached 3e-17
     G = lin.gyric
     assert np.abs(G + G.T).max() <= 1e-14 * np.abs(G).max()
     # the system inertia in the coordinates' frame is F_O's: diagonal
@@ -246,7 +246,7 @@ def test_eq54_relative_is_the_linearization_in_relative_coordinates(seed):
     want = {2: lin.mass, 1: lin.gyric + lin.damping, 0: lin.stiffness}
     for which, W in want.items():
         got = R.T @ jac(which, T)
-        # reached: M 3e-16, G + D 1.4e-14, K + C + g 4e-16 (of the largest entry)
+        # reached: <= 1.4e-14 of the largest entry (M, G + D, K + C + g)
         assert np.abs(got - W).max() <= 1e-12 * np.abs(W).max()
     M_abs = jac(2, np.eye(9))
     assert np.abs(M_abs - M_abs.T).max() > 1e-3 * np.abs(M_abs).max()  # reached 0.009 .. 0.26
@@ -256,9 +256,9 @@ def test_eq54_relative_is_the_linearization_in_relative_coordinates(seed):
 def test_eigenvalues_match_both_nonlinear_models(seed):
     c = random_case(seed)
     lam = c.lin.eigenvalues()
-    # the package's nonlinear equations, linearized by complex step (reached 7.6e-14 |lam|)
+    # the package's nonlinear equations, linearized by complex step (reached 7.7e-14 |lam|)
     assert assert_eigenvalues_match(lam, c.A_eom) <= 1e-9
-    # the independent model: its 24 x 24 Jacobian with the centroid split off (1e-13 |lam|)
+    # the independent model: its 24 x 24 Jacobian, the centroid split off (7.3e-14 |lam|)
     m, x = c.independent
     P = m.centroid_split()
     internal = (P @ m.jacobian(x) @ np.linalg.inv(P))[6:, 6:]
@@ -318,7 +318,7 @@ def test_start_at_zero_reaches_the_same_equilibrium_on_moderate_tilts():
     for seed in SEEDS[:3]:
         c = random_case(seed)
         other = solve_relative_equilibrium(c.arrays, guess_of(c.system), start="zero")
-        assert np.abs(other.attitude - c.theta).max() <= 1e-11  # reached 2e-14 rad
+        assert np.abs(other.attitude - c.theta).max() <= 1e-11  # reached 3.3e-14 rad
         assert tuple(other.assignment) == c.eq.assignment
 
 
@@ -415,8 +415,8 @@ def stiff_case(name, scale):
 @pytest.mark.parametrize("name", list(STIFF))
 def test_stiff_tensions_against_40_digits(name, scale):
     """From the designed guess and from one ~1 m off (where the double solve stops on its
-    step criterion with tensions 4e-5 .. 3e-2 off): the tensions to 1e-8 (the issue's
-    bound; reached <= 1.3e-13), the attitude to 1e-13 rad."""
+    step criterion with tensions 4e-5 .. 4e-4 off, or does not converge: the V bridle): the
+    tensions to 1e-8 (the issue's bound; reached <= 3.5e-16), the attitude to 1e-13 rad."""
     s, a, sol, th_m, _, T_m = stiff_case(name, scale)
     strain = (sol.tensions / (a.k[0] * a.length[0] if a.k.size else 1.0)).max()
     assert 1e-11 < strain < 1e-9  # the issue's case (reached 6e-11 .. 4e-10)
@@ -430,8 +430,10 @@ def test_stiff_tensions_against_40_digits(name, scale):
 @pytest.mark.parametrize("name", list(STIFF))
 def test_stiff_attitude_eigenvalues_against_the_40_digit_equilibrium(name):
     """Eq. 54 as linearize builds it against Eq. 54 at the 40-digit equilibrium: the
-    attitude eigenvalues (|lambda| < 10 w_c) within 1e-8 w_c (reached <= 4.5e-10 w_c: the
-    double eigen-solve of an 18 x 18 whose tether modes are ~1e5 w_c)."""
+    attitude eigenvalues (|lambda| < 10 w_c) within 1e-8 w_c (reached 0 for the nadir
+    designs, whose rounded 40-digit positions and tensions are the solve's own, and 1.3e-10
+    w_c for the tilted one: the double eigen-solve of an 18 x 18 whose tether modes are
+    ~1e5 w_c)."""
     s, a, sol, th_m, p_m, T_m = stiff_case(name, 0.0)
     w = float(a.rate)
 
@@ -473,21 +475,26 @@ def test_stiff_plate_against_the_independent_model_in_45_digits():
     assert np.abs(got - want).max() <= 1e-8 * w
 
 
-def test_fast_path_threshold():
-    """The double solve is kept where it holds the tensions (the LEO plate at EA = 1e5,
-    strain 5.5e-7: 1.7e-10 off the 40-digit tensions) and replaced where it cannot (EA =
-    3e8, strain 1.8e-10: 2e-7 off)."""
-    for EA, method in ((1e5, "nadir"), (3e8, "nadir-resolved")):
-        s = gs.plate_antenna(altitude=500e3, EA=EA)
-        a = SystemArrays.from_system(s)
-        sol = solve_equilibrium(a, guess_of(s))
-        assert str(sol.method) == method
-        _, _, T_m, _ = mp_equilibrium(a, np.zeros(3), sol.p + sol.p_lo, pinned=(0, 1, 2))
-        assert np.max(np.abs(sol.tensions - T_m) / T_m) <= TENSION_RTOL
-        if method == "nadir-resolved":  # what the double solve alone would give
-            p, *_ = solve_positions(a, guess_of(s))
-            _, T0 = tether_forces(a, p, tension_only=False)
-            assert np.max(np.abs(T0 - T_m) / T_m) > TENSION_RTOL  # reached 1.9e-7
+@pytest.mark.parametrize(("EA", "method"), [
+    (1e5, "nadir"), (1e6, "nadir-resolved"), (3e7, "nadir-resolved"), (3e8, "nadir-resolved"),
+])
+def test_fast_path_threshold(EA, method):
+    """The double solve is kept where it holds the tensions to 1e-8 by the worst-case bound
+    of ``_tensions_resolved`` (a strain above ~2e-7), and replaced below: the LEO plate at
+    EA = 1e5 (strain 5.5e-7) keeps it (reached 1.7e-10 off the 40-digit tensions); at 1e6,
+    3e7, 3e8 (strains 5.5e-8, 1.8e-9, 1.8e-10) the double solve alone is 7.6e-10, 1.1e-8 and
+    1.9e-7 off, the resolved solve 3e-16."""
+    s = gs.plate_antenna(altitude=500e3, EA=EA)
+    a = SystemArrays.from_system(s)
+    sol = solve_equilibrium(a, guess_of(s))
+    assert str(sol.method) == method
+    _, _, T_m, _ = mp_equilibrium(a, np.zeros(3), sol.p + sol.p_lo, pinned=(0, 1, 2))
+    err = np.max(np.abs(sol.tensions - T_m) / T_m)
+    assert err <= (TENSION_RTOL if method == "nadir" else 1e-14)
+    if EA == 3e8:  # what the double solve alone would give
+        p, *_ = solve_positions(a, guess_of(s))
+        _, T0 = tether_forces(a, p, tension_only=False)
+        assert np.max(np.abs(T0 - T_m) / T_m) > TENSION_RTOL  # reached 1.9e-7
 
 
 # -- the state-space model and the simulation about a tilted equilibrium --------------------

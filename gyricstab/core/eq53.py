@@ -1204,20 +1204,21 @@ def _tensions_resolved(arrays, p, r, tensions, rtol: float) -> np.ndarray:
     A tension ``k (s - l)`` evaluated at double positions p is off by ``k`` times the error
     of its stretch, which has two parts:
 
-    * rounding: p is the double nearest the solution (``eps/2 |p|``), and ``s = |p - a|``
-      formed in double is good to about ``1.75 eps s``; with ``s <= |p| + |a|`` both are
-      below ``4 eps (|p| + |a|)``;
+    * rounding: p is the double nearest the solution (``eps/2`` of each component), and
+      ``s = |p - a|`` formed in double is good to about ``1.75 eps s``; with
+      ``s <= |p| + |a|`` both together are below ``4 eps (|p| + |a|)`` (worst case);
     * the solve: Newton stops when the step (or the next one, by quadratic convergence) is
       below ``rtol (|p| + 1)``, and is then that close.
 
-    So the relative error is at most ``(4 eps (|p| + |a|) + rtol (|p| + 1)) / (s - l)``.  Where
-    that bound exceeds TENSION_RTOL / 10 (a strain below about 1e-4), the solve's part is
-    measured instead of bounded: one Newton correction ``dp = -J^-1 r(p)`` at the solution
-    (second-order accurate), whose axial part ``u . dp`` is the stretch's error, and the
-    tension counts as resolved when ``(|u . dp| + 4 eps (|p| + |a|)) / (s - l)`` is at most
-    TENSION_RTOL / 4.  The rounding part alone needs a strain above about
-    ``16 eps / TENSION_RTOL = 3.6e-7`` (for ``|a| << |p| ~ s``): below it, positions in double
-    cannot hold the tension to 1e-8 at all.
+    So the relative error is at most ``(4 eps (|p| + |a|) + rtol (|p| + 1)) / (s - l)``; where
+    that bound is below TENSION_RTOL / 10 (a strain above about 1e-4) the tension is resolved.
+    Elsewhere the solve's part is measured instead of bounded: one Newton correction
+    ``dp = -J^-1 r(p)`` at the solution (the remaining error, to second order), whose axial
+    part ``u . dp`` is the stretch's error; the tension is resolved when
+    ``(|u . dp| + 4 eps (|p| + |a|)) / (s - l) <= TENSION_RTOL / 2`` (a factor 2 for the
+    first-order estimate).  The rounding part alone then sets the threshold: a strain of at
+    least ``8 eps (|p| + |a|) / (s TENSION_RTOL)``, about 2e-7 (``|a| << |p| ~ s``); below it,
+    double positions cannot hold a tension to 1e-8 however well they are solved.
     """
     n = len(p)
     nb = arrays.tether_mass.shape[0]
@@ -1247,7 +1248,7 @@ def _tensions_resolved(arrays, p, r, tensions, rtol: float) -> np.ndarray:
         with np.errstate(all="ignore"):
             ds = np.abs(dot(x, moves)) / np.sqrt(dot(x, x))
             est = ((ds + floor[check, None]) / stretch[check]).max(-1)
-        ok[check] = est <= TENSION_RTOL / 4.0
+        ok[check] = est <= TENSION_RTOL / 2.0
     return ok
 
 
