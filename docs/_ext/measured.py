@@ -132,6 +132,68 @@ def simulation() -> str:
     return _rows(rows, ("check", "reached (relative)", "what"))
 
 
+def tilted() -> str:
+    """tests/test_tilted.py: tilted equilibria of random asymmetric designs, both models."""
+    import test_tilted as t
+
+    rows = []
+    H = 1e-30
+    for seed in (0, 1, 6):
+        c = t.random_case(seed)
+        lin = c.lin
+        T, R = lin.to_absolute()
+        q0 = np.concatenate([c.theta, c.p.ravel()])
+
+        def jac(which, along, c=c, q0=q0):
+            out = np.zeros((9, 9))
+            for j in range(9):
+                args = [q0.astype(complex), np.zeros(9, complex), np.zeros(9, complex)]
+                args[which] = args[which] + 1j * H * along[:, j]
+                out[:, j] = c.eom.residual(0.0, *args).imag / H
+            return out
+
+        want = {2: lin.mass, 1: lin.gyric + lin.damping, 0: lin.stiffness}
+        mat = max(np.abs(R.T @ jac(k, T) - W).max() / np.abs(W).max() for k, W in want.items())
+        M_abs = jac(2, np.eye(9))
+        m, x = c.independent
+        P = m.centroid_split()
+        internal = (P @ m.jacobian(x) @ np.linalg.inv(P))[6:, 6:]
+        lam = lin.eigenvalues()
+        e_eom = t.assert_eigenvalues_match(lam, c.A_eom)
+        e_ind = t.assert_eigenvalues_match(lam, internal)
+        deg = ", ".join(f"{v:.3f}" for v in c.eq.attitude_deg)
+        rows.append((f"random-{seed}", f"({deg})", str(c.eq.iterations), f"{mat:.1e}",
+                     f"{np.abs(M_abs - M_abs.T).max() / np.abs(M_abs).max():.3f}",
+                     f"{e_eom:.1e}", f"{e_ind:.1e}"))
+    return _rows(rows, ("design", "attitude [deg]", "Newton it.",
+                        "Eq. 54 vs complex step", "asym. of absolute M",
+                        "eig. vs EOM", "eig. vs independent"))
+
+
+def stiff() -> str:
+    """tests/test_tilted.py: stiff tethers in LEO against the 40-digit equilibrium."""
+    import test_tilted as t
+
+    import gyricstab as gs
+    from gyricstab.core.eq53 import solve_positions
+    from gyricstab.core.tethers import tether_forces
+
+    rows = []
+    for name in t.STIFF:
+        for scale in (0.0, 1.0):
+            s, a, sol, th_m, p_m, T_m = t.stiff_case(name, scale)
+            err = np.max(np.abs(sol.tensions - T_m) / T_m)
+            p0, _, _, ok0 = solve_positions(a, t.guess_of(s, scale))
+            _, T0 = tether_forces(a, p0, tension_only=False)
+            plain = (f"{np.max(np.abs(T0 - T_m) / T_m):.1e}" if ok0 else "no convergence")
+            if sol.method == "tilted" and not np.allclose(sol.attitude, 0.0, atol=1e-20):
+                plain = "(tilted)"
+            rows.append((name, "designed" if scale == 0.0 else "1 m off", str(sol.method),
+                         str(int(sol.iterations)), f"{err:.1e}", plain))
+    return _rows(rows, ("design", "guess", "method", "Newton it.", "tensions vs 40 digits",
+                        "double solve alone"))
+
+
 class Measure(SphinxDirective):
     required_arguments = 1
 
