@@ -1050,6 +1050,17 @@ def _degenerate_pin(inertia: np.ndarray, rtol: float) -> np.ndarray:
     return np.where(degenerate, np.argmax(np.abs(v), -1), -1)
 
 
+def _degenerate_pin_aligned(inertia: np.ndarray, rtol: float) -> np.ndarray:
+    """:func:`_degenerate_pin` of an aligned inertia (:func:`_aligned`), without eigh: its
+    products are at most ALIGNED_ATOL of the moment gaps, so its principal moments are its
+    diagonal and their axes F_R's."""
+    d = np.diagonal(inertia, axis1=-2, axis2=-1)
+    top = np.maximum(np.abs(d).max(-1), np.finfo(float).tiny)
+    pair = np.abs(d[:, [1, 0, 0]] - d[:, [2, 2, 1]]) / top[:, None]  # (I2, I3), (I1, I3), ...
+    k = np.argmin(pair, -1)  # the axis *not* in the closest pair: the distinct moment's
+    return np.where(pair[np.arange(len(d)), k] <= rtol, k, -1)
+
+
 def _aligned(inertia: np.ndarray) -> np.ndarray:
     """(n,) F_R is the equilibrium attitude to :data:`ALIGNED_ATOL`: each product of inertia
     within ALIGNED_ATOL of the gap between its two moments (the small-angle offset
@@ -1308,8 +1319,8 @@ def solve_equilibrium(arrays: SystemArrays, guess, max_iter: int = 100,
     if len(maybe):
         fast[maybe] = _tensions_resolved(af.take(maybe), p[maybe], r[maybe], tens[maybe], rtol)
     pinned = np.full(n, -1)
-    if finite.any():
-        pinned[finite] = _degenerate_pin(inertia[finite], DEGENERATE_RTOL)
+    if aligned.any():
+        pinned[aligned] = _degenerate_pin_aligned(inertia[aligned], DEGENERATE_RTOL)
     sol = RelativeEquilibrium(
         attitude=np.zeros((n, 3)), p=p, p_lo=np.zeros_like(p), tensions=tens,
         residual_force=np.abs(r).max((-2, -1)), residual_torque=residual_torque(inertia, af.rate),
