@@ -104,12 +104,19 @@ def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 def dot(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """``a . b`` along the last axis (no conjugation: complex arguments pass through).
 
+    For 3-vectors it is written out, ``a1 b1 + a2 b2 + a3 b3`` (the same sum, to the bit, as
+    :func:`numpy.sum` over the axis, and several times faster on small batched arrays).
+
     Examples
     --------
     >>> import numpy as np
     >>> float(dot(np.array([1.0, 2.0, 3.0]), np.array([4.0, 5.0, 6.0])))
     32.0
     """
+    a = np.asarray(a)
+    b = np.asarray(b)
+    if a.shape[-1:] == (3,) and b.shape[-1:] == (3,):
+        return a[..., 0] * b[..., 0] + a[..., 1] * b[..., 1] + a[..., 2] * b[..., 2]
     return np.sum(a * b, axis=-1)
 
 

@@ -328,6 +328,15 @@ def _axial_block(s_vec: np.ndarray, k, length) -> np.ndarray:
     return np.asarray(k)[..., None, None] * ((1.0 - ratio) * np.eye(3) + ratio * uu)
 
 
+def _tension_block(s_vec: np.ndarray, k, tension) -> np.ndarray:
+    """``(T/s)(1 - u u^T) + k u u^T`` for tether spans ``s_vec`` (..., 3) and tensions T."""
+    s = np.sqrt(dot(s_vec, s_vec))
+    u = s_vec / s[..., None]
+    uu = u[..., :, None] * u[..., None, :]
+    return ((np.asarray(tension) / s)[..., None, None] * (np.eye(3) - uu)
+            + np.asarray(k)[..., None, None] * uu)
+
+
 def _damping_block(s_vec: np.ndarray, d) -> np.ndarray:
     """``d u u^T`` for tether spans ``s_vec`` (..., 3)."""
     uu = s_vec[..., :, None] * s_vec[..., None, :] / dot(s_vec, s_vec)[..., None, None]
@@ -390,15 +399,15 @@ def tether_stiffness(arrays: SystemArrays, p: np.ndarray, tensions=None) -> np.n
     >>> bool(np.allclose(K_T, K, rtol=1e-13, atol=0))
     True
     """
-    if tensions is not None:
-        x, s, _, k, _ = tether_spans(arrays, p)
-        u = x / s[..., None]
-        uu = u[..., :, None] * u[..., None, :]
-        blocks = ((np.asarray(tensions) / s)[..., None, None] * (np.eye(3) - uu)
-                  + k[..., None, None] * uu)
+    if tensions is not None:  # (directions and spans need no more than double)
+        T = np.asarray(tensions)
         nb = arrays.tether_mass.shape[0]
-        pp = blocks[..., nb, :, :] if arrays.has_pp else None
-        return _assemble(arrays, blocks[..., :nb, :, :], pp)
+        body = _tension_block(p[..., arrays.tether_mass, :] - arrays.attach, arrays.k,
+                              T[..., :nb])
+        pp = None
+        if arrays.has_pp:
+            pp = _tension_block(p[..., 1, :] - p[..., 0, :], arrays.pp_k, T[..., nb])
+        return _assemble(arrays, body, pp)
     body = _axial_block(p[..., arrays.tether_mass, :] - arrays.attach, arrays.k, arrays.length)
     pp = None
     if arrays.has_pp:
