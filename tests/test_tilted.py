@@ -142,7 +142,7 @@ def test_jacobian_matches_complex_step_off_the_solution(seed):
             x[j] += 1j * H
             ra, rf, _ = relative_equilibrium_residual(c.arrays, x[:3], x[3:].reshape(2, 3))
             Jc[:, j] = np.concatenate([ra, rf.ravel()]).imag / H
-        # reached: 8e-15 of each row's largest entry
+        # reached: 2.4e-14 of each row's largest entry
         assert (np.abs(J - Jc) / np.abs(Jc).max(1, keepdims=True)).max() <= 1e-12
 
 
@@ -164,7 +164,7 @@ def test_batched_solve_equals_one_by_one_and_keeps_the_fast_path():
         # reached: identical to the last bit
         assert np.abs(one.attitude - sol.attitude[i]).max() <= 1e-13
         assert np.abs(one.p - sol.p[i]).max() <= 1e-11
-    assert sol.iterations.max() <= 12  # reached 5 .. 10 (the fast solve's included)
+    assert sol.iterations.max() <= 12  # reached 5 .. 9 (the fast solve's included)
 
 
 @pytest.mark.parametrize("seed", SEEDS)
@@ -175,21 +175,21 @@ def test_tilted_state_is_at_rest_in_both_nonlinear_models(seed):
     dY = c.eom(0.0, c.Y)
     force = np.abs(c.eq.tensions).sum()
     size = np.abs(c.p).max()
-    # reached: body angular acceleration x I_R <= 6e-15 of size x sum |T|; end-mass
-    # accelerations x mu <= 5.4e-14 of sum |T| (the state in double); Euler-angle rates 0
+    # reached: body angular acceleration x I_R <= 7.5e-15 of size x sum |T|; end-mass
+    # accelerations x mu <= 5e-14 of sum |T| (the state in double); Euler-angle rates 0
     assert np.abs(dY[0:3]).max() * np.abs(c.arrays.body_inertia).max() <= 1e-12 * size * force
     assert np.abs(dY[3:9]).max() * np.abs(c.arrays.reduced_masses).max() <= 1e-12 * force
     assert np.abs(dY[9:18]).max() == 0.0
     m, x = c.independent
     f = m.rhs(0.0, x)
     trans = np.concatenate([f[3:6], f[15:18], f[21:24]]) * np.repeat([m.m_body, *m.m], 3)
-    # reached: <= 4e-14 (forces and torque)
+    # reached: <= 7e-14 (forces and torque)
     assert np.abs(trans).max() <= 1e-12 * force
     assert np.abs(f[9:12]).max() * np.abs(m.inertia).max() <= 1e-12 * size * force
     assert np.abs(f[6:9]).max() <= 1e-12 * m.w
     # and the residual torque of the kernel is zero to rounding
     I_scale = np.trace(c.eq.orbital_inertia) * float(c.arrays.rate) ** 2
-    assert np.abs(c.eq.attitude_torque).max() <= 1e-13 * I_scale  # reached 2e-17
+    assert np.abs(c.eq.attitude_torque).max() <= 1e-13 * I_scale  # reached 8e-17
 
 
 def test_half_turns_are_equilibria_too():
@@ -217,7 +217,7 @@ def test_eq54_relative_has_the_symmetry_the_theorems_need(seed):
     assert lin.frame == "F_R'"
     for key in ("mass", "damping", "elastic", "centrifugal", "gravity"):
         m = getattr(lin, key)
-        assert np.abs(m - m.T).max() <= 1e-14 * np.abs(m).max()  # reached 3e-17
+        assert np.abs(m - m.T).max() <= 1e-14 * np.abs(m).max()  # reached 1e-16
     G = lin.gyric
     assert np.abs(G + G.T).max() <= 1e-14 * np.abs(G).max()
     # the system inertia in the coordinates' frame is F_O's: diagonal
@@ -246,7 +246,7 @@ def test_eq54_relative_is_the_linearization_in_relative_coordinates(seed):
     want = {2: lin.mass, 1: lin.gyric + lin.damping, 0: lin.stiffness}
     for which, W in want.items():
         got = R.T @ jac(which, T)
-        # reached: <= 1.4e-14 of the largest entry (M, G + D, K + C + g)
+        # reached: <= 1.1e-14 of the largest entry (M, G + D, K + C + g)
         assert np.abs(got - W).max() <= 1e-12 * np.abs(W).max()
     M_abs = jac(2, np.eye(9))
     assert np.abs(M_abs - M_abs.T).max() > 1e-3 * np.abs(M_abs).max()  # reached 0.009 .. 0.26
@@ -256,9 +256,9 @@ def test_eq54_relative_is_the_linearization_in_relative_coordinates(seed):
 def test_eigenvalues_match_both_nonlinear_models(seed):
     c = random_case(seed)
     lam = c.lin.eigenvalues()
-    # the package's nonlinear equations, linearized by complex step (reached 7.7e-14 |lam|)
+    # the package's nonlinear equations, linearized by complex step (reached 6.3e-14 |lam|)
     assert assert_eigenvalues_match(lam, c.A_eom) <= 1e-9
-    # the independent model: its 24 x 24 Jacobian, the centroid split off (7.3e-14 |lam|)
+    # the independent model: its 24 x 24 Jacobian, the centroid split off (1.4e-13 |lam|)
     m, x = c.independent
     P = m.centroid_split()
     internal = (P @ m.jacobian(x) @ np.linalg.inv(P))[6:, 6:]
@@ -318,7 +318,7 @@ def test_start_at_zero_reaches_the_same_equilibrium_on_moderate_tilts():
     for seed in SEEDS[:3]:
         c = random_case(seed)
         other = solve_relative_equilibrium(c.arrays, guess_of(c.system), start="zero")
-        assert np.abs(other.attitude - c.theta).max() <= 1e-11  # reached 3.3e-14 rad
+        assert np.abs(other.attitude - c.theta).max() <= 1e-11  # reached 5.7e-15 rad
         assert tuple(other.assignment) == c.eq.assignment
 
 

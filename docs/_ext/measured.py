@@ -174,14 +174,13 @@ def stiff() -> str:
     """tests/test_tilted.py: stiff tethers in LEO against the 40-digit equilibrium."""
     import test_tilted as t
 
-    import gyricstab as gs
     from gyricstab.core.eq53 import solve_positions
     from gyricstab.core.tethers import tether_forces
 
     rows = []
     for name in t.STIFF:
         for scale in (0.0, 1.0):
-            s, a, sol, th_m, p_m, T_m = t.stiff_case(name, scale)
+            s, a, sol, _, _, T_m = t.stiff_case(name, scale)
             err = np.max(np.abs(sol.tensions - T_m) / T_m)
             p0, _, _, ok0 = solve_positions(a, t.guess_of(s, scale))
             _, T0 = tether_forces(a, p0, tension_only=False)

@@ -1038,16 +1038,17 @@ class RelativeEquilibrium:
                                       for f in dataclasses.fields(self)})
 
 
-def _degenerate_pin(inertia: np.ndarray, rtol: float) -> np.ndarray:
+def _degenerate_pin(inertia: np.ndarray, rtol: float) -> tuple[np.ndarray, np.ndarray]:
     """(n,) the Euler angle to pin where two principal moments coincide, else -1: the angle
-    about the orbital axis nearest the principal axis of the distinct moment (small tilt)."""
+    about the orbital axis nearest the principal axis of the distinct moment (small tilt);
+    and (n,) the smallest gap between principal moments, relative to the largest."""
     lam, V = np.linalg.eigh(inertia)
     top = np.maximum(np.abs(lam[:, 2]), np.finfo(float).tiny)
     gaps = np.diff(lam, axis=-1) / top[:, None]  # (n, 2): lam1 - lam0, lam2 - lam1
     degenerate = gaps.min(-1) <= rtol
     distinct = np.where(gaps[:, 0] <= gaps[:, 1], 2, 0)  # rank of the distinct moment
     v = V[np.arange(len(lam)), :, distinct]
-    return np.where(degenerate, np.argmax(np.abs(v), -1), -1)
+    return np.where(degenerate, np.argmax(np.abs(v), -1), -1), gaps.min(-1)
 
 
 def _degenerate_pin_aligned(inertia: np.ndarray, rtol: float) -> np.ndarray:
@@ -1180,7 +1181,7 @@ def solve_relative_equilibrium(
             total[pre] += k
     i_scale, f_scale = _scales(af, it.p_hi)
     inertia = system_inertia(af, it.p_hi)
-    degenerate = _degenerate_pin(inertia, degenerate_rtol)
+    degenerate, gap = _degenerate_pin(inertia, degenerate_rtol)
     if nadir:
         pinned = all_pinned
     else:
@@ -1199,10 +1200,15 @@ def solve_relative_equilibrium(
     k, conv = _robust_newton(af, it, pinned, zeros3, i_scale, f_scale, max_iter=max_iter,
                              ftol=ftol, atol=atol)
     total += k
-    if max_iter > 1:  # one more step: the angles then sit at rounding even where a small
-        k, _ = _newton(af, it, pinned, zeros3, i_scale, f_scale, max_iter=1, ftol=0.0,
-                       atol=0.0)  # principal-moment gap amplifies the tolerance
-        total += k
+    # One more step where a small principal-moment gap amplifies the attitude tolerance
+    # (atol / gap above 1e-10 rad): the angles then sit at rounding there too.
+    polish = np.flatnonzero((gap < 1e-3) & conv) if max_iter > 1 else np.zeros(0, dtype=int)
+    if len(polish):
+        sub = _Iterate(it.theta[polish], it.p_hi[polish], it.p_lo[polish])
+        k, _ = _newton(af.take(polish), sub, pinned[polish], zeros3[polish], i_scale[polish],
+                       f_scale[polish], max_iter=1, ftol=0.0, atol=0.0)
+        it.theta[polish], it.p_hi[polish], it.p_lo[polish] = sub.theta, sub.p_hi, sub.p_lo
+        total[polish] += k
     it.theta = euler_123_from_dcm(dcm_123(it.theta))
     sol = _finish(af, it, total, conv, degenerate, "nadir-resolved" if nadir else "tilted")
     return _reshape(sol, batch)

@@ -378,10 +378,14 @@ def absolute_state(attitude, positions, x, nu_dot: float) -> np.ndarray:
     ...                  atol=1e-13))      # (the positions: to rounding of 300 m)
     True
     """
-    C0 = dcm_123(np.asarray(attitude, dtype=float))
+    attitude = np.asarray(attitude, dtype=float)
+    C0 = dcm_123(attitude)
     x = np.asarray(x, dtype=float)
-    C = C0 @ dcm_123(x[0:3])
-    theta = euler_123_from_dcm(C)
+    if x[0:3].any():
+        C = C0 @ dcm_123(x[0:3])
+        theta = euler_123_from_dcm(C)
+    else:  # the equilibrium attitude itself, to the bit
+        C, theta = C0, attitude.copy()
     omega = C0 @ angular_velocity(x[0:3], x[9:12])
     w = omega - nu_dot * C[:, 1]
     p = np.asarray(positions, dtype=float).ravel() + np.kron(np.eye(2), C0) @ x[3:9]
