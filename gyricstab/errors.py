@@ -63,7 +63,7 @@ class MatrixError(GyricstabError, ValueError):
 
 
 class EquilibriumError(GyricstabError, RuntimeError):
-    """The configuration has no admissible nadir-pointing equilibrium."""
+    """The configuration has no admissible equilibrium (or design, for ``design_lengths``)."""
 
 
 class SlackTetherError(EquilibriumError):
