@@ -54,6 +54,8 @@ from gyricstab.theory.spectral import (
 from gyricstab.theory.theorems import Facts, theorem_by_id, theorem_verdict
 from gyricstab.theory.undamped import Estimate, analyse_undamped
 
+from ..core.arrays import inertia_ratios
+
 __all__ = [
     "StabilityReport",
     "StabilityWarning",
@@ -418,11 +420,11 @@ def _gyric_of(model) -> tuple[GyricSystem, float | None, np.ndarray | None]:
 
 
 def _rigid_parameters(sys_inertia) -> tuple[float | None, float | None]:
-    """``k1 = (I2 - I3)/I1``, ``k3 = (I2 - I1)/I3`` of a diagonal system inertia (or None)."""
+    """``k1``, ``k3`` of a diagonal system inertia (or None): :func:`inertia_ratios`."""
     if sys_inertia is None:
         return None, None
-    I1, I2, I3 = np.diag(np.asarray(sys_inertia, dtype=float))
-    return float((I2 - I3) / I1), float((I2 - I1) / I3)
+    k1, k3 = inertia_ratios(sys_inertia)
+    return float(k1), float(k3)
 
 
 def _match_estimates(w, res, estimates) -> list:
