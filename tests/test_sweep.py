@@ -16,6 +16,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
+from systems import asymmetric_system, random_design
 
 import gyricstab as gs
 from gyricstab import cli
@@ -95,14 +96,15 @@ def test_verdicts_agree_with_assess(base, axes, mode):
 def _one_by_one(system):
     """Every result column of one point, from gs.linearize, gs.assess and gs.equilibrium.
 
-    k1 and k3 are computed here from the equilibrium's system inertia, as StabilityReport
-    defines them: k1 = (I2 - I3) / I1, k3 = (I2 - I1) / I3."""
+    k1 and k3 are computed here from the equilibrium's principal moments about the orbital
+    axes (the diagonal of the system inertia in F_O; in F_R itself for a nadir-aligned
+    point), as StabilityReport defines them: k1 = (I2 - I3) / I1, k3 = (I2 - I1) / I3."""
     with warnings.catch_warnings():
         warnings.simplefilter("error", StabilityWarning)
         lin = gs.linearize(system)
         r = assess(lin)
     eq = gs.equilibrium(system)
-    I1, I2, I3 = np.diag(eq.system_inertia)
+    I1, I2, I3 = eq.principal_moments
     zetas = [m.damping_ratio for m in r.modes if not math.isnan(m.damping_ratio)]
     return {
         "verdict": r.verdict, "theorem": r.theorem, "max_real_rad_s": r.max_real,
@@ -111,6 +113,7 @@ def _one_by_one(system):
         "stiffness_negative": r.inertia["stiffness"][2],
         "stiffness_zero": r.inertia["stiffness"][1], "min_tension_N": eq.min_tension,
         "k1": (I2 - I3) / I1, "k3": (I2 - I1) / I3, "report": r,
+        "attitude_deg": eq.attitude_deg,
     }
 
 
@@ -141,6 +144,16 @@ BATCHED = [
                  {"orbit.rate": [0.5, 2.0]}, id="undamped-stable"),
     pytest.param(gs.plate_antenna(damping=0.0), {"orbit.rate": [0.5, 2.0]},
                  id="undamped-drift"),
+    # issue 11: asymmetric designs, whose equilibria are tilted at every point but the
+    # nominal one (the asymmetric test system) or at all of them (a random design), and
+    # stiff tethers in low orbit (strain down to 1e-10: the tensions resolved)
+    pytest.param(asymmetric_system(), [Axis("tethers.stiffness", [0.6, 1.0, 1.5], scale=True),
+                                       Axis("orbit.rate", [0.8, 1.0, 1.2])],
+                 id="asymmetric-tilted"),
+    pytest.param(random_design(4), [Axis("tethers.stiffness", [0.5, 1.0, 2.0], scale=True),
+                                    Axis("orbit.rate", [1.0, 1.3])], id="random-tilted"),
+    pytest.param(gs.plate_antenna(length=120.0, width=80.0, altitude=500e3, EA=1e5),
+                 {"tethers.EA": [1e6, 1e7, 3e8]}, id="leo-stiff"),
 ]
 
 
@@ -164,6 +177,8 @@ def test_batched_rows_equal_assess_in_every_column(system, axes):
             assert row[c] == pytest.approx(ref[c], rel=1e-6, abs=1e-300), (c, where)
         for c in ("min_tension_N", "k1", "k3"):
             assert row[c] == pytest.approx(ref[c], rel=1e-12, abs=1e-300), (c, where)
+        deg = [row[c] for c in ("attitude_roll_deg", "attitude_pitch_deg", "attitude_yaw_deg")]
+        np.testing.assert_allclose(deg, ref["attitude_deg"], rtol=1e-9, atol=1e-12)
         assert row["stiffness_negative"] == ref["stiffness_negative"], where
         assert row["stiffness_zero"] == ref["stiffness_zero"], where
         if row["verdict"] == "unstable":

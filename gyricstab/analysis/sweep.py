@@ -15,10 +15,13 @@ How a chunk of points is evaluated (no per-point Python work on the common path)
 1. the arrays of the chunk (:class:`~gyricstab.core.dynamics.SystemArrays` with a batch dimension)
    are set by array operations from the base system (preset parameters need one
    ``plate_antenna`` call per point);
-2. :func:`~gyricstab.analysis.equilibrium.solve_positions` solves every equilibrium at once;
-   tensions and the system inertia give the slack-tether and principal-axes checks;
-3. :func:`~gyricstab.analysis.linearize.eq54_matrices` builds Eq. 54; the matrices are
-   mass-normalized
+2. :func:`~gyricstab.core.eq53.solve_equilibrium` solves every equilibrium at once: the
+   fast nadir solve where the point is aligned and its tensions resolved, the relative
+   (tilted, stretch-resolved) solve for the others (asymmetric designs, stiff tethers);
+   the tensions give the slack-tether check;
+3. :func:`~gyricstab.core.eq54.eq54_relative` builds Eq. 54 (about a tilted equilibrium in
+   coordinates relative to it; :func:`~gyricstab.core.eq54.eq54_matrices` itself for an
+   aligned one, to the bit as before); the matrices are mass-normalized
    (``L^-1 K L^-T`` with ``M = L L^T``, as :func:`gyricstab.assess` does) and
    :func:`gyricstab.inertia` counts the signs of ``K + C + g``;
 4. the eigenvalues, eigenvectors and their resolution ``10 eps ||A|| kappa_j`` of the whole
@@ -66,10 +69,9 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
-from ..core.arrays import SystemArrays, inertia_ratios, system_inertia
-from ..core.eq53 import principal_axes_aligned, solve_positions
-from ..core.eq54 import COORDINATES, eq54_matrices
-from ..core.tethers import tether_forces
+from ..core.arrays import SystemArrays, inertia_ratios
+from ..core.eq53 import solve_equilibrium
+from ..core.eq54 import COORDINATES, eq54_matrices, eq54_relative
 from ..errors import ConfigError, GyricstabError, ParameterError
 from ..model.paths import parse_path
 from ..model.presets import preset_parameters
@@ -82,6 +84,7 @@ from ..theory.stability import StabilityWarning, assess
 from .linearize import linearize
 from .sweepio import SweepStream, dask_client, progress_bar, read_sweep, run_chunks
 from .sweepschema import (
+    ATTITUDE_COLUMNS,
     COLUMNS,
     FORMAT_VERSION,
     MODE_COLUMNS,
@@ -496,8 +499,11 @@ def _fast_arrays(plan: SweepPlan, vals: np.ndarray) -> tuple[SystemArrays, np.nd
 class _Equilibria(NamedTuple):
     p: np.ndarray  # (m, 2, 3) positions
     min_tension: np.ndarray  # (m,)
-    inertia: np.ndarray  # (m, 3, 3) system inertia
-    fine: np.ndarray  # (m,) converged, taut, principal axes, finite: go on batched
+    inertia: np.ndarray  # (m, 3, 3) system inertia in F_O (diagonal: the principal moments)
+    fine: np.ndarray  # (m,) converged, taut, finite: go on batched
+    attitude: np.ndarray  # (m, 3) the attitude offsets [rad]
+    tensions: np.ndarray  # (m, n_tethers) internal order
+    resolved: np.ndarray  # (m,) tensions from the resolved stretch (not the plain solve)
 
 
 def _equilibria(batch: _Batch) -> _Equilibria:
@@ -506,12 +512,13 @@ def _equilibria(batch: _Batch) -> _Equilibria:
     with np.errstate(all="ignore"):
         # points slower than _BATCH_ITER go to equilibrium() one by one (same answer, and
         # the batch does not wait for them)
-        p, _, _, conv = solve_positions(arrays, batch.guess, max_iter=_BATCH_ITER)
-        _, tens = tether_forces(arrays, p, None, tension_only=False)
-        I = system_inertia(arrays, p)
+        sol = solve_equilibrium(arrays, batch.guess, max_iter=_BATCH_ITER)
+    tens = sol.tensions
     min_t = tens.min(-1) if tens.shape[-1] else np.full(len(batch.ok), np.nan)
-    fine = conv & (min_t > 0) & principal_axes_aligned(I) & np.all(np.isfinite(p), (-2, -1))
-    return _Equilibria(p, min_t, I, fine)
+    fine = (sol.converged & (min_t > 0) & np.all(np.isfinite(sol.p), (-2, -1))
+            & np.all(np.isfinite(sol.attitude), -1))
+    return _Equilibria(sol.p, min_t, sol.inertia_O, fine, sol.attitude, tens,
+                       sol.method != "nadir")
 
 
 class _Normalized(NamedTuple):
@@ -521,9 +528,27 @@ class _Normalized(NamedTuple):
     Km: np.ndarray  # L^-1 (K + C + g) L^-T
 
 
-def _normalized(arrays: SystemArrays, p: np.ndarray) -> _Normalized:
-    """Eq. 54 of the points, mass-normalized."""
-    mats = eq54_matrices(arrays, p)
+def _normalized(arrays: SystemArrays, eq: _Equilibria, sub: np.ndarray) -> _Normalized:
+    """Eq. 54 of the points ``sub`` of the batch, mass-normalized: the nadir-aligned ones by
+    :func:`eq54_matrices` (as before, to the bit), the others about their attitude in
+    relative coordinates, the elastic block from the resolved tensions."""
+    p, resolved = eq.p[sub], eq.resolved[sub]
+    if not resolved.any():
+        mats = eq54_matrices(arrays, p)
+    else:
+        mats = None
+        for part in (np.flatnonzero(~resolved), np.flatnonzero(resolved)):
+            if not len(part):
+                continue
+            a = arrays.take(part)
+            if resolved[part[0]]:
+                m = eq54_relative(a, eq.attitude[sub][part], p[part], eq.tensions[sub][part])
+            else:
+                m = eq54_matrices(a, p[part])
+            if mats is None:
+                mats = {k: np.zeros((len(sub), *v.shape[1:])) for k, v in m.items()}
+            for k, v in m.items():
+                mats[k][part] = v
     M = 0.5 * (mats["mass"] + np.swapaxes(mats["mass"], -1, -2))
     G = 0.5 * (mats["gyric"] - np.swapaxes(mats["gyric"], -1, -2))
     D = 0.5 * (mats["damping"] + np.swapaxes(mats["damping"], -1, -2))
@@ -552,7 +577,7 @@ def _batched_points(plan: SweepPlan, vals: np.ndarray, cols: dict, system_at):
     if not len(sub):
         return _Batched(batch, eq, sub, None, None)
     arrays = batch.arrays.take(sub)
-    return _Batched(batch, eq, sub, arrays, _normalized(arrays, eq.p[sub]))
+    return _Batched(batch, eq, sub, arrays, _normalized(arrays, eq, sub))
 
 
 def evaluate_chunk(plan: SweepPlan, start: int, stop: int, modes: bool = False) -> dict:
@@ -585,7 +610,8 @@ def evaluate_chunk(plan: SweepPlan, start: int, stop: int, modes: bool = False) 
         if nm is not None:
             idx = batch.ok[sub]
             rate = arrays.rate
-            decided = _classify(cols, idx, nm, rate, eq.min_tension[sub], eq.inertia[sub])
+            decided = _classify(cols, idx, nm, rate, eq.min_tension[sub], eq.inertia[sub],
+                                eq.attitude[sub])
             todo[idx[~decided]] = True
             if modes:
                 A = normalized_state_matrix(nm.Km, nm.Gm, nm.Dm)
@@ -599,9 +625,10 @@ def evaluate_chunk(plan: SweepPlan, start: int, stop: int, modes: bool = False) 
 
 
 def _classify(cols: dict, idx: np.ndarray, nm: _Normalized, rate: np.ndarray,
-              min_t: np.ndarray, inertia: np.ndarray) -> np.ndarray:
+              min_t: np.ndarray, inertia: np.ndarray, attitude: np.ndarray) -> np.ndarray:
     """The batched verdicts of points ``idx`` of the chunk, written into ``cols`` where
-    decided; returns the decided mask."""
+    decided; returns the decided mask.  ``inertia`` is the system inertia in F_O (its
+    diagonal gives k1, k3), ``attitude`` the attitude offsets [rad]."""
     fast = classify_batch(nm.Km, nm.Gm, nm.Dm, separation=SEPARATION)
     k1, k3 = inertia_ratios(inertia)
     d = fast["decided"]
@@ -617,6 +644,9 @@ def _classify(cols: dict, idx: np.ndarray, nm: _Normalized, rate: np.ndarray,
     cols["min_tension_N"][at] = min_t[d]
     cols["k1"][at] = k1[d]
     cols["k3"][at] = k3[d]
+    deg = np.degrees(attitude[d]) + 0.0
+    for j, c in enumerate(ATTITUDE_COLUMNS):
+        cols[c][at] = deg[:, j]
     cols["status"][at] = "ok"
     return d
 
@@ -674,6 +704,8 @@ def _fallback(cols, i: int, system_at) -> None:
     cols["min_tension_N"][i] = lin.equilibrium.min_tension
     cols["k1"][i] = r.k1
     cols["k3"][i] = r.k3
+    for c, v in zip(ATTITUDE_COLUMNS, lin.equilibrium.attitude_deg + 0.0, strict=True):
+        cols[c][i] = float(v)
     cols["status"][i] = "ok"
     msgs = [" ".join(str(c.message).split()) for c in caught
             if issubclass(c.category, StabilityWarning)]

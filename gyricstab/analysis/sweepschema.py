@@ -25,6 +25,7 @@ from collections.abc import Sequence
 import numpy as np
 
 __all__ = [
+    "ATTITUDE_COLUMNS",
     "COLUMNS",
     "COUNT_COLUMNS",
     "FLOAT_COLUMNS",
@@ -43,20 +44,23 @@ __all__ = [
 COLUMNS = (
     "verdict", "theorem", "max_real_rad_s", "max_real_per_wc", "min_damping_ratio",
     "stiffness_negative", "stiffness_zero", "damping_pervasive", "min_tension_N", "k1", "k3",
-    "status", "message",
+    "attitude_roll_deg", "attitude_pitch_deg", "attitude_yaw_deg", "status", "message",
 )
+#: The equilibrium's attitude offsets (:attr:`gyricstab.Equilibrium.attitude`, 1-2-3 Euler
+#: angles of F_R relative to F_O) in degrees: zero for a nadir-aligned point.
+ATTITUDE_COLUMNS = ("attitude_roll_deg", "attitude_pitch_deg", "attitude_yaw_deg")
 #: Columns of the modes table after the axis columns.
 MODE_COLUMNS = (
     "point", "mode", "branch", "frequency_rad_s", "frequency_per_wc", "growth_rate_rad_s",
     "damping_ratio", "label", "krein",
 )
 #: Version of the files' layout; part of the resume fingerprint (a partial run written in
-#: another version is not resumed).
-FORMAT_VERSION = 1
+#: another version is not resumed).  2: the attitude columns.
+FORMAT_VERSION = 2
 
 #: Real-valued result columns (missing: NaN).
 FLOAT_COLUMNS = ("max_real_rad_s", "max_real_per_wc", "min_damping_ratio", "min_tension_N",
-                 "k1", "k3")
+                 "k1", "k3", *ATTITUDE_COLUMNS)
 #: Integer result columns that may be missing (``Int64``; -1 in a chunk's arrays).
 COUNT_COLUMNS = ("stiffness_negative", "stiffness_zero")
 #: Text columns (never missing: empty).
