@@ -416,7 +416,7 @@ def stiff_case(name, scale):
 def test_stiff_tensions_against_40_digits(name, scale):
     """From the designed guess and from one ~1 m off (where the double solve stops on its
     step criterion with tensions 4e-5 .. 4e-4 off, or does not converge: the V bridle): the
-    tensions to 1e-8 (the issue's bound; reached <= 3.5e-16), the attitude to 1e-13 rad."""
+    tensions to 1e-8 (the issue's bound; reached <= 6e-16), the attitude to 1e-13 rad."""
     s, a, sol, th_m, _, T_m = stiff_case(name, scale)
     strain = (sol.tensions / (a.k[0] * a.length[0] if a.k.size else 1.0)).max()
     assert 1e-11 < strain < 1e-9  # the issue's case (reached 6e-11 .. 4e-10)
@@ -431,7 +431,7 @@ def test_stiff_tensions_against_40_digits(name, scale):
 def test_stiff_attitude_eigenvalues_against_the_40_digit_equilibrium(name):
     """Eq. 54 as linearize builds it against Eq. 54 at the 40-digit equilibrium: the
     attitude eigenvalues (|lambda| < 10 w_c) within 1e-8 w_c (reached 0 for the nadir
-    designs, whose rounded 40-digit positions and tensions are the solve's own, and 1.3e-10
+    designs, whose rounded 40-digit positions and tensions are the solve's own, and 1.2e-10
     w_c for the tilted one: the double eigen-solve of an 18 x 18 whose tether modes are
     ~1e5 w_c)."""
     s, a, sol, th_m, p_m, T_m = stiff_case(name, 0.0)

@@ -51,6 +51,7 @@ __all__ = [
     "ATTITUDE_ROWS",
     "AXIS_NAMES",
     "DEGENERATE_RTOL",
+    "FAST_ITER",
     "LAGRANGE",
     "PRINCIPAL_RTOL",
     "TENSION_RTOL",
@@ -501,6 +502,9 @@ DEGENERATE_RTOL = 1e-10
 #: Largest attitude offset [rad], as estimated from the products of inertia at theta = 0,
 #: that the nadir solve reports as zero (the attitude offsets "zero to rounding").
 ALIGNED_ATOL = 1e-12
+
+#: Newton iterations the fast (nadir, double) solve of :func:`solve_equilibrium` gets.
+FAST_ITER = 30
 
 #: The names of the Euler angles and of the orbital axes they turn about (index 0, 1, 2).
 ANGLE_NAMES = ("roll theta1", "pitch theta2", "yaw theta3")
@@ -1290,7 +1294,7 @@ def solve_equilibrium(arrays: SystemArrays, guess, max_iter: int = 100,
     guess : array (..., 2, 3)
         Starting end-mass positions [m, F_R].
     max_iter : int
-        Newton iterations allowed per stage.
+        Newton iterations allowed per stage (the fast solve: at most :data:`FAST_ITER`).
     rtol : float
         The step tolerance of :func:`solve_positions`.
 
@@ -1312,7 +1316,10 @@ def solve_equilibrium(arrays: SystemArrays, guess, max_iter: int = 100,
     """
     af, p0, batch = _flat(arrays, guess)
     n = len(p0)
-    p, _, iterations, conv = solve_positions(af, p0, max_iter=max_iter, rtol=rtol)
+    # (the fast solve gets at most FAST_ITER iterations: a member it has not solved by then
+    # is handed to the more robust relative solve, with its stiffness continuation)
+    p, _, iterations, conv = solve_positions(af, p0, max_iter=min(max_iter, FAST_ITER),
+                                             rtol=rtol)
     with np.errstate(all="ignore"):
         r, tens = balance(af, p)
         inertia = system_inertia(af, p)
