@@ -523,8 +523,8 @@ def test_state_space_A_and_B_match_complex_step_about_a_tilted_equilibrium():
         scale = np.minimum(np.where(row > 0, row, np.inf), col)
         return float(np.max(np.abs(X - X_ref) / scale))
 
-    assert rel(model.A, A) <= 1e-12  # reached 4e-15
-    assert rel(model.B, B) <= 1e-12  # reached 2e-15
+    assert rel(model.A, A) <= 1e-12  # reached 6e-15 (4e-14 over the six designs)
+    assert rel(model.B, B) <= 1e-12  # reached 7e-14 (9e-14 over the six designs)
     from gyricstab.core.kinematics import euler_rate_matrix
 
     dY = Phi  # the nonlinear state's change per unit of each state of the model
