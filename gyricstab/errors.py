@@ -19,6 +19,7 @@ True
 from __future__ import annotations
 
 __all__ = [
+    "MAX_SHOWN",
     "ConfigError",
     "ConvergenceError",
     "EquilibriumError",
@@ -27,7 +28,30 @@ __all__ = [
     "ParameterError",
     "SimulationError",
     "SlackTetherError",
+    "shown",
 ]
+
+#: The longest a value is shown in a message [characters]; a longer one is cut (its length
+#: said), so that a message stays one readable line whatever was given.
+MAX_SHOWN = 200
+
+
+def shown(value: object, limit: int = MAX_SHOWN) -> str:
+    """``repr(value)`` for a message, cut to ``limit`` characters (saying how long it was).
+
+    A ``repr`` is one line (a string's newlines are escaped), so the message is too.
+
+    Examples
+    --------
+    >>> shown("x" * 1000, limit=20)
+    "'xxxxxxxxxxxxxxxxx... (1002 characters)"
+    >>> shown(3.5)
+    '3.5'
+    """
+    text = repr(value)
+    if len(text) <= limit:
+        return text
+    return f"{text[:max(limit - 2, 1)]}... ({len(text)} characters)"
 
 
 class GyricstabError(Exception):
@@ -42,7 +66,8 @@ class ParameterError(GyricstabError, ValueError):
     field : str
         Dotted path of the parameter, e.g. ``"tethers[2].length"``.
     value : object
-        The offending value.
+        The offending value (kept whole; the message shows it cut to :data:`MAX_SHOWN`
+        characters).
     expected : str
         What was expected, in words.
     """
@@ -51,7 +76,7 @@ class ParameterError(GyricstabError, ValueError):
         self.field = field
         self.value = value
         self.expected = expected
-        super().__init__(f"{field} = {value!r}: expected {expected}")
+        super().__init__(f"{field} = {shown(value)}: expected {expected}")
 
 
 class ConfigError(GyricstabError, ValueError):

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import datetime
 import inspect
 import math
 import os
@@ -311,3 +312,208 @@ def test_cli_bad_file_is_one_line_exit_2(tmp_path):
     assert r.returncode == 2
     assert r.stderr.count("\n") == 1 and "orbit.rate = -1" in r.stderr
     assert "Traceback" not in r.stderr
+
+
+# -- issue 14: wrong types, extreme values, names -------------------------------------------
+def _set(*keys_and_value):
+    """A mutation of the system tables: _set("tethers", 0, "length", "300")."""
+    *keys, key, value = keys_and_value
+
+    def mutate(d):
+        for k in keys:
+            d = d[k]
+        d[key] = value
+    return mutate
+
+
+@pytest.mark.parametrize(
+    ("mutate", "field", "value", "words"),
+    [
+        (_set("orbit", "rate", True), "orbit.rate", True, "not a boolean"),
+        (_set("body", "mass", "1000"), "body.mass", "1000", "not a string"),
+        (_set("tethers", 0, "length", "300"), "tethers[0].length", "300", "not a string"),
+        (_set("tethers", 0, "damping", True), "tethers[0].damping", True, "not a boolean"),
+        (_set("tethers", 0, "stiffness", False), "tethers[0].stiffness", False, "not a boolean"),
+        # a string is not iterated as a vector (it was (3, 0, 0) and a slack-tether error)
+        (_set("tethers", 0, "attach", "300"), "tethers[0].attach", "300",
+         "a list of 3 numbers [m], not a string"),
+        (_set("masses", "P1", "position", "300"), "masses.P1.position", "300", "not a string"),
+        (_set("masses", "P1", "position", {"x": 1, "y": 2, "z": 3}), "masses.P1.position",
+         {"x": 1, "y": 2, "z": 3}, "not a table"),
+        (_set("masses", "P2", "position", [0, 0, "-300"]), "masses.P2.position[2]", "-300",
+         "a number [m], not a string"),
+        (_set("tethers", 0, "attach", [True, 0, 0]), "tethers[0].attach[0]", True,
+         "not a boolean"),
+        (_set("body", "inertia", "abc"), "body.inertia", "abc", "not a string"),
+        (_set("body", "inertia", [[True, 0, 0], [0, True, 0], [0, 0, True]]),
+         "body.inertia[0][0]", True, "not a boolean"),
+        (_set("body", "inertia", [["1e6", 0, 0], [0, 1e6, 0], [0, 0, 1e6]]),
+         "body.inertia[0][0]", "1e6", "not a string"),
+        (_set("orbit", "eccentricity", True), "orbit.eccentricity", True, "not a boolean"),
+        (_set("masses", "P1", "mass", datetime.date(1979, 5, 27)), "masses.P1.mass",
+         datetime.date(1979, 5, 27), "not a date or time"),  # TOML has dates
+        # a tether name that is not a string was an internal error (exit 1)
+        (_set("tethers", 0, "name", 5), "tethers[0].name", 5, "a string, not a number"),
+        (_set("name", 5), "name", 5, "a string, not a number"),  # was str(5), silently
+        (_set("tethers", 0, "from", ["body"]), "tethers[0].from", ["body"], "one of 'body'"),
+    ],
+)
+def test_wrong_types_are_refused_naming_field_value_and_type(mutate, field, value, words):
+    d = base_dict()
+    mutate(d)
+    with pytest.raises(ParameterError) as info:
+        system_from_dict(d)
+    assert info.value.field == field
+    assert str(info.value).startswith(f"{field} = {value!r}: expected ")
+    assert words in str(info.value)
+
+
+def test_principal_is_three_moments():
+    d = base_dict()
+    d["body"].pop("inertia")
+    d["body"]["principal"] = [[1e6, 0, 0], [0, 1e6, 0], [0, 0, 2e6]]
+    with pytest.raises(ParameterError, match=r"^body\.principal = \[\[.*3 principal moments"):
+        system_from_dict(d)
+    d["body"]["principal"] = [1e6, "1e6", 2e6]
+    with pytest.raises(ParameterError, match=r"^body\.principal\[1\] = '1e6': expected a num"):
+        system_from_dict(d)
+    d["body"]["principal"] = [1e6, 1e6, 2e6]
+    assert system_from_dict(d).body.inertia_matrix[2, 2] == 2e6
+
+
+NUMERIC_FIELDS = [
+    (("orbit", "rate"), "orbit.rate"),
+    (("body", "mass"), "body.mass"),
+    (("masses", "P1", "mass"), "masses.P1.mass"),
+    (("tethers", 0, "length"), "tethers[0].length"),
+    (("tethers", 1, "stiffness"), "tethers[1].stiffness"),
+    (("tethers", 2, "damping"), "tethers[2].damping"),
+]
+
+
+@pytest.mark.parametrize("value", [1e308, -1e308, 10**400, 1e31],
+                         ids=["1e308", "-1e308", "10**400", "1e31"])
+@pytest.mark.parametrize(("keys", "field"), NUMERIC_FIELDS)
+def test_values_beyond_the_documented_range_are_refused(keys, field, value):
+    """1e308-class values overflowed in the products of the equations (numpy RuntimeWarnings
+    on stderr, then exit 1); now they are refused on construction, naming the field."""
+    d = base_dict()
+    _set(*keys, value)(d)
+    with pytest.raises(ParameterError) as info:
+        system_from_dict(d)
+    assert info.value.field == field
+    if value > 0:
+        assert "of magnitude at most 1e+30" in str(info.value)
+
+
+@pytest.mark.parametrize(("mutate", "field"), [
+    (_set("body", "inertia", [1e308, 1e308, 1e308]), "body.inertia[0]"),
+    (_set("masses", "P2", "position", [0, 0, -1e308]), "masses.P2.position[2]"),
+    (_set("tethers", 3, "attach", [1e308, 0, 0]), "tethers[3].attach[0]"),
+])
+def test_vector_entries_beyond_the_range_name_their_index(mutate, field):
+    d = base_dict()
+    mutate(d)
+    with pytest.raises(ParameterError, match=r"magnitude at most 1e\+30") as info:
+        system_from_dict(d)
+    assert info.value.field == field
+
+
+def test_derived_quantities_stay_in_range():
+    # k = EA / l overflowing (or underflowing to 0) names EA, with the length
+    with pytest.raises(ParameterError, match=r"^EA = 1e\+30: expected a stiffness k = EA / l"):
+        gs.Tether("P1", "P2", length=1e-300, EA=1e30)
+    with pytest.raises(ParameterError, match=r"^EA = 1e-300: expected a stiffness .*got 0\.0"):
+        gs.Tether("P1", "P2", length=1e30, EA=1e-300)
+    # a mean motion that underflows to 0 (no period)
+    with pytest.raises(ParameterError, match=r"^altitude = 1e\+30: expected an orbit with a p"):
+        gs.Orbit(altitude=1e30, mu=1e-300)
+    with pytest.raises(ParameterError, match=r"^rate = 1e-310: expected a rate whose period"):
+        gs.Orbit(rate=1e-310)
+    # the range's edge is in it
+    assert gs.Tether("P1", "P2", length=1e30, stiffness=1e30).k == 1e30
+    assert gs.Orbit(rate=1e30).rate == 1e30
+
+
+def test_a_long_value_is_cut_in_the_message():
+    d = base_dict()
+    d["tethers"][0]["name"] = "x" * 100_000
+    with pytest.raises(ParameterError) as info:
+        system_from_dict(d)
+    msg = str(info.value)
+    assert msg.startswith("tethers[0].name = 'xxx") and "(100002 characters)" in msg
+    assert len(msg) < 400 and "\n" not in msg and len(info.value.value) == 100_000
+
+
+@pytest.mark.parametrize(("name", "words"), [
+    ("two\nlines", "without control characters (found '\\n')"),
+    ("rtl\u202eoverride", "without control characters"),
+    ("", "a non-empty name"),
+    ("a]b", "without '[' or ']'"),
+    ("3", "not an integer"),
+    ("-1", "not an integer"),
+    ("n" * 300, "at most 256 characters"),
+])
+def test_tether_names_are_names_a_path_can_reach(name, words):
+    d = base_dict()
+    d["tethers"][0]["name"] = name
+    with pytest.raises(ParameterError, match=re.escape(words)) as info:
+        system_from_dict(d)
+    assert info.value.field == "tethers[0].name"
+    d["tethers"][0]["name"] = "front-left ²"  # any printable name that is not an index
+    s = system_from_dict(d)
+    assert s.get("tethers[front-left ²].length") == s.tethers[0].length
+    with pytest.raises(ParameterError, match=r"tether index or name"):
+        s.get("tethers[²].length")  # not an index: a name, and there is none (was int('²'))
+
+
+def test_system_names_are_strings_without_control_characters():
+    s = plate_antenna()
+    with pytest.raises(ParameterError, match=r"^name = 5: expected a string, not a number"):
+        s.replace("name", 5)  # was str(5), silently
+    with pytest.raises(ParameterError, match=r"^name = 'a\\x1b\[2Jb': expected a name with"):
+        s.replace("name", "a\x1b[2Jb")  # a terminal escape in every report
+    assert s.replace("name", "plate 2").name == "plate 2"
+
+
+def test_constructors_refuse_what_is_not_their_part():
+    s = plate_antenna()
+    for kw, field in (({"orbit": None}, "orbit"), ({"body": 1.0}, "body"),
+                      ({"p1": (0, 0, 1)}, "masses.P1"), ({"tethers": None}, "tethers"),
+                      ({"tethers": "tethers"}, "tethers")):
+        with pytest.raises(ParameterError) as info:
+            gs.TetheredSystem(**{"orbit": s.orbit, "body": s.body, "p1": s.p1, "p2": s.p2,
+                                 "tethers": s.tethers, **kw})
+        assert info.value.field.startswith(field)
+    with pytest.raises(ParameterError, match=r"^from = array"):
+        gs.Tether(np.array(["body", "P1"]), "P1", length=1.0, stiffness=1.0)
+
+
+def test_every_preset_parameter_has_its_type_checked():
+    """A preset parameter of the wrong type was an internal error (exit 1: float('x'),
+    dict('x')) or was taken silently (True as 1); each is a ParameterError naming it."""
+    bad = {"length": "100", "width": True, "mass": [1000.0], "end_mass": "200",
+           "tether_length": [300.0, "x"], "stand_off": True, "stiffness": "2e4", "EA": False,
+           "damping": "200", "attach_fraction": [1.0], "aspect_ratio": "2",
+           "mass_tether": "x", "rate": True, "altitude": "500e3", "mu": [1.0], "name": 5}
+    assert set(bad) == set(preset_parameters())  # every parameter, including new ones
+    for key, value in bad.items():
+        with pytest.raises(ParameterError) as info:
+            build_preset({key: value})
+        assert info.value.field.startswith(f"preset.{key}"), (key, str(info.value))
+        assert "not a" in str(info.value) or "pair" in str(info.value), str(info.value)
+    with pytest.raises(ParameterError, match=r"^preset\.mass_tether = \['lenght'\]: expected"):
+        build_preset({"mass_tether": {"lenght": 1.0, "stiffness": 1.0}})
+    with pytest.raises(ParameterError, match=r"^preset\.mass_tether\.stiffness = 'x'"):
+        build_preset({"mass_tether": {"length": 1.0, "stiffness": "x"}})
+    with pytest.raises(ParameterError, match=r"^preset\.mass, length, width = \(1e\+30, "):
+        build_preset({"mass": 1e30, "length": 1e30})  # the derived inertia, beyond the range
+
+
+def test_preset_file_with_wrong_types_is_exit_2(tmp_path):
+    path = tmp_path / "p.toml"
+    path.write_text('[preset]\nfamily = "plate_antenna"\nmass_tether = "x"\n')
+    r = subprocess.run([sys.executable, "-m", "gyricstab", "analyze", str(path)],
+                       capture_output=True, text=True)
+    assert r.returncode == 2 and r.stderr.count("\n") == 1, r.stderr
+    assert "preset.mass_tether = 'x': expected a table" in r.stderr

@@ -36,6 +36,7 @@ from .presets import build_preset, preset_parameters, preset_table
 from .system import Orbit, PointMass, RigidBody, Tether, TetheredSystem
 from .tables import system_to_dict, write_system
 from .toml import check_keys, read_toml
+from .values import is_vector, name_string
 
 __all__ = [
     "load_system",
@@ -95,9 +96,19 @@ def system_from_dict(data: dict[str, Any], source: str = "system") -> TetheredSy
     check_keys(body_t, _BODY_KEYS, "[body]", required={"mass"})
     if ("inertia" in body_t) == ("principal" in body_t):
         raise ConfigError("[body]: give exactly one of 'inertia' (3x3) or 'principal' (3 moments)")
+    key = "inertia" if "inertia" in body_t else "principal"
+    if key == "principal":
+        # three moments, not a matrix (RigidBody takes either as its inertia)
+        moments = body_t["principal"]
+        if not is_vector(moments) or len(moments) != 3 or any(is_vector(m) for m in moments):
+            raise ParameterError("body.principal", moments,
+                                 "3 principal moments [kg m^2] (or give 'inertia', a 3x3 matrix)")
     try:
-        body = RigidBody(body_t["mass"], body_t.get("inertia", body_t.get("principal")))
+        body = RigidBody(body_t["mass"], body_t[key])
     except ParameterError as err:
+        if err.field.startswith("inertia"):  # the key the file used
+            err = ParameterError(key + err.field.removeprefix("inertia"), err.value,
+                                 err.expected)
         raise _prefix(err, "body") from None
     masses_t = data["masses"]
     check_keys(masses_t, {"P1", "P2"}, "[masses]", required={"P1", "P2"})
@@ -126,19 +137,16 @@ def system_from_dict(data: dict[str, Any], source: str = "system") -> TetheredSy
             ))
         except ParameterError as err:
             raise _prefix(err, f"tethers[{i}]") from None
-    try:
-        return TetheredSystem(orbit=orbit, body=body, p1=points["P1"], p2=points["P2"],
-                              tethers=tuple(tethers), name=str(data.get("name", "")))
-    except ParameterError as err:
-        raise err from None
+    return TetheredSystem(orbit=orbit, body=body, p1=points["P1"], p2=points["P2"],
+                          tethers=tuple(tethers), name=data.get("name", ""))
 
 
 def _from_preset(table: Any, name: str | None) -> TetheredSystem:
     # a system file's [preset] names its family (a sweep file's may leave it out)
     check_keys(table, {"family", *preset_parameters()}, "[preset]", required={"family"})
-    params = dict(table)
+    params = preset_table(table, "[preset]")
     if name is not None:
-        params["name"] = name
+        params["name"] = name_string("name", name)
     return build_preset(params, "preset")
 
 
@@ -204,7 +212,7 @@ def load_system_or_preset(path: str | Path) -> TetheredSystem | dict[str, Any]:
     if "preset" in raw:
         params = preset_table(raw["preset"], f"{path} [preset]")
         if "name" in raw:
-            params["name"] = raw["name"]
+            params["name"] = name_string("name", raw["name"])
         return params
     return _from_file_tables(raw, path)
 

@@ -71,6 +71,7 @@ __all__ = [
 TETHER_FIELDS = ("length", "stiffness", "EA", "damping", "attach", "k")
 
 _MASS_NAMES = ("P1", "P2")
+_INDEX_RE = re.compile(r"-?[0-9]+")
 _TETHERS_RE = re.compile(r"^tethers(?:\[(?P<index>[^\]]+)\])?\.(?P<attr>\w+)$")
 
 
@@ -157,7 +158,7 @@ def parse_path(system: TetheredSystem, path: str) -> ParameterPath:
         if idx is None:
             return ParameterPath(path, "tethers", attr, select_tethers(system), selection=True)
         n = len(system.tethers)
-        if idx.lstrip("-").isdigit():
+        if _INDEX_RE.fullmatch(idx):  # ASCII digits: str.isdigit also takes '²'
             index = int(idx)
             if not -n <= index < n:
                 raise ParameterError(path, index, f"a tether index in 0..{n - 1}")
@@ -275,8 +276,8 @@ def replace_value(system: TetheredSystem, path: str, value: Any) -> TetheredSyst
         except ParameterError as err:
             raise _prefixed(err, f"masses.{p.target}") from None
         return dataclasses.replace(system, **{key: pm})
-    # the only other target parse_path returns
-    return dataclasses.replace(system, name=str(value))
+    # the only other target parse_path returns; the name is checked as any system's is
+    return dataclasses.replace(system, name=value)
 
 
 def scale_value(system: TetheredSystem, path: str, factor: float) -> TetheredSystem:

@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import inspect
 import math
+import numbers
 import textwrap
 from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
@@ -30,9 +31,18 @@ from typing import Any
 from ..errors import ConfigError, ParameterError
 from .system import MU_EARTH, Orbit, PointMass, RigidBody, Tether, TetheredSystem
 from .toml import check_keys
+from .values import (
+    MAX_MAGNITUDE,
+    describe,
+    is_vector,
+    name_string,
+    nonnegative_number,
+    positive_number,
+)
 
 __all__ = [
     "DEFAULT_FAMILY",
+    "EXCLUSIVE_PARAMETERS",
     "PRESET_FAMILIES",
     "build_preset",
     "plate_antenna",
@@ -56,12 +66,43 @@ def plate_inertia(mass: float, length: float, width: float) -> tuple[float, floa
     return (mass * width**2 / 12.0, mass * length**2 / 12.0, mass * (length**2 + width**2) / 12.0)
 
 
-def _pair(name: str, value) -> tuple[float, float]:
-    if isinstance(value, Sequence) and not isinstance(value, str):
+def _pair(name: str, value: Any, unit: str) -> tuple[float, float]:
+    """One positive number for P1 and P2, or a pair (P1, P2), as two floats."""
+    expected = f"a positive number [{unit}], or a pair [P1, P2] of them"
+    if is_vector(value):
         if len(value) != 2:
-            raise ParameterError(name, value, "one number, or a pair (P1, P2)")
-        return float(value[0]), float(value[1])
-    return float(value), float(value)
+            raise ParameterError(name, value, expected)
+        return (positive_number(f"{name}[0]", value[0], unit),
+                positive_number(f"{name}[1]", value[1], unit))
+    if not isinstance(value, numbers.Real) or isinstance(value, bool):
+        raise ParameterError(name, value, f"{expected}, not {describe(value)}")
+    x = positive_number(name, value, unit)
+    return x, x
+
+
+def _optional(name: str, value: Any, unit: str, check=positive_number) -> float | None:
+    return None if value is None else check(name, value, unit)
+
+
+def _mass_tether_table(spec: Any) -> dict[str, Any]:
+    """The ``mass_tether`` parameter: a table with length, stiffness or EA, damping."""
+    if not isinstance(spec, Mapping):
+        raise ParameterError("mass_tether", spec, "a table with 'length', 'stiffness' or 'EA', "
+                             f"'damping', not {describe(spec)}")
+    unknown = sorted(str(k) for k in spec if k not in ("length", "stiffness", "EA", "damping"))
+    if unknown:
+        raise ParameterError("mass_tether", unknown, "keys among length, stiffness, EA, damping")
+    if ("stiffness" in spec) == ("EA" in spec):
+        raise ParameterError("mass_tether", dict(spec), "exactly one of 'stiffness' [N/m] or "
+                             "'EA' [N]")
+    return dict(spec)
+
+
+#: Preset parameters of which one overrides the other when both are given (the second wins:
+#: ``EA`` over ``stiffness``, ``stand_off`` over ``tether_length``, ``altitude`` over
+#: ``rate``); a [preset] table, or a sweep, gives at most one of each pair.
+EXCLUSIVE_PARAMETERS = (("stiffness", "EA"), ("tether_length", "stand_off"),
+                        ("rate", "altitude"))
 
 
 def plate_antenna(
@@ -130,15 +171,32 @@ def plate_antenna(
     >>> gs.plate_antenna(stand_off=290.0).tethers[0].length   # designed for the stand-off [m]
     296.257...
     """
+    # every parameter's type and domain first, each by its own name
+    length = positive_number("length", length, "m")
+    width = positive_number("width", width, "m")
+    mass = positive_number("mass", mass, "kg")
+    m1, m2 = _pair("end_mass", end_mass, "kg")
+    stiffness = _optional("stiffness", stiffness, "N/m")
+    EA = _optional("EA", EA, "N")
+    damping = nonnegative_number("damping", damping, "N s/m")
+    attach_fraction = positive_number("attach_fraction", attach_fraction, "1")
+    aspect_ratio = _optional("aspect_ratio", aspect_ratio, "1")
+    rate = _optional("rate", rate, "rad/s")
+    altitude = _optional("altitude", altitude, "m", nonnegative_number)
+    mu = positive_number("mu", mu, "m^3/s^2")
+    name = name_string("name", name)
+    if stiffness is None and EA is None:
+        raise ParameterError("stiffness", None, "a tether stiffness [N/m], or give EA [N]")
+    if mass_tether is not None:
+        mass_tether = _mass_tether_table(mass_tether)
     if aspect_ratio is not None:
-        if not aspect_ratio > 0:
-            raise ParameterError("aspect_ratio", aspect_ratio, "a positive number")
         area = length * width
         length, width = math.sqrt(area * aspect_ratio), math.sqrt(area / aspect_ratio)
-    for key, val in (("length", length), ("width", width), ("attach_fraction", attach_fraction)):
-        if not (isinstance(val, int | float) and math.isfinite(val) and val > 0):
-            raise ParameterError(key, val, "a positive number")
-    m1, m2 = _pair("end_mass", end_mass)
+        if not all(0.0 < x <= MAX_MAGNITUDE for x in (length, width)):
+            raise ParameterError("aspect_ratio", aspect_ratio, f"a ratio that gives a plate "
+                                 f"length and width in (0, {MAX_MAGNITUDE:g}] m at the area "
+                                 f"length * width = {area!r} m^2 (got {length!r} m x "
+                                 f"{width!r} m)")
     if EA is not None:
         stiffness = None
     ax, ay = attach_fraction * length / 2.0, attach_fraction * width / 2.0
@@ -147,44 +205,51 @@ def plate_antenna(
     if stand_off is None:
         if tether_length is None:
             raise ParameterError("tether_length", None, "a tether length or a stand_off [m]")
-        l1, l2 = _pair("tether_length", tether_length)
+        l1, l2 = _pair("tether_length", tether_length, "m")
         h1 = math.sqrt(l1 * l1 - r2) if l1 * l1 > r2 else l1
         h2 = math.sqrt(l2 * l2 - r2) if l2 * l2 > r2 else l2
     else:
-        h1, h2 = _pair("stand_off", stand_off)
-        for key, h in (("stand_off", h1), ("stand_off", h2)):
-            if not h > 0:
-                raise ParameterError(key, stand_off, "a positive distance [m]")
+        h1, h2 = _pair("stand_off", stand_off, "m")
         # provisional lengths: the design step below replaces them
         l1 = math.sqrt(h1 * h1 + r2)
         l2 = math.sqrt(h2 * h2 + r2)
     tethers = []
     for mass_name, l in (("P1", l1), ("P2", l2)):
         for corner in corners:
-            tethers.append(Tether("body", mass_name, length=l, stiffness=stiffness, EA=EA,
-                                  damping=damping, attach=corner))
+            try:
+                tethers.append(Tether("body", mass_name, length=l, stiffness=stiffness, EA=EA,
+                                      damping=damping, attach=corner))
+            except ParameterError as err:  # a derived value (the length, k = EA / l)
+                raise ParameterError(
+                    f"tethers to {mass_name}", err.value, f"{err.expected} ({err.field} of a "
+                    f"corner tether, from the parameters given)") from None
     if mass_tether is not None:
-        spec = dict(mass_tether)
-        unknown = set(spec) - {"length", "stiffness", "EA", "damping"}
-        if unknown:
-            raise ParameterError("mass_tether", sorted(unknown),
-                                 "keys among length, stiffness, EA, damping")
+        spec = mass_tether
         ml = spec.get("length", h1 + h2 if stand_off is not None else None)
         if ml is None:
             raise ParameterError("mass_tether.length", None, "an unstrained length [m]")
-        tethers.append(Tether("P1", "P2", length=ml, stiffness=spec.get("stiffness"),
-                              EA=spec.get("EA"), damping=spec.get("damping", 0.0)))
-    orbit = Orbit(rate=rate) if altitude is None else Orbit(altitude=altitude, mu=mu)
+        try:
+            tethers.append(Tether("P1", "P2", length=ml, stiffness=spec.get("stiffness"),
+                                  EA=spec.get("EA"), damping=spec.get("damping", 0.0)))
+        except ParameterError as err:
+            raise ParameterError(f"mass_tether.{err.field}", err.value, err.expected) from None
     if altitude is None and rate is None:
         raise ParameterError("rate", None, "an orbit rate [rad/s] or an altitude [m]")
-    system = TetheredSystem(
-        orbit=orbit,
-        body=RigidBody(mass, plate_inertia(mass, length, width)),
-        p1=PointMass(m1, (0.0, 0.0, h1)),
-        p2=PointMass(m2, (0.0, 0.0, -h2)),
-        tethers=tuple(tethers),
-        name=name,
-    )
+    orbit = Orbit(rate=rate) if altitude is None else Orbit(altitude=altitude, mu=mu)
+    try:
+        body = RigidBody(mass, plate_inertia(mass, length, width))
+    except ParameterError as err:  # the inertia, derived from mass, length and width
+        raise ParameterError("mass, length, width", (mass, length, width),
+                             f"a plate whose inertia is {err.expected} ({err.field} = "
+                             f"{err.value!r})") from None
+    try:
+        p1 = PointMass(m1, (0.0, 0.0, h1))
+        p2 = PointMass(m2, (0.0, 0.0, -h2))
+    except ParameterError as err:  # a starting position derived from the lengths
+        raise ParameterError("tether_length", tether_length if stand_off is None else stand_off,
+                             f"{err.expected} (the end masses' starting {err.field})") from None
+    system = TetheredSystem(orbit=orbit, body=body, p1=p1, p2=p2, tethers=tuple(tethers),
+                            name=name)
     if stand_off is not None:
         from ..core.eq53 import design_lengths
 
@@ -380,7 +445,7 @@ def build_preset(params: Mapping[str, Any], where: str = "preset") -> TetheredSy
     >>> build_preset({"length": -1.0})
     Traceback (most recent call last):
     ...
-    gyricstab.errors.ParameterError: preset.length = -1.0: expected a positive number
+    gyricstab.errors.ParameterError: preset.length = -1.0: expected a positive number [m]
     """
     params = dict(params)
     builder = preset_family(params.pop("family", DEFAULT_FAMILY), f"[{where}]")

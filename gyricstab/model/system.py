@@ -9,6 +9,9 @@ file that :mod:`gyricstab.model.io` reads.
 
 Units are SI (kg, m, s, N, rad).  Vectors and the inertia matrix are resolved in the body
 frame F_R (axis 1 along-track, axis 2 negative orbit normal, axis 3 nadir at equilibrium).
+Every number is checked by :mod:`gyricstab.model.values`: a real number (not a boolean, not a
+string), finite, of magnitude at most :data:`~gyricstab.model.values.MAX_MAGNITUDE`; so are the
+quantities derived on construction (a tether's k = EA / l, an orbit's mean motion).
 
 Examples
 --------
@@ -39,6 +42,17 @@ import numpy as np
 from ..errors import ParameterError
 from . import paths
 from .tables import write_system
+from .values import (
+    MAX_MAGNITUDE,
+    describe,
+    is_vector,
+    name_string,
+    nonnegative_number,
+    positive_number,
+    real_number,
+    tether_name,
+    vector3,
+)
 
 __all__ = [
     "MU_EARTH",
@@ -57,40 +71,6 @@ R_EARTH = 6378137.0
 
 _MASS_NAMES = ("P1", "P2")
 _NODE_NAMES = ("body", *_MASS_NAMES)
-
-
-def _finite(field_: str, value: Any) -> float:
-    try:
-        x = float(value)
-    except (TypeError, ValueError):
-        raise ParameterError(field_, value, "a real number") from None
-    if not math.isfinite(x):
-        raise ParameterError(field_, value, "a finite number (not NaN or inf)")
-    return x
-
-
-def _positive(field_: str, value: Any, unit: str) -> float:
-    x = _finite(field_, value)
-    if x <= 0.0:
-        raise ParameterError(field_, value, f"a positive number [{unit}]")
-    return x
-
-
-def _nonnegative(field_: str, value: Any, unit: str) -> float:
-    x = _finite(field_, value)
-    if x < 0.0:
-        raise ParameterError(field_, value, f"a non-negative number [{unit}]")
-    return x
-
-
-def _vector3(field_: str, value: Any) -> tuple[float, float, float]:
-    try:
-        seq = list(value)
-    except TypeError:
-        raise ParameterError(field_, value, "a list of 3 numbers [m]") from None
-    if len(seq) != 3:
-        raise ParameterError(field_, value, "a list of 3 numbers [m]")
-    return tuple(_finite(f"{field_}[{i}]", v) for i, v in enumerate(seq))  # type: ignore[return-value]
 
 
 @dataclass(frozen=True)
@@ -123,15 +103,26 @@ class Orbit:
                 "exactly one of 'rate' [rad/s] or 'altitude' [m]",
             )
         if self.rate is not None:
-            object.__setattr__(self, "rate", _positive("rate", self.rate, "rad/s"))
+            object.__setattr__(self, "rate", positive_number("rate", self.rate, "rad/s"))
         else:
-            object.__setattr__(self, "altitude", _nonnegative("altitude", self.altitude, "m"))
-        object.__setattr__(self, "mu", _positive("mu", self.mu, "m^3/s^2"))
-        object.__setattr__(self, "radius", _positive("radius", self.radius, "m"))
-        e = _finite("eccentricity", self.eccentricity)
+            object.__setattr__(self, "altitude",
+                               nonnegative_number("altitude", self.altitude, "m"))
+        object.__setattr__(self, "mu", positive_number("mu", self.mu, "m^3/s^2"))
+        object.__setattr__(self, "radius", positive_number("radius", self.radius, "m"))
+        e = real_number("eccentricity", self.eccentricity, "0 <= e < 1 (a closed orbit)")
         if not 0.0 <= e < 1.0:
             raise ParameterError("eccentricity", self.eccentricity, "0 <= e < 1 (a closed orbit)")
         object.__setattr__(self, "eccentricity", e)
+        if self.altitude is not None:
+            # the mean motion of tiny mu over a huge orbit underflows to 0 (no period)
+            w = self.mean_motion
+            if not (w > 0.0 and math.isfinite(2.0 * math.pi / w)):
+                raise ParameterError(
+                    "altitude", self.altitude, f"an orbit with a positive mean motion "
+                    f"sqrt(mu / (radius + altitude)^3) (got {w!r} rad/s with mu = {self.mu!r})"
+                )
+        elif not math.isfinite(2.0 * math.pi / self.rate):
+            raise ParameterError("rate", self.rate, "a rate whose period 2 pi / rate is finite")
 
     @property
     def mean_motion(self) -> float:
@@ -154,16 +145,18 @@ class Orbit:
 
 
 def _inertia_matrix(field_: str, value: Any) -> tuple[tuple[float, ...], ...]:
-    try:
-        arr = np.array(value, dtype=float)
-    except (TypeError, ValueError):
-        raise ParameterError(field_, value, "a 3x3 matrix of numbers [kg m^2]") from None
-    if arr.shape == (3,):
-        arr = np.diag(arr)
-    if arr.shape != (3, 3):
-        raise ParameterError(field_, value, "a 3x3 matrix (or 3 principal moments) [kg m^2]")
-    if not np.all(np.isfinite(arr)):
-        raise ParameterError(field_, value, "finite entries (no NaN or inf)")
+    shape = "a 3x3 matrix (or 3 principal moments) [kg m^2]"
+    if not is_vector(value):
+        raise ParameterError(field_, value, f"{shape}, not {describe(value)}")
+    rows = list(value)
+    if len(rows) == 3 and not any(is_vector(r) for r in rows):  # 3 principal moments
+        arr = np.diag([real_number(f"{field_}[{i}]", v, "a number [kg m^2]")
+                       for i, v in enumerate(rows)])
+    elif len(rows) == 3 and all(is_vector(r) and len(r) == 3 for r in rows):
+        arr = np.array([[real_number(f"{field_}[{i}][{j}]", v, "a number [kg m^2]")
+                         for j, v in enumerate(r)] for i, r in enumerate(rows)])
+    else:
+        raise ParameterError(field_, value, shape)
     scale = np.max(np.abs(arr))
     asym = np.max(np.abs(arr - arr.T))
     if asym > 1e-9 * scale:
@@ -205,7 +198,7 @@ class RigidBody:
     inertia: tuple[tuple[float, ...], ...]
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "mass", _positive("mass", self.mass, "kg"))
+        object.__setattr__(self, "mass", positive_number("mass", self.mass, "kg"))
         object.__setattr__(self, "inertia", _inertia_matrix("inertia", self.inertia))
 
     @property
@@ -236,8 +229,8 @@ class PointMass:
     position: tuple[float, float, float]
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "mass", _positive("mass", self.mass, "kg"))
-        object.__setattr__(self, "position", _vector3("position", self.position))
+        object.__setattr__(self, "mass", positive_number("mass", self.mass, "kg"))
+        object.__setattr__(self, "position", vector3("position", self.position))
 
 
 @dataclass(frozen=True)
@@ -282,29 +275,39 @@ class Tether:
     def __post_init__(self) -> None:
         for key in ("start", "end"):
             v = getattr(self, key)
-            if v not in _NODE_NAMES:
+            if not isinstance(v, str) or v not in _NODE_NAMES:
                 raise ParameterError(
                     "from" if key == "start" else "to", v, "one of 'body', 'P1', 'P2'"
                 )
         if self.start == self.end:
             raise ParameterError("to", self.end, f"a node other than 'from' ({self.start!r}): "
                                  "a tether cannot connect a node to itself")
-        object.__setattr__(self, "length", _positive("length", self.length, "m"))
+        object.__setattr__(self, "length", positive_number("length", self.length, "m"))
         if (self.stiffness is None) == (self.EA is None):
             raise ParameterError(
                 "stiffness", {"stiffness": self.stiffness, "EA": self.EA},
                 "exactly one of 'stiffness' [N/m] or 'EA' [N]",
             )
         if self.stiffness is not None:
-            object.__setattr__(self, "stiffness", _positive("stiffness", self.stiffness, "N/m"))
+            object.__setattr__(self, "stiffness",
+                               positive_number("stiffness", self.stiffness, "N/m"))
         else:
-            object.__setattr__(self, "EA", _positive("EA", self.EA, "N"))
-        object.__setattr__(self, "damping", _nonnegative("damping", self.damping, "N s/m"))
+            object.__setattr__(self, "EA", positive_number("EA", self.EA, "N"))
+            k = self.EA / self.length
+            if not 0.0 < k <= MAX_MAGNITUDE:
+                raise ParameterError(
+                    "EA", self.EA, f"a stiffness k = EA / length in (0, {MAX_MAGNITUDE:g}] N/m "
+                    f"(got {k!r} N/m with length = {self.length!r} m)"
+                )
+        object.__setattr__(self, "damping",
+                           nonnegative_number("damping", self.damping, "N s/m"))
+        if self.name is not None:
+            object.__setattr__(self, "name", tether_name("name", self.name))
         if self.is_body_tether:
             if self.attach is None:
                 raise ParameterError("attach", None, "a body attachment point [m, F_R] for a "
                                      "tether from the body")
-            object.__setattr__(self, "attach", _vector3("attach", self.attach))
+            object.__setattr__(self, "attach", vector3("attach", self.attach))
         elif self.attach is not None:
             raise ParameterError("attach", self.attach, "no attachment point for the P1-P2 "
                                  "tether (it connects two point masses)")
@@ -348,6 +351,15 @@ class TetheredSystem:
     name: str = ""
 
     def __post_init__(self) -> None:
+        for key, kind in (("orbit", Orbit), ("body", RigidBody), ("p1", PointMass),
+                          ("p2", PointMass)):
+            if not isinstance(getattr(self, key), kind):
+                where = {"p1": "masses.P1", "p2": "masses.P2"}.get(key, key)
+                raise ParameterError(where, getattr(self, key), f"a {kind.__name__}")
+        if not is_vector(self.tethers):
+            raise ParameterError("tethers", self.tethers,
+                                 f"a list of Tether objects, not {describe(self.tethers)}")
+        object.__setattr__(self, "name", name_string("name", self.name))
         tethers = tuple(self.tethers)
         object.__setattr__(self, "tethers", tethers)
         named = []
