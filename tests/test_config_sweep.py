@@ -4,7 +4,10 @@ from __future__ import annotations
 
 import copy
 import dataclasses
+import os
 import pickle
+import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -13,7 +16,7 @@ import pytest
 from gyricstab.errors import ConfigError, ParameterError
 from gyricstab.model import presets
 from gyricstab.model.presets import plate_antenna
-from gyricstab.model.spec import CHART_KINDS, Axis, load_sweep
+from gyricstab.model.spec import CHART_KINDS, Axis, check_outputs, load_sweep
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -122,3 +125,199 @@ def test_chart_kinds_are_the_command_lines():
     sweep.add_cli(subs)
     kind = next(a for a in subs.choices["plot"]._actions if a.dest == "kind")
     assert tuple(kind.choices) == CHART_KINDS
+
+
+# -- issue 14: a spec's outputs, its values, what it says before any work ------------------
+AXIS = '[[axes]]\npath = "orbit.rate"\nvalues = [0.5, 1.0]\n'
+
+
+@pytest.fixture
+def folder(tmp_path):
+    """A spec folder with a system file: tmp/sweeps/{systems/sys.toml}, and tmp/elsewhere/."""
+    sweeps = tmp_path / "sweeps"
+    (sweeps / "systems").mkdir(parents=True)
+    (tmp_path / "elsewhere").mkdir()
+    plate_antenna().to_toml(sweeps / "systems" / "sys.toml")
+    return sweeps
+
+
+def write_spec(folder, output="", head='system = "systems/sys.toml"\n', axes=AXIS, name="s"):
+    path = folder / f"{name}.toml"
+    path.write_text(head + axes + ("[output]\n" + output if output else ""))
+    return path
+
+
+@pytest.mark.parametrize("output", [
+    'csv = "../out.csv"',
+    'csv = "results/../../out.csv"',
+    'modes = "/tmp/modes.csv"',
+    'chart = "../elsewhere/chart.png"',
+    'chart = "~/chart.png"',
+    'chart = "C:\\\\charts\\\\x.png"',
+    'more_charts = [{ kind = "k1k3", path = "../../k1k3.png" }]',
+])
+def test_spec_outputs_stay_inside_the_spec_folder(folder, output):
+    """A spec wrote anywhere: ../ and absolute paths, creating folders on the way."""
+    spec = write_spec(folder, output + "\n")
+    key = output.split(" ", 1)[0]
+    with pytest.raises(ConfigError, match=rf"\[output\]\.{key}.* = .*: expected a (path ins|"
+                                          r"path relative)"):
+        load_sweep(spec)
+    assert sorted(p.name for p in folder.parent.iterdir()) == ["elsewhere", "sweeps"]
+
+
+def test_spec_outputs_inside_its_folder_are_fine_and_nothing_is_created(folder):
+    spec = load_sweep(write_spec(folder, 'csv = "results/deep/s.csv"\nchart = "s.svg"\n'
+                                         'modes = "./results/s-modes.csv"\n'))
+    assert spec.output["csv"] == folder / "results" / "deep" / "s.csv"
+    assert spec.output["modes"] == folder / "results" / "s-modes.csv"
+    assert not (folder / "results").exists()  # folders are the sweep's to create, at work
+    assert spec.folder == folder and spec.inputs == (folder / "s.toml",
+                                                     folder / "systems" / "sys.toml")
+    assert spec.charts == (("loci", folder / "s.svg"),)
+
+
+def test_a_symlink_does_not_lead_an_output_out_of_the_folder(folder):
+    (folder / "results").symlink_to(folder.parent / "elsewhere")
+    with pytest.raises(ConfigError, match=r"\[output\]\.csv = 'results/s\.csv': expected a "
+                                          r"path inside the spec's folder .*elsewhere/s\.csv"):
+        load_sweep(write_spec(folder, 'csv = "results/s.csv"\n'))
+    (folder / "out.csv").symlink_to(folder.parent / "elsewhere" / "victim.csv")
+    with pytest.raises(ConfigError, match="inside the spec's folder"):
+        load_sweep(write_spec(folder, 'csv = "out.csv"\n'))
+
+
+@pytest.mark.parametrize(("output", "words"), [
+    ('csv = "s.toml"', r"\[output\]\.csv = .*s\.toml: expected a file that is not an input "
+                       r"\(it is .*s\.toml, which the sweep reads\)"),
+    ('modes = "systems/sys.toml"', r"\.modes = .*sys\.toml: expected a file that is not an in"),
+    ('csv = "./systems/../s.toml"', "not an input"),
+    ('csv = "hard-link.csv"', r"not an input \(it is .*sys\.toml"),
+])
+def test_outputs_are_never_inputs(folder, output, words):
+    """Outputs overwrote without warning, the spec itself and its system file included."""
+    os.link(folder / "systems" / "sys.toml", folder / "hard-link.csv")
+    before = (folder / "systems" / "sys.toml").read_bytes()
+    with pytest.raises(ConfigError, match=words):
+        load_sweep(write_spec(folder, output + "\n"))
+    assert (folder / "systems" / "sys.toml").read_bytes() == before
+
+
+@pytest.mark.parametrize(("output", "words"), [
+    ('csv = "systems"', r"\.csv = .*systems: expected a file, not an existing directory"),
+    ('csv = "systems/sys.toml/x.csv"', r"expected a path whose folders are folders"),
+    ('csv = "a.csv"\nmodes = "a.csv"', r"\.modes = .*a\.csv: expected another file than .*"
+                                       r"\.csv \(two outputs in one file\)"),
+    ('csv = "a.csv"\nchart = "a.png"\nmore_charts = [{ kind = "k1k3", path = "a.png" }]',
+     r"more_charts\[0\]\.path = .*a\.png: expected another file than .*\.chart"),
+    ('chart = "a.csv"', r"\.chart = .*a\.csv: expected a chart file ending in one of \.png"),
+    ('chrat = "a.png"', r"unknown key 'chrat' \(did you mean 'chart'\?\)"),
+    ('csv = 3', r"\.csv = 3: expected a file path \(a string\), not a number"),
+    ('more_charts = [{ kind = "k1k3", path = 3 }]', r"path = 3: expected a file path"),
+    ('x = "orbit.rat"', r"\.x = 'orbit\.rat': expected an axis column, one of \['orbit\.rate'"),
+    ('chart = "a.png"\nchart_kind = "map"', r"chart_kind = 'map': a stability map needs two"),
+])
+def test_bad_outputs_are_refused_at_load_before_any_work(folder, output, words):
+    with pytest.raises(ConfigError, match=words):
+        load_sweep(write_spec(folder, output + "\n"))
+
+
+def test_check_outputs_for_paths_typed_on_the_command_line(folder):
+    """The command line's paths may go anywhere (no folder), the other rules hold."""
+    spec = load_sweep(write_spec(folder))
+    far = folder.parent / "elsewhere"
+    check_outputs({"-o": far / "x.csv", "--chart": far / "x.png"}, spec.inputs)
+    with pytest.raises(ConfigError, match=r"^--modes = .*x\.csv: expected another file than -o"):
+        check_outputs({"-o": far / "x.csv", "--modes": far / "x.csv"}, spec.inputs)
+    with pytest.raises(ConfigError, match=r"^-o = .*sys\.toml: expected a file that is not an"):
+        check_outputs({"-o": folder / "systems" / "sys.toml"}, spec.inputs)
+    with pytest.raises(ConfigError, match=r"^-o = .*elsewhere: expected a file, not an exist"):
+        check_outputs({"-o": far}, spec.inputs)
+
+
+@pytest.mark.parametrize(("axes", "err", "words"), [
+    ('[[axes]]\npath = "orbit.rate"\nvalues = [true, 1.0]\n', ParameterError,
+     r"axes\[orbit\.rate\]\.values = True: expected numbers, not a boolean"),
+    ('[[axes]]\npath = "orbit.rate"\nvalues = ["1.0"]\n', ParameterError,
+     r"axes\[orbit\.rate\]\.values = '1\.0': expected numbers, not a string"),
+    ('[[axes]]\npath = "orbit.rate"\nvalues = [[1.0]]\n', ParameterError, "not a list"),
+    ('[[axes]]\npath = "orbit.rate"\nvalues = "1.0"\n', ConfigError, "expected a list of num"),
+    ('[[axes]]\npath = 3\nvalues = [1.0]\n', ConfigError, r"path = 3: expected a parameter"),
+    ('[[axes]]\npath = "orbit.rate"\nlinspace = [0.1, 1.0, 1000000000000]\n', ParameterError,
+     r"linspace\[2\] = 1000000000000: expected a count of at most 1000000 values"),
+    ('[[axes]]\npath = "orbit.rate"\nvalues = [0.5]\n[[axes]]\npath = "tethers.length"\n'
+     'values = [1.0, 2.0]\n', ConfigError, r"mode = 'zip': the axes must have equal lengths"),
+])
+def test_axis_values_are_numbers(folder, axes, err, words):
+    head = 'system = "systems/sys.toml"\n' + ('mode = "zip"\n' if "zip" in words else "")
+    with pytest.raises(err, match=words):
+        load_sweep(write_spec(folder, head=head, axes=axes))
+
+
+def test_axis_refuses_strings_and_booleans_in_python():
+    with pytest.raises(ParameterError, match=r"^axes\[orbit\.rate\]\.values = '123': expected a"
+                                             r" list of numbers, not a string"):
+        Axis("orbit.rate", "123")  # was (1.0, 2.0, 3.0)
+    with pytest.raises(ParameterError, match=r"values = True: expected numbers, not a boolean"):
+        Axis("orbit.rate", [True])
+    with pytest.raises(ParameterError, match=r"values = np\.True_|values = True"):
+        Axis("orbit.rate", np.array([True, False]))
+    with pytest.raises(ParameterError, match=r"^axes\[orbit\.rate\]\.scale = 'yes': expected tr"):
+        Axis("orbit.rate", [1.0], scale="yes")  # was bool('yes')
+    assert Axis("orbit.rate", np.array([1, 2])).values == (1.0, 2.0)
+
+
+def test_spec_says_its_size_before_any_work(folder):
+    """A 10^12-point grid: the point count (exact, a Python int) is on the spec, so that the
+    sweep can refuse before any work what would not fit in memory."""
+    axes = "".join(f'[[axes]]\npath = "{p}"\nlinspace = [1.0, 2.0, 1000]\n'
+                   for p in ("orbit.rate", "tethers.length", "tethers.damping", "body.mass"))
+    spec = load_sweep(write_spec(folder, axes=axes))
+    assert spec.shape == (1000,) * 4 and spec.size == 10**12 and isinstance(spec.size, int)
+    zipped = load_sweep(write_spec(folder, head='system = "systems/sys.toml"\nmode = "zip"\n',
+                                   axes=axes))
+    assert zipped.shape == (1000,) and zipped.size == 1000
+
+
+@pytest.mark.parametrize(("head", "err", "words"), [
+    ('[preset]\nmass_tether = "x"\n', ParameterError,
+     r"s\.toml \[preset\]: preset\.mass_tether = 'x': expected a table"),
+    ('[preset]\nlength = true\n', ParameterError, r"preset\.length = True: .*not a boolean"),
+    ('[preset]\nstiffness = 1e4\nEA = 1e5\n', ConfigError,
+     r"give one of 'stiffness' and 'EA', not both"),
+    ('[preset]\ntether_length = 300.0\nstand_off = 290.0\n', ConfigError, "tether_length"),
+    ('name = 5\n[preset]\n', ParameterError, r"s\.toml: name = 5: expected a string"),
+    ('description = ["x"]\n[preset]\n', ParameterError, r"description = \['x'\]: expected a s"),
+    ('description = "two\\nlines"\n[preset]\n', ParameterError, "one line of at most"),
+    ('chunk_size = 1000000000000\n[preset]\n', ParameterError, r"chunk_size = 1000000000000"),
+])
+def test_spec_values_are_checked_at_load(folder, head, err, words):
+    with pytest.raises(err, match=words):
+        load_sweep(write_spec(folder, head=head))
+
+
+def test_an_axis_that_another_parameter_would_override_is_refused(folder):
+    """[preset] EA with a preset.stiffness axis: EA wins, the axis would do nothing."""
+    axes = '[[axes]]\npath = "preset.stiffness"\nvalues = [1e4, 2e4]\n'
+    with pytest.raises(ConfigError, match=r"\[preset\] and the axes: give one of 'stiffness'"):
+        load_sweep(write_spec(folder, head="[preset]\nEA = 1e5\n", axes=axes))
+    assert load_sweep(write_spec(folder, head="[preset]\n", axes=axes)).size == 2
+
+
+def test_sweep_cli_refuses_a_bad_output_before_any_work(folder):
+    spec = write_spec(folder, 'csv = "../../escaped.csv"\n')
+    r = subprocess.run([sys.executable, "-m", "gyricstab", "sweep", str(spec)],
+                       capture_output=True, text=True, timeout=120)
+    assert r.returncode == 2 and r.stderr.count("\n") == 1, r.stderr
+    assert "[output].csv = '../../escaped.csv': expected a path inside" in r.stderr
+    assert "Traceback" not in r.stderr
+    assert sorted(p.name for p in folder.iterdir()) == ["s.toml", "systems"]
+
+
+def test_shipped_specs_write_inside_their_folder():
+    """The shipped specs wrote their charts to ../docs/img; now under sweeps/results/ (the
+    documentation's charts need a command-line destination: see docs/reliability.md)."""
+    for path in sorted((ROOT / "sweeps").glob("*.toml")):
+        spec = load_sweep(path)
+        for target in [spec.output["csv"], *(p for _, p in spec.charts)]:
+            assert target.parent == ROOT / "sweeps" / "results", (path.name, target)

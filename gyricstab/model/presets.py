@@ -23,7 +23,7 @@ import inspect
 import math
 import numbers
 import textwrap
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Collection, Mapping, Sequence
 from pathlib import Path
 from types import MappingProxyType
 from typing import Any
@@ -45,6 +45,7 @@ __all__ = [
     "EXCLUSIVE_PARAMETERS",
     "PRESET_FAMILIES",
     "build_preset",
+    "check_exclusive",
     "plate_antenna",
     "plate_inertia",
     "preset_family",
@@ -397,7 +398,8 @@ def preset_table(table: Any, where: str) -> dict[str, Any]:
     Raises
     ------
     ConfigError
-        Not a table, an unknown family, an unknown key.
+        Not a table, an unknown family, an unknown key, two parameters of which one would
+        override the other (:func:`check_exclusive`).
 
     Examples
     --------
@@ -414,8 +416,32 @@ def preset_table(table: Any, where: str) -> dict[str, Any]:
     family = params.get("family", DEFAULT_FAMILY)
     preset_family(family, where)
     check_keys(params, set(preset_parameters(family)) | {"family"}, where)
+    check_exclusive(params, where)
     params["family"] = family
     return params
+
+
+def check_exclusive(given: Collection[str], where: str) -> None:
+    """Refuse two parameters of which one would override the other (:data:`EXCLUSIVE_PARAMETERS`).
+
+    ``given`` are the parameter names given (a table's keys, with a sweep's preset axes).
+
+    Raises
+    ------
+    ConfigError
+        Both of a pair are given: the one overridden would be ignored silently.
+
+    Examples
+    --------
+    >>> check_exclusive({"stiffness": 2e4, "EA": 1e5}, "[preset]")
+    Traceback (most recent call last):
+    ...
+    gyricstab.errors.ConfigError: [preset]: give one of 'stiffness' and 'EA', not both ('EA' ...
+    """
+    for first, second in EXCLUSIVE_PARAMETERS:
+        if first in given and second in given:
+            raise ConfigError(f"{where}: give one of {first!r} and {second!r}, not both "
+                              f"({second!r} would override {first!r})")
 
 
 def build_preset(params: Mapping[str, Any], where: str = "preset") -> TetheredSystem:

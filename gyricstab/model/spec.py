@@ -9,6 +9,13 @@ Chart kinds are named here (:data:`CHART_KINDS`) so that a bad ``chart_kind`` is
 when the file is read, before any work; the charts themselves are drawn in the analysis layer
 (:mod:`gyricstab.analysis.plotting`), whose kinds are tested to be these.
 
+A sweep file is untrusted input, and so are the files it names to write.  Its ``[output]``
+paths stay inside the spec's own folder (:attr:`SweepSpec.folder`; sub-folders such as
+``results/`` may be created there), are never one of its inputs (:attr:`SweepSpec.inputs`: the
+spec itself, its system file), never an existing directory, and are all different; all of it
+is checked when the file is read, before any work.  A path the user types on the command line
+may go anywhere: :func:`check_outputs` without a folder checks the rest of the rules for it.
+
 Examples
 --------
 >>> a = Axis("orbit.rate", [0.5, 1.0, 2.0])
@@ -23,25 +30,51 @@ dataclasses.FrozenInstanceError: cannot assign to field 'values'
 from __future__ import annotations
 
 import math
+import numbers
 import os
+import stat
+import unicodedata
 from collections.abc import Mapping
-from dataclasses import dataclass
-from pathlib import Path
+from dataclasses import dataclass, field
+from pathlib import Path, PurePosixPath, PureWindowsPath
 from types import MappingProxyType
 from typing import Any
 
 import numpy as np
 
-from ..errors import ConfigError, ParameterError
+from ..errors import ConfigError, GyricstabError, ParameterError, shown
 from .io import load_system_or_preset
-from .presets import preset_table
+from .presets import build_preset, check_exclusive, preset_table
+from .status import STATUSES
 from .system import TetheredSystem
 from .toml import check_keys, read_toml
+from .values import describe, is_vector, name_string
 
-__all__ = ["CHART_KINDS", "Axis", "SweepSpec", "axis_from_dict", "load_sweep"]
+__all__ = [
+    "CHART_KINDS",
+    "CHART_SUFFIXES",
+    "MAX_AXIS_VALUES",
+    "MAX_CHUNK_SIZE",
+    "MAX_DESCRIPTION_LENGTH",
+    "STATUSES",
+    "Axis",
+    "SweepSpec",
+    "axis_from_dict",
+    "check_outputs",
+    "load_sweep",
+]
 
 #: The chart kinds a sweep file may ask for (``chart_kind``, ``more_charts``).
 CHART_KINDS = ("map", "loci", "k1k3", "eigenvalues")
+#: The file suffixes a chart may have (the format is chosen by the suffix).
+CHART_SUFFIXES = (".png", ".svg", ".pdf", ".eps", ".ps", ".jpg", ".jpeg", ".tif", ".tiff",
+                  ".webp")
+#: The most values one axis may have (an axis holds its values as a tuple of floats).
+MAX_AXIS_VALUES = 1_000_000
+#: The largest ``chunk_size`` (points per chunk, the unit of work held in memory at once).
+MAX_CHUNK_SIZE = 1 << 20
+#: The longest description [characters].
+MAX_DESCRIPTION_LENGTH = 1000
 
 _SWEEP_KEYS = {"name", "description", "system", "preset", "mode", "axes", "output", "chunk_size"}
 _AXIS_KEYS = {"path", "values", "linspace", "logspace", "scale"}
@@ -87,18 +120,34 @@ class Axis:
         path, values = self.path, self.values
         if not isinstance(path, str) or not path:
             raise ParameterError("axes.path", path, "a parameter path such as 'orbit.rate'")
-        try:
-            vals = [float(v) for v in values]
-        except (TypeError, ValueError):
-            raise ParameterError(f"axes[{path}].values", values, "a list of numbers") from None
+        where = f"axes[{path}].values"
+        if not is_vector(values):  # a string is not a list of its characters
+            raise ParameterError(where, values, f"a list of numbers, not {describe(values)}")
+        if len(values) > MAX_AXIS_VALUES:
+            raise ParameterError(where, f"{len(values)} values",
+                                 f"at most {MAX_AXIS_VALUES} values on one axis")
+        vals = []
+        for v in values:
+            if isinstance(v, np.ndarray) and v.ndim == 0:
+                v = v[()]
+            if isinstance(v, bool | np.bool_) or not isinstance(v, numbers.Real):
+                # true is not 1.0, "300" is not 300.0: nothing is converted silently
+                raise ParameterError(where, v, f"numbers, not {describe(v)}")
+            try:
+                x = float(v)
+            except OverflowError:
+                x = math.inf
+            if not math.isfinite(x):
+                raise ParameterError(where, v, "finite numbers")
+            vals.append(x)
         if not vals:
-            raise ParameterError(f"axes[{path}].values", list(values), "at least one value")
-        for v in vals:
-            if not math.isfinite(v):
-                raise ParameterError(f"axes[{path}].values", v, "finite numbers")
+            raise ParameterError(where, list(values), "at least one value")
         object.__setattr__(self, "values", tuple(vals))
-        object.__setattr__(self, "scale", bool(self.scale))
-        object.__setattr__(self, "log", bool(self.log))
+        for key in ("scale", "log"):
+            flag = getattr(self, key)
+            if not isinstance(flag, bool | np.bool_ | int) or flag not in (0, 1):
+                raise ParameterError(f"axes[{path}].{key}", flag, "true or false")
+            object.__setattr__(self, key, bool(flag))
 
     @property
     def column(self) -> str:
@@ -137,6 +186,9 @@ def axis_from_dict(t: Any, where: str) -> Axis:
     """
     check_keys(t, _AXIS_KEYS, where, required={"path"})
     path = t["path"]
+    if not isinstance(path, str) or not path:
+        raise ConfigError(f"{where}.path = {shown(path)}: expected a parameter path such as "
+                          "'orbit.rate'")
     kinds = [k for k in ("values", "linspace", "logspace") if k in t]
     if len(kinds) != 1:
         raise ConfigError(f"{where} (path {path!r}): give exactly one of 'values', 'linspace', "
@@ -148,13 +200,16 @@ def axis_from_dict(t: Any, where: str) -> Axis:
         raise ConfigError(f"{where}.scale = {scale!r}: expected true or false")
     if kind == "values":
         if not isinstance(raw, list):
-            raise ConfigError(f"{where}.values = {raw!r}: expected a list of numbers")
+            raise ConfigError(f"{where}.values = {shown(raw)}: expected a list of numbers")
         return Axis(path, raw, scale=scale)
     if not (isinstance(raw, list) and len(raw) == 3):
-        raise ConfigError(f"{where}.{kind} = {raw!r}: expected [first, last, count]")
+        raise ConfigError(f"{where}.{kind} = {shown(raw)}: expected [first, last, count]")
     first, last, num = raw
     if not isinstance(num, int) or isinstance(num, bool) or num < 1:
         raise ParameterError(f"{where}.{kind}[2]", num, "a positive integer count")
+    if num > MAX_AXIS_VALUES:
+        raise ParameterError(f"{where}.{kind}[2]", num,
+                             f"a count of at most {MAX_AXIS_VALUES} values on one axis")
     for v in (first, last):
         if not isinstance(v, int | float) or isinstance(v, bool) or not math.isfinite(v):
             raise ParameterError(f"{where}.{kind}", raw, "finite numbers [first, last, count]")
@@ -183,9 +238,13 @@ class SweepSpec:
     mode : {"grid", "zip"}
     output : mapping
         ``csv``, ``chart``, ``modes`` (paths resolved against the sweep file's folder),
-        ``chart_kind``, ``x``, ``y``, ``more_charts`` (a tuple of (kind, path)).
+        ``chart_kind``, ``x``, ``y``, ``more_charts`` (a tuple of (kind, path)).  The paths
+        were checked by :func:`check_outputs` when the file was read.
     chunk_size : int or None
     source : Path
+        The sweep file.
+    inputs : tuple of Path
+        The files the spec reads (the spec itself, its system file): never an output.
 
     Examples
     --------
@@ -195,6 +254,8 @@ class SweepSpec:
     SweepSpec('s', axes=['orbit.rate'], mode='grid')
     >>> spec.output["chart_kind"], spec.axes
     ('loci', (Axis('orbit.rate', [1.0], scale=False, log=False),))
+    >>> spec.shape, spec.size, spec.folder
+    ((1,), 1, PosixPath('.'))
     """
 
     name: str
@@ -205,15 +266,51 @@ class SweepSpec:
     output: Mapping[str, Any]
     chunk_size: int | None
     source: Path
+    inputs: tuple[Path, ...] = field(default=())
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "axes", tuple(self.axes))
+        object.__setattr__(self, "source", Path(self.source))
+        object.__setattr__(self, "inputs", tuple(Path(p) for p in self.inputs))
+        if not self.axes or not all(isinstance(a, Axis) for a in self.axes):
+            raise ParameterError("axes", self.axes, "at least one Axis")
+        if self.mode not in ("grid", "zip"):
+            raise ParameterError("mode", self.mode, "'grid' or 'zip'")
+        if self.mode == "zip" and len({len(a) for a in self.axes}) > 1:
+            raise ParameterError("mode", self.mode, "axes of equal lengths to zip (got "
+                                 + ", ".join(f"{a.path}: {len(a)}" for a in self.axes) + ")")
         if isinstance(self.system, Mapping):
             object.__setattr__(self, "system", MappingProxyType(dict(self.system)))
         output = dict(self.output)
         if "more_charts" in output:
             output["more_charts"] = tuple(tuple(c) for c in output["more_charts"])
         object.__setattr__(self, "output", MappingProxyType(output))
+
+    @property
+    def folder(self) -> Path:
+        """The spec's own folder: where its outputs are resolved, and stay."""
+        return self.source.parent
+
+    @property
+    def shape(self) -> tuple[int, ...]:
+        """The points' shape: one length per axis for a grid, ``(n,)`` for zipped axes."""
+        if self.mode == "zip":
+            return (len(self.axes[0]),)
+        return tuple(len(a) for a in self.axes)
+
+    @property
+    def size(self) -> int:
+        """The number of points (a Python int: exact however large the grid), so that a
+        sweep can refuse, before any work, a grid that would not fit in memory."""
+        return math.prod(self.shape)
+
+    @property
+    def charts(self) -> tuple[tuple[str, Path], ...]:
+        """Every chart the spec asks for, as (kind, path): ``chart`` first, with
+        ``chart_kind``, then ``more_charts``."""
+        first = ((self.output["chart_kind"], self.output["chart"]),) \
+            if "chart" in self.output else ()
+        return first + tuple(self.output.get("more_charts", ()))
 
     def __hash__(self) -> int:
         return hash((self.name, self.axes, self.mode, self.source))
@@ -222,7 +319,7 @@ class SweepSpec:
         # read-only mappings do not pickle: rebuild from plain ones
         system = dict(self.system) if isinstance(self.system, Mapping) else self.system
         return (SweepSpec, (self.name, self.description, system, self.axes, self.mode,
-                            dict(self.output), self.chunk_size, self.source))
+                            dict(self.output), self.chunk_size, self.source, self.inputs))
 
     def __repr__(self) -> str:
         return f"SweepSpec({self.name!r}, axes={[a.column for a in self.axes]}, mode={self.mode!r})"
@@ -231,10 +328,17 @@ class SweepSpec:
 def load_sweep(path: str | Path) -> SweepSpec:
     """Read a sweep file (schema: docs/sweeps.md).
 
+    Everything that can be checked without evaluating a point is checked here, before any
+    work: the keys and their types, the axes (numbers, not booleans or strings), a preset's
+    parameters (the base system is built once), zipped axes of equal lengths, the chart's
+    axes, and the outputs (:func:`check_outputs`: inside the spec's folder, not an input,
+    not a directory, all different).
+
     Raises
     ------
     ConfigError
-        Unreadable file, unknown or missing key, an axis without values.
+        Unreadable file, unknown or missing key, an axis without values, a value of the
+        wrong kind, an output that breaks a rule of :func:`check_outputs`.
     ParameterError
         A value outside its domain (the message names the field).
 
@@ -252,6 +356,18 @@ def load_sweep(path: str | Path) -> SweepSpec:
     >>> spec = load_sweep(d / "s.toml")
     >>> spec.mode, [round(v, 6) for v in spec.axes[0].values], spec.axes[0].log
     ('grid', [0.1, 1.0, 10.0], True)
+    >>> _ = (d / "bad.toml").write_text('''
+    ... system = "../etc/antenna.toml"
+    ... [[axes]]
+    ... path = "orbit.rate"
+    ... values = [1.0]
+    ... [output]
+    ... csv = "../../elsewhere.csv"
+    ... ''')
+    >>> load_sweep(d / "bad.toml")
+    Traceback (most recent call last):
+    ...
+    gyricstab.errors.ConfigError: .../bad.toml [output].csv = '../../elsewhere.csv': expected ...
     """
     path = Path(path)
     data = read_toml(path)
@@ -259,63 +375,232 @@ def load_sweep(path: str | Path) -> SweepSpec:
     check_keys(data, _SWEEP_KEYS, src, required={"axes"})
     if ("system" in data) == ("preset" in data):
         raise ConfigError(f"{src}: give exactly one of 'system' (a system file) or [preset]")
-    if "system" in data:
-        ref = data["system"]
-        if not isinstance(ref, str):
-            raise ConfigError(f"{src}: system = {ref!r}: expected the path of a system file")
-        sys_path = (path.parent / ref) if not Path(ref).is_absolute() else Path(ref)
-        system: Any = load_system_or_preset(sys_path)
-    else:
-        system = preset_table(data["preset"], f"{src} [preset]")
+    name = _text(data, "name", path.stem, src)
+    description = _text(data, "description", "", src)
     mode = data.get("mode", "grid")
     if mode not in ("grid", "zip"):
-        raise ConfigError(f"{src}: mode = {mode!r}: expected 'grid' or 'zip'")
+        raise ConfigError(f"{src}: mode = {shown(mode)}: expected 'grid' or 'zip'")
     axes_t = data["axes"]
     if not isinstance(axes_t, list) or not axes_t:
         raise ConfigError(f"{src}: axes: expected at least one [[axes]] table")
     axes = [axis_from_dict(t, f"{src} [[axes]] #{i}") for i, t in enumerate(axes_t)]
-    output = _output(data.get("output", {}), path, src, n_axes=len(axes))
+    if mode == "zip" and len({len(a) for a in axes}) > 1:
+        raise ConfigError(f"{src}: mode = 'zip': the axes must have equal lengths (got "
+                          + ", ".join(f"{a.path}: {len(a)}" for a in axes) + ")")
     chunk = data.get("chunk_size")
-    if chunk is not None and (not isinstance(chunk, int) or isinstance(chunk, bool) or chunk < 1):
-        raise ParameterError(f"{src}: chunk_size", chunk, "a positive integer")
+    if chunk is not None and (not isinstance(chunk, int) or isinstance(chunk, bool)
+                              or not 1 <= chunk <= MAX_CHUNK_SIZE):
+        raise ParameterError(f"{src}: chunk_size", chunk,
+                             f"a positive integer of at most {MAX_CHUNK_SIZE}")
+    inputs = [path]
+    if "system" in data:
+        ref = data["system"]
+        if not isinstance(ref, str) or not ref or "\0" in ref:
+            raise ConfigError(f"{src}: system = {shown(ref)}: expected the path of a system file")
+        sys_path = (path.parent / ref) if not Path(ref).is_absolute() else Path(ref)
+        inputs.append(sys_path)
+    # the outputs first: they need only the paths of the inputs, and are cheap to check
+    output = _output(data.get("output", {}), path, src, axes, inputs)
+    if "system" in data:
+        system: Any = load_system_or_preset(sys_path)
+        where = f"{sys_path} [preset]"
+    else:
+        system = preset_table(data["preset"], f"{src} [preset]")
+        where = f"{src} [preset]"
+    if isinstance(system, Mapping):
+        # a sweep's preset axes set preset parameters too: one of a pair that overrides the
+        # other, set on an axis, would be ignored at every point
+        axis_params = {a.path.split(".", 1)[1] for a in axes if a.path.startswith("preset.")}
+        check_exclusive(set(system) | axis_params, f"{where} and the axes")
+        try:  # the base system, built once: a bad parameter is an error before any work
+            build_preset(system, "preset")
+        except GyricstabError as err:
+            raise type(err)(*_prefixed(err, where)) from None
     return SweepSpec(
-        name=str(data.get("name", path.stem)), description=str(data.get("description", "")),
-        system=system, axes=axes, mode=mode, output=output, chunk_size=chunk, source=path,
+        name=name, description=description, system=system, axes=axes, mode=mode,
+        output=output, chunk_size=chunk, source=path, inputs=tuple(inputs),
     )
 
 
-def _output(out_t: Any, path: Path, src: str, n_axes: int) -> dict[str, Any]:
-    """The ``[output]`` table, checked, with its file paths resolved against the spec's folder.
+def _prefixed(err: GyricstabError, where: str) -> tuple:
+    """The arguments of ``err``'s class naming the file ``where`` it came from."""
+    if isinstance(err, ParameterError):
+        return (f"{where}: {err.field}", err.value, err.expected)
+    return (f"{where}: {err}",)
 
-    (Where issue 14's checks of output paths belong: inside the spec's folder, not an input.)
-    """
-    check_keys(out_t, _OUTPUT_KEYS, f"{src} [output]")
+
+def _text(data: Mapping[str, Any], key: str, default: str, src: str) -> str:
+    value = data.get(key, default)
+    if key == "name":
+        return name_string(f"{src}: name", value)
+    if not isinstance(value, str):
+        raise ParameterError(f"{src}: {key}", value, f"a string, not {describe(value)}")
+    if len(value) > MAX_DESCRIPTION_LENGTH or any(
+            unicodedata.category(c).startswith("C") for c in value):
+        raise ParameterError(f"{src}: {key}", value, f"one line of at most "
+                             f"{MAX_DESCRIPTION_LENGTH} printable characters")
+    return value
+
+
+def _output(out_t: Any, path: Path, src: str, axes: list[Axis],
+            inputs: list[Path]) -> dict[str, Any]:
+    """The ``[output]`` table, checked, with its file paths resolved against the spec's folder."""
+    where = f"{src} [output]"
+    check_keys(out_t, _OUTPUT_KEYS, where)
     output: dict[str, Any] = {}
+    files: dict[str, Path] = {}
     for key in ("csv", "chart", "modes"):
         if key in out_t:
-            if not isinstance(out_t[key], str):
-                raise ConfigError(f"{src} [output].{key} = {out_t[key]!r}: expected a file path")
-            output[key] = Path(os.path.normpath(path.parent / out_t[key]))
-    kind = out_t.get("chart_kind", "map" if n_axes >= 2 else "loci")
-    _check_chart_kind(kind, f"{src} [output].chart_kind")
+            files[key] = _relative_path(out_t[key], path.parent, f"{where}.{key}")
+            output[key] = files[key]
+    kind = out_t.get("chart_kind", "map" if len(axes) >= 2 else "loci")
+    _check_chart_kind(kind, f"{where}.chart_kind")
     output["chart_kind"] = kind
+    columns = [a.column for a in axes]
     for key in ("x", "y"):
         if key in out_t:
-            output[key] = str(out_t[key])
+            value = out_t[key]
+            if not isinstance(value, str) or value not in columns:
+                raise ConfigError(f"{where}.{key} = {shown(value)}: expected an axis column, "
+                                  f"one of {columns}")
+            output[key] = value
     more = out_t.get("more_charts", [])
     if not isinstance(more, list):
-        raise ConfigError(f"{src} [output].more_charts: expected an array of "
+        raise ConfigError(f"{where}.more_charts: expected an array of "
                           "{ kind = ..., path = ... } tables")
     charts: list[tuple[str, Path]] = []
     for i, c in enumerate(more):
-        where = f"{src} [output].more_charts[{i}]"
-        check_keys(c, {"kind", "path"}, where, required={"kind", "path"})
-        _check_chart_kind(c["kind"], f"{where}.kind")
-        charts.append((c["kind"], Path(os.path.normpath(path.parent / str(c["path"])))))
+        at = f"{where}.more_charts[{i}]"
+        check_keys(c, {"kind", "path"}, at, required={"kind", "path"})
+        _check_chart_kind(c["kind"], f"{at}.kind")
+        target = _relative_path(c["path"], path.parent, f"{at}.path")
+        files[f"more_charts[{i}].path"] = target
+        charts.append((c["kind"], target))
     output["more_charts"] = charts
+    kinds = [(f"{where}.chart_kind", kind)] if "chart" in files else []
+    kinds += [(f"{where}.more_charts[{i}].kind", k) for i, (k, _) in enumerate(charts)]
+    for at, k in kinds:  # a map needs two axes (found after all the work, before)
+        if k == "map" and len(axes) < 2 and "y" not in output:
+            raise ConfigError(f"{at} = 'map': a stability map needs two axes; the sweep has "
+                              f"{len(axes)} ({columns}): choose 'loci' or 'eigenvalues'")
+    check_outputs({f"{where}.{k}": p for k, p in files.items()}, inputs, folder=path.parent)
     return output
+
+
+def _relative_path(value: Any, folder: Path, where: str) -> Path:
+    """An output path of a spec file: a relative path, resolved against the spec's folder."""
+    if not isinstance(value, str):
+        raise ConfigError(f"{where} = {shown(value)}: expected a file path (a string), not "
+                          f"{describe(value)}")
+    if not value or "\0" in value:
+        raise ConfigError(f"{where} = {shown(value)}: expected a file path")
+    if (PurePosixPath(value).is_absolute() or PureWindowsPath(value).anchor
+            or value.startswith("~")):
+        raise ConfigError(f"{where} = {shown(value)}: expected a path relative to the spec's "
+                          f"folder ({folder}); a spec file writes only inside its own folder "
+                          "(give the command line -o/--chart/--modes to write elsewhere)")
+    target = Path(os.path.normpath(folder / value))
+    root, real = os.path.realpath(folder), os.path.realpath(target)
+    if os.path.commonpath([root, real]) != root:
+        raise ConfigError(f"{where} = {shown(value)}: expected a path inside the spec's folder "
+                          f"{folder} (it resolves to {real}); a spec file writes only inside "
+                          "its own folder (give the command line -o/--chart/--modes to write "
+                          "elsewhere)")
+    return target
+
+
+def check_outputs(outputs: Mapping[str, str | os.PathLike], inputs=(),
+                  folder: str | os.PathLike | None = None) -> None:
+    """Check the files a sweep is to write, before it does any work.
+
+    The rules: every output is inside ``folder`` (when given: the spec's folder, for paths a
+    spec file names; a path the user typed may go anywhere, so the command line passes
+    None), symbolic links resolved; none is one of ``inputs`` (the spec, its system file),
+    by path or as the same file (a hard link); none is an existing directory, or under an
+    existing file; charts (keys naming ``chart`` or ``more_charts``) have a suffix of
+    :data:`CHART_SUFFIXES`; no two outputs are the same file (``modes`` equal to ``csv``
+    would interleave two tables in one file).
+
+    Parameters
+    ----------
+    outputs : mapping
+        What each output is (``"spec.toml [output].csv"``, ``"--modes"``: named in the
+        message) -> its path.
+    inputs : iterable of path-like
+        The files read.
+    folder : path-like, optional
+        The folder the outputs must stay inside.
+
+    Raises
+    ------
+    ConfigError
+        The first rule broken, naming the output, its path and the rule.
+
+    Examples
+    --------
+    >>> import tempfile, pathlib
+    >>> d = pathlib.Path(tempfile.mkdtemp())
+    >>> spec = d / "s.toml"
+    >>> _ = spec.write_text("")
+    >>> check_outputs({"csv": d / "results" / "s.csv", "chart": d / "s.png"}, [spec], d)
+    >>> check_outputs({"-o": d / "out.csv", "--modes": d / "out.csv"}, [spec])
+    Traceback (most recent call last):
+    ...
+    gyricstab.errors.ConfigError: --modes = .../out.csv: expected another file than -o (two ...
+    >>> check_outputs({"csv": spec}, [spec])
+    Traceback (most recent call last):
+    ...
+    gyricstab.errors.ConfigError: csv = .../s.toml: expected a file that is not an input ...
+    """
+    real_inputs = {}
+    for p in inputs:
+        real_inputs[os.path.realpath(p)] = Path(p)
+    input_ids = {}
+    for p in inputs:
+        try:
+            st = os.stat(p)
+        except OSError:
+            continue
+        input_ids[(st.st_dev, st.st_ino)] = Path(p)
+    root = os.path.realpath(folder) if folder is not None else None
+    seen: dict[str, str] = {}
+    for what, target in outputs.items():
+        target = Path(target)
+        real = os.path.realpath(target)
+        if root is not None and os.path.commonpath([root, real]) != root:
+            raise ConfigError(f"{what} = {target}: expected a path inside the spec's folder "
+                              f"{folder} (it resolves to {real}); a spec file writes only "
+                              "inside its own folder")
+        hit = real_inputs.get(real)
+        try:
+            st = os.stat(target)
+        except OSError:
+            st = None
+        if hit is None and st is not None:
+            hit = input_ids.get((st.st_dev, st.st_ino))
+        if hit is not None:
+            raise ConfigError(f"{what} = {target}: expected a file that is not an input "
+                              f"(it is {hit}, which the sweep reads)")
+        if st is not None and stat.S_ISDIR(st.st_mode):
+            raise ConfigError(f"{what} = {target}: expected a file, not an existing directory")
+        if st is not None and not stat.S_ISREG(st.st_mode):
+            raise ConfigError(f"{what} = {target}: expected a regular file to replace, not a "
+                              "special file")
+        for parent in Path(real).parents:
+            if parent.exists():
+                if not parent.is_dir():
+                    raise ConfigError(f"{what} = {target}: expected a path whose folders are "
+                                      f"folders ({parent} is a file)")
+                break
+        if "chart" in what and target.suffix.lower() not in CHART_SUFFIXES:
+            raise ConfigError(f"{what} = {target}: expected a chart file ending in one of "
+                              f"{', '.join(CHART_SUFFIXES)}")
+        if real in seen:
+            raise ConfigError(f"{what} = {target}: expected another file than {seen[real]} "
+                              "(two outputs in one file)")
+        seen[real] = what
 
 
 def _check_chart_kind(kind: Any, where: str) -> None:
     if not isinstance(kind, str) or kind not in CHART_KINDS:
-        raise ConfigError(f"{where} = {kind!r}: expected one of {list(CHART_KINDS)}")
+        raise ConfigError(f"{where} = {shown(kind)}: expected one of {list(CHART_KINDS)}")

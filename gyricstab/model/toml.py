@@ -36,7 +36,7 @@ from collections.abc import Collection
 from pathlib import Path
 from typing import Any
 
-from ..errors import ConfigError
+from ..errors import ConfigError, shown
 from .files import read_input
 
 __all__ = ["check_keys", "dumps_toml", "read_toml"]
@@ -100,13 +100,14 @@ def check_keys(
     gyricstab.errors.ConfigError: [masses.P1]: missing required key 'position'
     """
     if not isinstance(table, dict):
-        raise ConfigError(f"{where}: expected a table, got {type(table).__name__} {table!r}")
+        raise ConfigError(f"{where}: expected a table, got {type(table).__name__} "
+                          f"{shown(table)}")
     for key in table:
         if key not in allowed:
-            close = difflib.get_close_matches(key, sorted(allowed), n=1)
+            close = difflib.get_close_matches(str(key), sorted(allowed), n=1)
             hint = f" (did you mean {close[0]!r}?)" if close else ""
             raise ConfigError(
-                f"{where}: unknown key {key!r}{hint}; expected one of {sorted(allowed)}"
+                f"{where}: unknown key {shown(key)}{hint}; expected one of {sorted(allowed)}"
             )
     for key in sorted(required):
         if key not in table:
