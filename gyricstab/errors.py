@@ -18,6 +18,8 @@ True
 
 from __future__ import annotations
 
+import unicodedata
+
 __all__ = [
     "MAX_SHOWN",
     "ConfigError",
@@ -29,6 +31,7 @@ __all__ = [
     "SimulationError",
     "SlackTetherError",
     "shown",
+    "shown_path",
 ]
 
 #: The longest a value is shown in a message [characters]; a longer one is cut (its length
@@ -52,6 +55,21 @@ def shown(value: object, limit: int = MAX_SHOWN) -> str:
     if len(text) <= limit:
         return text
     return f"{text[:max(limit - 2, 1)]}... ({len(text)} characters)"
+
+
+def shown_path(path: object) -> str:
+    """A file's path for a message: as it is, or quoted (``repr``) if it holds a control
+    character (a newline, an escape sequence) that would break or colour the one line.
+
+    Examples
+    --------
+    >>> shown_path("sweeps/a.toml"), shown_path("two\\nlines.toml")
+    ('sweeps/a.toml', "'two\\\\nlines.toml'")
+    """
+    text = str(path)
+    if any(unicodedata.category(c).startswith("C") for c in text):
+        return repr(text)
+    return text
 
 
 class GyricstabError(Exception):

@@ -46,7 +46,7 @@ import stat
 from collections.abc import Iterator
 from pathlib import Path
 
-from ..errors import ConfigError
+from ..errors import ConfigError, shown_path
 
 __all__ = ["MAX_INPUT_BYTES", "atomic_path", "atomic_write_text", "read_input"]
 
@@ -86,21 +86,22 @@ def read_input(path: str | os.PathLike, limit: int = MAX_INPUT_BYTES) -> bytes:
     gyricstab.errors.ConfigError: .../big.toml: larger than 10 bytes: not a system or sweep file
     """
     path = Path(path)
+    name = shown_path(path)
     try:
         fd = os.open(path, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0))
     except FileNotFoundError:
-        raise ConfigError(f"{path}: no such file") from None
+        raise ConfigError(f"{name}: no such file") from None
     except IsADirectoryError:
-        raise ConfigError(f"{path}: is a directory, expected a TOML file") from None
+        raise ConfigError(f"{name}: is a directory, expected a TOML file") from None
     except OSError as err:
-        raise ConfigError(f"{path}: cannot open: {err.strerror or err}") from None
+        raise ConfigError(f"{name}: cannot open: {err.strerror or err}") from None
     try:
         mode = os.fstat(fd).st_mode
         if stat.S_ISDIR(mode):
-            raise ConfigError(f"{path}: is a directory, expected a TOML file")
+            raise ConfigError(f"{name}: is a directory, expected a TOML file")
         if not stat.S_ISREG(mode):
             kind = next((name for test, name in _KINDS if test(mode)), "a special file")
-            raise ConfigError(f"{path}: not a regular file ({kind})")
+            raise ConfigError(f"{name}: not a regular file ({kind})")
         chunks, size = [], 0
         while size <= limit:
             chunk = os.read(fd, min(1 << 20, limit + 1 - size))
@@ -109,11 +110,11 @@ def read_input(path: str | os.PathLike, limit: int = MAX_INPUT_BYTES) -> bytes:
             chunks.append(chunk)
             size += len(chunk)
     except OSError as err:
-        raise ConfigError(f"{path}: cannot read: {err.strerror or err}") from None
+        raise ConfigError(f"{name}: cannot read: {err.strerror or err}") from None
     finally:
         os.close(fd)
     if size > limit:
-        raise ConfigError(f"{path}: larger than {limit} bytes: not a system or sweep file")
+        raise ConfigError(f"{name}: larger than {limit} bytes: not a system or sweep file")
     return b"".join(chunks)
 
 

@@ -31,7 +31,7 @@ import dataclasses
 from pathlib import Path
 from typing import Any
 
-from ..errors import ConfigError, ParameterError
+from ..errors import ConfigError, ParameterError, shown_path
 from .presets import build_preset, preset_parameters, preset_table
 from .system import Orbit, PointMass, RigidBody, Tether, TetheredSystem
 from .tables import system_to_dict, write_system
@@ -210,7 +210,7 @@ def load_system_or_preset(path: str | Path) -> TetheredSystem | dict[str, Any]:
     path = Path(path)
     raw = read_toml(path)
     if "preset" in raw:
-        params = preset_table(raw["preset"], f"{path} [preset]")
+        params = preset_table(raw["preset"], f"{shown_path(path)} [preset]")
         if "name" in raw:
             params["name"] = name_string("name", raw["name"])
         return params
@@ -218,7 +218,7 @@ def load_system_or_preset(path: str | Path) -> TetheredSystem | dict[str, Any]:
 
 
 def _from_file_tables(raw: dict[str, Any], path: Path) -> TetheredSystem:
-    system = system_from_dict(raw, source=str(path))
+    system = system_from_dict(raw, source=shown_path(path))
     if not system.name:  # a file without a name is named after itself
         system = dataclasses.replace(system, name=path.stem)
     return system

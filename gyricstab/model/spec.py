@@ -42,7 +42,7 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import ConfigError, GyricstabError, ParameterError, shown
+from ..errors import ConfigError, GyricstabError, ParameterError, shown, shown_path
 from .io import load_system_or_preset
 from .presets import build_preset, check_exclusive, preset_table
 from .status import STATUSES
@@ -371,7 +371,7 @@ def load_sweep(path: str | Path) -> SweepSpec:
     """
     path = Path(path)
     data = read_toml(path)
-    src = str(path)
+    src = shown_path(path)
     check_keys(data, _SWEEP_KEYS, src, required={"axes"})
     if ("system" in data) == ("preset" in data):
         raise ConfigError(f"{src}: give exactly one of 'system' (a system file) or [preset]")
@@ -403,7 +403,7 @@ def load_sweep(path: str | Path) -> SweepSpec:
     output = _output(data.get("output", {}), path, src, axes, inputs)
     if "system" in data:
         system: Any = load_system_or_preset(sys_path)
-        where = f"{sys_path} [preset]"
+        where = f"{shown_path(sys_path)} [preset]"
     else:
         system = preset_table(data["preset"], f"{src} [preset]")
         where = f"{src} [preset]"
@@ -497,15 +497,16 @@ def _relative_path(value: Any, folder: Path, where: str) -> Path:
     if (PurePosixPath(value).is_absolute() or PureWindowsPath(value).anchor
             or value.startswith("~")):
         raise ConfigError(f"{where} = {shown(value)}: expected a path relative to the spec's "
-                          f"folder ({folder}); a spec file writes only inside its own folder "
-                          "(give the command line -o/--chart/--modes to write elsewhere)")
+                          f"folder ({shown_path(folder)}); a spec file writes only inside its "
+                          "own folder (give the command line -o/--chart/--modes to write "
+                          "elsewhere)")
     target = Path(os.path.normpath(folder / value))
     root, real = os.path.realpath(folder), os.path.realpath(target)
     if os.path.commonpath([root, real]) != root:
         raise ConfigError(f"{where} = {shown(value)}: expected a path inside the spec's folder "
-                          f"{folder} (it resolves to {real}); a spec file writes only inside "
-                          "its own folder (give the command line -o/--chart/--modes to write "
-                          "elsewhere)")
+                          f"{shown_path(folder)} (it resolves to {shown_path(real)}); a spec "
+                          "file writes only inside its own folder (give the command line "
+                          "-o/--chart/--modes to write elsewhere)")
     return target
 
 
@@ -567,9 +568,10 @@ def check_outputs(outputs: Mapping[str, str | os.PathLike], inputs=(),
     for what, target in outputs.items():
         target = Path(target)
         real = os.path.realpath(target)
+        at = f"{what} = {shown_path(target)}: expected"
         if root is not None and os.path.commonpath([root, real]) != root:
-            raise ConfigError(f"{what} = {target}: expected a path inside the spec's folder "
-                              f"{folder} (it resolves to {real}); a spec file writes only "
+            raise ConfigError(f"{at} a path inside the spec's folder {shown_path(folder)} (it "
+                              f"resolves to {shown_path(real)}); a spec file writes only "
                               "inside its own folder")
         hit = real_inputs.get(real)
         try:
@@ -579,25 +581,22 @@ def check_outputs(outputs: Mapping[str, str | os.PathLike], inputs=(),
         if hit is None and st is not None:
             hit = input_ids.get((st.st_dev, st.st_ino))
         if hit is not None:
-            raise ConfigError(f"{what} = {target}: expected a file that is not an input "
-                              f"(it is {hit}, which the sweep reads)")
+            raise ConfigError(f"{at} a file that is not an input (it is {shown_path(hit)}, "
+                              "which the sweep reads)")
         if st is not None and stat.S_ISDIR(st.st_mode):
-            raise ConfigError(f"{what} = {target}: expected a file, not an existing directory")
+            raise ConfigError(f"{at} a file, not an existing directory")
         if st is not None and not stat.S_ISREG(st.st_mode):
-            raise ConfigError(f"{what} = {target}: expected a regular file to replace, not a "
-                              "special file")
+            raise ConfigError(f"{at} a regular file to replace, not a special file")
         for parent in Path(real).parents:
             if parent.exists():
                 if not parent.is_dir():
-                    raise ConfigError(f"{what} = {target}: expected a path whose folders are "
-                                      f"folders ({parent} is a file)")
+                    raise ConfigError(f"{at} a path whose folders are folders "
+                                      f"({shown_path(parent)} is a file)")
                 break
         if "chart" in what and target.suffix.lower() not in CHART_SUFFIXES:
-            raise ConfigError(f"{what} = {target}: expected a chart file ending in one of "
-                              f"{', '.join(CHART_SUFFIXES)}")
+            raise ConfigError(f"{at} a chart file ending in one of {', '.join(CHART_SUFFIXES)}")
         if real in seen:
-            raise ConfigError(f"{what} = {target}: expected another file than {seen[real]} "
-                              "(two outputs in one file)")
+            raise ConfigError(f"{at} another file than {seen[real]} (two outputs in one file)")
         seen[real] = what
 
 

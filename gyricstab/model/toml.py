@@ -36,7 +36,7 @@ from collections.abc import Collection
 from pathlib import Path
 from typing import Any
 
-from ..errors import ConfigError, shown
+from ..errors import ConfigError, shown, shown_path
 from .files import read_input
 
 __all__ = ["check_keys", "dumps_toml", "read_toml"]
@@ -69,14 +69,14 @@ def read_toml(path: str | Path) -> dict[str, Any]:
     try:
         text = data.decode("utf-8")
     except UnicodeDecodeError as err:
-        raise ConfigError(f"{path}: not valid TOML: not UTF-8 text (byte {err.start} is "
-                          f"{data[err.start:err.start + 1]!r})") from None
+        raise ConfigError(f"{shown_path(path)}: not valid TOML: not UTF-8 text (byte "
+                          f"{err.start} is {data[err.start:err.start + 1]!r})") from None
     try:
         return tomllib.loads(text)
     except tomllib.TOMLDecodeError as err:
-        raise ConfigError(f"{path}: not valid TOML: {err}") from None
+        raise ConfigError(f"{shown_path(path)}: not valid TOML: {err}") from None
     except RecursionError:
-        raise ConfigError(f"{path}: not valid TOML: nested too deeply") from None
+        raise ConfigError(f"{shown_path(path)}: not valid TOML: nested too deeply") from None
 
 
 def check_keys(
