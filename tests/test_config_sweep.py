@@ -16,7 +16,7 @@ import pytest
 from gyricstab.errors import ConfigError, ParameterError
 from gyricstab.model import presets
 from gyricstab.model.presets import plate_antenna
-from gyricstab.model.spec import CHART_KINDS, Axis, check_outputs, load_sweep
+from gyricstab.model.spec import CHART_KINDS, Axis, axis_from_dict, check_outputs, load_sweep
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -321,3 +321,12 @@ def test_shipped_specs_write_inside_their_folder():
         spec = load_sweep(path)
         for target in [spec.output["csv"], *(p for _, p in spec.charts)]:
             assert target.parent == ROOT / "sweeps" / "results", (path.name, target)
+
+
+def test_axis_bounds_beyond_floats_are_errors_not_overflows():
+    """Found by the fuzz tests: a 400-digit integer bound raised OverflowError, and a
+    linspace whose step overflows gave numpy RuntimeWarnings."""
+    with pytest.raises(ParameterError, match=r"logspace = \[1000.*characters\): expected fin"):
+        axis_from_dict({"path": "orbit.rate", "logspace": [10**400, 10.0, 3]}, "[[axes]] #0")
+    with np.errstate(all="raise"), pytest.raises(ParameterError, match="finite numbers"):
+        axis_from_dict({"path": "orbit.rate", "linspace": [-1.7e308, 1.7e308, 5]}, "a")

@@ -508,6 +508,9 @@ def test_every_preset_parameter_has_its_type_checked():
         build_preset({"mass_tether": {"length": 1.0, "stiffness": "x"}})
     with pytest.raises(ParameterError, match=r"^preset\.mass, length, width = \(1e\+30, "):
         build_preset({"mass": 1e30, "length": 1e30})  # the derived inertia, beyond the range
+    # found by the fuzz tests: a parameter another one overrides is still checked
+    with pytest.raises(ParameterError, match=r"^tether_length = False: expected a positive"):
+        plate_antenna(tether_length=False, stand_off=290.0)
 
 
 def test_preset_file_with_wrong_types_is_exit_2(tmp_path):

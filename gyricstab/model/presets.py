@@ -186,6 +186,7 @@ def plate_antenna(
     altitude = _optional("altitude", altitude, "m", nonnegative_number)
     mu = positive_number("mu", mu, "m^3/s^2")
     name = name_string("name", name)
+    lengths = None if tether_length is None else _pair("tether_length", tether_length, "m")
     if stiffness is None and EA is None:
         raise ParameterError("stiffness", None, "a tether stiffness [N/m], or give EA [N]")
     if mass_tether is not None:
@@ -206,7 +207,7 @@ def plate_antenna(
     if stand_off is None:
         if tether_length is None:
             raise ParameterError("tether_length", None, "a tether length or a stand_off [m]")
-        l1, l2 = _pair("tether_length", tether_length, "m")
+        l1, l2 = lengths
         h1 = math.sqrt(l1 * l1 - r2) if l1 * l1 > r2 else l1
         h2 = math.sqrt(l2 * l2 - r2) if l2 * l2 > r2 else l2
     else:

@@ -211,13 +211,21 @@ def axis_from_dict(t: Any, where: str) -> Axis:
         raise ParameterError(f"{where}.{kind}[2]", num,
                              f"a count of at most {MAX_AXIS_VALUES} values on one axis")
     for v in (first, last):
-        if not isinstance(v, int | float) or isinstance(v, bool) or not math.isfinite(v):
+        if not isinstance(v, int | float) or isinstance(v, bool) or not _finite(v):
             raise ParameterError(f"{where}.{kind}", raw, "finite numbers [first, last, count]")
-    if kind == "linspace":
-        return Axis(path, np.linspace(first, last, num).tolist(), scale=scale)
-    if not (first > 0 and last > 0):
-        raise ParameterError(f"{where}.logspace", raw, "positive first and last values")
-    return Axis(path, np.geomspace(first, last, num).tolist(), scale=scale, log=num > 1)
+    with np.errstate(all="ignore"):  # an overflowing step gives inf: refused by Axis
+        if kind == "linspace":
+            return Axis(path, np.linspace(first, last, num).tolist(), scale=scale)
+        if not (first > 0 and last > 0):
+            raise ParameterError(f"{where}.logspace", raw, "positive first and last values")
+        return Axis(path, np.geomspace(first, last, num).tolist(), scale=scale, log=num > 1)
+
+
+def _finite(v: int | float) -> bool:
+    try:
+        return math.isfinite(v)
+    except OverflowError:  # an integer beyond the float range
+        return False
 
 
 @dataclass(frozen=True, repr=False)
