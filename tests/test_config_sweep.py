@@ -330,3 +330,24 @@ def test_axis_bounds_beyond_floats_are_errors_not_overflows():
         axis_from_dict({"path": "orbit.rate", "logspace": [10**400, 10.0, 3]}, "[[axes]] #0")
     with np.errstate(all="raise"), pytest.raises(ParameterError, match="finite numbers"):
         axis_from_dict({"path": "orbit.rate", "linspace": [-1.7e308, 1.7e308, 5]}, "a")
+
+
+@pytest.mark.xfail(strict=True, reason="the sweep command line (analysis/sweep.py, issue 14, "
+                   "planned): -o/--chart/--modes are to be checked with model.spec."
+                   "check_outputs(..., spec.inputs) before any work. Remove this mark then.")
+@pytest.mark.parametrize("flags", [["-o", "s.toml"], ["-o", "out.csv", "--modes", "out.csv"]],
+                         ids=["the-spec", "modes-is-csv"])
+def test_sweep_command_line_outputs_are_checked_too(folder, capsys, monkeypatch, flags):
+    """A path typed on the command line may go anywhere, but not over an input, into a
+    directory, or into the file of another output (today: -o s.toml overwrites the spec and
+    exits 0; --modes equal to -o, like -o <a directory>, is an internal error, exit 1, after
+    the work)."""
+    from gyricstab.cli import main
+
+    spec = write_spec(folder)
+    inputs = {p: p.read_bytes() for p in (spec, folder / "systems" / "sys.toml")}
+    monkeypatch.chdir(folder)
+    code = main(["sweep", "s.toml", "--quiet", "--workers", "1", *flags])
+    err = capsys.readouterr().err
+    assert {p: p.read_bytes() for p in inputs} == inputs
+    assert code == 2 and err.count("\n") == 1, err
