@@ -59,7 +59,8 @@ def shown(value: object, limit: int = MAX_SHOWN) -> str:
 
 def shown_path(path: object) -> str:
     """A file's path for a message: as it is, or quoted (``repr``) if it holds a control
-    character (a newline, an escape sequence) that would break or colour the one line.
+    character (a newline, an escape sequence) that would break or colour the one line; cut
+    beyond ``2 * MAX_SHOWN`` characters.
 
     Examples
     --------
@@ -68,7 +69,9 @@ def shown_path(path: object) -> str:
     """
     text = str(path)
     if any(unicodedata.category(c).startswith("C") for c in text):
-        return repr(text)
+        text = repr(text)
+    if len(text) > 2 * MAX_SHOWN:  # an absurd path: its start and its length
+        text = f"{text[:2 * MAX_SHOWN - 2]}... ({len(text)} characters)"
     return text
 
 

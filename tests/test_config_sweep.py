@@ -215,6 +215,8 @@ def test_outputs_are_never_inputs(folder, output, words):
     ('csv = 3', r"\.csv = 3: expected a file path \(a string\), not a number"),
     ('more_charts = [{ kind = "k1k3", path = 3 }]', r"path = 3: expected a file path"),
     ('x = "orbit.rat"', r"\.x = 'orbit\.rat': expected an axis column, one of \['orbit\.rate'"),
+    (f'csv = "{"a" * 300}.csv"', r"\.csv = .*expected a path the system can use \(File name t"),
+    (f'csv = "{"a/" * 3000}x.csv"', r"characters\): expected a path the system can use"),
     ('chart = "a.png"\nchart_kind = "map"', r"chart_kind = 'map': a stability map needs two"),
 ])
 def test_bad_outputs_are_refused_at_load_before_any_work(folder, output, words):

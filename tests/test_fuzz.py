@@ -324,7 +324,8 @@ SPEC_BASES = {
 }
 OUTPUT_PATHS = st.sampled_from(["../x.csv", "/tmp/x.csv", "~/x.csv", "results/../../x.csv",
                                 "s.toml", "systems/sys.toml", "systems", ".", "", "results/s.csv",
-                                "link/x.csv", "x.png", "results/s.png", "a\x00b.csv"])
+                                "link/x.csv", "x.png", "results/s.png", "a\x00b.csv",
+                                "a" * 300 + ".csv", "a/" * 3000 + "x.csv"])
 
 
 @st.composite

@@ -582,10 +582,7 @@ def check_outputs(outputs: Mapping[str, str | os.PathLike], inputs=(),
                               f"resolves to {shown_path(real)}); a spec file writes only "
                               "inside its own folder")
         hit = real_inputs.get(real)
-        try:
-            st = os.stat(target)
-        except OSError:
-            st = None
+        st = _stat(target, at)
         if hit is None and st is not None:
             hit = input_ids.get((st.st_dev, st.st_ino))
         if hit is not None:
@@ -596,8 +593,9 @@ def check_outputs(outputs: Mapping[str, str | os.PathLike], inputs=(),
         if st is not None and not stat.S_ISREG(st.st_mode):
             raise ConfigError(f"{at} a regular file to replace, not a special file")
         for parent in Path(real).parents:
-            if parent.exists():
-                if not parent.is_dir():
+            pst = _stat(parent, at)
+            if pst is not None:
+                if not stat.S_ISDIR(pst.st_mode):
                     raise ConfigError(f"{at} a path whose folders are folders "
                                       f"({shown_path(parent)} is a file)")
                 break
@@ -606,6 +604,16 @@ def check_outputs(outputs: Mapping[str, str | os.PathLike], inputs=(),
         if real in seen:
             raise ConfigError(f"{at} another file than {seen[real]} (two outputs in one file)")
         seen[real] = what
+
+
+def _stat(path: str | os.PathLike, at: str) -> os.stat_result | None:
+    """The status of ``path``, None if it does not exist (or a folder on its way is a file)."""
+    try:
+        return os.stat(path)
+    except (FileNotFoundError, NotADirectoryError):
+        return None
+    except OSError as err:  # a name too long, a loop of links, no permission
+        raise ConfigError(f"{at} a path the system can use ({err.strerror or err})") from None
 
 
 def _check_chart_kind(kind: Any, where: str) -> None:
