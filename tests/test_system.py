@@ -288,6 +288,9 @@ def test_scale_value_scales_each_tether_by_its_own_value():
         scale_value(s, "orbit.altitude", 2.0)
     with pytest.raises(ParameterError, match=r"tethers\[0\]\.attach = \(.*numeric base"):
         scale_value(s, "tethers.attach", 2.0)
+    for factor in (True, "2", math.nan):  # a factor is a number: True was 1, silently
+        with pytest.raises(ParameterError, match=r"^body\.mass \(scale factor\) = .*: expected a"):
+            scale_value(s, "body.mass", factor)
 
 
 def test_replace_tethers_errors_name_the_tether():

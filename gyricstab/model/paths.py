@@ -46,6 +46,8 @@ gyricstab.errors.ParameterError: tethers[9].length = 9: expected a tether index 
 from __future__ import annotations
 
 import dataclasses
+import math
+import numbers
 import re
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -290,7 +292,8 @@ def scale_value(system: TetheredSystem, path: str, factor: float) -> TetheredSys
     ------
     ParameterError
         As :func:`replace_value`; also when there is no numeric base value to scale (``EA`` of
-        a tether given by its stiffness, ``orbit.altitude`` of an orbit given by its rate).
+        a tether given by its stiffness, ``orbit.altitude`` of an orbit given by its rate),
+        and for a factor that is not a finite real number (``True`` is not 1).
 
     Examples
     --------
@@ -303,6 +306,10 @@ def scale_value(system: TetheredSystem, path: str, factor: float) -> TetheredSys
     ...
     gyricstab.errors.ParameterError: tethers[0].EA = None: expected a base value to scale
     """
+    if (isinstance(factor, bool) or not isinstance(factor, numbers.Real)
+            or not math.isfinite(factor)):
+        raise ParameterError(f"{path} (scale factor)", factor,
+                             "a finite number to multiply by (not a boolean or a string)")
     p = parse_path(system, path)
     if p.selection:
         base = get_value(system, path)
