@@ -14,6 +14,7 @@ from .analysis.simresult import SimulationResult
 from .analysis.simulate import simulate
 from .analysis.statespace import StateSpaceModel, to_control, to_statespace
 from .analysis.sweep import sweep
+from .analysis.sweepio import read_sweep
 from .core.dynamics import EquationsOfMotion
 from .model.io import load_system
 from .model.presets import plate_antenna
@@ -60,6 +61,7 @@ __all__ = [
     "load_sweep",
     "load_system",
     "plate_antenna",
+    "read_sweep",
     "simulate",
     "sweep",
     "to_control",

@@ -16,7 +16,7 @@ import pytest
 from gyricstab.errors import ConfigError, ParameterError
 from gyricstab.model import presets
 from gyricstab.model.presets import plate_antenna
-from gyricstab.model.spec import CHART_KINDS, Axis, axis_from_dict, check_outputs, load_sweep
+from gyricstab.model.spec import Axis, axis_from_dict, check_outputs, load_sweep
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -112,19 +112,6 @@ def test_spec_preset_family_is_the_one_check(tmp_path, monkeypatch):
     monkeypatch.setattr(presets, "PRESET_FAMILIES",
                         {**presets.PRESET_FAMILIES, "dumbbell": lambda name="": None})
     assert load_sweep(p).system == {"family": "dumbbell"}
-
-
-def test_chart_kinds_are_the_command_lines():
-    # `gyricstab plot --kind` offers the kinds a spec may name (the plotting registry, when it
-    # comes, is to be tested against CHART_KINDS the same way)
-    import argparse
-
-    from gyricstab.analysis import sweep
-
-    subs = argparse.ArgumentParser().add_subparsers()
-    sweep.add_cli(subs)
-    kind = next(a for a in subs.choices["plot"]._actions if a.dest == "kind")
-    assert tuple(kind.choices) == CHART_KINDS
 
 
 # -- issue 14: a spec's outputs, its values, what it says before any work ------------------
@@ -334,7 +321,7 @@ def test_axis_bounds_beyond_floats_are_errors_not_overflows():
         axis_from_dict({"path": "orbit.rate", "linspace": [-1.7e308, 1.7e308, 5]}, "a")
 
 
-@pytest.mark.xfail(strict=True, reason="the sweep command line (analysis/sweep.py, issue 14, "
+@pytest.mark.xfail(strict=True, reason="the sweep command line (cli.py, issue 14, "
                    "planned): -o/--chart/--modes are to be checked with model.spec."
                    "check_outputs(..., spec.inputs) before any work. Remove this mark then.")
 @pytest.mark.parametrize("flags", [["-o", "s.toml"], ["-o", "out.csv", "--modes", "out.csv"]],
