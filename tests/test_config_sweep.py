@@ -313,12 +313,15 @@ def test_shipped_specs_write_inside_their_folder():
 
 
 def test_axis_bounds_beyond_floats_are_errors_not_overflows():
-    """Found by the fuzz tests: a 400-digit integer bound raised OverflowError, and a
-    linspace whose step overflows gave numpy RuntimeWarnings."""
+    """Found by the fuzz tests: a 400-digit integer bound raised OverflowError, a 2**64 one
+    TypeError, and a linspace whose step overflows gave numpy RuntimeWarnings."""
     with pytest.raises(ParameterError, match=r"logspace = \[1000.*characters\): expected fin"):
         axis_from_dict({"path": "orbit.rate", "logspace": [10**400, 10.0, 3]}, "[[axes]] #0")
     with np.errstate(all="raise"), pytest.raises(ParameterError, match="finite numbers"):
         axis_from_dict({"path": "orbit.rate", "linspace": [-1.7e308, 1.7e308, 5]}, "a")
+    # an integer beyond int64 (but within floats) was an object array: TypeError in log10
+    assert axis_from_dict({"path": "orbit.rate", "logspace": [2**64, 1.0, 3]}, "a").values[0] \
+        == float(2**64)
 
 
 @pytest.mark.xfail(strict=True, reason="the sweep command line (cli.py, issue 14, "

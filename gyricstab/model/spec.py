@@ -213,6 +213,7 @@ def axis_from_dict(t: Any, where: str) -> Axis:
     for v in (first, last):
         if not isinstance(v, int | float) or isinstance(v, bool) or not _finite(v):
             raise ParameterError(f"{where}.{kind}", raw, "finite numbers [first, last, count]")
+    first, last = float(first), float(last)  # an int beyond int64 is an object to numpy
     with np.errstate(all="ignore"):  # an overflowing step gives inf: refused by Axis
         if kind == "linspace":
             return Axis(path, np.linspace(first, last, num).tolist(), scale=scale)
