@@ -279,12 +279,17 @@ def _add_sweep(sub) -> None:
         description="Evaluate every point of SPEC.toml (docs/sweeps.md): one CSV row per point "
         "with the verdict, the theorem, the largest real part, the inertia of K + C + g, the "
         "tensions and k1, k3. An interrupted run resumes when run again. Several specs run "
-        "one after the other (`gyricstab sweep sweeps/*.toml` redraws every chart of the "
-        "documentation); -o, --chart and --modes then do not apply.")
+        "one after the other; -o, --chart and --modes then do not apply. "
+        "`gyricstab sweep sweeps/*.toml --charts docs/img` redraws every chart of the "
+        "documentation. Paths typed here may go anywhere; a spec's own outputs stay in its "
+        "folder. No output may be an input.")
     p.add_argument("spec", metavar="SPEC.toml", nargs="+")
     p.add_argument("-o", "--output", help="CSV to write (default: the spec's [output].csv)")
     p.add_argument("--chart", help="PNG to draw (default: the spec's [output].chart)")
     p.add_argument("--modes", help="modes CSV (default: the spec's [output].modes)")
+    p.add_argument("--charts", metavar="DIR",
+                   help="draw every chart of the spec(s) into DIR, under the file names the "
+                   "specs give (default: where each spec's [output] puts them)")
     p.add_argument("--workers", type=int, default=None,
                    help="local processes (default: every core)")
     p.add_argument("--scheduler", help="address of a Dask scheduler to run on")
@@ -308,6 +313,12 @@ def _add_sweep(sub) -> None:
 
 def _run_sweep(args) -> int:
     specs = list(args.spec)
+    if args.charts:
+        charts = Path(args.charts)
+        if charts.exists() and not charts.is_dir():
+            raise ConfigError(f"--charts {charts}: expected a folder to draw the charts in, "
+                              "not a file")
+        charts.mkdir(parents=True, exist_ok=True)
     if len(specs) > 1:
         for flag in ("output", "chart", "modes"):
             if getattr(args, flag):
@@ -321,7 +332,7 @@ def _run_sweep(args) -> int:
 def _run_one_sweep(args, spec_path) -> None:
     from .analysis.plotting import needs_modes, save_chart
     from .analysis.sweep import DEFAULT_CHUNK_SIZE, sweep
-    from .model.spec import load_sweep
+    from .model.spec import check_outputs, load_sweep
 
     spec = load_sweep(spec_path)
     out = Path(args.output) if args.output else spec.output.get("csv")
@@ -331,9 +342,20 @@ def _run_one_sweep(args, spec_path) -> None:
     modes = Path(args.modes) if args.modes else spec.output.get("modes")
     kind = spec.output.get("chart_kind", "map")
     more = [] if args.chart else list(spec.output.get("more_charts", []))
+    if args.charts:  # a typed folder: the specs' chart file names, there
+        chart = Path(args.charts) / Path(chart).name if chart is not None else None
+        more = [(k, Path(args.charts) / Path(target).name) for k, target in more]
     kinds = ([kind] if chart is not None else []) + [k for k, _ in more]
     if modes is None and any(needs_modes(k) for k in kinds):
         modes = out.with_name(out.stem + "-modes.csv")
+    # Typed paths may go anywhere (the spec's own outputs were held to its folder when it was
+    # read), but no output may be an input or a directory, and no two may be one file.
+    outputs = {"-o" if args.output else "[output].csv": out,
+               "--modes" if args.modes else "modes table": modes,
+               "--chart" if args.chart else "[output].chart": chart,
+               **{f"more_charts[{i}]": target for i, (_, target) in enumerate(more)}}
+    check_outputs({name: path for name, path in outputs.items() if path is not None},
+                  spec.inputs)
     df = sweep(spec.system, spec.axes, spec.mode, workers=args.workers,
                scheduler=args.scheduler, path=out, modes_path=modes,
                chunk_size=args.chunk_size or spec.chunk_size or DEFAULT_CHUNK_SIZE,

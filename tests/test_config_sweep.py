@@ -324,15 +324,13 @@ def test_axis_bounds_beyond_floats_are_errors_not_overflows():
         == float(2**64)
 
 
-@pytest.mark.xfail(strict=True, reason="the sweep command line (cli.py, issue 14, "
-                   "planned): -o/--chart/--modes are to be checked with model.spec."
-                   "check_outputs(..., spec.inputs) before any work. Remove this mark then.")
-@pytest.mark.parametrize("flags", [["-o", "s.toml"], ["-o", "out.csv", "--modes", "out.csv"]],
-                         ids=["the-spec", "modes-is-csv"])
+@pytest.mark.parametrize("flags", [["-o", "s.toml"], ["-o", "out.csv", "--modes", "out.csv"],
+                                   ["-o", "systems"], ["--charts", "systems/sys.toml"]],
+                         ids=["the-spec", "modes-is-csv", "a-directory", "charts-a-file"])
 def test_sweep_command_line_outputs_are_checked_too(folder, capsys, monkeypatch, flags):
     """A path typed on the command line may go anywhere, but not over an input, into a
-    directory, or into the file of another output (today: -o s.toml overwrites the spec and
-    exits 0; --modes equal to -o, like -o <a directory>, is an internal error, exit 1, after
+    directory, or into the file of another output (before: -o s.toml overwrote the spec and
+    exited 0; --modes equal to -o, like -o <a directory>, was an internal error, exit 1, after
     the work)."""
     from gyricstab.cli import main
 
