@@ -598,12 +598,13 @@ def test_log_decrement_is_the_log_ratio_of_successive_peaks():
 
 
 def test_inconsistency_warns(monkeypatch):
+    import gyricstab.theory.spectrum as spectrum
     import gyricstab.theory.stability as st
 
     def fake(n_neg, n_zero, gz, dz, perv):
         return np.array("kelvin_tait_chetaev"), np.array("unstable")
 
-    monkeypatch.setattr(st, "theorem_verdict", fake)
+    monkeypatch.setattr(spectrum, "theorem_verdict", fake)  # where assess's analysis asks
     with pytest.warns(StabilityWarning, match="eigenvalues give 'stable'"):
         r = st.assess(GyricSystem(np.eye(1), [[0.0]], [[0.0]], [[1.0]]))
     assert not r.consistent and r.eigenvalue_verdict == "stable"

@@ -63,6 +63,7 @@ __all__ = [
     "NullSplit",
     "axis_pencil",
     "cluster_growth",
+    "cluster_labels",
     "clusters",
     "condition_numbers",
     "damping_clear",
@@ -476,38 +477,48 @@ def condition_numbers(x, y) -> np.ndarray:
                 / np.abs(np.sum(np.conj(y) * x, -1)))
 
 
+def cluster_labels(w, res) -> np.ndarray:
+    """Single-linkage cluster labels of eigenvalues, for stacks ``(..., N)``.
+
+    ``i ~ j`` when ``|w_i - w_j| <= res_i + res_j``; the label of an eigenvalue is the smallest
+    index in its cluster (the transitive closure of ``~``, by repeated squaring of the
+    adjacency matrix).  :func:`clusters` lists the same clusters of one spectrum.
+
+    Examples
+    --------
+    >>> cluster_labels(np.array([1.0, 3.0, 1.0 + 1e-9, 1.0 + 2e-8]), np.full(4, 1e-8)).tolist()
+    [0, 1, 0, 0]
+    """
+    w = np.asarray(w)
+    res = np.asarray(res, dtype=float)
+    N = w.shape[-1]
+    d = np.abs(w[..., :, None] - w[..., None, :])
+    reach = (d <= (res[..., :, None] + res[..., None, :])).astype(np.float32)
+    reach[..., np.arange(N), np.arange(N)] = 1.0  # NaN eigenvalues are their own cluster
+    for _ in range(max(1, int(np.ceil(np.log2(max(N, 2)))))):
+        grown = ((reach @ reach) > 0).astype(np.float32)
+        if np.array_equal(grown, reach):
+            break
+        reach = grown
+    return np.argmax(reach > 0, axis=-1)
+
+
 def clusters(w: np.ndarray, res: np.ndarray) -> list[np.ndarray]:
     """Single-linkage clusters of eigenvalues: ``i ~ j`` when ``|w_i - w_j| <= res_i + res_j``.
 
     Returns
     -------
     list of numpy.ndarray of int
-        The indices of each cluster, clusters in order of their first member.
+        The indices of each cluster (ascending), clusters in order of their first member
+        (:func:`cluster_labels` of one spectrum).
 
     Examples
     --------
     >>> [c.tolist() for c in clusters(np.array([1.0, 1.0 + 1e-9, 3.0]), np.full(3, 1e-8))]
     [[0, 1], [2]]
     """
-    N = len(w)
-    parent = list(range(N))
-
-    def find(i):
-        while parent[i] != i:
-            parent[i] = parent[parent[i]]
-            i = parent[i]
-        return i
-
-    d = np.abs(w[:, None] - w[None, :])
-    close = d <= (res[:, None] + res[None, :])
-    for i, j in zip(*np.nonzero(np.triu(close, 1)), strict=True):
-        ri, rj = find(int(i)), find(int(j))
-        if ri != rj:
-            parent[ri] = rj
-    groups: dict[int, list[int]] = {}
-    for i in range(N):
-        groups.setdefault(find(i), []).append(i)
-    return [np.array(g) for g in groups.values()]
+    labels = cluster_labels(np.asarray(w), np.asarray(res))
+    return [np.nonzero(labels == r)[0] for r in np.unique(labels)]
 
 
 def spectral_verdict(real_parts, resolution):

@@ -41,18 +41,9 @@ import numpy as np
 
 from gyricstab.theory.gyric import GyricSystem
 from gyricstab.theory.modes import MODE_FIELDS, build_modes, to_jsonable
-from gyricstab.theory.spectral import (
-    ZERO_RTOL,
-    eigenvalue_resolution,
-    inertia_counts,
-    mass_normalize,
-    normalized_state_matrix,
-    quadratic_pencil,
-    sort_order,
-    zero_eigenvalues,
-)
-from gyricstab.theory.theorems import Facts, theorem_by_id, theorem_verdict
-from gyricstab.theory.undamped import Estimate, analyse_undamped
+from gyricstab.theory.spectral import ZERO_RTOL, inertia_counts, mass_normalize
+from gyricstab.theory.spectrum import SOURCES, analyse_stack
+from gyricstab.theory.theorems import Facts, theorem_by_id
 
 __all__ = [
     "StabilityReport",
@@ -344,49 +335,36 @@ def assess(model, *, rtol: float = ZERO_RTOL) -> StabilityReport:
     n = sysg.n
     nm = mass_normalize(sysg.mass, sysg.gyric, sysg.damping, sysg.stiffness)
     Km, Gm, Dm = nm.stiffness, nm.gyric, nm.damping
-
-    kev, kvec = np.linalg.eigh(Km)
-    zero_mask = zero_eigenvalues(kev, rtol)
+    damping_zero = not np.any(sysg.damping)
+    s = analyse_stack(Km[None], Gm[None], Dm[None], rtol,
+                      gyric_zero=np.array([not np.any(sysg.gyric)]),
+                      damping_zero=np.array([damping_zero]))
     inert = {
         "mass": tuple(int(x) for x in inertia(sysg.mass, rtol)),
-        "stiffness": tuple(int(x) for x in inertia_counts(kev, rtol)),
+        "stiffness": (int(s.n_pos[0]), int(s.n_zero[0]), int(s.n_neg[0])),
         "damping": tuple(int(x) for x in inertia(Dm, rtol)),
     }
-    damping_zero = not np.any(sysg.damping)
-    und = analyse_undamped(Km, Gm, Dm, kvec[:, zero_mask], kvec[:, ~zero_mask],
-                           kev[~zero_mask], not damping_zero)
+    und = s.undamped.analysis(0)
     facts = Facts(n_neg=inert["stiffness"][2], n_zero=inert["stiffness"][1],
-                  gyric_zero=not np.any(sysg.gyric), damping_zero=damping_zero,
+                  gyric_zero=bool(s.gyric_zero[0]), damping_zero=damping_zero,
                   pervasive=bool(und.pervasive))
-
-    # dense eigenvalues of the damped system, each matched to its undamped estimate
-    w, X, res = eigenvalue_resolution(normalized_state_matrix(Km, Gm, Dm))
-    order = sort_order(w)
-    w, X, res = w[order], X[:, order], res[order]
-    rates = _growth_rates(w, res, _match_estimates(w, res, und.estimates), Km, Gm, Dm)
-    growth = rates.growth
-    ev_verdict = _eigenvalue_verdict(rates)
-    n_unstable = int(np.sum(growth > 0))
-
-    th, tv = theorem_verdict(facts.n_neg, facts.n_zero, facts.gyric_zero, facts.damping_zero,
-                             facts.pervasive)
-    theorem, th_verdict = str(th), str(tv)
+    w, X, res, growth = s.eigenvalues[0], s.vectors[0], s.resolution[0], s.growth[0]
+    ev_verdict = str(s.eigenvalue_verdict[0])
+    n_unstable = int(s.n_unstable[0])
+    theorem, th_verdict = str(s.theorem[0]), str(s.theorem_verdict[0])
     decides = theorem_by_id(theorem)
-    if th_verdict:
-        consistent = th_verdict == ev_verdict
-        if decides.unstable_roots is not None and n_unstable != decides.unstable_roots(facts):
-            consistent = False
-        verdict = th_verdict
-    else:
-        consistent = True
-        verdict = ev_verdict
+    consistent = bool(s.consistent[0])
+    verdict = str(s.verdict[0])
 
     # modes: one row per conjugate pair (Im > 0) or real eigenvalue
-    modes = build_modes(w, nm.inverse_factor.T @ X[:n, :], sysg.mass, sysg.coordinates,
-                        growth=growth, resolution=res, growth_source=rates.source,
-                        perturbation=rates.perturbation, agrees=rates.agrees,
-                        on_axis=rates.on_axis, defective=rates.defective, krein=rates.krein,
-                        orbit_rate=orbit_rate)
+    pert = s.perturbation[0]
+    modes = build_modes(
+        w, nm.inverse_factor.T @ X[:n, :], sysg.mass, sysg.coordinates, growth=growth,
+        resolution=res, growth_source=[SOURCES[k] for k in s.source[0]],
+        perturbation=[None if np.isnan(x) else x for x in pert],
+        agrees=[None if a < 0 else bool(a) for a in s.agrees[0]], on_axis=s.on_axis[0],
+        defective=s.defective[0], krein=[int(k) or None for k in s.krein[0]],
+        orbit_rate=orbit_rate)
     k1, k3 = _rigid_parameters(sys_inertia)
 
     reason = decides.reason(facts, verdict, modes)
@@ -423,97 +401,3 @@ def _rigid_parameters(sys_inertia) -> tuple[float | None, float | None]:
         return None, None
     I1, I2, I3 = np.diag(np.asarray(sys_inertia, dtype=float))
     return float((I2 - I3) / I1), float((I2 - I1) / I3)
-
-
-def _match_estimates(w, res, estimates) -> list:
-    """The undamped estimate (or None) of every dense eigenvalue: nearest first, each
-    estimate and its conjugate once, within ``max(10 res_j, 2 |Re e|, 1e-6 |w_j|)``."""
-    ests = []
-    for e in estimates:
-        ests.append(e)
-        if e.lam.imag > 0:
-            ests.append(Estimate(e.lam.conjugate(), e.kind, e.krein, e.defective))
-    N = len(w)
-    match = [None] * N
-    if ests:
-        E = np.array([e.lam for e in ests])
-        dist = np.abs(w[:, None] - E[None, :])
-        used = set()
-        for flat in np.argsort(dist, axis=None):
-            j, k = divmod(int(flat), len(ests))
-            if match[j] is not None or k in used:
-                continue
-            allow = max(10.0 * res[j], 2.0 * abs(E[k].real), 1e-6 * abs(w[j]))
-            if dist[j, k] <= allow:
-                match[j] = k
-                used.add(k)
-    return [None if k is None else ests[k] for k in match]
-
-
-@dataclass
-class _Rates:
-    """Per dense eigenvalue: the growth rate reported and where it comes from."""
-
-    growth: np.ndarray
-    source: list
-    perturbation: list
-    agrees: list
-    on_axis: list
-    defective: list
-    krein: list
-
-
-def _growth_rates(w, res, matched, Km, Gm, Dm) -> _Rates:
-    """The dense real part where resolved; else the estimate's; else 0 (unresolved)."""
-    N = len(w)
-    rates = _Rates(np.empty(N), [], [], [], [], [], [])
-    for j in range(N):
-        e = matched[j]
-        p = e.lam.real if (e is not None and e.kind == "perturbation") else None
-        if abs(w[j].real) > res[j]:  # resolved
-            rates.growth[j] = w[j].real
-            rates.source.append("dense")
-            rates.agrees.append(None if p is None else
-                                bool(abs(w[j].real - p) <= res[j] + 0.1 * abs(p)))
-            rates.on_axis.append(False)
-            rates.defective.append(False)
-        elif e is not None:
-            rates.growth[j] = e.lam.real if e.kind == "perturbation" else 0.0
-            rates.source.append(e.kind)
-            rates.agrees.append(None)
-            rates.on_axis.append(rates.growth[j] == 0.0)
-            rates.defective.append(bool(e.defective and rates.growth[j] == 0.0))
-        else:
-            rates.growth[j] = 0.0
-            rates.source.append("unresolved")
-            rates.agrees.append(None)
-            rates.on_axis.append(True)
-            rates.defective.append(_unresolved_defective(w, res, j, Km, Gm, Dm))
-        rates.perturbation.append(p)
-        rates.krein.append(e.krein if e is not None else None)
-    return rates
-
-
-def _unresolved_defective(w, res, j: int, Km, Gm, Dm) -> bool:
-    """Structure at an unmatched axis eigenvalue ``w_j``: fewer singular values of the
-    damped pencil at ``i Im w_j`` below tolerance than the size of its cluster."""
-    n = Km.shape[0]
-    cl = np.abs(w - w[j]) <= res + res[j]
-    lam = complex(w[j].imag * 1j)
-    C = Gm + Dm
-    s = np.linalg.svd(quadratic_pencil(Km, C, lam), compute_uv=False)
-    nC = np.linalg.norm(C, 2)
-    scaleQ = np.linalg.norm(Km, 2) + abs(lam) ** 2 + abs(lam) * nC
-    tol = 10.0 * res[cl].max() * (2 * abs(lam) + nC) + ZERO_RTOL * n * _EPS * scaleQ
-    return bool(np.sum(s <= tol) < np.sum(cl))
-
-
-def _eigenvalue_verdict(rates: _Rates) -> str:
-    """The verdict of the growth rates and the structure on the axis alone."""
-    if np.any(rates.growth > 0):
-        return "unstable"
-    if any(d for d, a in zip(rates.defective, rates.on_axis, strict=True) if a):
-        return "drift"
-    if any(rates.on_axis):
-        return "stable"
-    return "asymptotically_stable"

@@ -38,7 +38,7 @@ Examples
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -47,17 +47,15 @@ from gyricstab.theory.spectral import (
     ZERO_RTOL,
     axis_pencil,
     cluster_growth,
+    cluster_labels,
     clusters,
     eigenvalue_resolution,
-    krein_matrix,
     normalized_state_matrix,
-    null_split,
-    quadratic_pencil,
-    restricted_null,
     rounding_noise,
 )
 
-__all__ = ["Estimate", "UndampedAnalysis", "analyse_undamped"]
+__all__ = ["Estimate", "UndampedAnalysis", "UndampedBatch", "analyse_undamped",
+           "analyse_undamped_batch"]
 
 _EPS = np.finfo(float).eps
 
@@ -124,37 +122,74 @@ class UndampedAnalysis:
 
 
 @dataclass
-class _Scan:
-    """The problem and what the scan of its clusters has found so far."""
+class UndampedBatch:
+    """Result of :func:`analyse_undamped_batch`: the undamped structure of a stack, as arrays.
 
-    Km: np.ndarray
-    Gm: np.ndarray
-    Dm: np.ndarray
-    zero_basis: np.ndarray
-    zero_others: np.ndarray
-    zero_evals: np.ndarray
-    has_damping: bool
-    norms: tuple[float, float, float]  # ||Km||_2, ||Gm||_2, ||Dm||_2
-    estimates: list = field(default_factory=list)
-    margins: list = field(default_factory=list)
-    krein_modes: list = field(default_factory=list)  # (w, sign)
-    pervasive: bool = True
-    undamped_stable: bool = True
-    zero_present: bool = False
+    The estimates of point ``p`` are ``est_lam[p, :est_count[p]]`` (one per undamped
+    eigenvalue with ``Im >= 0``, in the order of :attr:`UndampedAnalysis.estimates`).
 
-    def damping_margin(self, V, others, svals, scale) -> np.ndarray:
-        """Check the damping on ``span V``: note the margin; returns the null coefficients."""
-        noise = float(rounding_noise(self.Dm, others, svals, scale))
-        Wnull, marg = restricted_null(self.Dm, V, noise)
-        self.margins.append(marg)
-        if marg <= NOISE_MARGIN:
-            self.pervasive = False
-        return Wnull
+    Attributes
+    ----------
+    est_lam : numpy.ndarray (P, E) complex
+        :attr:`Estimate.lam`.
+    est_perturbation : numpy.ndarray (P, E) bool
+        :attr:`Estimate.kind` is ``"perturbation"`` (else ``"structure"``).
+    est_krein : numpy.ndarray (P, E) int
+        :attr:`Estimate.krein` (0 for None).
+    est_defective : numpy.ndarray (P, E) bool
+    est_count : numpy.ndarray (P,) int
+    pervasive, margin, undamped_stable, zero_present : numpy.ndarray (P,)
+        As :class:`UndampedAnalysis` (``zero_present``: a cluster at zero was analysed).
+    krein_modes : list of list of (float, int)
+        Per point, the ``(w, sign)`` of every semisimple axis mode (for strong stability).
+    resolution : numpy.ndarray (P, 2n)
+        The resolution of the undamped eigenvalues.
+
+    Examples
+    --------
+    >>> b = analyse_undamped_batch(np.eye(1)[None], np.zeros((1, 1, 1)), np.zeros((1, 1, 1)),
+    ...                            np.ones((1, 1)), np.eye(1)[None], np.zeros((1, 1), bool),
+    ...                            np.zeros(1, bool))
+    >>> b.est_lam[0, :b.est_count[0]].tolist(), b.pervasive.tolist()
+    ([1j], [False])
+    """
+
+    est_lam: np.ndarray
+    est_perturbation: np.ndarray
+    est_krein: np.ndarray
+    est_defective: np.ndarray
+    est_count: np.ndarray
+    pervasive: np.ndarray
+    margin: np.ndarray
+    undamped_stable: np.ndarray
+    zero_present: np.ndarray
+    krein_modes: list
+    resolution: np.ndarray
+
+    def analysis(self, p: int) -> UndampedAnalysis:
+        """Point ``p`` as the :class:`UndampedAnalysis` of :func:`analyse_undamped`."""
+        stable = bool(self.undamped_stable[p])
+        return UndampedAnalysis(
+            estimates=self.estimates(p), pervasive=bool(self.pervasive[p]),
+            margin=float(self.margin[p]),
+            strongly=_strongly_stable(stable, bool(self.zero_present[p]), self.krein_modes[p],
+                                      self.resolution[p]),
+            krein_margin=_krein_margin(self.krein_modes[p]), undamped_stable=stable)
+
+    def estimates(self, p: int) -> list:
+        """The :class:`Estimate` list of point ``p``."""
+        return [Estimate(complex(self.est_lam[p, j]),
+                         "perturbation" if self.est_perturbation[p, j] else "structure",
+                         int(self.est_krein[p, j]) or None, bool(self.est_defective[p, j]))
+                for j in range(int(self.est_count[p]))]
 
 
 def analyse_undamped(Km, Gm, Dm, zero_basis, zero_others, zero_evals,
                      has_damping: bool) -> UndampedAnalysis:
     """Structure of the undamped problem and first-order estimates for the damped one.
+
+    One system; :func:`analyse_undamped_batch` does the same for a stack (this function is
+    that one on a stack of one).
 
     Parameters
     ----------
@@ -178,147 +213,374 @@ def analyse_undamped(Km, Gm, Dm, zero_basis, zero_others, zero_evals,
     >>> u.estimates[0].lam, u.estimates[0].kind, u.strongly
     (1j, 'structure', True)
     """
-    norms = tuple(np.linalg.norm(x, 2) for x in (Km, Gm, Dm))
-    scan = _Scan(Km, Gm, Dm, zero_basis, zero_others, zero_evals, has_damping, norms,
-                 pervasive=has_damping)
+    zb, zo = np.asarray(zero_basis, dtype=float), np.asarray(zero_others, dtype=float)
+    g0 = zb.shape[1]
+    kvec = np.concatenate([zb, zo], axis=1)
+    kev = np.concatenate([np.zeros(g0), np.asarray(zero_evals, dtype=float)])
+    mask = np.arange(kvec.shape[1]) < g0
+    b = analyse_undamped_batch(np.asarray(Km, dtype=float)[None], np.asarray(Gm, dtype=float)[None],
+                               np.asarray(Dm, dtype=float)[None], kev[None], kvec[None],
+                               mask[None], np.array([bool(has_damping)]))
+    return b.analysis(0)
+
+
+def analyse_undamped_batch(Km, Gm, Dm, kev, kvec, zero_mask, has_damping) -> UndampedBatch:
+    """:func:`analyse_undamped` for a stack of ``P`` systems, batched over their clusters.
+
+    Every cluster of every point is analysed as :func:`analyse_undamped` analyses it (the
+    same formulas, the same LAPACK calls on the same matrices: stacked calls give the same
+    bits), grouped by size so that each step is one stacked call.
+
+    Parameters
+    ----------
+    Km, Gm, Dm : array (P, n, n)
+    kev, kvec : array (P, n), (P, n, n)
+        ``numpy.linalg.eigh`` of ``Km``.
+    zero_mask : array (P, n) bool
+        Which eigenvalues of ``Km`` count as zero.
+    has_damping : array (P,) bool
+
+    Returns
+    -------
+    UndampedBatch
+
+    Examples
+    --------
+    >>> J = np.array([[0.0, 1.0], [-1.0, 0.0]])
+    >>> K = np.diag([-1.0, -2.0])
+    >>> kev, kvec = np.linalg.eigh(K)
+    >>> b = analyse_undamped_batch(K[None], 5.0 * J[None], 0.01 * np.eye(2)[None], kev[None],
+    ...                            kvec[None], np.zeros((1, 2), bool), np.ones(1, bool))
+    >>> b.pervasive.tolist(), sorted(b.est_krein[0, :b.est_count[0]].tolist())
+    ([True], [-1, 1])
+    """
+    Km, Gm, Dm = (np.asarray(x, dtype=float) for x in (Km, Gm, Dm))
+    P, n = Km.shape[0], Km.shape[-1]
+    N = 2 * n
+    zero_mask = np.asarray(zero_mask, dtype=bool)
+    has_damping = np.asarray(has_damping, dtype=bool)
+    nK, nG, nD = (np.linalg.norm(x, 2, axis=(-2, -1)) for x in (Km, Gm, Dm))
     w0, _, res0 = eigenvalue_resolution(normalized_state_matrix(Km, Gm))
-    for idx in clusters(w0, res0):
-        lam = w0[idx]
-        on_axis = bool(np.all(np.abs(lam.real) <= res0[idx]))
-        if not on_axis:
-            scan.undamped_stable = False
-        if bool(np.any(np.abs(lam) <= res0[idx])) and zero_basis.shape[1] > 0:
-            scan.zero_present = True
-            _zero_cluster(scan, len(idx))
-        elif not (complex(np.mean(lam)).imag < 0 and on_axis):  # not a mirror image
-            _cluster(scan, lam, res0[idx], on_axis)
-    return UndampedAnalysis(
-        estimates=scan.estimates, pervasive=scan.pervasive,
-        margin=min(scan.margins) if scan.margins else 0.0,
-        strongly=_strongly_stable(scan, res0), krein_margin=_krein_margin(scan.krein_modes),
-        undamped_stable=scan.undamped_stable)
+    labels = cluster_labels(w0, res0)
+    g0 = zero_mask.sum(-1)
+    # the clusters as records, in the order of (point, first member)
+    rp, rr = np.nonzero(labels == np.arange(N))
+    counts = np.zeros((P, N), dtype=int)
+    np.add.at(counts, (np.repeat(np.arange(P), N), labels.ravel()), 1)
+    start = np.cumsum(counts, -1) - counts
+    order = np.argsort(labels, axis=-1, kind="stable")
+    R = len(rp)
+    m_rec = counts[rp, rr]
+    st = _State(P, n, R, has_damping, rp)
+    kind = np.zeros(R, dtype=int)  # 0 skipped (mirror), 1 zero, 2 axis, 3 off the axis
+    centre = np.zeros(R, dtype=complex)
+    spread = np.zeros(R)
+    on_axis = np.zeros(R, dtype=bool)
+    for m in np.unique(m_rec):
+        sel = np.nonzero(m_rec == m)[0]
+        idx = order[rp[sel][:, None], start[rp[sel], rr[sel]][:, None] + np.arange(m)]
+        lam = w0[rp[sel][:, None], idx]
+        r = res0[rp[sel][:, None], idx]
+        ax = np.all(np.abs(lam.real) <= r, axis=-1)
+        zero = np.any(np.abs(lam) <= r, axis=-1) & (g0[rp[sel]] > 0)
+        c = np.mean(lam, axis=-1)
+        mirror = (c.imag < 0) & ax
+        kind[sel] = np.where(zero, 1, np.where(mirror, 0, np.where(ax, 2, 3)))
+        centre[sel] = c
+        spread[sel] = np.max(np.abs(lam - c[:, None]), -1) + np.max(r, -1)
+        on_axis[sel] = ax
+    np.logical_and.at(st.undamped_stable, rp, on_axis)
+    st.zero_present[rp[kind == 1]] = True
+    st.counts[:] = np.where(kind == 2, m_rec, 0)
+    zero_recs = np.nonzero(kind == 1)[0]
+    if len(zero_recs):
+        st.counts[zero_recs] = np.maximum(m_rec[zero_recs], g0[rp[zero_recs]])
+    st.allocate()
+    pencil = np.nonzero(kind >= 2)[0]
+    if len(pencil):
+        _pencil_clusters(st, Km, Gm, Dm, (nK, nG, nD), pencil, kind == 2, m_rec, centre,
+                         spread)
+    for m0, gz in {(int(m_rec[k]), int(g0[rp[k]])) for k in zero_recs}:
+        sel = zero_recs[(m_rec[zero_recs] == m0) & (g0[rp[zero_recs]] == gz)]
+        _zero_clusters(st, Km, Gm, Dm, kev, kvec, zero_mask, (nK, nG, nD), sel, m0, gz)
+    margin = np.full(P, np.inf)
+    np.minimum.at(margin, rp[st.has_margin], st.margins[st.has_margin])
+    margin[~np.isin(np.arange(P), rp[st.has_margin])] = 0.0
+    pervasive = has_damping.copy()
+    np.logical_and.at(pervasive, rp[st.has_margin], ~(st.margins[st.has_margin] <= NOISE_MARGIN))
+    return UndampedBatch(st.lam, st.pert, st.krein, st.defective, st.est_count, pervasive,
+                         margin, st.undamped_stable, st.zero_present, st.krein_lists(),
+                         res0)
 
 
-def _zero_cluster(scan: _Scan, m0: int) -> None:
-    """The cluster at zero (singular ``K``): its null space, semisimplicity, estimates."""
-    Gm, Dm = scan.Gm, scan.Dm
-    nK, nG, nD = scan.norms
-    V0 = scan.zero_basis
-    g0 = V0.shape[1]
-    sK = max(nK, 1e-300)
-    svals = np.abs(scan.zero_evals)
-    if scan.has_damping:
-        scan.damping_margin(V0, scan.zero_others, svals, sK)
-    # semisimplicity of the zero eigenvalue: no c with Gv c = 0 and Dv c = 0
-    blocks = []
-    for X, nx in ((Gm, nG), (Dm, nD)):
-        if nx > 0:
-            noiseX = float(rounding_noise(X, scan.zero_others, svals, sK))
-            blocks.append((V0.T @ X @ V0) / max(noiseX, 1e-300))
-    if blocks:
-        smin = np.linalg.svd(np.vstack(blocks), compute_uv=False)[-1] if g0 else np.inf
-        semisimple_damped = smin > NOISE_MARGIN
-    else:
-        semisimple_damped = False
-    if nG > 0:
-        noiseG = float(rounding_noise(Gm, scan.zero_others, svals, sK))
-        sg = np.linalg.svd(V0.T @ Gm @ V0, compute_uv=False)[-1] if g0 else np.inf
-        semisimple_undamped = sg > NOISE_MARGIN * noiseG and m0 <= g0
-    else:
-        semisimple_undamped = m0 <= g0 and g0 == 0
-    if not semisimple_undamped:
-        scan.undamped_stable = False
-    for _ in range(g0):
-        scan.estimates.append(Estimate(0j, "structure", None, not semisimple_damped))
+class _State:
+    """The records of a batch and the estimates, margins and Krein modes found so far."""
+
+    def __init__(self, P: int, n: int, R: int, has_damping, rp):
+        self.P, self.n, self.R, self.rp = P, n, R, rp
+        self.has_damping = has_damping
+        self.undamped_stable = np.ones(P, dtype=bool)
+        self.zero_present = np.zeros(P, dtype=bool)
+        self.counts = np.zeros(R, dtype=int)
+        self.margins = np.zeros(R)
+        self.has_margin = np.zeros(R, dtype=bool)
+        self.krein_items: list = []  # (record, position, w, sign)
+
+    def allocate(self) -> None:
+        """Estimate slots: record ``k`` owns ``offset[k] .. offset[k] + counts[k]``."""
+        first = np.ones(self.R, dtype=bool)
+        first[1:] = self.rp[1:] != self.rp[:-1]
+        cum = np.cumsum(self.counts) - self.counts
+        base = np.maximum.accumulate(np.where(first, cum, 0))
+        self.offset = cum - base
+        self.est_count = np.zeros(self.P, dtype=int)
+        np.add.at(self.est_count, self.rp, self.counts)
+        E = max(int(self.est_count.max(initial=0)), 1)
+        self.lam = np.zeros((self.P, E), dtype=complex)
+        self.pert = np.zeros((self.P, E), dtype=bool)
+        self.krein = np.zeros((self.P, E), dtype=int)
+        self.defective = np.zeros((self.P, E), dtype=bool)
+
+    def put(self, recs, j: int, lam, pert, krein, defective) -> None:
+        """Estimate ``j`` of each record in ``recs``."""
+        if len(recs) == 0:
+            return
+        p, col = self.rp[recs], self.offset[recs] + j
+        self.lam[p, col] = lam
+        self.pert[p, col] = pert
+        self.krein[p, col] = krein
+        self.defective[p, col] = defective
+
+    def note_margin(self, recs, margin) -> None:
+        self.margins[recs] = margin
+        self.has_margin[recs] = True
+
+    def krein_lists(self) -> list:
+        out: list = [[] for _ in range(self.P)]
+        for rec, _, w, sgn in sorted(self.krein_items, key=lambda t: (t[0], t[1])):
+            out[int(self.rp[rec])].append((w, sgn))
+        return out
+
+
+def _cplx(re, im) -> np.ndarray:
+    """``complex(re, im)`` elementwise (no arithmetic: the signs of zeros are kept)."""
+    re, im = np.broadcast_arrays(np.asarray(re, dtype=float), np.asarray(im, dtype=float))
+    out = np.empty(re.shape, dtype=complex)
+    out.real, out.imag = re, im
+    return out
+
+
+def _noise_and_null(Dm, V, others, svals, scale):
+    """The damping margin of ``span V`` (stacked): noise, margin and the null coefficients'
+    count, as :func:`~gyricstab.theory.spectral.rounding_noise` and
+    :func:`~gyricstab.theory.spectral.restricted_null` give them one by one."""
+    noise = rounding_noise(Dm, others, svals, scale)
+    k, g = V.shape[0], V.shape[-1]
+    if g == 0:
+        return noise, np.full(k, np.inf), np.zeros((k, 0, 0), dtype=complex)
+    _, s, Wh = np.linalg.svd(Dm @ V)
+    s_full = np.zeros((k, g))
+    s_full[:, : s.shape[-1]] = s
+    thr = NOISE_MARGIN * noise
+    kz = np.sum(s_full <= thr[:, None], -1)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        margin = np.where(noise > 0, s_full[:, -1] / np.where(noise > 0, noise, 1.0),
+                          np.where(s_full[:, -1] > 0, np.inf, 0.0))
+    W = np.conj(np.swapaxes(Wh, -1, -2))
+    return noise, margin, (W, kz)
+
+
+def _pencil_clusters(st: _State, Km, Gm, Dm, norms, recs, axis_mask, m_rec, centre,
+                     spread) -> None:
+    """The clusters away from zero: eigenspace, damping on it, Krein signs, estimates."""
+    nK, nG, _ = norms
+    n = st.n
+    p = st.rp[recs]
+    c = centre[recs]
+    ax = axis_mask[recs]
+    w = c.imag
+    # |c| and c^2 as Python's complex scalars give them (the one-by-one analysis did them
+    # so): hypot, the C library's pow for |c|^2, the schoolbook product for c^2
+    absc = np.hypot(c.real, c.imag)
+    scaleQ = nK[p] + np.array([a ** 2 for a in absc.tolist()]) + absc * nG[p]
+    Qa = axis_pencil(Km[p], Gm[p], w)
+    Qa = 0.5 * (Qa + np.conj(np.swapaxes(Qa, -1, -2)))
+    c2 = _cplx(c.real * c.real - c.imag * c.imag, c.real * c.imag + c.imag * c.real)
+    cc = c[:, None, None]
+    Qo = c2[:, None, None] * np.eye(n) + cc * Gm[p] + Km[p]
+    Q = np.where(ax[:, None, None], Qa, Qo)
+    dQ = np.where(ax, 2 * w + nG[p], 2 * absc + nG[p])
+    tolQ = 10.0 * spread[recs] * dQ + ZERO_RTOL * n * _EPS * scaleQ
+    _, s, Vh = np.linalg.svd(Q)
+    V_all = np.conj(np.swapaxes(Vh, -1, -2))
+    m = m_rec[recs]
+    for mm in np.unique(m):
+        kk = min(int(mm), n)
+        in_m = np.nonzero(m == mm)[0]
+        basis_sv = s[in_m, n - kk:]
+        g = np.sum(basis_sv <= tolQ[in_m, None], -1)
+        for gg in np.unique(g):
+            sub = in_m[g == gg]
+            V = V_all[sub][:, :, n - kk:]
+            if gg < mm:
+                V = V[:, :, int(mm) - int(gg):]
+            others, osv = V_all[sub][:, :, : n - kk], s[sub, : n - kk]
+            damped = st.has_damping[p[sub]]
+            null_w = np.zeros(len(sub), dtype=int)
+            W = None
+            if np.any(damped):
+                ds = np.nonzero(damped)[0]
+                _, margin, null = _noise_and_null(Dm[p[sub[ds]]], V[ds], others[ds], osv[ds],
+                                                  scaleQ[sub[ds]])
+                st.note_margin(recs[sub[ds]], margin)
+                if V.shape[-1]:
+                    W = (ds, null[0], null[1])
+                    null_w[ds] = null[1]
+            on = np.nonzero(ax[sub])[0]
+            if len(on):
+                _axis_modes(st, Gm, Dm, recs[sub[on]], V[on], w[sub[on]], int(mm), int(gg),
+                            spread[recs[sub[on]]], dQ[sub[on]], null_w[on],
+                            _null_basis(W, on, V.shape[-1]))
+
+
+def _null_basis(W, on, g: int):
+    """The null coefficients (``W[:, :, g - kz:]``) of the records ``on`` (None if none)."""
+    if W is None:
+        return [None] * len(on)
+    ds, Wfull, kz = W
+    where = {int(d): i for i, d in enumerate(ds)}
+    out = []
+    for j in on:
+        i = where.get(int(j))
+        out.append(None if i is None else Wfull[i][:, g - int(kz[i]):])
+    return out
+
+
+def _axis_modes(st: _State, Gm, Dm, recs, V, w, m: int, g: int, spread, dQ, k0,
+                Wnull) -> None:
+    """On-axis clusters at ``i w`` (stacked, one size ``m`` and rank ``g``): semisimple?
+    Krein signs; where the damping moves them."""
+    n = st.n
+    p = st.rp[recs]
+    H = np.conj(np.swapaxes(V, -1, -2)) @ (2 * w[:, None, None] * V - 1j * (Gm[p] @ V))
+    H = 0.5 * (H + np.conj(np.swapaxes(H, -1, -2)))
+    hev = np.linalg.eigh(H)[0]
+    tolH = 10.0 * (ZERO_RTOL * n * _EPS * dQ + spread * 2.0)
+    semisimple = (g == m) & np.all(np.abs(hev) > tolH[:, None], -1)
+    bad = np.nonzero(~semisimple)[0]
+    st.undamped_stable[p[bad]] = False
+    for j in range(m):
+        st.put(recs[bad], j, _cplx(0.0, w[bad]), False, 0, True)
+    good = np.nonzero(semisimple)[0]
+    if not len(good):
+        return
+    sign = np.sign(hev[good]).astype(int)
+    for i, k in enumerate(good):
+        st.krein_items.extend((int(recs[k]), j, float(w[k]), int(sign[i, j]))
+                              for j in range(g))
+    plain = good[~st.has_damping[p[good]]]
+    for j in range(m):
+        st.put(recs[plain], j, _cplx(0.0, w[plain]), False, np.sign(hev[plain, j]).astype(int),
+               False)
+    damped = good[st.has_damping[p[good]]]
+    if not len(damped):
+        return
+    # modes on which D vanishes stay on the axis; semisimple iff H restricted is regular
+    for kz in np.unique(k0[damped]):
+        grp = damped[k0[damped] == kz]
+        kz = int(kz)
+        if kz:
+            Wn = np.stack([Wnull[k] for k in grp])
+            Hw = np.conj(np.swapaxes(Wn, -1, -2)) @ H[grp] @ Wn
+            hw = np.linalg.eigvalsh(0.5 * (Hw + np.conj(np.swapaxes(Hw, -1, -2))))
+            defect = ~np.all(np.abs(hw) > tolH[grp, None], -1)
+            for j in range(kz):
+                st.put(recs[grp], j, _cplx(0.0, w[grp]), False, np.sign(hw[:, j]).astype(int),
+                       defect)
+        if m - kz <= 0:
+            continue
+        if m == 1:
+            # cluster_growth of one mode: sla.eig of 1 x 1 matrices is this division
+            Dv = np.conj(np.swapaxes(V[grp], -1, -2)) @ Dm[p[grp]] @ V[grp]
+            Dv = 0.5 * (Dv + np.conj(np.swapaxes(Dv, -1, -2)))
+            mu = Dv[:, 0, 0] / H[grp, 0, 0]
+            growth = -w[grp] * np.real(mu)
+            st.put(recs[grp], 0, _cplx(growth, w[grp]), True,
+                   np.sign(np.real(H[grp, 0, 0])).astype(int), False)
+            continue
+        for k in grp:
+            growth, signs = cluster_growth(V[k], Dm[p[k]], H[k], float(w[k]))
+            for j in range(kz, m):
+                st.put(recs[k:k + 1], j, complex(growth[j], w[k]), True, signs[j], False)
+
+
+def _zero_clusters(st: _State, Km, Gm, Dm, kev, kvec, zero_mask, norms, recs, m0: int,
+                   g0: int) -> None:
+    """The clusters at zero (singular ``K``), of one size ``m0`` and null rank ``g0``: null
+    space, semisimplicity, estimates."""
+    nK, nG, nD = norms
+    p = st.rp[recs]
+    perm = np.argsort(~zero_mask[p], axis=-1, kind="stable")
+    cols = np.take_along_axis(kvec[p], perm[:, None, :], axis=-1)
+    V0, others = cols[:, :, :g0], cols[:, :, g0:]
+    svals = np.abs(np.take_along_axis(kev[p], perm, axis=-1)[:, g0:])
+    sK = np.maximum(nK[p], 1e-300)
+    noiseD = rounding_noise(Dm[p], others, svals, sK)
+    damped = st.has_damping[p]
+    if np.any(damped):
+        ds = np.nonzero(damped)[0]
+        _, margin, _ = _noise_and_null(Dm[p[ds]], V0[ds], others[ds], svals[ds], sK[ds])
+        st.note_margin(recs[ds], margin)
+    V0T = np.swapaxes(V0, -1, -2)
+    GV = V0T @ Gm[p] @ V0
+    noiseG = rounding_noise(Gm[p], others, svals, sK)
+    blocks_G = GV / np.maximum(noiseG, 1e-300)[:, None, None]
+    blocks_D = (V0T @ Dm[p] @ V0) / np.maximum(noiseD, 1e-300)[:, None, None]
+    useG, useD = nG[p] > 0, nD[p] > 0
+    semi_damped = np.zeros(len(recs), dtype=bool)
+    for ug, ud in {(bool(a), bool(b)) for a, b in zip(useG, useD, strict=True)}:
+        grp = np.nonzero((useG == ug) & (useD == ud))[0]
+        if not (ug or ud):
+            continue
+        stack = np.concatenate([x[grp] for x, u in ((blocks_G, ug), (blocks_D, ud)) if u], 1)
+        smin = np.linalg.svd(stack, compute_uv=False)[:, -1] if g0 else np.full(len(grp),
+                                                                                 np.inf)
+        semi_damped[grp] = smin > NOISE_MARGIN
+    sg = np.linalg.svd(GV, compute_uv=False)[:, -1] if g0 else np.full(len(recs), np.inf)
+    semi_undamped = np.where(useG, (sg > NOISE_MARGIN * noiseG) & (m0 <= g0),
+                             (m0 <= g0) & (g0 == 0))
+    st.undamped_stable[p[~semi_undamped]] = False
+    for j in range(g0):
+        st.put(recs, j, 0j, False, 0, ~semi_damped)
     extra = m0 - g0
     if extra <= 0:
         return
-    if not semisimple_damped:
-        # a Jordan chain at zero that damping does not break: drift
-        scan.estimates.extend(Estimate(0j, "structure", None, True) for _ in range(extra))
+    nd = np.nonzero(~semi_damped)[0]
+    for j in range(g0, m0):  # a Jordan chain at zero that damping does not break: drift
+        st.put(recs[nd], j, 0j, False, 0, True)
+    sd = np.nonzero(semi_damped)[0]
+    if not len(sd):
         return
-    S = V0.T @ (Gm + Dm) @ V0
-    ev = -np.linalg.eigvals(S) if g0 else np.zeros(0, dtype=complex)
-    ev = ev[np.argsort(np.abs(ev))][:extra]
-    for e in ev:
-        if abs(e) == 0:
-            scan.estimates.append(Estimate(0j, "structure", None, True))
-        else:
-            scan.estimates.append(Estimate(complex(e), "perturbation", None, False))
-    scan.estimates.extend(Estimate(0j, "structure", None, True)
-                          for _ in range(extra - len(ev)))
+    S = V0T[sd] @ (Gm[p[sd]] + Dm[p[sd]]) @ V0[sd]
+    ev = -np.linalg.eigvals(S)
+    ev = np.take_along_axis(ev, np.argsort(np.abs(ev), axis=-1), axis=-1)[:, :extra]
+    for j in range(ev.shape[-1]):
+        e = ev[:, j]
+        zero = np.abs(e) == 0
+        st.put(recs[sd], g0 + j, np.where(zero, 0j, e), ~zero, 0, zero)
+    for j in range(g0 + ev.shape[-1], m0):
+        st.put(recs[sd], j, 0j, False, 0, True)
 
 
-def _cluster(scan: _Scan, lam: np.ndarray, res: np.ndarray, on_axis: bool) -> None:
-    """A cluster away from zero: its eigenspace, the damping on it, and (on the axis) its
-    Krein signatures and first-order estimates."""
-    Km, Gm = scan.Km, scan.Gm
-    nK, nG, _ = scan.norms
-    n = Km.shape[0]
-    m = len(lam)
-    c = complex(np.mean(lam))
-    spread = float(np.max(np.abs(lam - c)) + np.max(res))
-    scaleQ = nK + abs(c) ** 2 + abs(c) * nG
-    if on_axis:
-        w = c.imag
-        Q = axis_pencil(Km, Gm, w)
-        Q = 0.5 * (Q + Q.conj().T)
-        dQ = 2 * w + nG
-    else:
-        Q = quadratic_pencil(Km, Gm, c)
-        dQ = 2 * abs(c) + nG
-    tolQ = 10.0 * spread * dQ + ZERO_RTOL * n * _EPS * scaleQ
-    split = null_split(Q, m)
-    V = split.basis
-    g = int(np.sum(split.basis_sv <= tolQ))
-    if g < m:
-        V = V[:, m - g:]
-    Wnull = np.zeros((V.shape[1], 0), dtype=complex)
-    if scan.has_damping:
-        Wnull = scan.damping_margin(V, split.others, split.others_sv, scaleQ)
-    if on_axis:
-        _axis_modes(scan, V, Wnull, w, m, g, spread, dQ)
-
-
-def _axis_modes(scan: _Scan, V, Wnull, w: float, m: int, g: int, spread: float,
-                dQ: float) -> None:
-    """An on-axis cluster at ``i w``: semisimple?  Krein signs; where the damping moves it."""
-    n = scan.Km.shape[0]
-    H = krein_matrix(V, scan.Gm, w)
-    hev = np.linalg.eigh(H)[0]
-    tolH = 10.0 * (ZERO_RTOL * n * _EPS * dQ + spread * 2.0)
-    if not (g == m and bool(np.all(np.abs(hev) > tolH))):  # not semisimple
-        scan.undamped_stable = False
-        scan.estimates.extend(Estimate(complex(0.0, w), "structure", None, True)
-                              for _ in range(m))
-        return
-    scan.krein_modes.extend((w, int(sgn)) for sgn in np.sign(hev))
-    if not scan.has_damping:
-        scan.estimates.extend(Estimate(complex(0.0, w), "structure", int(sgn), False)
-                              for sgn in np.sign(hev))
-        return
-    k0 = Wnull.shape[1]
-    if k0:
-        # modes on which D vanishes stay on the axis; semisimple iff H restricted is regular
-        Hw = Wnull.conj().T @ H @ Wnull
-        hw = np.linalg.eigvalsh(0.5 * (Hw + Hw.conj().T))
-        defect = not bool(np.all(np.abs(hw) > tolH))
-        scan.estimates.extend(Estimate(complex(0.0, w), "structure", int(sgn) or None, defect)
-                              for sgn in np.sign(hw))
-    if m - k0 > 0:
-        growth, signs = cluster_growth(V, scan.Dm, H, w)
-        scan.estimates.extend(Estimate(complex(gr, w), "perturbation", sig, False)
-                              for gr, sig in zip(growth[k0:], signs[k0:], strict=True))
-
-
-def _strongly_stable(scan: _Scan, res0: np.ndarray) -> bool | None:
+def _strongly_stable(undamped_stable: bool, zero_present: bool, krein_modes,
+                     res0: np.ndarray) -> bool | None:
     """No zero eigenvalue, and no repeated frequency with modes of both Krein signatures."""
-    if not scan.undamped_stable:
+    if not undamped_stable:
         return None
-    strongly = not scan.zero_present
-    signs = [s for _, s in scan.krein_modes]
-    for idx in clusters(np.array([w for w, _ in scan.krein_modes], dtype=complex),
-                        np.array([max(res0.max(), 0.0)] * len(scan.krein_modes))):
+    strongly = not zero_present
+    signs = [s for _, s in krein_modes]
+    for idx in clusters(np.array([w for w, _ in krein_modes], dtype=complex),
+                        np.array([max(res0.max(), 0.0)] * len(krein_modes))):
         if len({signs[i] for i in idx}) > 1:
             strongly = False
     return strongly
