@@ -33,7 +33,7 @@ def _add_analyze(sub) -> None:
 
 def _run_analyze(args) -> int:
     from .analysis.linearize import linearize
-    from .model.config import load_system
+    from .model.io import load_system
     from .theory.stability import assess
 
     system = load_system(args.system)
@@ -115,7 +115,7 @@ def _run_simulate(args) -> int:
     import numpy as np
 
     from .analysis.simulate import simulate
-    from .model.config import load_system
+    from .model.io import load_system
 
     system = load_system(args.system)
     res = simulate(system, orbits=args.orbits, initial=_parse_perturb(args.perturb),
@@ -153,7 +153,7 @@ def _run_simulate(args) -> int:
 
 def _run_confirm(args) -> int:
     from .analysis.confirm import confirm
-    from .model.config import load_system
+    from .model.io import load_system
 
     system = load_system(args.system)
     rep = confirm(system, amplitude=args.amplitude, orbits=args.orbits, modes=args.modes)
@@ -186,7 +186,7 @@ def _add_export(sub) -> None:
 def _run_export(args) -> int:
     from .analysis.linearize import linearize
     from .analysis.statespace import check_model_path, to_statespace
-    from .model.config import load_system
+    from .model.io import load_system
 
     check_model_path(args.output)  # before the (slower) equilibrium solve
     lin = linearize(load_system(args.system))

@@ -226,7 +226,7 @@ def test_integrator_failure_is_reported_with_status_minus_1(monkeypatch):
 
 def test_simulate_command(tmp_path, capsys):
     path = str(tmp_path / "plate.toml")
-    from gyricstab.model.config import write_system
+    from gyricstab.model.io import write_system
 
     write_system(gs.plate_antenna(**STABLE), path)
     csv = tmp_path / "sim.csv"
