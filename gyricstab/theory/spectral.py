@@ -581,13 +581,14 @@ def null_split(Q, m: int) -> NullSplit:
                      s[..., n - k:])
 
 
-def rounding_noise(X, others, svals, scale) -> np.ndarray:
+def rounding_noise(X, others, svals, scale, norm=None) -> np.ndarray:
     """Rounding noise of ``X V`` when ``V`` is a computed near-null space (first order).
 
     ``RESOLUTION_SAFETY eps (scale sqrt(sum_j ||X v_j||^2 / s_j^2) + ||X||_2)`` with ``(s_j,
     v_j)`` the other singular pairs of the pencil (``s_j`` floored at ``eps * scale``) and
     ``scale`` the pencil's size; 0 for ``X = 0``.  For stacks: ``X (..., n, n)``, ``others
-    (..., n, k)``, ``svals (..., k)``, ``scale (...)``.
+    (..., n, k)``, ``svals (..., k)``, ``scale (...)``; ``norm`` is ``||X||_2`` when the caller
+    has it already (``numpy.linalg.norm(X, 2, axis=(-2, -1))``).
 
     Examples
     --------
@@ -599,7 +600,7 @@ def rounding_noise(X, others, svals, scale) -> np.ndarray:
     """
     X = np.asarray(X)
     scale = np.asarray(scale, dtype=float)
-    normX = np.linalg.norm(X, 2, axis=(-2, -1))
+    normX = np.linalg.norm(X, 2, axis=(-2, -1)) if norm is None else np.asarray(norm)
     s = np.maximum(svals, _EPS * np.maximum(scale, 1e-300)[..., None])
     contrib = np.linalg.norm(X @ others, axis=-2) / s
     noise = RESOLUTION_SAFETY * _EPS * (scale * np.linalg.norm(contrib, axis=-1) + normX)

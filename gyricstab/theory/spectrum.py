@@ -233,7 +233,7 @@ def match_estimates(w, res, est, valid) -> np.ndarray:
     match = np.full((P, N), -1)
     keep = np.argsort(~valid, axis=-1, kind="stable")  # the valid estimates first, in order
     count = valid.sum(-1)
-    for L in np.unique(count):
+    for L in sorted(set(count.tolist())):
         if L == 0:
             continue
         pts = np.nonzero(count == L)[0]
@@ -248,18 +248,19 @@ def match_estimates(w, res, est, valid) -> np.ndarray:
         rank = np.empty_like(order)
         np.put_along_axis(rank, order, np.arange(flat.shape[-1])[None, :], -1)
         big = flat.shape[-1]
-        rank = np.where((dist <= allow).reshape(len(pts), -1), rank, big)
-        rows = np.arange(len(pts))
-        for _ in range(min(N, int(L))):
-            k = np.argmin(rank, -1)
-            live = rank[rows, k] < big
-            if not np.any(live):
+        rank = np.where((dist <= allow).reshape(len(pts), -1), rank, big).reshape(dist.shape)
+        # greedy in that order: a pair first in its row and in its column among the pairs left
+        # is taken by it (nothing before it can take its eigenvalue or estimate), so every
+        # such pair is taken at once, round after round
+        while True:
+            first = ((rank == rank.min(-1, keepdims=True)) & (rank == rank.min(-2, keepdims=True))
+                     & (rank < big))
+            q, j, e = np.nonzero(first)
+            if not len(q):
                 break
-            j, e = np.divmod(k[live], int(L))
-            match[pts[live], j] = cols[rows[live], e]
-            r3 = rank.reshape(len(pts), N, int(L))
-            r3[rows[live], j, :] = big
-            r3[rows[live], :, e] = big
+            match[pts[q], j] = cols[q, e]
+            rank[q, j, :] = big
+            rank[q, :, e] = big
     return match
 
 

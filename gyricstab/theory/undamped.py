@@ -265,8 +265,8 @@ def analyse_undamped_batch(Km, Gm, Dm, kev, kvec, zero_mask, has_damping) -> Und
     g0 = zero_mask.sum(-1)
     # the clusters as records, in the order of (point, first member)
     rp, rr = np.nonzero(labels == np.arange(N))
-    counts = np.zeros((P, N), dtype=int)
-    np.add.at(counts, (np.repeat(np.arange(P), N), labels.ravel()), 1)
+    counts = np.bincount((np.arange(P)[:, None] * N + labels).ravel(),
+                         minlength=P * N).reshape(P, N)
     start = np.cumsum(counts, -1) - counts
     order = np.argsort(labels, axis=-1, kind="stable")
     R = len(rp)
@@ -276,7 +276,7 @@ def analyse_undamped_batch(Km, Gm, Dm, kev, kvec, zero_mask, has_damping) -> Und
     centre = np.zeros(R, dtype=complex)
     spread = np.zeros(R)
     on_axis = np.zeros(R, dtype=bool)
-    for m in np.unique(m_rec):
+    for m in _distinct(m_rec):
         sel = np.nonzero(m_rec == m)[0]
         idx = order[rp[sel][:, None], start[rp[sel], rr[sel]][:, None] + np.arange(m)]
         lam = w0[rp[sel][:, None], idx]
@@ -289,7 +289,7 @@ def analyse_undamped_batch(Km, Gm, Dm, kev, kvec, zero_mask, has_damping) -> Und
         centre[sel] = c
         spread[sel] = np.max(np.abs(lam - c[:, None]), -1) + np.max(r, -1)
         on_axis[sel] = ax
-    np.logical_and.at(st.undamped_stable, rp, on_axis)
+    st.undamped_stable &= np.bincount(rp, ~on_axis, minlength=P) == 0
     st.zero_present[rp[kind == 1]] = True
     st.counts[:] = np.where(kind == 2, m_rec, 0)
     zero_recs = np.nonzero(kind == 1)[0]
@@ -303,11 +303,14 @@ def analyse_undamped_batch(Km, Gm, Dm, kev, kvec, zero_mask, has_damping) -> Und
     for m0, gz in {(int(m_rec[k]), int(g0[rp[k]])) for k in zero_recs}:
         sel = zero_recs[(m_rec[zero_recs] == m0) & (g0[rp[zero_recs]] == gz)]
         _zero_clusters(st, Km, Gm, Dm, kev, kvec, zero_mask, (nK, nG, nD), sel, m0, gz)
-    margin = np.full(P, np.inf)
-    np.minimum.at(margin, rp[st.has_margin], st.margins[st.has_margin])
-    margin[~np.isin(np.arange(P), rp[st.has_margin])] = 0.0
-    pervasive = has_damping.copy()
-    np.logical_and.at(pervasive, rp[st.has_margin], ~(st.margins[st.has_margin] <= NOISE_MARGIN))
+    margin = np.zeros(P)
+    hm = np.nonzero(st.has_margin)[0]
+    if len(hm):  # min over each point's records (records are in point order)
+        first = np.ones(len(hm), dtype=bool)
+        first[1:] = rp[hm[1:]] != rp[hm[:-1]]
+        margin[rp[hm[first]]] = np.minimum.reduceat(st.margins[hm], np.nonzero(first)[0])
+    failed = np.bincount(rp[hm], st.margins[hm] <= NOISE_MARGIN, minlength=P) > 0
+    pervasive = has_damping & ~failed
     return UndampedBatch(st.lam, st.pert, st.krein, st.defective, st.est_count, pervasive,
                          margin, st.undamped_stable, st.zero_present, st.krein_lists(),
                          res0)
@@ -333,8 +336,7 @@ class _State:
         cum = np.cumsum(self.counts) - self.counts
         base = np.maximum.accumulate(np.where(first, cum, 0))
         self.offset = cum - base
-        self.est_count = np.zeros(self.P, dtype=int)
-        np.add.at(self.est_count, self.rp, self.counts)
+        self.est_count = np.bincount(self.rp, self.counts, minlength=self.P).astype(int)
         E = max(int(self.est_count.max(initial=0)), 1)
         self.lam = np.zeros((self.P, E), dtype=complex)
         self.pert = np.zeros((self.P, E), dtype=bool)
@@ -362,6 +364,11 @@ class _State:
         return out
 
 
+def _distinct(values) -> list:
+    """The distinct values of a small integer array, ascending (``np.unique``, cheaper)."""
+    return sorted(set(np.asarray(values).tolist()))
+
+
 def _cplx(re, im) -> np.ndarray:
     """``complex(re, im)`` elementwise (no arithmetic: the signs of zeros are kept)."""
     re, im = np.broadcast_arrays(np.asarray(re, dtype=float), np.asarray(im, dtype=float))
@@ -370,11 +377,11 @@ def _cplx(re, im) -> np.ndarray:
     return out
 
 
-def _noise_and_null(Dm, V, others, svals, scale):
+def _noise_and_null(Dm, V, others, svals, scale, normD):
     """The damping margin of ``span V`` (stacked): noise, margin and the null coefficients'
     count, as :func:`~gyricstab.theory.spectral.rounding_noise` and
     :func:`~gyricstab.theory.spectral.restricted_null` give them one by one."""
-    noise = rounding_noise(Dm, others, svals, scale)
+    noise = rounding_noise(Dm, others, svals, scale, normD)
     k, g = V.shape[0], V.shape[-1]
     if g == 0:
         return noise, np.full(k, np.inf), np.zeros((k, 0, 0), dtype=complex)
@@ -393,7 +400,7 @@ def _noise_and_null(Dm, V, others, svals, scale):
 def _pencil_clusters(st: _State, Km, Gm, Dm, norms, recs, axis_mask, m_rec, centre,
                      spread) -> None:
     """The clusters away from zero: eigenspace, damping on it, Krein signs, estimates."""
-    nK, nG, _ = norms
+    nK, nG, nD = norms
     n = st.n
     p = st.rp[recs]
     c = centre[recs]
@@ -414,12 +421,12 @@ def _pencil_clusters(st: _State, Km, Gm, Dm, norms, recs, axis_mask, m_rec, cent
     _, s, Vh = np.linalg.svd(Q)
     V_all = np.conj(np.swapaxes(Vh, -1, -2))
     m = m_rec[recs]
-    for mm in np.unique(m):
+    for mm in _distinct(m):
         kk = min(int(mm), n)
         in_m = np.nonzero(m == mm)[0]
         basis_sv = s[in_m, n - kk:]
         g = np.sum(basis_sv <= tolQ[in_m, None], -1)
-        for gg in np.unique(g):
+        for gg in _distinct(g):
             sub = in_m[g == gg]
             V = V_all[sub][:, :, n - kk:]
             if gg < mm:
@@ -431,7 +438,7 @@ def _pencil_clusters(st: _State, Km, Gm, Dm, norms, recs, axis_mask, m_rec, cent
             if np.any(damped):
                 ds = np.nonzero(damped)[0]
                 _, margin, null = _noise_and_null(Dm[p[sub[ds]]], V[ds], others[ds], osv[ds],
-                                                  scaleQ[sub[ds]])
+                                                  scaleQ[sub[ds]], nD[p[sub[ds]]])
                 st.note_margin(recs[sub[ds]], margin)
                 if V.shape[-1]:
                     W = (ds, null[0], null[1])
@@ -486,7 +493,7 @@ def _axis_modes(st: _State, Gm, Dm, recs, V, w, m: int, g: int, spread, dQ, k0,
     if not len(damped):
         return
     # modes on which D vanishes stay on the axis; semisimple iff H restricted is regular
-    for kz in np.unique(k0[damped]):
+    for kz in _distinct(k0[damped]):
         grp = damped[k0[damped] == kz]
         kz = int(kz)
         if kz:
@@ -525,15 +532,16 @@ def _zero_clusters(st: _State, Km, Gm, Dm, kev, kvec, zero_mask, norms, recs, m0
     V0, others = cols[:, :, :g0], cols[:, :, g0:]
     svals = np.abs(np.take_along_axis(kev[p], perm, axis=-1)[:, g0:])
     sK = np.maximum(nK[p], 1e-300)
-    noiseD = rounding_noise(Dm[p], others, svals, sK)
+    noiseD = rounding_noise(Dm[p], others, svals, sK, nD[p])
     damped = st.has_damping[p]
     if np.any(damped):
         ds = np.nonzero(damped)[0]
-        _, margin, _ = _noise_and_null(Dm[p[ds]], V0[ds], others[ds], svals[ds], sK[ds])
+        _, margin, _ = _noise_and_null(Dm[p[ds]], V0[ds], others[ds], svals[ds], sK[ds],
+                                       nD[p[ds]])
         st.note_margin(recs[ds], margin)
     V0T = np.swapaxes(V0, -1, -2)
     GV = V0T @ Gm[p] @ V0
-    noiseG = rounding_noise(Gm[p], others, svals, sK)
+    noiseG = rounding_noise(Gm[p], others, svals, sK, nG[p])
     blocks_G = GV / np.maximum(noiseG, 1e-300)[:, None, None]
     blocks_D = (V0T @ Dm[p] @ V0) / np.maximum(noiseD, 1e-300)[:, None, None]
     useG, useD = nG[p] > 0, nD[p] > 0
