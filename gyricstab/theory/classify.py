@@ -21,25 +21,39 @@ from __future__ import annotations
 import numpy as np
 
 from gyricstab.theory.spectral import (
+    NOISE_MARGIN,
+    RESOLUTION_SAFETY,
     ZERO_RTOL,
+    axis_pencil,
     condition_numbers,
-    damping_clear,
+    eigenvalue_resolution,
     first_order_growth,
     inertia_counts,
     inverse_iteration,
     normalized_state_matrix,
     resolution_cap,
     resolution_from_condition,
+    rounding_noise,
+    sort_order,
 )
+from gyricstab.theory.spectrum import analyse_stack
 from gyricstab.theory.theorems import REGISTRY, BatchFacts, theorem_index
 
-__all__ = ["classify_batch"]
+__all__ = ["DAMPING_SAFETY", "RESOLUTION_BAND", "classify_batch"]
 
 _EPS = np.finfo(float).eps
 
+RESOLUTION_BAND = 1.25
+"""A near-axis real part within this factor of its resolution estimated by inverse iteration
+gets the resolution ``assess`` computes (eig and the inverse of its eigenvectors) instead."""
 
-def classify_batch(Km, Gm, Dm, rtol: float = ZERO_RTOL, separation: float = 10.0,
-                   max_near: int = 4) -> dict[str, np.ndarray]:
+DAMPING_SAFETY = 10.0
+"""How many times assess's pervasive-damping threshold the damping on a weak mode must clear
+(against an upper bound of the noise) for the batch to call it pervasive there."""
+
+
+def classify_batch(Km, Gm, Dm, rtol: float = ZERO_RTOL, separation: float = RESOLUTION_BAND,
+                   max_near: int | None = None) -> dict[str, np.ndarray]:
     """Verdicts of a stack of mass-normalized gyric systems, where they are clear-cut.
 
     The fast path of the sweeps.  It decides a point only where the answer cannot differ
@@ -120,29 +134,62 @@ def classify_batch(Km, Gm, Dm, rtol: float = ZERO_RTOL, separation: float = 10.0
     growth[zero_pair] = 0.0
 
     near = (np.abs(w.real) <= resolution_cap(normA)[:, None]) & (w.imag >= 0) & ~zero_pair
-    undecided |= near.sum(-1) > max_near
+    if max_near is not None:
+        undecided |= near.sum(-1) > max_near
     rows, cols = np.nonzero(near & ~undecided[:, None])
     if len(rows):
-        _near_axis(Km, Gm, Dm, w, normA, rows, cols, separation, growth, undecided)
+        _near_axis(Km, Gm, Dm, A, w, normA, rows, cols, separation, growth, undecided)
 
-    facts = BatchFacts(n_neg, n_zero, gz, dz, pervasive=~dz, resolved=~undecided,
+    # resolved: every real part clears its resolution, or the damping clearly acts on the
+    # mode and its first-order estimate stands in: the damping is pervasive where there is
+    # some (an undamped mode the damping missed would stay on the axis, unresolved)
+    facts = BatchFacts(n_neg, n_zero, gz, dz, pervasive=~dz & ~undecided, resolved=~undecided,
                        growing=np.any(growth > 0, -1), free=free, finite=finite)
     verdict, theorem, pervasive, undamped = _decide(facts, N)
     growth[undamped] = 0.0
+    zeta = _min_damping_ratio(w, growth, zero_pair)
+    # what the screen leaves, the analysis of assess decides (batched, to the bit)
+    rest = np.nonzero((verdict == "") & finite)[0]
+    if len(rest):
+        full = analyse_stack(Km[rest], Gm[rest], Dm[rest], rtol, gyric_zero=gz[rest],
+                             damping_zero=dz[rest])
+        verdict[rest] = full.verdict
+        theorem[rest] = full.theorem
+        pervasive[rest] = full.pervasive.tolist()
+        order = np.argsort(sort_order(w[rest]), -1)  # back to the order of w
+        growth[rest] = np.take_along_axis(full.growth, order, -1)
+        zeta[rest] = _assess_damping_ratio(full.eigenvalues, full.growth)
     decided = verdict != ""
+    analysed = np.zeros(N, dtype=bool)
+    analysed[rest] = True
     return {
-        "decided": decided, "verdict": verdict, "theorem": theorem,
+        "decided": decided, "analysed": analysed, "verdict": verdict, "theorem": theorem,
         "max_real": np.where(decided, growth.max(-1), np.nan),
-        "min_damping_ratio": np.where(decided, _min_damping_ratio(w, growth, zero_pair),
-                                      np.nan),
+        "min_damping_ratio": np.where(decided, zeta, np.nan),
         "pervasive": pervasive, "n_neg": n_neg, "n_zero": n_zero, "eigenvalues": w,
         "growth": growth,
     }
 
 
+def _assess_damping_ratio(w, growth) -> np.ndarray:
+    """The smallest damping ratio of the modes ``assess`` reports (``Im >= 0``): ``-g /
+    |g + i Im w|``, nan where that is 0 (:func:`gyricstab.theory.modes.damping_ratio`)."""
+    absl = np.hypot(growth, w.imag)
+    with np.errstate(all="ignore"):
+        zeta = np.where((w.imag >= 0) & (absl > 0), -growth / absl + 0.0, np.nan)
+    return np.where(np.all(np.isnan(zeta), -1), np.nan,
+                    np.nanmin(np.where(np.isnan(zeta), np.inf, zeta), -1))
+
+
 def _free_coordinate(Km, Dm, n_zero) -> np.ndarray:
     """Points with one zero eigenvalue of ``K`` on whose null vector ``v0`` the damping
-    vanishes (``v0^T D v0 = 0``): a free coordinate, the double zero is a Jordan block."""
+    vanishes (``v0^T D v0 = 0``): a free coordinate, the double zero is a Jordan block.
+
+    The damping must also fail assess's pervasive-damping test on ``v0`` surely:
+    ``||Dm v0||`` at most a tenth of ``NOISE_MARGIN`` times a lower bound of its rounding
+    noise, ``RESOLUTION_SAFETY eps ||Dm||_F / sqrt(n)`` (its last term, ``||Dm||_2`` bounded
+    below), so that the damping is reported not pervasive as assess reports it.
+    """
     N, n = Km.shape[0], Km.shape[-1]
     one = np.nonzero(n_zero == 1)[0]
     free = np.zeros(N, dtype=bool)
@@ -151,7 +198,9 @@ def _free_coordinate(Km, Dm, n_zero) -> np.ndarray:
         v0 = kvec1[np.arange(len(one)), :, np.argmin(np.abs(kev1), -1)]
         d0 = np.einsum("ni,nij,nj->n", v0, Dm[one], v0)
         normD = np.linalg.norm(Dm[one], axis=(-2, -1))  # Frobenius: a bound on the 2-norm
-        free[one] = d0 <= ZERO_RTOL * n * _EPS * normD
+        action = np.linalg.norm(np.einsum("nij,nj->ni", Dm[one], v0), axis=-1)
+        floor = RESOLUTION_SAFETY * _EPS * normD / np.sqrt(n)
+        free[one] = (d0 <= ZERO_RTOL * n * _EPS * normD) & (action <= 0.1 * NOISE_MARGIN * floor)
     return free
 
 
@@ -172,48 +221,86 @@ def _start_vector(n: int, k: int) -> np.ndarray:
     return np.broadcast_to(r, (k, n, 1))
 
 
-def _near_axis(Km, Gm, Dm, w, normA, rows, cols, separation, growth, undecided) -> None:
+def _near_axis(Km, Gm, Dm, A, w, normA, rows, cols, band, growth, undecided) -> None:
     """Resolve the near-axis eigenvalues ``w[rows, cols]`` (in place on ``growth`` and
-    ``undecided``): condition numbers by inverse iteration, first-order estimates."""
+    ``undecided``) as :func:`~gyricstab.theory.stability.assess` does: the dense real part
+    where it clears its resolution, else the first-order estimate where the damping clearly
+    acts on the mode."""
     n = Km.shape[-1]
     lam = w[rows, cols]
-    # the nearest other eigenvalue (its conjugate apart): a cluster is left to assess
+    # the nearest other eigenvalue (its conjugate apart): a cluster is left to the analysis
     gap = np.abs(w[rows] - lam[:, None])
     gap[np.arange(len(rows)), cols] = np.inf
     gap[np.abs(w[rows] - np.conj(lam)[:, None]) == 0] = np.inf
     gap = gap.min(-1)
     floor = resolution_from_condition(normA[rows], 1.0)  # kappa = 1
-    shift = lam + floor * (1 + 1j)
-    x, y = inverse_iteration(Km[rows], Gm[rows] + Dm[rows], shift, _start_vector(n, len(rows)))
+    start = _start_vector(n, len(rows))
+    x, y = inverse_iteration(Km[rows], Gm[rows] + Dm[rows], lam + floor * (1 + 1j), start)
     kappa = condition_numbers(x, y)
+    re = lam.real.copy()
     with np.errstate(all="ignore"):
         res = np.minimum(resolution_from_condition(normA[rows], kappa),
                          resolution_cap(normA[rows]))
-        u = x[:, :n]
-        om = lam.imag
+        ratio = np.abs(re) / res
+    # too near its resolution for the estimated condition number to decide: the resolution
+    # (and the eigenvalue) as assess computes them, eig and the inverse of its vectors
+    exact = np.isfinite(kappa) & (ratio > 1.0 / band) & (ratio < band)
+    if np.any(exact):
+        pts = np.unique(rows[exact])
+        we, _, rese = eigenvalue_resolution(A[pts])
+        mine = np.isin(rows, pts)
+        at = np.searchsorted(pts, rows[mine])
+        j = np.argmin(np.abs(we[at] - lam[mine][:, None]), -1)
+        res[mine] = rese[at, j]
+        re[mine] = we[at, j].real
+    resolved = np.abs(re) > res
+    # the undamped mode (inverse iteration on the undamped pencil at the same frequency):
+    # the estimate assess makes, -w u^H D u / u^H (2 w - i G) u with u the undamped mode
+    om = lam.imag
+    u = inverse_iteration(Km[rows], Gm[rows], 1j * om + floor * (1 + 1j), start)[0][:, :n]
+    with np.errstate(all="ignore"):
         fo = first_order_growth(u, Gm[rows], Dm[rows], om)
-        uu = np.real(np.sum(np.conj(u) * u, -1))
-    # inverse iteration mixes in other modes by ~res/gap: keep clear of clusters
-    clustered = gap <= 1e3 * np.maximum(res, floor)
-    resolved = np.abs(lam.real) > separation * res
     damped = np.zeros(len(rows), dtype=bool)
     weak = np.nonzero(~resolved & (om > 0) & (fo.damping_work > 0))[0]
     if len(weak):
-        rw = rows[weak]
-        Du = np.linalg.norm(np.einsum("kij,kj->ki", Dm[rw], u[weak]), axis=-1)
-        damped[weak] = damping_clear(Km[rw], Gm[rw], Dm[rw], om[weak], Du / np.sqrt(uu[weak]))
-    # the estimate applies to an oscillating mode on the axis whose dense real part is
-    # clearly below resolution (assess makes the same choice); the band in between
-    # (res / separation .. separation * res) is left to assess
-    below = np.abs(lam.real) < res / separation
-    usable = below & damped & (om > 0) & (np.abs(fo.growth) <= separation * res)
+        damped[weak] = _damping_acts(Km[rows[weak]], Gm[rows[weak]], Dm[rows[weak]],
+                                     om[weak], u[weak])
+    # inverse iteration mixes in other modes by ~res/gap: keep clear of clusters
+    clustered = gap <= 1e3 * np.maximum(res, floor)
+    usable = ~resolved & damped & (om > 0) & (np.abs(fo.growth) <= 10.0 * res)
     bad = ~np.isfinite(kappa) | clustered | ~(resolved | usable)
     undecided[rows[bad]] = True
-    pick = usable & ~bad
-    growth[rows[pick], cols[pick]] = fo.growth[pick]
+    value = np.where(resolved, re, fo.growth)
+    pick = ~bad
+    growth[rows[pick], cols[pick]] = value[pick]
     # the conjugate partner gets the same growth rate
     partner = np.argmin(np.abs(w[rows] - np.conj(lam)[:, None]), -1)
-    growth[rows[pick], partner[pick]] = fo.growth[pick]
+    conj = pick & (om > 0)
+    growth[rows[conj], partner[conj]] = value[conj]
+
+
+def _damping_acts(Km, Gm, Dm, om, u) -> np.ndarray:
+    """Whether assess's pervasive-damping test surely passes on the undamped mode ``u`` at
+    ``i om``: ``|Dm u| / |u|`` above ``DAMPING_SAFETY * NOISE_MARGIN`` times its rounding
+    noise (docs/accuracy.md).
+
+    The noise is :func:`~gyricstab.theory.spectral.rounding_noise` of ``Dm`` on the
+    near-null vector of ``Q0(i om)``, with the other eigenpairs of the Hermitian ``Q0(i om)``
+    (``numpy.linalg.eigh``) for its singular pairs and ``||Dm||_F`` for ``||Dm||_2``: the noise
+    ``assess`` finds, up to rounding and a factor of at most ``sqrt(n)`` on its last term.
+    """
+    Q = axis_pencil(Km, Gm, om)
+    mu, V = np.linalg.eigh(0.5 * (Q + np.conj(np.swapaxes(Q, -1, -2))))
+    order = np.argsort(-np.abs(mu), -1)  # as the singular values: descending
+    s = np.take_along_axis(np.abs(mu), order, -1)[:, :-1]
+    others = np.take_along_axis(V, order[:, None, :-1], -1)
+    nK = np.linalg.norm(Km, 2, axis=(-2, -1))
+    nG = np.linalg.norm(Gm, 2, axis=(-2, -1))
+    scale = nK + om * om + om * nG
+    noise = rounding_noise(Dm, others, s, scale, np.linalg.norm(Dm, axis=(-2, -1)))
+    action = (np.linalg.norm(np.einsum("kij,kj->ki", Dm, u), axis=-1)
+              / np.linalg.norm(u, axis=-1))
+    return action > DAMPING_SAFETY * NOISE_MARGIN * noise
 
 
 def _decide(facts: BatchFacts, N: int):

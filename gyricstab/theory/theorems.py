@@ -84,8 +84,8 @@ class Facts:
 
 @dataclass(frozen=True)
 class BatchFacts(Facts):
-    """:class:`Facts` of a stack (``pervasive`` presumed where there is damping), and what
-    the dense spectrum of each point shows.
+    """:class:`Facts` of a stack, and what the dense spectrum of each point shows
+    (``pervasive``: where the batch established that the damping is pervasive).
 
     Attributes
     ----------
@@ -276,9 +276,10 @@ def _eigenvalues_batched(f: BatchFacts) -> list[Outcome]:
             Outcome(decaying, "drift", pervasive=False), Outcome(growing, "unstable")]
 
 
-def _nothing(f: BatchFacts) -> list[Outcome]:
-    """The theorem hinges on the pervasiveness, which the batch does not test."""
-    return []
+def _pervasive_unstable(f: BatchFacts) -> list[Outcome]:
+    """Even index and pervasive damping: a resolved growing mode decides, where the batch
+    found the damping pervasive."""
+    return [Outcome(f.resolved & f.growing & f.pervasive, "unstable", pervasive=True)]
 
 
 REGISTRY: tuple[Theorem, ...] = (
@@ -342,7 +343,7 @@ REGISTRY: tuple[Theorem, ...] = (
         reason=lambda f, verdict, modes: (
             f"K has {f.n_neg} (even) negative eigenvalues and the damping is pervasive: "
             f"gyroscopic stabilization is destroyed, {f.n_neg} roots have Re > 0."),
-        batched=_nothing,
+        batched=_pervasive_unstable,
         unstable_roots=lambda f: f.n_neg,
     ),
     Theorem(
