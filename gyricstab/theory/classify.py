@@ -39,7 +39,7 @@ from gyricstab.theory.spectral import (
 from gyricstab.theory.spectrum import analyse_stack
 from gyricstab.theory.theorems import REGISTRY, BatchFacts, theorem_index
 
-__all__ = ["DAMPING_SAFETY", "RESOLUTION_BAND", "classify_batch"]
+__all__ = ["DAMPING_SAFETY", "MISSED_MARGIN", "RESOLUTION_BAND", "classify_batch"]
 
 _EPS = np.finfo(float).eps
 
@@ -50,6 +50,12 @@ gets the resolution ``assess`` computes (eig and the inverse of its eigenvectors
 DAMPING_SAFETY = 10.0
 """How many times assess's pervasive-damping threshold the damping on a weak mode must clear
 (against an upper bound of the noise) for the batch to call it pervasive there."""
+
+MISSED_MARGIN = 0.5 * NOISE_MARGIN
+"""At most this margin (against a lower bound of the noise), the damping misses the mode:
+a computed null vector of a mode the damping misses exactly shows ``|Dm u|`` of the order of
+the rounding noise itself (margins of 1 to 2 here, 1e-11 in assess's SVD when a symmetry keeps
+the zeros), half of the threshold ``NOISE_MARGIN`` assess applies."""
 
 
 def classify_batch(Km, Gm, Dm, rtol: float = ZERO_RTOL, separation: float = RESOLUTION_BAND,
@@ -137,14 +143,18 @@ def classify_batch(Km, Gm, Dm, rtol: float = ZERO_RTOL, separation: float = RESO
     if max_near is not None:
         undecided |= near.sum(-1) > max_near
     rows, cols = np.nonzero(near & ~undecided[:, None])
+    missed = np.zeros(N, dtype=bool)
     if len(rows):
-        _near_axis(Km, Gm, Dm, A, w, normA, rows, cols, separation, growth, undecided)
+        missed = _near_axis(Km, Gm, Dm, A, w, normA, rows, cols, separation, growth,
+                            undecided)
 
     # resolved: every real part clears its resolution, or the damping clearly acts on the
-    # mode and its first-order estimate stands in: the damping is pervasive where there is
-    # some (an undamped mode the damping missed would stay on the axis, unresolved)
-    facts = BatchFacts(n_neg, n_zero, gz, dz, pervasive=~dz & ~undecided, resolved=~undecided,
-                       growing=np.any(growth > 0, -1), free=free, finite=finite)
+    # mode and its first-order estimate stands in, or clearly misses it and it stays on the
+    # axis.  The damping is pervasive where there is some and it misses no mode (one it
+    # missed would have stayed on the axis, unresolved)
+    facts = BatchFacts(n_neg, n_zero, gz, dz, pervasive=~dz & ~undecided & ~missed,
+                       resolved=~undecided, growing=np.any(growth > 0, -1), free=free,
+                       finite=finite, missed=missed & ~undecided)
     verdict, theorem, pervasive, undamped = _decide(facts, N)
     growth[undamped] = 0.0
     zeta = _min_damping_ratio(w, growth, zero_pair)
@@ -261,34 +271,42 @@ def _near_axis(Km, Gm, Dm, A, w, normA, rows, cols, band, growth, undecided) -> 
     with np.errstate(all="ignore"):
         fo = first_order_growth(u, Gm[rows], Dm[rows], om)
     damped = np.zeros(len(rows), dtype=bool)
-    weak = np.nonzero(~resolved & (om > 0) & (fo.damping_work > 0))[0]
+    missed = np.zeros(len(rows), dtype=bool)
+    weak = np.nonzero(~resolved & (om > 0))[0]
     if len(weak):
-        damped[weak] = _damping_acts(Km[rows[weak]], Gm[rows[weak]], Dm[rows[weak]],
-                                     om[weak], u[weak])
+        lo, hi = _damping_margin(Km[rows[weak]], Gm[rows[weak]], Dm[rows[weak]], om[weak],
+                                 u[weak])
+        # assess's test (margin > NOISE_MARGIN) surely passes, or surely fails: the damping
+        # misses the mode, which stays on the axis (assess: a "structure" estimate, growth 0)
+        damped[weak] = (lo > DAMPING_SAFETY * NOISE_MARGIN) & (fo.damping_work[weak] > 0)
+        missed[weak] = hi <= MISSED_MARGIN
     # inverse iteration mixes in other modes by ~res/gap: keep clear of clusters
     clustered = gap <= 1e3 * np.maximum(res, floor)
     usable = ~resolved & damped & (om > 0) & (np.abs(fo.growth) <= 10.0 * res)
-    bad = ~np.isfinite(kappa) | clustered | ~(resolved | usable)
+    bad = ~np.isfinite(kappa) | clustered | ~(resolved | usable | missed)
     undecided[rows[bad]] = True
-    value = np.where(resolved, re, fo.growth)
+    value = np.where(resolved, re, np.where(missed, 0.0, fo.growth))
     pick = ~bad
     growth[rows[pick], cols[pick]] = value[pick]
     # the conjugate partner gets the same growth rate
     partner = np.argmin(np.abs(w[rows] - np.conj(lam)[:, None]), -1)
     conj = pick & (om > 0)
     growth[rows[conj], partner[conj]] = value[conj]
+    out = np.zeros(len(undecided), dtype=bool)
+    out[rows[missed & ~bad]] = True
+    return out
 
 
-def _damping_acts(Km, Gm, Dm, om, u) -> np.ndarray:
-    """Whether assess's pervasive-damping test surely passes on the undamped mode ``u`` at
-    ``i om``: ``|Dm u| / |u|`` above ``DAMPING_SAFETY * NOISE_MARGIN`` times its rounding
-    noise (docs/accuracy.md).
+def _damping_margin(Km, Gm, Dm, om, u) -> tuple[np.ndarray, np.ndarray]:
+    """Bounds ``(lo, hi)`` of the pervasive-damping margin assess finds on the undamped mode
+    ``u`` at ``i om``: ``|Dm u| / |u|`` over its rounding noise (docs/accuracy.md).
 
     The noise is :func:`~gyricstab.theory.spectral.rounding_noise` of ``Dm`` on the
     near-null vector of ``Q0(i om)``, with the other eigenpairs of the Hermitian ``Q0(i om)``
-    (``numpy.linalg.eigh``) for its singular pairs and ``||Dm||_F`` for ``||Dm||_2``: the noise
-    ``assess`` finds, up to rounding and a factor of at most ``sqrt(n)`` on its last term.
+    (``numpy.linalg.eigh``) for its singular pairs: the noise ``assess`` finds up to rounding,
+    but for ``||Dm||_2``, bounded by ``||Dm||_F`` (``lo``) and ``||Dm||_F / sqrt(n)`` (``hi``).
     """
+    n = Km.shape[-1]
     Q = axis_pencil(Km, Gm, om)
     mu, V = np.linalg.eigh(0.5 * (Q + np.conj(np.swapaxes(Q, -1, -2))))
     order = np.argsort(-np.abs(mu), -1)  # as the singular values: descending
@@ -296,11 +314,14 @@ def _damping_acts(Km, Gm, Dm, om, u) -> np.ndarray:
     others = np.take_along_axis(V, order[:, None, :-1], -1)
     nK = np.linalg.norm(Km, 2, axis=(-2, -1))
     nG = np.linalg.norm(Gm, 2, axis=(-2, -1))
+    nD = np.linalg.norm(Dm, axis=(-2, -1))
     scale = nK + om * om + om * nG
-    noise = rounding_noise(Dm, others, s, scale, np.linalg.norm(Dm, axis=(-2, -1)))
+    noise_hi = rounding_noise(Dm, others, s, scale, nD)
+    noise_lo = rounding_noise(Dm, others, s, scale, nD / np.sqrt(n))
     action = (np.linalg.norm(np.einsum("kij,kj->ki", Dm, u), axis=-1)
               / np.linalg.norm(u, axis=-1))
-    return action > DAMPING_SAFETY * NOISE_MARGIN * noise
+    with np.errstate(all="ignore"):
+        return action / noise_hi, np.where(noise_lo > 0, action / noise_lo, np.inf)
 
 
 def _decide(facts: BatchFacts, N: int):

@@ -98,12 +98,15 @@ class BatchFacts(Facts):
         double zero eigenvalue is a Jordan block (drift).
     finite : array of bool
         Every eigenvalue is finite.
+    missed : array of bool
+        The damping surely misses a mode on the imaginary axis (it stays there, growth 0):
+        the damping is not pervasive.
 
     Examples
     --------
     >>> f = BatchFacts(np.array([0]), np.array([0]), np.array([False]), np.array([False]),
     ...                np.array([True]), np.array([True]), np.array([False]),
-    ...                np.array([False]), np.array([True]))
+    ...                np.array([False]), np.array([True]), np.array([False]))
     >>> bool(f.resolved[0])
     True
     """
@@ -112,6 +115,7 @@ class BatchFacts(Facts):
     growing: Any = None
     free: Any = None
     finite: Any = None
+    missed: Any = None
 
 
 @dataclass(frozen=True)
@@ -242,9 +246,11 @@ def _ktc_reason(f: Facts, verdict: str, modes) -> str:
 
 
 def _ktc_batched(f: BatchFacts) -> list[Outcome]:
-    # every mode decays: the damping is pervasive (Kelvin–Tait–Chetaev)
-    decaying = f.resolved & ~f.damping_zero & ~f.growing
-    return [Outcome(decaying, "asymptotically_stable", pervasive=True), *_energy_bounded(f)]
+    # every mode decays: the damping is pervasive (Kelvin–Tait–Chetaev); a mode the damping
+    # misses stays on the axis: not pervasive, stable
+    damped = f.resolved & ~f.damping_zero & ~f.growing
+    return [Outcome(damped & ~f.missed, "asymptotically_stable", pervasive=True),
+            Outcome(damped & f.missed, "stable", pervasive=False), *_energy_bounded(f)]
 
 
 def _gs_reason(f: Facts, verdict: str, modes) -> str:
@@ -270,10 +276,13 @@ def _eigenvalues_batched(f: BatchFacts) -> list[Outcome]:
     # D vanishes on it: drift too, every real part zero.
     free = f.free & (f.n_neg == 0)
     undamped = free & f.damping_zero & ~f.gyric_zero & f.finite
-    decaying = free & f.resolved & ~f.growing & ~undamped
+    decaying = free & f.resolved & ~f.growing & ~undamped & ~f.missed
     growing = f.resolved & f.growing & ~undamped
+    # a growing mode decides; the damping is not pervasive where it misses a mode
     return [Outcome(undamped, "drift", pervasive=False, undamped=True),
-            Outcome(decaying, "drift", pervasive=False), Outcome(growing, "unstable")]
+            Outcome(decaying, "drift", pervasive=False),
+            Outcome(growing & ~f.missed, "unstable"),
+            Outcome(growing & f.missed, "unstable", pervasive=False)]
 
 
 def _pervasive_unstable(f: BatchFacts) -> list[Outcome]:
