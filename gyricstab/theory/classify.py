@@ -33,7 +33,6 @@ from gyricstab.theory.spectral import (
     normalized_state_matrix,
     resolution_cap,
     resolution_from_condition,
-    rounding_noise,
     sort_order,
 )
 from gyricstab.theory.spectrum import analyse_stack
@@ -267,15 +266,20 @@ def _near_axis(Km, Gm, Dm, A, w, normA, rows, cols, band, growth, undecided) -> 
     # the undamped mode (inverse iteration on the undamped pencil at the same frequency):
     # the estimate assess makes, -w u^H D u / u^H (2 w - i G) u with u the undamped mode
     om = lam.imag
-    u = inverse_iteration(Km[rows], Gm[rows], 1j * om + floor * (1 + 1j), start)[0][:, :n]
+    s0 = (1j * om + floor * (1 + 1j))[:, None, None]
+    with np.errstate(all="ignore"):
+        u = np.linalg.solve(Km[rows] + s0 * Gm[rows] + s0 * s0 * np.eye(n), -start)[..., 0]
     with np.errstate(all="ignore"):
         fo = first_order_growth(u, Gm[rows], Dm[rows], om)
     damped = np.zeros(len(rows), dtype=bool)
     missed = np.zeros(len(rows), dtype=bool)
     weak = np.nonzero(~resolved & (om > 0))[0]
     if len(weak):
+        pts, at = np.unique(rows[weak], return_inverse=True)
+        nK = np.linalg.norm(Km[pts], 2, axis=(-2, -1))[at]
+        nG = np.linalg.norm(Gm[pts], 2, axis=(-2, -1))[at]
         lo, hi = _damping_margin(Km[rows[weak]], Gm[rows[weak]], Dm[rows[weak]], om[weak],
-                                 u[weak])
+                                 u[weak], nK, nG)
         # assess's test (margin > NOISE_MARGIN) surely passes, or surely fails: the damping
         # misses the mode, which stays on the axis (assess: a "structure" estimate, growth 0)
         damped[weak] = (lo > DAMPING_SAFETY * NOISE_MARGIN) & (fo.damping_work[weak] > 0)
@@ -297,30 +301,30 @@ def _near_axis(Km, Gm, Dm, A, w, normA, rows, cols, band, growth, undecided) -> 
     return out
 
 
-def _damping_margin(Km, Gm, Dm, om, u) -> tuple[np.ndarray, np.ndarray]:
+def _damping_margin(Km, Gm, Dm, om, u, nK, nG) -> tuple[np.ndarray, np.ndarray]:
     """Bounds ``(lo, hi)`` of the pervasive-damping margin assess finds on the undamped mode
-    ``u`` at ``i om``: ``|Dm u| / |u|`` over its rounding noise (docs/accuracy.md).
+    ``u`` at ``i om``: ``|Dm u| / |u|`` over bounds of its rounding noise (docs/accuracy.md).
 
-    The noise is :func:`~gyricstab.theory.spectral.rounding_noise` of ``Dm`` on the
-    near-null vector of ``Q0(i om)``, with the other eigenpairs of the Hermitian ``Q0(i om)``
-    (``numpy.linalg.eigh``) for its singular pairs: the noise ``assess`` finds up to rounding,
-    but for ``||Dm||_2``, bounded by ``||Dm||_F`` (``lo``) and ``||Dm||_F / sqrt(n)`` (``hi``).
+    Assess's noise is ``RESOLUTION_SAFETY eps (s_Q sqrt(sum_j ||Dm v_j||^2 / s_j^2) +
+    ||Dm||_2)`` over the other singular pairs ``(s_j, v_j)`` of the Hermitian ``Q0(i om)``,
+    ``s_Q = ||Km||_2 + om^2 + om ||Gm||_2``.  The sum is ``||Q_d^-1 Dm||_F^2`` for ``Q_d =
+    Q0 + s_Q u u^H / |u|^2`` (the null direction deflated) less the deflated direction's own
+    term ``(|Dm u| / (|u| s_Q))^2``: one solve instead of a decomposition.  ``||Dm||_2`` lies
+    between ``||Dm||_F / sqrt(n)`` and ``||Dm||_F``.
     """
     n = Km.shape[-1]
-    Q = axis_pencil(Km, Gm, om)
-    mu, V = np.linalg.eigh(0.5 * (Q + np.conj(np.swapaxes(Q, -1, -2))))
-    order = np.argsort(-np.abs(mu), -1)  # as the singular values: descending
-    s = np.take_along_axis(np.abs(mu), order, -1)[:, :-1]
-    others = np.take_along_axis(V, order[:, None, :-1], -1)
-    nK = np.linalg.norm(Km, 2, axis=(-2, -1))
-    nG = np.linalg.norm(Gm, 2, axis=(-2, -1))
-    nD = np.linalg.norm(Dm, axis=(-2, -1))
     scale = nK + om * om + om * nG
-    noise_hi = rounding_noise(Dm, others, s, scale, nD)
-    noise_lo = rounding_noise(Dm, others, s, scale, nD / np.sqrt(n))
-    action = (np.linalg.norm(np.einsum("kij,kj->ki", Dm, u), axis=-1)
-              / np.linalg.norm(u, axis=-1))
+    uu = np.real(np.sum(np.conj(u) * u, -1))
+    Q = axis_pencil(Km, Gm, om) + (scale / uu)[:, None, None] * (u[:, :, None]
+                                                               * np.conj(u)[:, None, :])
+    nD = np.linalg.norm(Dm, axis=(-2, -1))
     with np.errstate(all="ignore"):
+        action = np.linalg.norm(np.einsum("kij,kj->ki", Dm, u), axis=-1) / np.sqrt(uu)
+        total = np.linalg.norm(np.linalg.solve(Q, Dm.astype(complex)), axis=(-2, -1))
+        # less the deflated direction's own term ||Dm u|| / (s_Q + mu_1), mu_1 ~ 0
+        spread = np.sqrt(np.maximum(total**2 - (action / scale) ** 2, 0.0))
+        noise_hi = RESOLUTION_SAFETY * _EPS * (scale * spread + nD)
+        noise_lo = RESOLUTION_SAFETY * _EPS * (scale * spread + nD / np.sqrt(n))
         return action / noise_hi, np.where(noise_lo > 0, action / noise_lo, np.inf)
 
 
