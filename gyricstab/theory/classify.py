@@ -24,6 +24,7 @@ from gyricstab.theory.spectral import (
     NOISE_MARGIN,
     RESOLUTION_SAFETY,
     ZERO_RTOL,
+    FirstOrder,
     axis_pencil,
     condition_numbers,
     eigenvalue_resolution,
@@ -243,17 +244,27 @@ def _near_axis(Km, Gm, Dm, A, w, normA, rows, cols, band, growth, undecided) -> 
     gap[np.abs(w[rows] - np.conj(lam)[:, None]) == 0] = np.inf
     gap = gap.min(-1)
     floor = resolution_from_condition(normA[rows], 1.0)  # kappa = 1
+    cap = resolution_cap(normA[rows])
     start = _start_vector(n, len(rows))
-    x, y = inverse_iteration(Km[rows], Gm[rows] + Dm[rows], lam + floor * (1 + 1j), start)
-    kappa = condition_numbers(x, y)
     re = lam.real.copy()
+    om = lam.imag
+    # below floor / band a real part is unresolved whatever its condition number (>= 1)
+    deep = np.abs(re) < floor / band
+    kappa = np.ones(len(rows))
+    res = floor.copy()
+    some = np.nonzero(~deep)[0]
+    if len(some):
+        x, y = inverse_iteration(Km[rows[some]], Gm[rows[some]] + Dm[rows[some]],
+                                 lam[some] + floor[some] * (1 + 1j), start[some])
+        kappa[some] = condition_numbers(x, y)
+        with np.errstate(all="ignore"):
+            res[some] = np.minimum(resolution_from_condition(normA[rows[some]], kappa[some]),
+                                   cap[some])
     with np.errstate(all="ignore"):
-        res = np.minimum(resolution_from_condition(normA[rows], kappa),
-                         resolution_cap(normA[rows]))
         ratio = np.abs(re) / res
     # too near its resolution for the estimated condition number to decide: the resolution
     # (and the eigenvalue) as assess computes them, eig and the inverse of its vectors
-    exact = np.isfinite(kappa) & (ratio > 1.0 / band) & (ratio < band)
+    exact = ~deep & np.isfinite(kappa) & (ratio > 1.0 / band) & (ratio < band)
     if np.any(exact):
         pts = np.unique(rows[exact])
         we, _, rese = eigenvalue_resolution(A[pts])
@@ -265,15 +276,32 @@ def _near_axis(Km, Gm, Dm, A, w, normA, rows, cols, band, growth, undecided) -> 
     resolved = np.abs(re) > res
     # the undamped mode (inverse iteration on the undamped pencil at the same frequency):
     # the estimate assess makes, -w u^H D u / u^H (2 w - i G) u with u the undamped mode
-    om = lam.imag
-    s0 = (1j * om + floor * (1 + 1j))[:, None, None]
-    with np.errstate(all="ignore"):
-        u = np.linalg.solve(Km[rows] + s0 * Gm[rows] + s0 * s0 * np.eye(n), -start)[..., 0]
-    with np.errstate(all="ignore"):
-        fo = first_order_growth(u, Gm[rows], Dm[rows], om)
+    fo = FirstOrder(np.full(len(rows), np.nan), np.zeros(len(rows)), np.zeros(len(rows)))
+    u = np.zeros((len(rows), n), dtype=complex)
+    weak = np.nonzero(~resolved & (om > 0))[0]
+    if len(weak):
+        rw = rows[weak]
+        s0 = (1j * om[weak] + floor[weak] * (1 + 1j))[:, None, None]
+        with np.errstate(all="ignore"):
+            u[weak] = np.linalg.solve(Km[rw] + s0 * Gm[rw] + s0 * s0 * np.eye(n),
+                                      -start[weak])[..., 0]
+            f = first_order_growth(u[weak], Gm[rw], Dm[rw], om[weak])
+        for k in range(3):
+            fo[k][weak] = f[k]
+        # the deep ones: their resolution from the undamped mode's condition number (the
+        # pencil is Hermitian on the axis: the left vector is the right one)
+        dw = weak[deep[weak]]
+        if len(dw):
+            ud, sd = u[dw], 1j * om[dw]
+            x0 = np.concatenate([ud, sd[:, None] * ud], -1)
+            y0 = np.concatenate([np.einsum("kji,kj->ki", Gm[rows[dw]], ud)
+                                 + np.conj(sd)[:, None] * ud, ud], -1)
+            kappa[dw] = condition_numbers(x0, y0)
+            with np.errstate(all="ignore"):
+                res[dw] = np.minimum(resolution_from_condition(normA[rows[dw]], kappa[dw]),
+                                     cap[dw])
     damped = np.zeros(len(rows), dtype=bool)
     missed = np.zeros(len(rows), dtype=bool)
-    weak = np.nonzero(~resolved & (om > 0))[0]
     if len(weak):
         pts, at = np.unique(rows[weak], return_inverse=True)
         nK = np.linalg.norm(Km[pts], 2, axis=(-2, -1))[at]
@@ -289,7 +317,8 @@ def _near_axis(Km, Gm, Dm, A, w, normA, rows, cols, band, growth, undecided) -> 
     usable = ~resolved & damped & (om > 0) & (np.abs(fo.growth) <= 10.0 * res)
     bad = ~np.isfinite(kappa) | clustered | ~(resolved | usable | missed)
     undecided[rows[bad]] = True
-    value = np.where(resolved, re, np.where(missed, 0.0, fo.growth))
+    with np.errstate(invalid="ignore"):
+        value = np.where(resolved, re, np.where(missed, 0.0, fo.growth))
     pick = ~bad
     growth[rows[pick], cols[pick]] = value[pick]
     # the conjugate partner gets the same growth rate
