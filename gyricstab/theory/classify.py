@@ -123,7 +123,8 @@ def classify_batch(Km, Gm, Dm, rtol: float = ZERO_RTOL, separation: float = RESO
     """
     Km, Gm, Dm = (np.asarray(x, dtype=float) for x in (Km, Gm, Dm))
     N = Km.shape[0]
-    _, n_zero, n_neg = inertia_counts(np.linalg.eigvalsh(Km), rtol)
+    kev = np.linalg.eigvalsh(Km)
+    _, n_zero, n_neg = inertia_counts(kev, rtol)
     gz = ~np.any(Gm != 0, axis=(-2, -1))
     dz = ~np.any(Dm != 0, axis=(-2, -1))
     A = normalized_state_matrix(Km, Gm, Dm)
@@ -145,8 +146,8 @@ def classify_batch(Km, Gm, Dm, rtol: float = ZERO_RTOL, separation: float = RESO
     rows, cols = np.nonzero(near & ~undecided[:, None])
     missed = np.zeros(N, dtype=bool)
     if len(rows):
-        missed = _near_axis(Km, Gm, Dm, A, w, normA, rows, cols, separation, growth,
-                            undecided)
+        missed = _near_axis(Km, Gm, Dm, A, w, normA, np.max(np.abs(kev), -1), rows, cols,
+                            separation, growth, undecided)
 
     # resolved: every real part clears its resolution, or the damping clearly acts on the
     # mode and its first-order estimate stands in, or clearly misses it and it stays on the
@@ -231,7 +232,8 @@ def _start_vector(n: int, k: int) -> np.ndarray:
     return np.broadcast_to(r, (k, n, 1))
 
 
-def _near_axis(Km, Gm, Dm, A, w, normA, rows, cols, band, growth, undecided) -> None:
+def _near_axis(Km, Gm, Dm, A, w, normA, norm_K, rows, cols, band, growth,
+               undecided) -> np.ndarray:
     """Resolve the near-axis eigenvalues ``w[rows, cols]`` (in place on ``growth`` and
     ``undecided``) as :func:`~gyricstab.theory.stability.assess` does: the dense real part
     where it clears its resolution, else the first-order estimate where the damping clearly
@@ -303,11 +305,10 @@ def _near_axis(Km, Gm, Dm, A, w, normA, rows, cols, band, growth, undecided) -> 
     damped = np.zeros(len(rows), dtype=bool)
     missed = np.zeros(len(rows), dtype=bool)
     if len(weak):
-        pts, at = np.unique(rows[weak], return_inverse=True)
-        nK = np.linalg.norm(Km[pts], 2, axis=(-2, -1))[at]
-        nG = np.linalg.norm(Gm[pts], 2, axis=(-2, -1))[at]
-        lo, hi = _damping_margin(Km[rows[weak]], Gm[rows[weak]], Dm[rows[weak]], om[weak],
-                                 u[weak], nK, nG)
+        rw = rows[weak]
+        nG = np.linalg.norm(Gm[rw], axis=(-2, -1))  # ||Gm||_2 within [F / sqrt(n), F]
+        lo, hi = _damping_margin(Km[rw], Gm[rw], Dm[rw], om[weak], u[weak], norm_K[rw],
+                                 (nG / np.sqrt(n), nG))
         # assess's test (margin > NOISE_MARGIN) surely passes, or surely fails: the damping
         # misses the mode, which stays on the axis (assess: a "structure" estimate, growth 0)
         damped[weak] = (lo > DAMPING_SAFETY * NOISE_MARGIN) & (fo.damping_work[weak] > 0)
@@ -339,10 +340,11 @@ def _damping_margin(Km, Gm, Dm, om, u, nK, nG) -> tuple[np.ndarray, np.ndarray]:
     ``s_Q = ||Km||_2 + om^2 + om ||Gm||_2``.  The sum is ``||Q_d^-1 Dm||_F^2`` for ``Q_d =
     Q0 + s_Q u u^H / |u|^2`` (the null direction deflated) less the deflated direction's own
     term ``(|Dm u| / (|u| s_Q))^2``: one solve instead of a decomposition.  ``||Dm||_2`` lies
-    between ``||Dm||_F / sqrt(n)`` and ``||Dm||_F``.
+    between ``||Dm||_F / sqrt(n)`` and ``||Dm||_F``; ``nK`` is ``||Km||_2`` (the largest
+    eigenvalue modulus), ``nG`` the bounds ``(low, high)`` of ``||Gm||_2``.
     """
     n = Km.shape[-1]
-    scale = nK + om * om + om * nG
+    scale_lo, scale = nK + om * om + om * nG[0], nK + om * om + om * nG[1]
     uu = np.real(np.sum(np.conj(u) * u, -1))
     Q = axis_pencil(Km, Gm, om) + (scale / uu)[:, None, None] * (u[:, :, None]
                                                                * np.conj(u)[:, None, :])
@@ -353,7 +355,7 @@ def _damping_margin(Km, Gm, Dm, om, u, nK, nG) -> tuple[np.ndarray, np.ndarray]:
         # less the deflated direction's own term ||Dm u|| / (s_Q + mu_1), mu_1 ~ 0
         spread = np.sqrt(np.maximum(total**2 - (action / scale) ** 2, 0.0))
         noise_hi = RESOLUTION_SAFETY * _EPS * (scale * spread + nD)
-        noise_lo = RESOLUTION_SAFETY * _EPS * (scale * spread + nD / np.sqrt(n))
+        noise_lo = RESOLUTION_SAFETY * _EPS * (scale_lo * spread + nD / np.sqrt(n))
         return action / noise_hi, np.where(noise_lo > 0, action / noise_lo, np.inf)
 
 
