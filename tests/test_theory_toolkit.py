@@ -1,7 +1,9 @@
 """Tests of the theory's shared pieces: the spectral toolkit, the Mode type, the registry."""
 
 import itertools
+import math
 import warnings
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -21,6 +23,7 @@ from gyricstab.theory.spectral import (
     normalized_state_matrix,
     sort_order,
 )
+from gyricstab.theory.spectrum import analyse_stack
 from gyricstab.theory.stability import StabilityWarning, assess
 from gyricstab.theory.theorems import (
     REGISTRY,
@@ -192,3 +195,144 @@ def test_simulator_modes_expressed_as_mode():
         d = m.to_dict()
         assert d["index"] == lm.index and ("drift_vector" in d) == lm.is_drift
         assert len(d["vector"]) == 18
+
+
+# ---------------------------------------------------------------- the batch decides as assess
+SYSTEMS = Path(__file__).resolve().parents[1] / "sweeps" / "systems"
+
+
+def _stack(systems):
+    """Mass-normalized stacks of gs.linearize's matrices (as the sweep normalizes them)."""
+    lins = [gs.linearize(s) for s in systems]
+    M, G, D, K = (np.stack([getattr(lin, a) for lin in lins])
+                  for a in ("mass", "gyric", "damping", "stiffness"))
+    _, Gm, Dm, Km = mass_normalize(M, G, D, K)
+    return lins, Km, Gm, Dm
+
+
+def _assert_as_assess(lins, out, cheap=True):
+    """Every column of classify_batch equals assess at every point: verdict, theorem, max
+    real part (to 1e-6 |lambda| plus the resolution), min damping ratio (1e-6 relative),
+    pervasiveness (None only on unstable rows), counts; every point decided in the batch
+    (and, with cheap, by its screen, not the batched analysis)."""
+    assert out["decided"].all()
+    if cheap:
+        assert not out["analysed"].any()
+    for i, lin in enumerate(lins):
+        with warnings.catch_warnings():
+            warnings.simplefilter("error", StabilityWarning)
+            r = assess(lin)
+        where = (i, r.verdict, r.theorem)
+        assert (out["verdict"][i], out["theorem"][i]) == (r.verdict, r.theorem), where
+        lam = max(abs(m.eigenvalue) for m in r.modes)
+        res = max(m.resolution for m in r.modes)
+        assert abs(out["max_real"][i] - r.max_real) <= 1e-6 * lam + res, where
+        zetas = [m.damping_ratio for m in r.modes if not math.isnan(m.damping_ratio)]
+        assert out["min_damping_ratio"][i] == pytest.approx(min(zetas), rel=1e-6, abs=0), where
+        if out["pervasive"][i] is None:
+            assert r.verdict == "unstable", where
+        else:
+            assert out["pervasive"][i] is r.damping_pervasive, where
+        assert (out["n_neg"][i], out["n_zero"][i]) == r.inertia["stiffness"][::-1][:2], where
+
+
+def _grid(base, a, av, b, bv):
+    return [base.replace(a, x).replace(b, y) for x in av for y in bv]
+
+
+def test_batch_decides_the_even_index_by_its_pervasiveness_test():
+    # the light-mass plate: K has two negative eigenvalues, the damping is pervasive
+    # (Thomson-Tait-Chetaev): every point went one by one through assess before
+    base = gs.load_system(SYSTEMS / "light-masses.toml")
+    lins, Km, Gm, Dm = _stack(_grid(base, "orbit.rate", np.geomspace(0.3, 3.0, 4),
+                                    "tethers.stiffness", np.geomspace(3e2, 3e5, 5)))
+    out = classify_batch(Km, Gm, Dm)
+    assert set(out["theorem"]) == {"thomson_tait_chetaev_pervasive"}
+    _assert_as_assess(lins, out)
+
+
+def test_batch_takes_the_first_order_estimates_where_the_real_parts_are_unresolved(
+        monkeypatch):
+    # low Earth orbit: attitude damping ratios ~1e-12, below the eigenvalues' resolution;
+    # some real parts lie within RESOLUTION_BAND of their resolution: for those points the
+    # batch computes the resolution as assess does (eig and the inverse of its vectors)
+    import gyricstab.theory.classify as classify_mod
+
+    calls = []
+    real = classify_mod.eigenvalue_resolution
+    monkeypatch.setattr(classify_mod, "eigenvalue_resolution",
+                        lambda A: calls.append(len(A)) or real(A))
+    base = gs.load_system(SYSTEMS / "leo-plate-120x80.toml")
+    lins, Km, Gm, Dm = _stack(_grid(base, "orbit.altitude", np.linspace(300e3, 2000e3, 12),
+                                    "tethers.EA", np.geomspace(1e3, 1e7, 10)))
+    out = classify_batch(Km, Gm, Dm)
+    assert sum(calls) > 0
+    assert set(out["verdict"]) == {"asymptotically_stable"}
+    _assert_as_assess(lins, out)
+    reports = [assess(lin) for lin in lins]
+    assert any(m.growth_source == "perturbation" for r in reports for m in r.modes)
+
+
+def test_batch_decides_drift_with_unresolved_attitude_modes():
+    # the LEO antenna: free yaw (a Jordan block the damping does not break) and attitude
+    # modes below resolution
+    base = gs.load_system(SYSTEMS / "leo-antenna.toml")
+    lins, Km, Gm, Dm = _stack(_grid(base, "orbit.altitude", np.linspace(300e3, 2000e3, 5),
+                                    "tethers.damping", np.geomspace(0.5, 5e3, 4)))
+    out = classify_batch(Km, Gm, Dm)
+    assert set(out["verdict"]) == {"drift"}
+    _assert_as_assess(lins, out)
+
+
+def test_batch_finds_a_mode_the_damping_misses():
+    # short tethers: an even index, and a yaw mode no tether damps (by symmetry): the
+    # damping is not pervasive, the eigenvalues decide (unstable)
+    systems = [gs.plate_antenna(length=120.0, width=80.0, stiffness=k, tether_length=t)
+               for k in (1000.0, 1873.817422860383) for t in (50.0, 65.8990314606501)]
+    lins, Km, Gm, Dm = _stack(systems)
+    out = classify_batch(Km, Gm, Dm)
+    assert out["theorem"].tolist().count("eigenvalues") >= 3
+    assert [out["pervasive"][i] for i in range(len(lins))
+            if out["theorem"][i] == "eigenvalues"] == [False] * (out["theorem"] ==
+                                                                 "eigenvalues").sum()
+    _assert_as_assess(lins, out)
+
+
+def test_batch_decides_heavy_damping_and_the_plate_variants():
+    systems = [gs.plate_antenna(length=120.0, width=80.0, damping=d, rate=r)
+               for d in np.geomspace(1e2, 1e5, 4) for r in (0.3, 1.0, 3.0)]
+    systems += [gs.plate_antenna(length=120.0, width=80.0, end_mass=m, attach_fraction=f)
+                for m in (1.0, 50.0, 2000.0) for f in (0.05, 0.5, 1.0)]
+    lins, Km, Gm, Dm = _stack(systems)
+    _assert_as_assess(lins, classify_batch(Km, Gm, Dm))
+
+
+def test_batched_analysis_decides_a_degenerate_pair_as_assess():
+    # two identical weakly damped oscillators coupled by nothing: a double eigenvalue, the
+    # degenerate form of the first-order estimate (assess's cluster), left by the screen
+    # to the batched analysis of assess, which decides it in the batch
+    K = np.diag([4.0, 4.0, 9.0])
+    D = 1e-17 * np.array([[1.0, 0.5, 0.0], [0.5, 1.0, 0.0], [0.0, 0.0, 1.0]])
+    G = np.zeros((3, 3))
+    out = classify_batch(K[None], G[None], D[None])
+    r = assess(GyricSystem(np.eye(3), G, D, K))
+    assert out["decided"][0] and out["analysed"][0]
+    assert (out["verdict"][0], out["theorem"][0]) == (r.verdict, r.theorem)
+    assert out["max_real"][0] == r.max_real
+    assert {m.growth_source for m in r.modes} == {"perturbation"}
+    # the damping splits the pair along its eigenvectors (1, +-1): -d_pm / 2
+    assert sorted(m.growth_rate for m in r.modes[:2]) == pytest.approx([-0.75e-17, -0.25e-17])
+
+
+def test_batched_analysis_is_assess_to_the_bit():
+    # the analysis behind assess, on a stack, is the one of each system alone
+    base = gs.load_system(SYSTEMS / "reference-antenna.toml")
+    lins, Km, Gm, Dm = _stack(_grid(base, "orbit.rate", [0.5, 2.0], "tethers.stiffness",
+                                    [3e3, 3e5]))
+    both = analyse_stack(Km, Gm, Dm)
+    for i in range(len(lins)):
+        one = analyse_stack(Km[i:i + 1], Gm[i:i + 1], Dm[i:i + 1])
+        for f in ("eigenvalues", "resolution", "growth", "source", "perturbation", "krein",
+                  "verdict", "theorem", "pervasive"):
+            np.testing.assert_array_equal(getattr(both, f)[i], getattr(one, f)[0], err_msg=f)
+        assert both.undamped.margin[i] == one.undamped.margin[0]
