@@ -495,6 +495,8 @@ def cluster_labels(w, res) -> np.ndarray:
     d = np.abs(w[..., :, None] - w[..., None, :])
     reach = (d <= (res[..., :, None] + res[..., None, :])).astype(np.float32)
     reach[..., np.arange(N), np.arange(N)] = 1.0  # NaN eigenvalues are their own cluster
+    if np.count_nonzero(reach) == reach.size // max(N, 1):  # every one alone
+        return np.broadcast_to(np.arange(N), w.shape).copy()
     for _ in range(max(1, int(np.ceil(np.log2(max(N, 2)))))):
         grown = ((reach @ reach) > 0).astype(np.float32)
         if np.array_equal(grown, reach):

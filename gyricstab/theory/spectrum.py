@@ -142,12 +142,11 @@ def analyse_stack(Km, Gm, Dm, rtol: float = ZERO_RTOL, gyric_zero=None,
     zero_mask = zero_eigenvalues(kev, rtol)
     n_pos, n_zero, n_neg = inertia_counts(kev, rtol)
     und = analyse_undamped_batch(Km, Gm, Dm, kev, kvec, zero_mask, ~damping_zero)
-
     w, X, res = eigenvalue_resolution(normalized_state_matrix(Km, Gm, Dm))
     order = sort_order(w)
-    w = np.take_along_axis(w, order, -1)
-    res = np.take_along_axis(res, order, -1)
-    X = np.take_along_axis(X, order[:, None, :], -1)
+    rows = np.arange(P)[:, None]
+    w, res, X = w[rows, order], res[rows, order], X[rows[:, :, None], np.arange(X.shape[1])[
+        None, :, None], order[:, None, :]]
     lam, pert, krein, defect, valid = _expanded(und)
     match = match_estimates(w, res, lam, valid)
     rates = _rates(w, res, match, lam, pert, krein, defect, Km, Gm, Dm)
@@ -164,9 +163,13 @@ def analyse_stack(Km, Gm, Dm, rtol: float = ZERO_RTOL, gyric_zero=None,
     consistent = np.ones(P, dtype=bool)
     verdict = ev_verdict.copy()
     keys = np.stack([n_neg, n_zero, gyric_zero, damping_zero, pervasive], -1).astype(int)
-    uniq, inv = np.unique(keys, axis=0, return_inverse=True)
-    for u, row in enumerate(uniq):
-        mine = inv.ravel() == u
+    groups: dict = {}
+    for k, row in enumerate(map(tuple, keys.tolist())):
+        groups.setdefault(row, []).append(k)
+    for row, members in groups.items():
+        mine = np.zeros(P, dtype=bool)
+        mine[members] = True
+        row = np.array(row)
         t, v = theorem_verdict(*row[:2], *row[2:].astype(bool))
         t, v = str(t), str(v)
         theorem[mine], th_verdict[mine] = t, v

@@ -349,6 +349,8 @@ def assess(model, *, rtol: float = ZERO_RTOL) -> StabilityReport:
                   gyric_zero=bool(s.gyric_zero[0]), damping_zero=damping_zero,
                   pervasive=bool(und.pervasive))
     w, X, res, growth = s.eigenvalues[0], s.vectors[0], s.resolution[0], s.growth[0]
+    if not np.any(w.imag):  # numpy.linalg.eig of this one matrix: real eigenvalues, vectors
+        w, X = w.real, X.real
     ev_verdict = str(s.eigenvalue_verdict[0])
     n_unstable = int(s.n_unstable[0])
     theorem, th_verdict = str(s.theorem[0]), str(s.theorem_verdict[0])
@@ -357,14 +359,13 @@ def assess(model, *, rtol: float = ZERO_RTOL) -> StabilityReport:
     verdict = str(s.verdict[0])
 
     # modes: one row per conjugate pair (Im > 0) or real eigenvalue
-    pert = s.perturbation[0]
     modes = build_modes(
         w, nm.inverse_factor.T @ X[:n, :], sysg.mass, sysg.coordinates, growth=growth,
-        resolution=res, growth_source=[SOURCES[k] for k in s.source[0]],
-        perturbation=[None if np.isnan(x) else x for x in pert],
-        agrees=[None if a < 0 else bool(a) for a in s.agrees[0]], on_axis=s.on_axis[0],
-        defective=s.defective[0], krein=[int(k) or None for k in s.krein[0]],
-        orbit_rate=orbit_rate)
+        resolution=res, growth_source=[SOURCES[k] for k in s.source[0].tolist()],
+        perturbation=[None if x != x else x for x in s.perturbation[0].tolist()],
+        agrees=[None if a < 0 else bool(a) for a in s.agrees[0].tolist()],
+        on_axis=s.on_axis[0], defective=s.defective[0],
+        krein=[k or None for k in s.krein[0].tolist()], orbit_rate=orbit_rate)
     k1, k3 = _rigid_parameters(sys_inertia)
 
     reason = decides.reason(facts, verdict, modes)

@@ -259,7 +259,7 @@ def analyse_undamped_batch(Km, Gm, Dm, kev, kvec, zero_mask, has_damping) -> Und
     N = 2 * n
     zero_mask = np.asarray(zero_mask, dtype=bool)
     has_damping = np.asarray(has_damping, dtype=bool)
-    nK, nG, nD = (np.linalg.norm(x, 2, axis=(-2, -1)) for x in (Km, Gm, Dm))
+    nK, nG, nD = np.linalg.norm(np.stack([Km, Gm, Dm]), 2, axis=(-2, -1))
     w0, _, res0 = eigenvalue_resolution(normalized_state_matrix(Km, Gm))
     labels = cluster_labels(w0, res0)
     g0 = zero_mask.sum(-1)
@@ -412,10 +412,13 @@ def _pencil_clusters(st: _State, Km, Gm, Dm, norms, recs, axis_mask, m_rec, cent
     scaleQ = nK[p] + np.array([a ** 2 for a in absc.tolist()]) + absc * nG[p]
     Qa = axis_pencil(Km[p], Gm[p], w)
     Qa = 0.5 * (Qa + np.conj(np.swapaxes(Qa, -1, -2)))
-    c2 = _cplx(c.real * c.real - c.imag * c.imag, c.real * c.imag + c.imag * c.real)
-    cc = c[:, None, None]
-    Qo = c2[:, None, None] * np.eye(n) + cc * Gm[p] + Km[p]
-    Q = np.where(ax[:, None, None], Qa, Qo)
+    Q = Qa
+    off = np.nonzero(~ax)[0]
+    if len(off):
+        co = c[off]
+        c2 = _cplx(co.real * co.real - co.imag * co.imag, co.real * co.imag + co.imag * co.real)
+        Q = Qa.copy()
+        Q[off] = c2[:, None, None] * np.eye(n) + co[:, None, None] * Gm[p[off]] + Km[p[off]]
     dQ = np.where(ax, 2 * w + nG[p], 2 * absc + nG[p])
     tolQ = 10.0 * spread[recs] * dQ + ZERO_RTOL * n * _EPS * scaleQ
     _, s, Vh = np.linalg.svd(Q)
