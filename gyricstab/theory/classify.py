@@ -25,7 +25,6 @@ from gyricstab.theory.spectral import (
     RESOLUTION_SAFETY,
     ZERO_RTOL,
     FirstOrder,
-    axis_pencil,
     condition_numbers,
     eigenvalue_resolution,
     first_order_growth,
@@ -283,10 +282,9 @@ def _near_axis(Km, Gm, Dm, A, w, normA, norm_K, rows, cols, band, growth,
     weak = np.nonzero(~resolved & (om > 0))[0]
     if len(weak):
         rw = rows[weak]
-        s0 = (1j * om[weak] + floor[weak] * (1 + 1j))[:, None, None]
         with np.errstate(all="ignore"):
-            u[weak] = np.linalg.solve(Km[rw] + s0 * Gm[rw] + s0 * s0 * np.eye(n),
-                                      -start[weak])[..., 0]
+            u[weak] = np.linalg.solve(_pencil(Km[rw], Gm[rw], 1j * om[weak] + floor[weak]
+                                              * (1 + 1j)), -start[weak])[..., 0]
             f = first_order_growth(u[weak], Gm[rw], Dm[rw], om[weak])
         for k in range(3):
             fo[k][weak] = f[k]
@@ -331,6 +329,16 @@ def _near_axis(Km, Gm, Dm, A, w, normA, norm_K, rows, cols, band, growth,
     return out
 
 
+def _pencil(Km, C, s) -> np.ndarray:
+    """``Km + s C + s^2 I`` for stacks and shifts ``s (k,)``, in few passes."""
+    k, n = Km.shape[0], Km.shape[-1]
+    Q = np.empty((k, n, n), dtype=complex)
+    np.multiply(s[:, None, None], C, out=Q)
+    Q += Km
+    Q.reshape(k, n * n)[:, :: n + 1] += (s * s)[:, None]
+    return Q
+
+
 def _damping_margin(Km, Gm, Dm, om, u, nK, nG) -> tuple[np.ndarray, np.ndarray]:
     """Bounds ``(lo, hi)`` of the pervasive-damping margin assess finds on the undamped mode
     ``u`` at ``i om``: ``|Dm u| / |u|`` over bounds of its rounding noise (docs/accuracy.md).
@@ -346,8 +354,8 @@ def _damping_margin(Km, Gm, Dm, om, u, nK, nG) -> tuple[np.ndarray, np.ndarray]:
     n = Km.shape[-1]
     scale_lo, scale = nK + om * om + om * nG[0], nK + om * om + om * nG[1]
     uu = np.real(np.sum(np.conj(u) * u, -1))
-    Q = axis_pencil(Km, Gm, om) + (scale / uu)[:, None, None] * (u[:, :, None]
-                                                               * np.conj(u)[:, None, :])
+    Q = _pencil(Km, Gm, 1j * om)
+    Q += (scale / uu)[:, None, None] * (u[:, :, None] * np.conj(u)[:, None, :])
     nD = np.linalg.norm(Dm, axis=(-2, -1))
     with np.errstate(all="ignore"):
         action = np.linalg.norm(np.einsum("kij,kj->ki", Dm, u), axis=-1) / np.sqrt(uu)

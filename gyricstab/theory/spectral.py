@@ -451,13 +451,20 @@ def inverse_iteration(stiffness, damped_gyric, shift, start) -> tuple[np.ndarray
     Km = np.asarray(stiffness, dtype=float)
     C = np.asarray(damped_gyric, dtype=float)
     n = Km.shape[-1]
-    Q = Km + shift[:, None, None] * C + (shift**2)[:, None, None] * np.eye(n)
+    k = len(shift)
+    # Q and Q^H in one stacked solve (the same bits as two)
+    Q = np.empty((2, k, n, n), dtype=complex)
+    np.multiply(shift[:, None, None], C, out=Q[0])
+    Q[0] += Km
+    Q[0].reshape(k, n * n)[:, :: n + 1] += (shift**2)[:, None]
+    Q[1] = np.conj(np.swapaxes(Q[0], -1, -2))
+    rhs = np.broadcast_to(-np.asarray(start), (2, k, n, 1)).reshape(2 * k, n, 1)
     with np.errstate(all="ignore"):
         try:
-            x1 = np.linalg.solve(Q, -start)[..., 0]
-            y2 = np.linalg.solve(np.conj(np.swapaxes(Q, -1, -2)), -start)[..., 0]
+            both = np.linalg.solve(Q.reshape(2 * k, n, n), rhs)[..., 0]
+            x1, y2 = both[:k], both[k:]
         except np.linalg.LinAlgError:
-            x1 = y2 = np.full((len(shift), n), np.nan + 0j)
+            x1 = y2 = np.full((k, n), np.nan + 0j)
         x = np.concatenate([x1, shift[:, None] * x1], -1)
         y1 = np.einsum("kji,kj->ki", C, y2) + np.conj(shift)[:, None] * y2
         y = np.concatenate([y1, y2], -1)
