@@ -1,11 +1,13 @@
 """Batched verdicts of stacks of mass-normalized gyric systems: the sweeps' fast path.
 
-:func:`classify_batch` decides a point only where the answer cannot differ from
-:func:`gyricstab.theory.stability.assess`, and leaves every other point to it.  It is built
-from the pieces ``assess`` uses: the spectral toolkit (:mod:`gyricstab.theory.spectral`) for
-the state matrix, resolutions, inverse iteration, the pervasiveness noise and first-order
-growth rates, and the theorem registry (:mod:`gyricstab.theory.theorems`), whose entries'
-batched rules turn what the spectrum shows clearly into verdicts.
+:func:`classify_batch` gives, for every point, what :func:`gyricstab.theory.stability.assess`
+gives.  It is built from the pieces ``assess`` uses: the spectral toolkit
+(:mod:`gyricstab.theory.spectral`) for the state matrix, resolutions, inverse iteration, the
+pervasiveness noise and first-order growth rates; the theorem registry
+(:mod:`gyricstab.theory.theorems`), whose entries' batched rules turn what the spectrum shows
+clearly into verdicts; and, for what its screen cannot decide, assess's analysis itself,
+batched (:func:`gyricstab.theory.spectrum.analyse_stack`).  The margins of the screen are
+derived in docs/accuracy.md.
 
 Examples
 --------
@@ -59,37 +61,46 @@ the zeros), half of the threshold ``NOISE_MARGIN`` assess applies."""
 
 def classify_batch(Km, Gm, Dm, rtol: float = ZERO_RTOL, separation: float = RESOLUTION_BAND,
                    max_near: int | None = None) -> dict[str, np.ndarray]:
-    """Verdicts of a stack of mass-normalized gyric systems, where they are clear-cut.
+    """Verdicts of a stack of mass-normalized gyric systems, as assess gives them.
 
-    The fast path of the sweeps.  It decides a point only where the answer cannot differ
-    from :func:`gyricstab.theory.stability.assess`, and leaves every other point
-    (``decided = False``) to it:
+    The fast path of the sweeps: every column equals what
+    :func:`gyricstab.theory.stability.assess` gives (verdict, theorem, largest growth rate,
+    smallest damping ratio, pervasiveness, inertia counts).  A cheap screen decides almost
+    every point; the points it cannot decide go through
+    :func:`~gyricstab.theory.spectrum.analyse_stack` (assess's own analysis, batched:
+    ``analysed``).  Only a point with non-finite eigenvalues is left undecided
+    (``decided = False``).  The screen:
 
     * the dense eigenvalues of the state matrix (eigenvalues only);
     * eigenvalues farther from the imaginary axis than ``RESOLUTION_SAFETY * sqrt(eps) *
       ||A||_F`` (the largest resolution
       :func:`~gyricstab.theory.spectral.eigenvalue_resolution` ever assigns) are resolved
-      whatever their condition number;
-    * for each of the (at most ``max_near``) eigenvalues nearer the axis, one step of
-      inverse iteration gives the right and left eigenvectors, hence the condition number
-      and the resolution ``res_j``.  A real part beyond ``separation * res_j`` stands; below
-      ``res_j / separation`` the first-order perturbation estimate
-      ``-w u^H D u / u^H (2 w - i G) u`` is used
-      when ``D`` clearly acts on the mode (``|D u|`` above ten times the rounding noise of
-      ``assess``'s pervasive-damping test);
-    * a single zero eigenvalue of ``K`` on which ``D`` vanishes (``v0^T D v0 = 0``) gives a
-      double zero eigenvalue with a Jordan chain (a solution ``K x = -(G + D) v0`` exists
-      exactly when ``v0^T D v0 = 0``): drift, the free yaw of a square antenna.
+      whatever their condition number, and those nearer than ``10 eps ||A||_F /
+      separation`` (the smallest resolution, over the band) are not;
+    * for the eigenvalues in between, one step of inverse iteration gives the right and
+      left eigenvectors, hence the condition number and the resolution ``res_j``; where the
+      real part is within a factor ``separation`` of it, the resolution is computed as
+      assess computes it (eig and the inverse of its eigenvectors, for those points only),
+      so that dense and first-order values are chosen exactly as assess chooses them;
+    * an unresolved mode gets the first-order estimate ``-w u^H D u / u^H (2 w - i G) u``
+      of its undamped mode ``u`` (inverse iteration on the undamped pencil) where the
+      damping surely passes assess's pervasive-damping test on it (:data:`DAMPING_SAFETY`),
+      or growth 0 where it surely fails (the damping misses the mode: :data:`MISSED_MARGIN`,
+      not pervasive); in between, and for clusters, the point goes to the analysis;
+    * a single zero eigenvalue of ``K`` on which ``D`` vanishes (``v0^T D v0 = 0``, and
+      assess's test on ``v0`` surely fails) gives a double zero eigenvalue with a Jordan
+      chain (a solution ``K x = -(G + D) v0`` exists exactly when ``v0^T D v0 = 0``): drift,
+      the free yaw of a square antenna.
 
     Then each point goes to the theorem of :data:`~gyricstab.theory.theorems.REGISTRY` that
-    applies to it (presuming damping, where there is some, to be pervasive), and that
-    theorem's batched rule decides or not.  Decided are: asymptotically stable with K > 0
-    (Kelvin–Tait–Chetaev, damping pervasive), unstable where the theorem does not hinge on
-    pervasiveness, drift from one free coordinate, and, with no damping at all, stable for
-    K > 0 (Kelvin–Tait–Chetaev) or drift for K >= 0 with one free coordinate (energy bounds
-    everything but it).  Clusters of near-axis eigenvalues, marginal damping, even negative
-    index with damping and anything the theorems and eigenvalues disagree on are left to
-    ``assess``.
+    applies to it, and that theorem's batched rule decides or not (the damping is pervasive
+    where every real part is resolved or estimated with the damping acting on the mode).
+    The rules decide: asymptotically stable (or, damping missing a mode, stable) with K > 0
+    (Kelvin–Tait–Chetaev), unstable for an odd index or with pervasive damping
+    (Thomson–Tait–Chetaev), unstable from the eigenvalues, drift from one free coordinate,
+    and, with no damping at all, stable for K > 0 or drift for K >= 0 with one free
+    coordinate.  ``pervasive`` is None on rows where neither the verdict nor the theorem
+    needed it (unstable by an odd index).
 
     Parameters
     ----------
@@ -99,14 +110,18 @@ def classify_batch(Km, Gm, Dm, rtol: float = ZERO_RTOL, separation: float = RESO
     rtol : float
         Zero tolerance factor of the inertia (as :func:`gyricstab.theory.stability.inertia`).
     separation : float
-        How many resolutions a real part must clear to count as resolved.
-    max_near : int
-        Points with more near-axis eigenvalues (upper half-plane) are left undecided.
+        The band (a factor) around its estimated resolution within which a real part gets
+        the resolution assess computes (default :data:`RESOLUTION_BAND`; the result does
+        not depend on it, only the work: a wider band computes more resolutions exactly).
+    max_near : int, optional
+        Points with more near-axis eigenvalues (upper half-plane) go to the analysis
+        (default: no limit).
 
     Returns
     -------
     dict of arrays over N
-        ``decided`` (bool), ``verdict``, ``theorem`` (str, ``""`` where undecided),
+        ``decided`` (bool), ``analysed`` (bool: decided by the batched analysis rather than
+        the screen), ``verdict``, ``theorem`` (str, ``""`` where undecided),
         ``max_real`` (float), ``min_damping_ratio`` (float), ``pervasive`` (object: True,
         False or None), ``n_neg``, ``n_zero`` (int), ``eigenvalues`` (N, 2n) complex,
         ``growth`` (N, 2n): the real parts used (perturbation estimates where they apply).
