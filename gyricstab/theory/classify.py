@@ -370,7 +370,9 @@ def _damping_margin(Km, Gm, Dm, om, u, nK, nG) -> tuple[np.ndarray, np.ndarray]:
     scale_lo, scale = nK + om * om + om * nG[0], nK + om * om + om * nG[1]
     uu = np.real(np.sum(np.conj(u) * u, -1))
     Q = _pencil(Km, Gm, 1j * om)
-    Q += (scale / uu)[:, None, None] * (u[:, :, None] * np.conj(u)[:, None, :])
+    uu_h = u[:, :, None] * np.conj(u)[:, None, :]
+    uu_h *= (scale / uu)[:, None, None]
+    Q += uu_h
     nD = np.linalg.norm(Dm, axis=(-2, -1))
     with np.errstate(all="ignore"):
         action = np.linalg.norm(np.einsum("kij,kj->ki", Dm, u), axis=-1) / np.sqrt(uu)
