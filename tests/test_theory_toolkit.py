@@ -336,3 +336,28 @@ def test_batched_analysis_is_assess_to_the_bit():
                   "verdict", "theorem", "pervasive"):
             np.testing.assert_array_equal(getattr(both, f)[i], getattr(one, f)[0], err_msg=f)
         assert both.undamped.margin[i] == one.undamped.margin[0]
+
+
+def test_batched_analysis_of_mixed_textbook_systems_is_each_alone():
+    # singular K (clusters at zero), repeated eigenvalues (clusters of two), gyroscopic
+    # stabilization and its loss (off-axis clusters), no damping, damping missing a mode:
+    # stacked, the analysis decides each as it decides it alone (the verdicts, theorems,
+    # pervasiveness and sources exactly; real parts to rounding, see docs/accuracy.md)
+    rng = np.random.default_rng(11)
+    Ks, Gs, Ds = [], [], []
+    for _ in range(60):
+        ev = rng.choice([-2.0, -1.0, 0.0, 1.0, 4.0], size=3)
+        Q = np.linalg.qr(rng.normal(size=(3, 3)))[0] if rng.random() < 0.5 else np.eye(3)
+        G = rng.normal(size=(3, 3)) * rng.choice([0.0, 0.5, 5.0])
+        B = rng.normal(size=(3, int(rng.integers(0, 4)))) * rng.choice([0.0, 1e-3, 1.0])
+        Ks.append(Q @ np.diag(ev) @ Q.T)
+        Gs.append(G - G.T)
+        Ds.append(B @ B.T)
+    Km, Gm, Dm = (np.stack(x) for x in (Ks, Gs, Ds))
+    both = analyse_stack(Km, Gm, Dm)
+    assert len(set(both.theorem)) >= 4
+    for i in range(len(Ks)):
+        one = analyse_stack(Km[i:i + 1], Gm[i:i + 1], Dm[i:i + 1])
+        for f in ("verdict", "theorem", "pervasive", "source", "on_axis", "defective"):
+            np.testing.assert_array_equal(getattr(both, f)[i], getattr(one, f)[0], err_msg=f)
+        np.testing.assert_allclose(both.growth[i], one.growth[0], rtol=1e-12, atol=1e-15)
