@@ -259,7 +259,8 @@ def analyse_undamped_batch(Km, Gm, Dm, kev, kvec, zero_mask, has_damping) -> Und
     N = 2 * n
     zero_mask = np.asarray(zero_mask, dtype=bool)
     has_damping = np.asarray(has_damping, dtype=bool)
-    nK, nG, nD = np.linalg.norm(np.stack([Km, Gm, Dm]), 2, axis=(-2, -1))
+    # the 2-norms (numpy.linalg.norm(x, 2) is the largest singular value): one stacked call
+    nK, nG, nD = np.linalg.svd(np.stack([Km, Gm, Dm]), compute_uv=False).max(-1)
     w0, _, res0 = eigenvalue_resolution(normalized_state_matrix(Km, Gm))
     labels = cluster_labels(w0, res0)
     g0 = zero_mask.sum(-1)
