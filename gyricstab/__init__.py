@@ -7,13 +7,16 @@ damped gyric systems to it.
 """
 
 from . import errors
+from .analysis.boundary import boundary
 from .analysis.confirm import ConfirmReport, confirm
 from .analysis.equilibrium import Equilibrium, design_lengths, equilibrium
 from .analysis.linearize import LinearizedSystem, linearize
+from .analysis.margins import MarginsReport, margins
 from .analysis.simresult import SimulationResult
 from .analysis.simulate import simulate
 from .analysis.statespace import StateSpaceModel, to_control, to_statespace
 from .analysis.sweep import sweep
+from .analysis.sweepio import read_sweep
 from .core.dynamics import EquationsOfMotion
 from .model.io import load_system
 from .model.presets import plate_antenna
@@ -38,6 +41,7 @@ __all__ = [
     "Equilibrium",
     "GyricSystem",
     "LinearizedSystem",
+    "MarginsReport",
     "Mode",
     "Orbit",
     "PointMass",
@@ -50,6 +54,7 @@ __all__ = [
     "TetheredSystem",
     "__version__",
     "assess",
+    "boundary",
     "confirm",
     "design_lengths",
     "equilibrium",
@@ -59,7 +64,9 @@ __all__ = [
     "linearize",
     "load_sweep",
     "load_system",
+    "margins",
     "plate_antenna",
+    "read_sweep",
     "simulate",
     "sweep",
     "to_control",
