@@ -10,14 +10,16 @@ and prints, per stack:
 * ``classify``: the cost per point of ``classify_batch`` on the stack, plus ``assess`` on the
   points it leaves undecided (what a sweep pays for its verdicts);
 * ``eigvals``: bare ``numpy.linalg.eigvals`` on the same 18 x 18 state matrices;
-* their ratio (the target is <= 1.5), and the spread of the ratio over the runs;
+* their ratio (the target is <= 1.5): of the best times, and the median and range of the
+  ratios of pairs timed in alternation (the spread);
 * ``undecided``: the fraction ``classify_batch`` leaves to ``assess`` (the sweep's fallback);
   ``analysed``: the fraction its screen handed to the batched analysis of assess;
 
-and then ``assess`` per shipped system.  Every timing is the best of ``--runs`` runs after a
-warm-up run (``time.perf_counter``), with BLAS threads pinned to one (environment variables set
-before numpy is imported; threadpoolctl as well when it is installed).  The spread is the
-median over the best.  The machine is shared: compare ratios measured in one run.
+and then ``assess`` per shipped system.  Every timing is CPU time (``time.process_time``: a
+process the shared machine preempts is not charged for the wait), the best of ``--runs`` runs
+after a warm-up run, with BLAS threads pinned to one (environment variables set before numpy
+is imported; threadpoolctl as well when it is installed).  Compare ratios measured in one
+run.
 
 Run from the repository root::
 
@@ -121,14 +123,31 @@ def stack_of(systems) -> tuple:
 
 
 def _best(fn, runs: int) -> tuple[float, float]:
-    """Best and median wall time of ``fn`` over ``runs`` runs, after one warm-up run."""
+    """Best and median CPU time of ``fn`` over ``runs`` runs, after one warm-up run."""
     fn()
     times = []
     for _ in range(runs):
-        t0 = time.perf_counter()
+        t0 = time.process_time()
         fn()
-        times.append(time.perf_counter() - t0)
+        times.append(time.process_time() - t0)
     return min(times), statistics.median(times)
+
+
+def _paired(f, g, runs: int) -> tuple[float, float, list]:
+    """Best CPU times of ``f`` and ``g`` timed in alternation, and the ratios of each pair
+    (the machine's load changes less within a pair than over the whole run)."""
+    f()
+    g()
+    tf, tg = [], []
+    for _ in range(runs):
+        t0 = time.process_time()
+        f()
+        t1 = time.process_time()
+        g()
+        t2 = time.process_time()
+        tf.append(t1 - t0)
+        tg.append(t2 - t1)
+    return min(tf), min(tg), sorted(a / b for a, b in zip(tf, tg, strict=True))
 
 
 def bench_stack(label: str, stack, lins, runs: int) -> dict:
@@ -151,21 +170,20 @@ def bench_stack(label: str, stack, lins, runs: int) -> dict:
                 except GyricstabError:  # as the sweep's fallback: an error row
                     pass
 
-    t_cls, t_cls_med = _best(verdicts, runs)
-    t_eig, t_eig_med = _best(lambda: np.linalg.eigvals(A), runs)
+    t_cls, t_eig, ratios = _paired(verdicts, lambda: np.linalg.eigvals(A), runs)
     analysed = out.get("analysed", np.zeros(P, dtype=bool))
     row = {"stack": label, "points": P, "classify_us": t_cls / P * 1e6,
            "eigvals_us": t_eig / P * 1e6, "ratio": t_cls / t_eig,
-           "ratio_median": t_cls_med / t_eig_med, "undecided": len(undecided) / P,
-           "analysed": float(np.mean(analysed))}
-    print(f"{label:48s} {P:5d} {row['classify_us']:9.1f} {row['eigvals_us']:8.1f} "
-          f"{row['ratio']:6.2f} {row['ratio_median']:6.2f} {100 * row['undecided']:8.2f}% "
-          f"{100 * row['analysed']:7.2f}%", flush=True)
+           "ratio_median": statistics.median(ratios), "ratio_range": (ratios[0], ratios[-1]),
+           "undecided": len(undecided) / P, "analysed": float(np.mean(analysed))}
+    print(f"{label:44s} {P:5d} {row['classify_us']:8.1f} {row['eigvals_us']:7.1f} "
+          f"{row['ratio']:6.2f} {row['ratio_median']:6.2f} {ratios[0]:5.2f}-{ratios[-1]:<5.2f}"
+          f"{100 * row['undecided']:8.2f}% {100 * row['analysed']:7.2f}%", flush=True)
     return row
 
 
 def bench_assess(runs: int) -> None:
-    print(f"\n{'assess per shipped system':32s} {'best ms':>8s} {'median ms':>10s}")
+    print(f"\n{'assess per shipped system (CPU)':32s} {'best ms':>8s} {'median ms':>10s}")
     for name in NAMES:
         lin = gs.linearize(gs.load_system(SYSTEMS / f"{name}.toml"))
         with warnings.catch_warnings():
@@ -182,10 +200,11 @@ def main(argv=None) -> None:
     args = ap.parse_args(argv)
     n1, n2 = (10, 10) if args.quick else (30, 20)
     runs = args.runs or (3 if args.quick else 7)
-    print(f"numpy {np.__version__}; BLAS threads pinned to 1; best of {runs} runs after a "
-          "warm-up; ratio = classify (with assess on what it leaves) / bare eigvals")
-    print(f"{'stack':48s} {'pts':>5s} {'cls us':>9s} {'eig us':>8s} {'ratio':>6s} "
-          f"{'(med)':>6s} {'undecided':>9s} {'analysed':>8s}")
+    print(f"numpy {np.__version__}; BLAS threads pinned to 1; CPU time, best of {runs} runs "
+          "after a warm-up; ratio = classify (with assess on what it leaves) / bare eigvals: "
+          "of the bests, median and range of the pairs timed in alternation")
+    print(f"{'stack':44s} {'pts':>5s} {'cls us':>8s} {'eig us':>7s} {'ratio':>6s} "
+          f"{'med':>6s} {'range':^11s} {'undecided':>9s} {'analysed':>8s}")
     for name in NAMES:
         base = gs.load_system(SYSTEMS / f"{name}.toml")
         for sweep, axes in shipped_sweeps(name, n1, n2).items():
