@@ -175,18 +175,17 @@ def classify_batch(Km, Gm, Dm, rtol: float = ZERO_RTOL, separation: float = RESO
     zeta = _min_damping_ratio(w, growth, zero_pair)
     # what the screen leaves, the analysis of assess decides (batched, to the bit)
     rest = np.nonzero((verdict == "") & finite)[0]
-    if len(rest):
-        full = analyse_stack(Km[rest], Gm[rest], Dm[rest], rtol, gyric_zero=gz[rest],
-                             damping_zero=dz[rest])
-        verdict[rest] = full.verdict
-        theorem[rest] = full.theorem
-        pervasive[rest] = full.pervasive.tolist()
-        order = np.argsort(sort_order(w[rest]), -1)  # back to the order of w
-        growth[rest] = np.take_along_axis(full.growth, order, -1)
-        zeta[rest] = _assess_damping_ratio(full.eigenvalues, full.growth)
+    for part in _analysable(Km, Gm, Dm, rest, rtol, gz, dz):
+        idx, full = part
+        verdict[idx] = full.verdict
+        theorem[idx] = full.theorem
+        pervasive[idx] = full.pervasive.tolist()
+        order = np.argsort(sort_order(w[idx]), -1)  # back to the order of w
+        growth[idx] = np.take_along_axis(full.growth, order, -1)
+        zeta[idx] = _assess_damping_ratio(full.eigenvalues, full.growth)
     decided = verdict != ""
     analysed = np.zeros(N, dtype=bool)
-    analysed[rest] = True
+    analysed[rest] = decided[rest]
     return {
         "decided": decided, "analysed": analysed, "verdict": verdict, "theorem": theorem,
         "max_real": np.where(decided, growth.max(-1), np.nan),
@@ -194,6 +193,27 @@ def classify_batch(Km, Gm, Dm, rtol: float = ZERO_RTOL, separation: float = RESO
         "pervasive": pervasive, "n_neg": n_neg, "n_zero": n_zero, "eigenvalues": w,
         "growth": growth,
     }
+
+
+def _analysable(Km, Gm, Dm, rest, rtol, gz, dz):
+    """The batched analysis of the points ``rest``: ``(indices, StackAnalysis)`` parts; a
+    point on which LAPACK fails is left out (undecided: the sweep's one-by-one fallback then
+    reports assess's error)."""
+    if not len(rest):
+        return []
+    try:
+        return [(rest, analyse_stack(Km[rest], Gm[rest], Dm[rest], rtol, gyric_zero=gz[rest],
+                                     damping_zero=dz[rest]))]
+    except np.linalg.LinAlgError:
+        parts = []
+        for i in rest:
+            one = np.array([i])
+            try:
+                parts.append((one, analyse_stack(Km[one], Gm[one], Dm[one], rtol,
+                                                 gyric_zero=gz[one], damping_zero=dz[one])))
+            except np.linalg.LinAlgError:
+                continue
+        return parts
 
 
 def _assess_damping_ratio(w, growth) -> np.ndarray:
