@@ -137,7 +137,7 @@ def classify_batch(Km, Gm, Dm, rtol: float = ZERO_RTOL, separation: float = RESO
     """
     Km, Gm, Dm = (np.asarray(x, dtype=float) for x in (Km, Gm, Dm))
     N = Km.shape[0]
-    kev = np.linalg.eigvalsh(Km)
+    kev, kvec = np.linalg.eigh(Km)  # as assess: its inertia counts, the null vector
     _, n_zero, n_neg = inertia_counts(kev, rtol)
     gz = ~np.any(Gm != 0, axis=(-2, -1))
     dz = ~np.any(Dm != 0, axis=(-2, -1))
@@ -149,7 +149,7 @@ def classify_batch(Km, Gm, Dm, rtol: float = ZERO_RTOL, separation: float = RESO
     finite = np.all(np.isfinite(w), -1)
     undecided = ~finite
 
-    free = _free_coordinate(Km, Dm, n_zero)
+    free = _free_coordinate(kev, kvec, Dm, n_zero)
     undecided |= (n_zero == 1) & ~free | (n_zero > 1)
     zero_pair = _zero_pair(w, free)
     growth[zero_pair] = 0.0
@@ -226,7 +226,7 @@ def _assess_damping_ratio(w, growth) -> np.ndarray:
                     np.nanmin(np.where(np.isnan(zeta), np.inf, zeta), -1))
 
 
-def _free_coordinate(Km, Dm, n_zero) -> np.ndarray:
+def _free_coordinate(kev, kvec, Dm, n_zero) -> np.ndarray:
     """Points with one zero eigenvalue of ``K`` on whose null vector ``v0`` the damping
     vanishes (``v0^T D v0 = 0``): a free coordinate, the double zero is a Jordan block.
 
@@ -235,12 +235,11 @@ def _free_coordinate(Km, Dm, n_zero) -> np.ndarray:
     noise, ``RESOLUTION_SAFETY eps ||Dm||_F / sqrt(n)`` (its last term, ``||Dm||_2`` bounded
     below), so that the damping is reported not pervasive as assess reports it.
     """
-    N, n = Km.shape[0], Km.shape[-1]
+    N, n = kev.shape
     one = np.nonzero(n_zero == 1)[0]
     free = np.zeros(N, dtype=bool)
     if len(one):  # the null vector v0, only where there is exactly one
-        kev1, kvec1 = np.linalg.eigh(Km[one])
-        v0 = kvec1[np.arange(len(one)), :, np.argmin(np.abs(kev1), -1)]
+        v0 = kvec[one, :, np.argmin(np.abs(kev[one]), -1)]
         d0 = np.einsum("ni,nij,nj->n", v0, Dm[one], v0)
         normD = np.linalg.norm(Dm[one], axis=(-2, -1))  # Frobenius: a bound on the 2-norm
         action = np.linalg.norm(np.einsum("nij,nj->ni", Dm[one], v0), axis=-1)

@@ -271,12 +271,11 @@ def _eigenvalues_reason(f: Facts, verdict: str, modes) -> str:
 
 
 def _eigenvalues_batched(f: BatchFacts) -> list[Outcome]:
-    # one free coordinate and the rest decays: drift.  Without damping (and G != 0) the
-    # energy bounds every motion but the free coordinate's, whose Jordan chain exists as
-    # D vanishes on it: drift too, every real part zero.
-    free = f.free & (f.n_neg == 0)
-    undamped = free & f.damping_zero & ~f.gyric_zero & f.finite
-    decaying = free & f.resolved & ~f.growing & ~undamped & ~f.missed
+    # one free coordinate (its Jordan chain exists as D vanishes on it, whatever the rest of
+    # K) and the rest decays: drift.  Without damping (and G != 0) and K >= 0 the energy
+    # bounds every motion but the free coordinate's: drift too, every real part zero.
+    undamped = f.free & (f.n_neg == 0) & f.damping_zero & ~f.gyric_zero & f.finite
+    decaying = f.free & f.resolved & ~f.growing & ~undamped & ~f.missed
     growing = f.resolved & f.growing & ~undamped
     # a growing mode decides; the damping is not pervasive where it misses a mode
     return [Outcome(undamped, "drift", pervasive=False, undamped=True),
