@@ -172,7 +172,7 @@ def classify_batch(Km, Gm, Dm, rtol: float = ZERO_RTOL, separation: float = RESO
                        finite=finite, missed=missed & ~undecided)
     verdict, theorem, pervasive, undamped = _decide(facts, N)
     growth[undamped] = 0.0
-    zeta = _min_damping_ratio(w, growth, zero_pair)
+    zeta = _assess_damping_ratio(w, growth)
     # what the screen leaves, the analysis of assess decides (batched, to the bit)
     rest = np.nonzero((verdict == "") & finite)[0]
     for part in _analysable(Km, Gm, Dm, rest, rtol, gz, dz):
@@ -422,12 +422,3 @@ def _decide(facts: BatchFacts, N: int):
             if outcome.undamped:
                 undamped |= hit
     return verdict, theorem, pervasive, undamped
-
-
-def _min_damping_ratio(w, growth, zero_pair) -> np.ndarray:
-    """Smallest ``-growth / |w|`` over the upper half-plane (the free pair apart)."""
-    with np.errstate(all="ignore"):
-        absw = np.abs(w)
-        zeta = np.where((w.imag >= 0) & (absw > 0) & ~zero_pair, -growth / absw, np.nan)
-        return np.where(np.all(np.isnan(zeta), -1), np.nan,
-                        np.nanmin(np.where(np.isnan(zeta), np.inf, zeta), -1))
