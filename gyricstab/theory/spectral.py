@@ -63,6 +63,7 @@ __all__ = [
     "NullSplit",
     "axis_pencil",
     "cluster_growth",
+    "cluster_labels",
     "clusters",
     "condition_numbers",
     "damping_clear",
@@ -450,13 +451,20 @@ def inverse_iteration(stiffness, damped_gyric, shift, start) -> tuple[np.ndarray
     Km = np.asarray(stiffness, dtype=float)
     C = np.asarray(damped_gyric, dtype=float)
     n = Km.shape[-1]
-    Q = Km + shift[:, None, None] * C + (shift**2)[:, None, None] * np.eye(n)
+    k = len(shift)
+    # Q and Q^H in one stacked solve (the same bits as two)
+    Q = np.empty((2, k, n, n), dtype=complex)
+    np.multiply(shift[:, None, None], C, out=Q[0])
+    Q[0] += Km
+    Q[0].reshape(k, n * n)[:, :: n + 1] += (shift**2)[:, None]
+    Q[1] = np.conj(np.swapaxes(Q[0], -1, -2))
+    rhs = np.broadcast_to(-np.asarray(start), (2, k, n, 1)).reshape(2 * k, n, 1)
     with np.errstate(all="ignore"):
         try:
-            x1 = np.linalg.solve(Q, -start)[..., 0]
-            y2 = np.linalg.solve(np.conj(np.swapaxes(Q, -1, -2)), -start)[..., 0]
+            both = np.linalg.solve(Q.reshape(2 * k, n, n), rhs)[..., 0]
+            x1, y2 = both[:k], both[k:]
         except np.linalg.LinAlgError:
-            x1 = y2 = np.full((len(shift), n), np.nan + 0j)
+            x1 = y2 = np.full((k, n), np.nan + 0j)
         x = np.concatenate([x1, shift[:, None] * x1], -1)
         y1 = np.einsum("kji,kj->ki", C, y2) + np.conj(shift)[:, None] * y2
         y = np.concatenate([y1, y2], -1)
@@ -476,38 +484,50 @@ def condition_numbers(x, y) -> np.ndarray:
                 / np.abs(np.sum(np.conj(y) * x, -1)))
 
 
+def cluster_labels(w, res) -> np.ndarray:
+    """Single-linkage cluster labels of eigenvalues, for stacks ``(..., N)``.
+
+    ``i ~ j`` when ``|w_i - w_j| <= res_i + res_j``; the label of an eigenvalue is the smallest
+    index in its cluster (the transitive closure of ``~``, by repeated squaring of the
+    adjacency matrix).  :func:`clusters` lists the same clusters of one spectrum.
+
+    Examples
+    --------
+    >>> cluster_labels(np.array([1.0, 3.0, 1.0 + 1e-9, 1.0 + 2e-8]), np.full(4, 1e-8)).tolist()
+    [0, 1, 0, 0]
+    """
+    w = np.asarray(w)
+    res = np.asarray(res, dtype=float)
+    N = w.shape[-1]
+    d = np.abs(w[..., :, None] - w[..., None, :])
+    reach = (d <= (res[..., :, None] + res[..., None, :])).astype(np.float32)
+    reach[..., np.arange(N), np.arange(N)] = 1.0  # NaN eigenvalues are their own cluster
+    if np.count_nonzero(reach) == reach.size // max(N, 1):  # every one alone
+        return np.broadcast_to(np.arange(N), w.shape).copy()
+    for _ in range(max(1, int(np.ceil(np.log2(max(N, 2)))))):
+        grown = ((reach @ reach) > 0).astype(np.float32)
+        if np.array_equal(grown, reach):
+            break
+        reach = grown
+    return np.argmax(reach > 0, axis=-1)
+
+
 def clusters(w: np.ndarray, res: np.ndarray) -> list[np.ndarray]:
     """Single-linkage clusters of eigenvalues: ``i ~ j`` when ``|w_i - w_j| <= res_i + res_j``.
 
     Returns
     -------
     list of numpy.ndarray of int
-        The indices of each cluster, clusters in order of their first member.
+        The indices of each cluster (ascending), clusters in order of their first member
+        (:func:`cluster_labels` of one spectrum).
 
     Examples
     --------
     >>> [c.tolist() for c in clusters(np.array([1.0, 1.0 + 1e-9, 3.0]), np.full(3, 1e-8))]
     [[0, 1], [2]]
     """
-    N = len(w)
-    parent = list(range(N))
-
-    def find(i):
-        while parent[i] != i:
-            parent[i] = parent[parent[i]]
-            i = parent[i]
-        return i
-
-    d = np.abs(w[:, None] - w[None, :])
-    close = d <= (res[:, None] + res[None, :])
-    for i, j in zip(*np.nonzero(np.triu(close, 1)), strict=True):
-        ri, rj = find(int(i)), find(int(j))
-        if ri != rj:
-            parent[ri] = rj
-    groups: dict[int, list[int]] = {}
-    for i in range(N):
-        groups.setdefault(find(i), []).append(i)
-    return [np.array(g) for g in groups.values()]
+    labels = cluster_labels(np.asarray(w), np.asarray(res))
+    return [np.nonzero(labels == r)[0] for r in np.unique(labels)]
 
 
 def spectral_verdict(real_parts, resolution):
@@ -570,13 +590,14 @@ def null_split(Q, m: int) -> NullSplit:
                      s[..., n - k:])
 
 
-def rounding_noise(X, others, svals, scale) -> np.ndarray:
+def rounding_noise(X, others, svals, scale, norm=None) -> np.ndarray:
     """Rounding noise of ``X V`` when ``V`` is a computed near-null space (first order).
 
     ``RESOLUTION_SAFETY eps (scale sqrt(sum_j ||X v_j||^2 / s_j^2) + ||X||_2)`` with ``(s_j,
     v_j)`` the other singular pairs of the pencil (``s_j`` floored at ``eps * scale``) and
     ``scale`` the pencil's size; 0 for ``X = 0``.  For stacks: ``X (..., n, n)``, ``others
-    (..., n, k)``, ``svals (..., k)``, ``scale (...)``.
+    (..., n, k)``, ``svals (..., k)``, ``scale (...)``; ``norm`` is ``||X||_2`` when the caller
+    has it already (``numpy.linalg.norm(X, 2, axis=(-2, -1))``).
 
     Examples
     --------
@@ -588,7 +609,7 @@ def rounding_noise(X, others, svals, scale) -> np.ndarray:
     """
     X = np.asarray(X)
     scale = np.asarray(scale, dtype=float)
-    normX = np.linalg.norm(X, 2, axis=(-2, -1))
+    normX = np.linalg.norm(X, 2, axis=(-2, -1)) if norm is None else np.asarray(norm)
     s = np.maximum(svals, _EPS * np.maximum(scale, 1e-300)[..., None])
     contrib = np.linalg.norm(X @ others, axis=-2) / s
     noise = RESOLUTION_SAFETY * _EPS * (scale * np.linalg.norm(contrib, axis=-1) + normX)
