@@ -192,7 +192,8 @@ def test_batched_rows_equal_assess_in_every_column(system, axes):
 def test_fallback_rows_are_the_points_evaluated_one_by_one(monkeypatch):
     """df.attrs["fallback_rows"] names exactly the points _fallback evaluated (recorded here
     by the systems it was given), across chunks: the soft tethers (slack: their batched
-    equilibrium fails) and the points the batch cannot decide (1e6 N/m at w_c = 0.3)."""
+    equilibrium fails).  The batch now decides every point with an equilibrium, the weakly
+    damped 1e6 N/m at w_c = 0.3 included (it fell back before): its row equals assess's."""
     seen = []
     real = sweep_mod._fallback
 
@@ -207,7 +208,7 @@ def test_fallback_rows_are_the_points_evaluated_one_by_one(monkeypatch):
                progress=False)
     rows = df.attrs["fallback_rows"]
     assert isinstance(rows, tuple) and all(isinstance(i, int) for i in rows)
-    assert rows == (2, 3, 6)
+    assert rows == (3, 6)
     assert sorted(seen) == sorted(zip(df["orbit.rate"].iloc[list(rows)],
                                       df["tethers.stiffness"].iloc[list(rows)], strict=True))
     assert df["status"].iloc[[3, 6]].tolist() == ["error", "error"]
@@ -224,7 +225,7 @@ def test_fallback_rows_survive_an_interrupted_and_resumed_sweep(tmp_path, monkey
     axes = {"orbit.rate": [0.3, 1.0, 3.0], "tethers.stiffness": [100.0, 3e3, 1e6]}
     fresh = sweep(system, axes, workers=1, chunk_size=2, progress=False,
                   path=tmp_path / "fresh.csv")
-    assert fresh.attrs["fallback_rows"] == (2, 3, 6)
+    assert fresh.attrs["fallback_rows"] == (3, 6)
     real = sweep_mod.evaluate_chunk
     calls = {"n": 0}
 
@@ -242,7 +243,7 @@ def test_fallback_rows_survive_an_interrupted_and_resumed_sweep(tmp_path, monkey
     monkeypatch.setattr(sweep_mod, "evaluate_chunk", real)
     resumed = sweep(system, axes, workers=1, chunk_size=2, progress=False, path=out)
     assert "resuming" in capsys.readouterr().err
-    assert resumed.attrs["fallback_rows"] == (2, 3, 6)
+    assert resumed.attrs["fallback_rows"] == (3, 6)
     assert out.read_text() == (tmp_path / "fresh.csv").read_text()
     # the resumed frame is read back from the file: the same frame, dtypes and all
     pd.testing.assert_frame_equal(resumed, fresh, check_exact=True)

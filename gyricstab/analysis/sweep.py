@@ -27,18 +27,17 @@ How a chunk of points is evaluated (no per-point Python work on the common path)
 4. the eigenvalues, eigenvectors and their resolution ``10 eps ||A|| kappa_j`` of the whole
    stack are computed at once (the rule of
    :func:`gyricstab.theory.stability.eigenvalue_resolution`);
-5. :func:`gyricstab.theory.stability.theorem_verdict` gives the theorem.  A point is decided here
-   only when the answer cannot depend on what the cheap path does not compute: every real
-   part at least ``SEPARATION`` resolutions left of zero with ``K + C + g > 0``
-   (Kelvin–Tait–Chetaev, asymptotically stable; the damping is then necessarily pervasive),
-   or a real part that many resolutions right of zero where the theorem's verdict does not
-   depend on pervasiveness (unstable).  Every other point -- a singular stiffness (the square
-   plate's yaw drift), real parts within resolution of zero (the low-orbit antenna's 1e-12
-   damping ratios), an even index with damping -- is handed to :func:`gyricstab.assess`,
-   so the verdicts agree with ``gs.assess`` point by point.
+5. :func:`gyricstab.theory.classify.classify_batch` gives verdict and theorem from the
+   theorem registry's batched rules: real parts far from zero decide at once; near-axis real
+   parts get their exact resolution and first-order growth rates from the undamped modes,
+   pervasiveness per weakly damped mode and drift (a free coordinate the damping misses) are
+   tested as :func:`gyricstab.assess` tests them, and what that screen cannot separate (close
+   clusters) goes through assess's own analysis, batched.  Every point with an equilibrium is
+   decided in the batch, with every column equal to ``gs.assess``'s; only a point whose
+   batched equilibrium fails is evaluated one by one (``df.attrs["fallback_rows"]``).
 
-``damping_pervasive`` is empty on unstable rows decided by the cheap path (the verdict did not
-need it).
+``damping_pervasive`` is empty only on rows whose verdict did not need it (an odd negative
+index of ``K + C + g``: unstable whatever the damping).
 
 Eq. 54 holds on a circular orbit: a sweep refuses a non-zero ``orbit.eccentricity`` (of the
 base system or at any axis value) before any work.
@@ -97,7 +96,6 @@ __all__ = [
     "COLUMNS",
     "DEFAULT_CHUNK_SIZE",
     "MODE_COLUMNS",
-    "SEPARATION",
     "Axis",
     "SweepPlan",
     "chunk_state_matrices",
@@ -109,8 +107,6 @@ __all__ = [
 
 #: Points per chunk (the unit of work, of streaming and of resuming).
 DEFAULT_CHUNK_SIZE = 1024
-#: A real part decides on the cheap path only beyond this many eigenvalue resolutions.
-SEPARATION = 10.0
 
 _BATCH_ITER = 30
 _TETHER_ATTRS = {"length": "length", "stiffness": "stiffness", "k": "stiffness", "EA": "EA",
@@ -629,7 +625,7 @@ def _classify(cols: dict, idx: np.ndarray, nm: _Normalized, rate: np.ndarray,
     """The batched verdicts of points ``idx`` of the chunk, written into ``cols`` where
     decided; returns the decided mask.  ``inertia`` is the system inertia in F_O (its
     diagonal gives k1, k3), ``attitude`` the attitude offsets [rad]."""
-    fast = classify_batch(nm.Km, nm.Gm, nm.Dm, separation=SEPARATION)
+    fast = classify_batch(nm.Km, nm.Gm, nm.Dm)
     k1, k3 = inertia_ratios(inertia)
     d = fast["decided"]
     at = idx[d]
