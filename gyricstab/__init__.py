@@ -9,7 +9,9 @@ damped gyric systems to it.
 from . import errors
 from .analysis.confirm import ConfirmReport, confirm
 from .analysis.equilibrium import Equilibrium, design_lengths, equilibrium
+from .analysis.floquet import FloquetReport, floquet
 from .analysis.linearize import LinearizedSystem, linearize
+from .analysis.periodic import periodic_motion
 from .analysis.simresult import SimulationResult
 from .analysis.simulate import simulate
 from .analysis.statespace import StateSpaceModel, to_control, to_statespace
@@ -36,6 +38,7 @@ __all__ = [
     "ConfirmReport",
     "EquationsOfMotion",
     "Equilibrium",
+    "FloquetReport",
     "GyricSystem",
     "LinearizedSystem",
     "Mode",
@@ -54,11 +57,13 @@ __all__ = [
     "design_lengths",
     "equilibrium",
     "errors",
+    "floquet",
     "inertia",
     "is_positive_definite",
     "linearize",
     "load_sweep",
     "load_system",
+    "periodic_motion",
     "plate_antenna",
     "simulate",
     "sweep",
