@@ -200,6 +200,48 @@ def _run_export(args) -> int:
     return 0
 
 
+# -- floquet --------------------------------------------------------------------------------
+def _add_floquet(sub) -> None:
+    """Register ``gyricstab floquet SYSTEM.toml [--eccentricity E] [--json]``."""
+    p = sub.add_parser(
+        "floquet",
+        help="periodic motion on an eccentric orbit and its Floquet stability",
+        description="Find the one-orbit-periodic relative motion of SYSTEM.toml on its "
+        "eccentric orbit (or on one of eccentricity E) by shooting, continued from the "
+        "circular equilibrium, and print its amplitudes and tension ranges, the Floquet "
+        "multipliers of its monodromy, the verdict and the accuracy checks "
+        "(docs/floquet.md).",
+    )
+    p.add_argument("system", metavar="SYSTEM.toml", help="system file (docs/configuration.md)")
+    p.add_argument("--eccentricity", type=float, default=None, metavar="E",
+                   help="orbit eccentricity, 0 <= E < 1 (default: the file's "
+                   "orbit.eccentricity)")
+    p.add_argument("--json", action="store_true", help="print one JSON document instead")
+    p.set_defaults(func=_run_floquet)
+
+
+def _run_floquet(args) -> int:
+    from .analysis.floquet import floquet
+    from .core.eq54 import STATE_NAMES
+    from .model.io import load_system
+
+    system = load_system(args.system)
+    report = floquet(system, args.eccentricity)
+    motion = report.motion
+    if args.json:
+        doc = report.to_dict()
+        doc["periodic_motion"] = {
+            "amplitudes": motion.amplitudes,
+            "tension_range_N": {k: list(v) for k, v in motion.tension_range.items()},
+            "residual": motion.residual, "iterations": motion.iterations,
+            "drift": dict(zip(STATE_NAMES, motion.drift.tolist(), strict=True)),
+        }
+        print(json.dumps(doc, indent=2))
+        return 0
+    print(f"{motion}\n\n{report}")
+    return 0
+
+
 # -- the parser ---------------------------------------------------------------------------
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``gyricstab`` (also used to generate the CLI reference)."""
@@ -227,6 +269,7 @@ def _registrars():
     found = []
     for entry in (
         _add_simulate_and_confirm,
+        _add_floquet,
         ("gyricstab.analysis.sweep", "add_cli"),
         ("gyricstab.bench", "add_cli"),
     ):

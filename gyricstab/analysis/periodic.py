@@ -779,32 +779,52 @@ def _failure(ctx: _Context, e_try, e_now, branch, out: _Newton, iterations, last
             f"reached e = {e_now:.6g}")
     if first_is_start:
         text += f" ({len(branch)} points) before the step in e fell below min_step"
-    # a fold: the shooting Jacobian nearly singular where the continuation stalls
-    fold = None
-    if out.M is not None and len(branch) >= 2:
-        A = setup.rows @ (out.M - np.eye(18))[:, setup.free]
-        smin = float(np.linalg.svd(A, compute_uv=False)[-1])
-        A0 = setup.rows @ (branch[0][2] - np.eye(18))[:, setup.free] \
-            if branch[0][2] is not None else None
-        s0 = float(np.linalg.svd(A0, compute_uv=False)[-1]) if A0 is not None else math.nan
-        if smin < 0.05 * s0:
-            fold = smin, s0
     folds = _folds(branch)
-    if fold is not None or folds:
-        text += (". The branch folds there: the shooting Jacobian det(M - 1) "
-                 + (f"changed sign near e = {', '.join(f'{f:.4g}' for f in folds)}"
+    fold_at = _fold_estimate(branch, setup, e_try) if first_is_start else None
+    if fold_at is not None or folds:
+        text += (". The branch folds there: "
+                 + (f"det(M - 1) changed sign near e = {', '.join(f'{f:.4g}' for f in folds)}"
                     if folds else
-                    f"is nearly singular (smallest singular value {fold[0]:.3g}, against "
-                    f"{fold[1]:.3g} at the start)")
+                    "two Floquet multipliers close in on +1 like the square root of the "
+                    f"distance to e = {fold_at:.4g} (extrapolated)")
                  + ": a Floquet multiplier reaches +1 and the periodic motion of this branch "
                  "ceases to exist beyond; another may exist (start from one with start=, or "
                  "follow a parameter with periodic_branch)")
-    else:
-        text += "; try a smaller eccentricity first, or a tighter rtol"
+        err = ConvergenceError(text)
+        err.reached, err.eccentricity, err.fold = reached, e_now, (fold_at or folds[0])
+        return err
+    text += "; try a smaller eccentricity first, or a tighter rtol"
     err = ConvergenceError(text)
-    err.reached = reached
-    err.eccentricity = e_now
+    err.reached, err.eccentricity, err.fold = reached, e_now, None
     return err
+
+
+def _fold_estimate(branch, setup, e_failed: float) -> float | None:
+    """Where the branch folds, if the continuation stalled at one.
+
+    Near a fold two Floquet multipliers meet at +1, and their distance to +1 goes like the
+    square root of the distance to the fold: the square of that distance, followed from
+    the second-last to the last branch point (multipliers matched by proximity) and
+    extrapolated linearly, vanishes at the fold.  None unless some multiplier's does so
+    before about one more failed step."""
+    from scipy.optimize import linear_sum_assignment
+
+    pts = [(e, np.linalg.eigvals(M)) for e, _, M, _ in branch if M is not None]
+    if len(pts) < 2:
+        return None
+    (e1, w1), (e2, w2) = pts[-2], pts[-1]
+    if e2 == e1:
+        return None
+    r, c = linear_sum_assignment(np.abs(w1[:, None] - w2[None, :]))
+    d1 = np.abs(w1[r] - 1.0) ** 2
+    d2 = np.abs(w2[c] - 1.0) ** 2
+    closing = d2 < d1
+    if not closing.any():
+        return None
+    with np.errstate(divide="ignore"):
+        e_fold = np.where(closing, e2 + d2 * (e2 - e1) / np.maximum(d1 - d2, 1e-300), np.inf)
+    e_fold = float(e_fold.min())
+    return e_fold if e_fold < e_failed + 2.0 * (e_failed - e2) else None
 
 
 def _make_motion(orb: _Orbit, out: _Newton, branch, setup: _Setup, start_name: str,
