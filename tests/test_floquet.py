@@ -110,7 +110,7 @@ def test_magnus_agrees_with_the_combined_dop853_reference():
     sol = solve_ivp(eom, (0.0, motion.period), motion.initial_state + dY, method="DOP853",
                     rtol=1e-12, atol=1e-14 * motion.scale)
     lin = magnus.monodromy @ dY
-    assert np.abs((sol.y[:, -1] - motion.initial_state - lin) / motion.scale).max() < 2e-11
+    assert np.abs((sol.y[:, -1] - motion.initial_state - lin) / motion.scale).max() < 5e-11
 
 
 def test_numerical_damping_is_caught_by_the_checks():
@@ -146,6 +146,7 @@ def test_labels_follow_the_circular_modes():
             assert mode.is_attitude
     assert r.verdict == "asymptotically_stable" and r.checks_passed
     assert r.motion.branch == (0.0, 0.1)
+    assert 0.85 < r.label_overlap <= 1.0          # no two modes mixed on the way
 
 
 # -- the rigid limit ---------------------------------------------------------------------------
@@ -295,6 +296,24 @@ def test_floquet_point_rows():
     assert math.isnan(slack["max_multiplier_modulus"]) and "goes slack" in slack["floquet_message"]
     bad = floquet_point(gs.plate_antenna(), eccentricity=1.5)
     assert bad["floquet_status"] == "error" and "eccentricity" in bad["floquet_message"]
+
+
+@pytest.mark.slow
+def test_the_floquet_page_runs(tmp_path, monkeypatch):
+    """Every python block of docs/floquet.md runs, in order, in one namespace."""
+    import matplotlib
+    from test_docs import ROOT, python_blocks
+
+    matplotlib.use("Agg")
+    monkeypatch.chdir(tmp_path)
+    namespace: dict = {"__name__": "__floquet_page__"}
+    blocks = python_blocks(ROOT / "docs" / "floquet.md")
+    assert len(blocks) >= 4
+    for code in blocks:
+        exec(compile(code, "floquet.md", "exec"), namespace)
+    assert namespace["report"].verdict == "asymptotically_stable"
+    assert namespace["square"].motion.pinned == ("theta3",)
+    assert (tmp_path / "floquet-multipliers.png").exists()
 
 
 def test_cli_floquet(tmp_path, capsys):

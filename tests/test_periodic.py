@@ -190,7 +190,7 @@ def test_fold_above_one_third_and_the_coexisting_branch():
     assert 0.0058 < info.value.fold < 0.0063
     assert isinstance(info.value.reached, PeriodicMotion)
     # the large-amplitude branch: continued in k_p from below the resonance at e = 0.01
-    kps = [0.30, 0.32, 0.34, 0.36]
+    kps = [0.30, 0.33, 0.36]
     base = near_rigid(0.30).replace("orbit.eccentricity", 0.01)
     branch = periodic_branch(base, "body.inertia", [body_inertia_for(k) for k in kps])
     large = branch[-1]

@@ -121,6 +121,10 @@ class FloquetReport:
     samples, steps : int
         Jacobian samples and integration steps per orbit (steps: accepted steps for the
         solve_ivp methods).
+    label_overlap : float
+        The weakest eigenvector overlap ``|v_prev^H v|`` (unit vectors, scaled states) met
+        while following the modes from the circular orbit along the branch: near 1 the
+        labels are unambiguous; well below (say 0.5) two modes have mixed on the way.
     timings : dict
         ``"periodic_motion_s"``, ``"monodromy_s"``, ``"total_s"`` (process time).
 
@@ -155,6 +159,7 @@ class FloquetReport:
     method: str
     samples: int
     steps: int
+    label_overlap: float
     timings: dict
 
     def to_pandas(self):
@@ -228,6 +233,7 @@ class FloquetReport:
             "accuracy": self.accuracy, "checks": self.checks,
             "checks_passed": self.checks_passed, "method": self.method,
             "samples": self.samples, "steps": self.steps, "timings": self.timings,
+            "label_overlap": self.label_overlap,
             "branch": list(self.motion.branch), "pinned": list(self.motion.pinned),
         })
 
@@ -243,6 +249,8 @@ class FloquetReport:
             f"monodromy: {self.method}, {self.samples} Jacobian samples, {self.steps} steps; "
             f"branch e = {', '.join(f'{e:g}' for e in self.motion.branch)}"
             + (f"; pinned {', '.join(self.motion.pinned)}" if self.motion.pinned else ""),
+            f"labels followed from the circular modes (weakest eigenvector overlap "
+            f"{self.label_overlap:.3f})",
             "checks:",
         ]
         for key, c in self.checks.items():
@@ -344,7 +352,7 @@ def floquet(system, eccentricity: float | None = None, *, motion: PeriodicMotion
     w, cluster, defective = _unit_cluster(MB, w)
     to_s = d / s  # balanced -> scaled coordinates (those of the Newton monodromies)
     Ms = MB * (to_s[:, None] / to_s[None, :])
-    labels, rho = _continue_labels(motion, system, Ms, w, to_s[:, None] * XB, T)
+    labels, rho, label_overlap = _continue_labels(motion, system, Ms, w, to_s[:, None] * XB, T)
     verdict, reason = _verdict(w, accuracy_k, cluster, defective, checks, labels, T)
     order = sort_order(rho)
     w, rho, XB = w[order], rho[order], XB[:, order]
@@ -372,7 +380,7 @@ def floquet(system, eccentricity: float | None = None, *, motion: PeriodicMotion
         exponents=rho, exponents_per_orbit=rho * T, labels=labels, modes=modes,
         accuracy=accuracy_k, max_multiplier_modulus=float(np.abs(w).max()), checks=checks,
         checks_passed=all(c["passed"] for c in checks.values()), method=method, samples=K,
-        steps=int(steps_used),
+        steps=int(steps_used), label_overlap=float(label_overlap),
         timings={"periodic_motion_s": t_motion, "monodromy_s": t_mono, "total_s": total},
     )
 
@@ -567,7 +575,9 @@ def _assign(V_prev, V_new):
     r, c = linear_sum_assignment(-O)
     idx = np.empty(V_prev.shape[1], dtype=int)
     idx[r] = c
-    return idx, float(O[r, c].min())
+    overlap = np.empty(V_prev.shape[1])
+    overlap[r] = O[r, c]
+    return idx, overlap
 
 
 def _continue_labels(motion, system, Ms, w, X, T):
@@ -576,12 +586,16 @@ def _continue_labels(motion, system, Ms, w, X, T):
     labels, lam, V = _circular_vectors(motion, system)
     # the exponents' imaginary parts, carried along
     im = lam.imag.copy()
+    weakest = 1.0
+    # a drift's Jordan pair has one eigenvector between two: its overlap says nothing
+    counted = np.abs(lam) > 1e-7 * system.orbit.mean_motion
     for Mb in (*motion.newton_monodromies, Ms):
         if Mb is Ms:
             wb, Vb = w, X
         else:
             wb, Vb = np.linalg.eig(Mb)
-        idx, _ = _assign(V, Vb)
+        idx, overlap = _assign(V, Vb)
+        weakest = min(weakest, float(overlap[counted].min(initial=1.0)))
         wb, Vb = wb[idx], Vb[:, idx]
         arg = np.angle(wb)
         m = np.round((im * T - arg) / (2.0 * np.pi))
@@ -597,7 +611,7 @@ def _continue_labels(motion, system, Ms, w, X, T):
         im_w[j] = im[i]
     with np.errstate(divide="ignore"):
         rho = np.log(np.abs(w)) / T + 1j * im_w
-    return labels_w, rho
+    return labels_w, rho, weakest
 
 
 def _verdict(w, acc, cluster, defective, checks, labels, T):

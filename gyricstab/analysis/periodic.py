@@ -54,8 +54,8 @@ Examples
 >>> import gyricstab as gs
 >>> plate = gs.plate_antenna(length=120.0, width=80.0)
 >>> motion = periodic_motion(plate, eccentricity=0.01)
->>> motion.converged, motion.branch
-(True, (0.0, 0.01))
+>>> motion.branch, motion.residual < 1e-10
+((0.0, 0.01), True)
 >>> round(motion.amplitudes["theta2"], 4)          # the forced pitch oscillation [rad]
 0.0116
 """
@@ -299,11 +299,6 @@ class PeriodicMotion:
     newton_monodromies: tuple = field(repr=False, compare=False)
     rhs: object = field(repr=False, compare=False)
     solution: object = field(repr=False, compare=False)
-
-    @property
-    def converged(self) -> bool:
-        """Always True: a motion is returned only when Newton converged."""
-        return True
 
     @property
     def drifting(self) -> bool:
@@ -933,8 +928,10 @@ def periodic_branch(system, path: str, values, start: PeriodicMotion | None = No
     """Continue a periodic motion in a parameter: one motion per value of ``path``.
 
     The first motion is :func:`periodic_motion` of ``system.replace(path, values[0])`` (from
-    ``start`` when given); each next one starts from the previous.  Use it to reach another
-    branch, e.g. the large-amplitude motion that coexists with a folded one.
+    ``start`` when given); each next one starts from the previous, and where Newton does not
+    converge the step in the parameter is halved (up to four times; numeric values, or
+    tuples of them such as ``body.inertia``).  Use it to reach another branch, e.g. the
+    large-amplitude motion that coexists with a folded one.
 
     Parameters
     ----------
@@ -959,10 +956,34 @@ def periodic_branch(system, path: str, values, start: PeriodicMotion | None = No
     ['circular equilibrium', 'given motion']
     """
     out = []
+    previous = None
     for v in values:
-        s = system.replace(path, v)
-        m = periodic_motion(s, start=start, **options) if start is not None \
-            else periodic_motion(s, **options)
+        m = _branch_step(system, path, previous, v, start, options, depth=0)
         out.append(m)
-        start = m
+        start, previous = m, v
     return out
+
+
+def _branch_step(system, path, v0, v1, start, options, depth: int) -> PeriodicMotion:
+    """The motion at ``path = v1`` from ``start`` (at ``v0``), halving the step in the
+    parameter (numeric values, or tuples of them) when Newton does not converge."""
+    s = system.replace(path, v1)
+    try:
+        return periodic_motion(s, start=start, **options) if start is not None \
+            else periodic_motion(s, **options)
+    except ConvergenceError:
+        mid = _midpoint(v0, v1) if start is not None and depth < 4 else None
+        if mid is None:
+            raise
+        half = _branch_step(system, path, v0, mid, start, options, depth + 1)
+        return _branch_step(system, path, mid, v1, half, options, depth + 1)
+
+
+def _midpoint(a, b):
+    """The midpoint of two parameter values (numbers, or equally nested tuples of them)."""
+    if isinstance(a, int | float) and isinstance(b, int | float):
+        return 0.5 * (a + b)
+    if isinstance(a, tuple | list) and isinstance(b, tuple | list) and len(a) == len(b):
+        parts = [_midpoint(x, y) for x, y in zip(a, b, strict=True)]
+        return None if any(p is None for p in parts) else tuple(parts)
+    return None

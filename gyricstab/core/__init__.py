@@ -11,5 +11,7 @@ Nothing here knows about files, reports or charts; every layer above calls into 
                              principal-axes check, design of tether lengths
 :mod:`~.eq54`                the linearization: its matrices, mass inverse, state matrix
                              (once), coordinate and state names
+:mod:`~.variational`         Phi' = J(t) Phi over a period: trigonometric interpolant,
+                             batched expm, balancing, the Magnus monodromy
 ===========================  ==============================================================
 """
