@@ -73,7 +73,8 @@ CHECK_TOL = 1e-8
 
 _METHODS = ("magnus", "DOP853", "Radau")
 _UNIT_CLUSTER = 1e-5     # multipliers this close to +1 are examined as one cluster
-_FLOOR = 1e-12           # the narrowest band around the unit circle (log-modulus)
+_FLOOR = 1e-12           # the narrowest band around the unit circle
+_RESOLVED = 1e-8         # multipliers below this fraction of the largest: below rounding
 _EPS = np.finfo(float).eps
 
 
@@ -530,10 +531,20 @@ def _checks(Ms, w, integrated_trace, system, halving, acc_step, tail, K) -> dict
 
 def _unit_cluster(Ms, w):
     """The multipliers within 1e-5 of +1: (w with a defective cluster set to its mean,
-    cluster mask, defective)."""
+    cluster mask, defective).
+
+    Defective means a Jordan block as far as the arithmetic can tell: the cluster's spread
+    is below what rounding does to a Jordan block's eigenvalues (``10 sqrt(eps ||M||)``),
+    and ``M - 1`` has fewer (numerically) null vectors than the cluster has members.  Two
+    multipliers split by more than that are distinct, hence not defective, however close
+    to 1 they are."""
     cluster = np.abs(w - 1.0) < _UNIT_CLUSTER
     m = int(cluster.sum())
     if m < 2:
+        return w, cluster, False
+    members = w[cluster]
+    spread = float(np.abs(members[:, None] - members[None, :]).max())
+    if spread > 10.0 * math.sqrt(_EPS * np.linalg.norm(Ms)):
         return w, cluster, False
     sv = np.linalg.svd(Ms - np.eye(18), compute_uv=False)
     geometric = int(np.sum(sv < 1e-9 * max(1.0, sv[0])))
@@ -567,12 +578,16 @@ def _normalized(V):
     return V / np.linalg.norm(V, axis=0, keepdims=True)
 
 
-def _assign(V_prev, V_new):
-    """Column j of V_new that continues column i of V_prev (max total |overlap|)."""
+def _assign(V_prev, V_new, resolved_prev, resolved_new):
+    """Column j of V_new that continues column i of V_prev (max total |overlap|), a
+    resolved multiplier (above 1e-8 of the largest) only ever continuing a resolved one:
+    the eigenvectors of multipliers below rounding are noise, and could otherwise win an
+    attitude mode's label."""
     from scipy.optimize import linear_sum_assignment
 
     O = np.abs(_normalized(V_prev).conj().T @ _normalized(V_new))
-    r, c = linear_sum_assignment(-O)
+    mismatch = resolved_prev[:, None] != resolved_new[None, :]
+    r, c = linear_sum_assignment(-O + 10.0 * mismatch)
     idx = np.empty(V_prev.shape[1], dtype=int)
     idx[r] = c
     overlap = np.empty(V_prev.shape[1])
@@ -587,14 +602,18 @@ def _continue_labels(motion, system, Ms, w, X, T):
     # the exponents' imaginary parts, carried along
     im = lam.imag.copy()
     weakest = 1.0
-    # a drift's Jordan pair has one eigenvector between two: its overlap says nothing
-    counted = np.abs(lam) > 1e-7 * system.orbit.mean_motion
+    # a drift's Jordan pair has one eigenvector between two, and a multiplier below rounding
+    # (a strongly damped mode) has no eigenvector to speak of: their overlaps say nothing
+    resolved = lam.real * T > math.log(_RESOLVED) + float(np.max(lam.real)) * T
+    counted = (np.abs(lam) > 1e-7 * system.orbit.mean_motion) & resolved
     for Mb in (*motion.newton_monodromies, Ms):
         if Mb is Ms:
             wb, Vb = w, X
         else:
             wb, Vb = np.linalg.eig(Mb)
-        idx, overlap = _assign(V, Vb)
+        resolved_b = np.abs(wb) > _RESOLVED * np.abs(wb).max()
+        idx, overlap = _assign(V, Vb, resolved, resolved_b)
+        resolved = resolved_b[idx]
         weakest = min(weakest, float(overlap[counted].min(initial=1.0)))
         wb, Vb = wb[idx], Vb[:, idx]
         arg = np.angle(wb)
@@ -686,7 +705,7 @@ def floquet_point(system, eccentricity: float | None = None, **options) -> dict:
     except SlackTetherError as err:
         out.update(floquet_status="slack", floquet_message=str(err))
     except ConvergenceError as err:
-        folded = "folds" in str(err)
+        folded = getattr(err, "fold", None) is not None
         out.update(floquet_status="folded" if folded else "no_periodic_motion",
                    floquet_message=str(err))
     except GyricstabError as err:

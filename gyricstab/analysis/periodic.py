@@ -99,6 +99,7 @@ _FREE_RTOL = 1e-8         # a singular value of M - 1 below this (relative) at e
 _STIFF_TURNS = 200.0      # fast-mode turns an orbit above which the flow is integrated by Radau
 _INTEGRATORS = ("auto", "DOP853", "Radau")
 _NOISE_FLOOR = 100.0      # a residual below this many tol that stops falling is converged
+_MAX_GROWTH = 1e4         # a circular equilibrium more unstable than this an orbit: refused
 
 
 # --------------------------------------------------------------------------------------
@@ -665,6 +666,17 @@ def periodic_motion(system, eccentricity: float | None = None, *, start=None,
                    _numerics(integrator, rtol, J0, period0), float(tol),
                    int(max_iter), float(min_step),
                    "circular equilibrium" if start is None else "given motion")
+    growth = float(np.abs(np.linalg.eigvals(M0)).max())
+    if growth > _MAX_GROWTH and target.orbit.eccentricity > 0.0:
+        err = ConvergenceError(
+            f"no periodic motion sought at e = {target.orbit.eccentricity:g}: the circular "
+            f"equilibrium it would be continued from is strongly unstable (a departure grows "
+            f"{growth:.3g} times an orbit), and one shooting interval over the whole orbit "
+            f"cannot follow a motion that unstable beyond e ~ {0.1 / growth:.1g} (multiple "
+            "shooting is not implemented); the design is unstable on the circular orbit "
+            "already (gs.assess)")
+        err.reached, err.eccentricity, err.fold = None, 0.0, None
+        raise err
     if start is None:
         return _continue(ctx, 0.0, Y_eq / scale, M0)
     M = start.newton_monodromies[-1] if start.newton_monodromies else M0
@@ -776,19 +788,26 @@ def _failure(ctx: _Context, e_try, e_now, branch, out: _Newton, iterations, last
         text += f" ({len(branch)} points) before the step in e fell below min_step"
     folds = _folds(branch)
     fold_at = _fold_estimate(branch, setup, e_try) if first_is_start else None
-    if fold_at is not None or folds:
-        text += (". The branch folds there: "
-                 + (f"det(M - 1) changed sign near e = {', '.join(f'{f:.4g}' for f in folds)}"
-                    if folds else
-                    "two Floquet multipliers close in on +1 like the square root of the "
-                    f"distance to e = {fold_at:.4g} (extrapolated)")
-                 + ": a Floquet multiplier reaches +1 and the periodic motion of this branch "
-                 "ceases to exist beyond; another may exist (start from one with start=, or "
-                 "follow a parameter with periodic_branch)")
+    if folds:
+        text += (f" (det(M - 1) changed sign on the way, near e = "
+                 f"{', '.join(f'{f:.4g}' for f in folds)}: a real multiplier crossed +1 "
+                 "there, a branch point the continuation passed)")
+    if fold_at is not None:
+        text += (". The branch folds there: two Floquet multipliers close in on +1 like the "
+                 f"square root of the distance to e = {fold_at:.4g} (extrapolated), where "
+                 "the periodic motion of this branch ceases to exist; another may exist "
+                 "(start from one with start=, or follow a parameter with periodic_branch)")
         err = ConvergenceError(text)
-        err.reached, err.eccentricity, err.fold = reached, e_now, (fold_at or folds[0])
+        err.reached, err.eccentricity, err.fold = reached, e_now, fold_at
         return err
-    text += "; try a smaller eccentricity first, or a tighter rtol"
+    growth = max((float(np.abs(np.linalg.eigvals(M)).max()) for _, _, M, _ in branch[:1]
+                  if M is not None), default=1.0)
+    if growth > 1e3:
+        text += (f"; the motion it continues is strongly unstable (a departure grows "
+                 f"{growth:.3g} times an orbit), which one shooting interval over the whole "
+                 "orbit cannot follow far (multiple shooting is not implemented)")
+    else:
+        text += "; try a smaller eccentricity first, or a tighter rtol"
     err = ConvergenceError(text)
     err.reached, err.eccentricity, err.fold = reached, e_now, None
     return err
@@ -801,7 +820,7 @@ def _fold_estimate(branch, setup, e_failed: float) -> float | None:
     square root of the distance to the fold: the square of that distance, followed from
     the second-last to the last branch point (multipliers matched by proximity) and
     extrapolated linearly, vanishes at the fold.  None unless some multiplier's does so
-    before about one more failed step."""
+    within a few more steps of the last spacing."""
     from scipy.optimize import linear_sum_assignment
 
     pts = [(e, np.linalg.eigvals(M)) for e, _, M, _ in branch if M is not None]
@@ -810,6 +829,7 @@ def _fold_estimate(branch, setup, e_failed: float) -> float | None:
     (e1, w1), (e2, w2) = pts[-2], pts[-1]
     if e2 == e1:
         return None
+    reach = 4.0 * max(e2 - e1, e_failed - e2)  # a few more steps of the last spacing
     r, c = linear_sum_assignment(np.abs(w1[:, None] - w2[None, :]))
     d1 = np.abs(w1[r] - 1.0) ** 2
     d2 = np.abs(w2[c] - 1.0) ** 2
@@ -819,7 +839,7 @@ def _fold_estimate(branch, setup, e_failed: float) -> float | None:
     with np.errstate(divide="ignore"):
         e_fold = np.where(closing, e2 + d2 * (e2 - e1) / np.maximum(d1 - d2, 1e-300), np.inf)
     e_fold = float(e_fold.min())
-    return e_fold if e_fold < e_failed + 2.0 * (e_failed - e2) else None
+    return e_fold if e_fold < e2 + reach else None
 
 
 def _make_motion(orb: _Orbit, out: _Newton, branch, setup: _Setup, start_name: str,
