@@ -286,9 +286,13 @@ def test_report_views():
 
 
 def test_floquet_point_rows():
-    ok = floquet_point(gs.plate_antenna(**PLATE), eccentricity=0.02)
+    ok = floquet_point(gs.plate_antenna(**PLATE), eccentricity=0.02, keep_report=True)
     assert ok["floquet_status"] == "ok" and ok["floquet_verdict"] == "asymptotically_stable"
     assert 0.99 < ok["max_multiplier_modulus"] < 1.0 and ok["checks_passed"]
+    # the next point of an axis, started from this one's motion
+    nxt = floquet_point(gs.plate_antenna(**PLATE), eccentricity=0.03,
+                        start=ok["report"].motion)
+    assert nxt["floquet_status"] == "ok" and "report" not in nxt
     from systems import asymmetric_system
 
     slack = floquet_point(asymmetric_system(), eccentricity=0.08)

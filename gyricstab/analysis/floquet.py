@@ -675,7 +675,8 @@ def _verdict(w, acc, cluster, defective, checks, labels, T):
 # --------------------------------------------------------------------------------------
 # one sweep point
 # --------------------------------------------------------------------------------------
-def floquet_point(system, eccentricity: float | None = None, **options) -> dict:
+def floquet_point(system, eccentricity: float | None = None, *, keep_report: bool = False,
+                  **options) -> dict:
     """One point of a Floquet sweep: the verdict, the largest multiplier modulus, a status.
 
     Never raises for the physics: a slack tether, a periodic motion that cannot be found or
@@ -683,12 +684,26 @@ def floquet_point(system, eccentricity: float | None = None, **options) -> dict:
     ``verdict`` ``""``, ``max_multiplier_modulus`` NaN and the status and message saying why
     (what a sweep can store in its CSV).
 
+    Parameters
+    ----------
+    system : TetheredSystem
+    eccentricity : float, optional
+        Default: the system's own.
+    keep_report : bool
+        Also return the :class:`FloquetReport` under ``"report"`` (None on failure), e.g. to
+        start the next point of an axis from its motion (``start=report.motion``): faster
+        than continuing from the circular orbit each time, and it stays on one branch.
+    **options
+        Passed to :func:`floquet` (and through it to
+        :func:`~gyricstab.analysis.periodic.periodic_motion`: ``start``, ``tol``, ...).
+
     Returns
     -------
     dict
         ``floquet_verdict``, ``max_multiplier_modulus``, ``floquet_status`` (``"ok"``,
         ``"slack"``, ``"no_periodic_motion"``, ``"folded"``, ``"error"``), ``floquet_message``,
-        ``checks_passed``, ``pinned`` (comma-separated) and ``floquet_time_s``.
+        ``checks_passed``, ``pinned`` (comma-separated) and ``floquet_time_s`` [s, process
+        time].
 
     Examples
     --------
@@ -700,6 +715,7 @@ def floquet_point(system, eccentricity: float | None = None, **options) -> dict:
     t0 = time.process_time()
     out = {"floquet_verdict": "", "max_multiplier_modulus": math.nan, "floquet_status": "ok",
            "floquet_message": "", "checks_passed": False, "pinned": ""}
+    r = None
     try:
         r = floquet(system, eccentricity, **options)
     except SlackTetherError as err:
@@ -715,5 +731,7 @@ def floquet_point(system, eccentricity: float | None = None, **options) -> dict:
                    floquet_message=r.reason, checks_passed=r.checks_passed,
                    pinned=",".join(r.motion.pinned))
     out["floquet_time_s"] = time.process_time() - t0
+    if keep_report:
+        out["report"] = r
     return out
 

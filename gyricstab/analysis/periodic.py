@@ -254,7 +254,8 @@ class PeriodicMotion:
         Magnus steps per orbit of Newton's monodromy.
     newton_monodromies : tuple of ndarray
         The (scaled, approximate) monodromy Newton used last at each branch point, for
-        following the modes along the branch.
+        following the modes from the circular orbit (a motion started from another one
+        begins with that one's).
     rhs : FastRHS
     solution : scipy OdeSolution
         Dense output of the converged motion over ``[0, T]``.
@@ -662,10 +663,13 @@ def periodic_motion(system, eccentricity: float | None = None, *, start=None,
     from scipy.linalg import expm
 
     M0 = expm(period0 * J0 * (scale[None, :] / scale[:, None]))
+    # the modes are followed from the circular orbit through every Newton monodromy: a
+    # motion continued from another keeps that one's chain
+    prefix = () if start is None else tuple(start.newton_monodromies[:-1])
     ctx = _Context(target, _pinning(M0), scale,
                    _numerics(integrator, rtol, J0, period0), float(tol),
                    int(max_iter), float(min_step),
-                   "circular equilibrium" if start is None else "given motion")
+                   "circular equilibrium" if start is None else "given motion", prefix)
     growth = float(np.abs(np.linalg.eigvals(M0)).max())
     if growth > _MAX_GROWTH and target.orbit.eccentricity > 0.0:
         err = ConvergenceError(
@@ -699,6 +703,7 @@ class _Context:
     max_iter: int
     min_step: float
     start_name: str
+    prefix: tuple = ()
 
 
 def _continue(ctx: _Context, e_start: float, u_start, M_start,
@@ -752,7 +757,7 @@ def _continue(ctx: _Context, e_start: float, u_start, M_start,
         if abs(step) < ctx.min_step or not first_is_start or e_try == e_now:
             raise _failure(ctx, e_try, e_now, branch, out, iterations, last, first_is_start)
     orb, out = last
-    return _make_motion(orb, out, branch, setup, ctx.start_name, iterations)
+    return _make_motion(orb, out, branch, setup, ctx.start_name, iterations, prefix=ctx.prefix)
 
 
 def _det_sign(M, setup) -> float:
@@ -777,7 +782,7 @@ def _failure(ctx: _Context, e_try, e_now, branch, out: _Newton, iterations, last
     reached = None
     if last is not None:
         reached = _make_motion(last[0], last[1], branch, setup, start_name, iterations,
-                               check_slack=False)
+                               check_slack=False, prefix=ctx.prefix)
     got = (f"the scaled residual of the period map went from {out.first_residual:.3g} to "
            f"{out.residual:.3g} in {out.iterations} Newton iterations ({out.why})")
     where = (f"continued from the {start_name} at e = {branch[0][0]:g}" if branch
@@ -843,7 +848,7 @@ def _fold_estimate(branch, setup, e_failed: float) -> float | None:
 
 
 def _make_motion(orb: _Orbit, out: _Newton, branch, setup: _Setup, start_name: str,
-                 iterations: int, check_slack: bool = True) -> PeriodicMotion:
+                 iterations: int, check_slack: bool = True, prefix: tuple = ()) -> PeriodicMotion:
     system = orb.system
     rhs = orb.rhs
     T = orb.period
@@ -888,7 +893,7 @@ def _make_motion(orb: _Orbit, out: _Newton, branch, setup: _Setup, start_name: s
         pinned=setup.pinned, drift=drift, scale=orb.scale,
         integrator=orb.numerics.integrator, rtol=orb.numerics.rtol,
         newton_steps=orb.numerics.steps,
-        newton_monodromies=tuple(b[2] for b in branch if b[2] is not None),
+        newton_monodromies=prefix + tuple(b[2] for b in branch if b[2] is not None),
         rhs=rhs, solution=out.dense,
     )
 
