@@ -10,8 +10,10 @@ from . import errors
 from .analysis.boundary import boundary
 from .analysis.confirm import ConfirmReport, confirm
 from .analysis.equilibrium import Equilibrium, design_lengths, equilibrium
+from .analysis.floquet import FloquetReport, floquet
 from .analysis.linearize import LinearizedSystem, linearize
 from .analysis.margins import MarginsReport, margins
+from .analysis.periodic import periodic_motion
 from .analysis.simresult import SimulationResult
 from .analysis.simulate import simulate
 from .analysis.statespace import StateSpaceModel, to_control, to_statespace
@@ -39,6 +41,7 @@ __all__ = [
     "ConfirmReport",
     "EquationsOfMotion",
     "Equilibrium",
+    "FloquetReport",
     "GyricSystem",
     "LinearizedSystem",
     "MarginsReport",
@@ -59,12 +62,14 @@ __all__ = [
     "design_lengths",
     "equilibrium",
     "errors",
+    "floquet",
     "inertia",
     "is_positive_definite",
     "linearize",
     "load_sweep",
     "load_system",
     "margins",
+    "periodic_motion",
     "plate_antenna",
     "read_sweep",
     "simulate",

@@ -16,5 +16,7 @@ Nothing here knows about files, reports or charts; every layer above calls into 
 :mod:`~.eq54`                the linearization: its matrices (about any attitude, in
                              relative coordinates), mass inverse, state matrix (once),
                              coordinate and state names
+:mod:`~.variational`         Phi' = J(t) Phi over a period: trigonometric interpolant,
+                             batched expm, balancing, the Magnus monodromy
 ===========================  ==============================================================
 """
