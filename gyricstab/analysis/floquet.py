@@ -65,11 +65,15 @@ from .linearize import linearize
 from .linmodes import linear_modes
 from .periodic import PeriodicMotion, jacobian_samples, periodic_motion
 
-__all__ = ["CHECK_TOL", "FloquetReport", "floquet", "floquet_point"]
+__all__ = ["CHECK_TOL", "JACOBIAN_RTOL", "FloquetReport", "floquet", "floquet_point"]
 
 #: A check passes when its error (in log units: relative error of a determinant or modulus)
 #: is at most this.
 CHECK_TOL = 1e-8
+
+#: The relative accuracy assumed of each entry of the analytic Jacobian (FastRHS.jac is held
+#: to a complex-step differentiation of the equations of motion to 4e-13).
+JACOBIAN_RTOL = 4e-13
 
 _METHODS = ("magnus", "DOP853", "Radau")
 _UNIT_CLUSTER = 1e-5     # multipliers this close to +1 are examined as one cluster
@@ -110,8 +114,10 @@ class FloquetReport:
         (on Y), ``resolution`` the modulus band [rad/s], ``growth_source`` ``"monodromy"``.
     accuracy : ndarray (18,)
         How well each ``|mu|`` is known: the largest of the step-halving estimate, the
-        rounding resolution of the eigenvalue and a failed check's error, at least 1e-12.  A
-        multiplier with ``| |mu| - 1 | <=`` its accuracy counts as on the unit circle.
+        rounding resolution of the eigenvalue, what the Jacobian's own accuracy allows
+        (:data:`JACOBIAN_RTOL` through the exponent's componentwise condition number) and a
+        failed check's error, at least 1e-12.  A multiplier with ``| |mu| - 1 | <=`` its
+        accuracy counts as on the unit circle.
     max_multiplier_modulus : float
     checks : dict
         Name -> ``{"error": float, "tolerance": float, "passed": bool, "note": str}``:
@@ -348,7 +354,8 @@ def floquet(system, eccentricity: float | None = None, *, motion: PeriodicMotion
     band_checks = max([c["error"] for k, c in checks.items()
                        if k in ("liouville", "reciprocal_pairs") and not c["passed"]],
                       default=0.0)
-    accuracy_k = np.maximum.reduce([np.full(18, _FLOOR), res_round, acc_step,
+    acc_jac = _jacobian_accuracy(interp.mean(), w, XB, T)
+    accuracy_k = np.maximum.reduce([np.full(18, _FLOOR), res_round, acc_step, acc_jac,
                                     np.full(18, band_checks)])
     w, cluster, defective = _unit_cluster(MB, w)
     to_s = d / s  # balanced -> scaled coordinates (those of the Newton monodromies)
@@ -453,6 +460,32 @@ def _pair_index(w, w_ref):
     idx = np.empty(len(w), dtype=int)
     idx[r] = c
     return idx
+
+
+def _jacobian_accuracy(J_mean, w, XB, T) -> np.ndarray:
+    """What the Jacobian's own accuracy allows of each |mu|: ``|mu| T JACOBIAN_RTOL cc``.
+
+    ``cc`` is the componentwise condition number ``|y|^T |J| |x| / |y^H x|`` of the
+    eigenvalue of the period-mean Jacobian (balanced) whose eigenvector the multiplier's is
+    closest to: the first-order change of that exponent when every entry of ``J`` moves by
+    ``JACOBIAN_RTOL`` of itself.  A perturbation that breaks the Hamiltonian structure moves
+    even a simple multiplier of an undamped mode off the unit circle by that much."""
+    from scipy.optimize import linear_sum_assignment
+
+    _, V = np.linalg.eig(J_mean)
+    try:
+        Yl = np.linalg.inv(V)
+    except np.linalg.LinAlgError:
+        return np.zeros(len(w))
+    with np.errstate(all="ignore"):
+        cc = np.einsum("ki,ij,jk->k", np.abs(Yl), np.abs(J_mean), np.abs(V)) \
+            / np.abs(np.einsum("ki,ik->k", Yl, V))
+    cc = np.where(np.isfinite(cc), cc, 1.0 / math.sqrt(_EPS))
+    O = np.abs(_normalized(XB).conj().T @ _normalized(V))
+    r, c = linear_sum_assignment(-O)
+    out = np.empty(len(w))
+    out[r] = np.abs(w[r]) * T * JACOBIAN_RTOL * cc[c]
+    return out
 
 
 def _solve_ivp_monodromy(motion, interp, d, method, rtol, active):

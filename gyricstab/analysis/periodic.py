@@ -552,7 +552,7 @@ def _newton(orb: _Orbit, u0: np.ndarray, M: np.ndarray | None, setup: _Setup, to
         # the full step; on the first iteration (from the predictor) a short backtracking
         # line search too; later, a step that does not halve the residual means the
         # iterate is outside Newton's basin: a shorter continuation step is cheaper
-        for attempt in range(4 if it == 1 else 1):
+        for attempt in range(3 if it == 1 else 1):
             trial = u.copy()
             trial[setup.free] += step * du
             Rt, dt = orb.flow(trial)
@@ -754,7 +754,11 @@ def _continue(ctx: _Context, e_start: float, u_start, M_start,
                 step *= 2.0
             continue
         step *= 0.5
-        if abs(step) < ctx.min_step or not first_is_start or e_try == e_now:
+        # a fold projected before this failed attempt, the step already small beside it:
+        # halving on to min_step would only spend Newton iterations finding the same
+        e_fold = _fold_projection(branch) if first_is_start and len(branch) >= 2 else None
+        near_fold = e_fold is not None and e_fold < e_try and e_try - e_now <= 0.05 * e_fold
+        if near_fold or abs(step) < ctx.min_step or not first_is_start or e_try == e_now:
             raise _failure(ctx, e_try, e_now, branch, out, iterations, last, first_is_start)
     orb, out = last
     return _make_motion(orb, out, branch, setup, ctx.start_name, iterations, prefix=ctx.prefix)
@@ -819,13 +823,23 @@ def _failure(ctx: _Context, e_try, e_now, branch, out: _Newton, iterations, last
 
 
 def _fold_estimate(branch, setup, e_failed: float) -> float | None:
-    """Where the branch folds, if the continuation stalled at one.
+    """Where the branch folds, if the continuation stalled at one: the extrapolation of
+    :func:`_fold_projection`, if it lies within a few more steps of the last spacing."""
+    e_fold = _fold_projection(branch)
+    if e_fold is None:
+        return None
+    e1, e2 = branch[-2][0], branch[-1][0]
+    reach = 4.0 * max(e2 - e1, e_failed - e2)
+    return e_fold if e_fold < e2 + reach else None
 
-    Near a fold two Floquet multipliers meet at +1, and their distance to +1 goes like the
-    square root of the distance to the fold: the square of that distance, followed from
-    the second-last to the last branch point (multipliers matched by proximity) and
-    extrapolated linearly, vanishes at the fold.  None unless some multiplier's does so
-    within a few more steps of the last spacing."""
+
+def _fold_projection(branch) -> float | None:
+    """The eccentricity where two Floquet multipliers would meet at +1, extrapolated.
+
+    Near a fold two multipliers meet at +1, and their distance to +1 goes like the square
+    root of the distance to the fold: the square of that distance, followed from the
+    second-last to the last branch point (multipliers matched by proximity) and
+    extrapolated linearly, vanishes at the fold.  None when no multiplier closes in."""
     from scipy.optimize import linear_sum_assignment
 
     pts = [(e, np.linalg.eigvals(M)) for e, _, M, _ in branch if M is not None]
@@ -834,7 +848,6 @@ def _fold_estimate(branch, setup, e_failed: float) -> float | None:
     (e1, w1), (e2, w2) = pts[-2], pts[-1]
     if e2 == e1:
         return None
-    reach = 4.0 * max(e2 - e1, e_failed - e2)  # a few more steps of the last spacing
     r, c = linear_sum_assignment(np.abs(w1[:, None] - w2[None, :]))
     d1 = np.abs(w1[r] - 1.0) ** 2
     d2 = np.abs(w2[c] - 1.0) ** 2
@@ -843,8 +856,7 @@ def _fold_estimate(branch, setup, e_failed: float) -> float | None:
         return None
     with np.errstate(divide="ignore"):
         e_fold = np.where(closing, e2 + d2 * (e2 - e1) / np.maximum(d1 - d2, 1e-300), np.inf)
-    e_fold = float(e_fold.min())
-    return e_fold if e_fold < e2 + reach else None
+    return float(e_fold.min())
 
 
 def _make_motion(orb: _Orbit, out: _Newton, branch, setup: _Setup, start_name: str,
