@@ -18,6 +18,7 @@ from pathlib import Path
 
 import pytest
 
+import gyricstab as gs
 from gyricstab.cli import main
 from gyricstab.model.io import system_to_dict
 from gyricstab.model.presets import plate_antenna, preset_parameters
@@ -195,3 +196,24 @@ def test_a_diverging_equilibrium_is_one_line_exit_2(tmp_path, capsys):
                     "stiffness = 1.0441716047497557e-06\nrate = 16708.639037859677\n")
     code, err = run_inprocess(capsys, path)
     assert_one_line_exit_2(code, err, "")
+
+
+@pytest.mark.parametrize("call, field", [
+    (lambda s: gs.assess(s), "model"),
+    (lambda s: gs.to_control(s), "lin"),
+    (lambda s: gs.to_statespace(s), "lin"),
+    (lambda s: gs.assess("K"), "model"),
+    (lambda s: gs.equilibrium(None), "system"),
+    (lambda s: gs.linearize(s.orbit), "system"),
+    (lambda s: gs.simulate(None, orbits=1.0), "system"),
+    (lambda s: gs.confirm(None), "system"),
+])
+def test_a_wrong_object_is_a_clear_error_naming_what_to_call(call, field):
+    """A TetheredSystem where a linear model is expected (or None, or an Orbit where a system
+    is) is a ParameterError naming the argument and saying what to pass, not an
+    AttributeError from deep inside."""
+    s = gs.plate_antenna()
+    with pytest.raises(gs.errors.ParameterError) as err:
+        call(s)
+    assert err.value.field == field
+    assert "gs.linearize" in str(err.value) or "TetheredSystem" in str(err.value)

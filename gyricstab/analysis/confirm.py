@@ -76,6 +76,7 @@ import numpy as np
 from ..core.dynamics import EquationsOfMotion
 from ..core.eq54 import STATE_NAMES
 from ..errors import ParameterError, SimulationError
+from ..model.system import require_system
 from ..theory.stability import assess
 from .linearize import linearize
 from .linmodes import linear_modes, refined_eigenvalue
@@ -410,6 +411,7 @@ def confirm(
     >>> [r["real_method"] for r in rep.rows]
     ['energy', 'energy', 'energy']
     """
+    system = require_system(system)
     if modes not in ("attitude", "all"):
         raise ParameterError("modes", modes, "'attitude' or 'all'")
     if not (isinstance(amplitude, int | float) and amplitude > 0):

@@ -35,6 +35,7 @@ from ..core.eq53 import (
     solve_equilibrium,
 )
 from ..errors import ConvergenceError, ParameterError, SlackTetherError
+from ..model.system import require_system
 
 __all__ = ["Equilibrium", "assignment_report", "design_lengths", "equilibrium"]
 
@@ -302,6 +303,7 @@ def equilibrium(system, max_iter: int = 100) -> Equilibrium:
     >>> eq.attitude_deg.round(4) + 0.0, eq.method              # pitched by 0.044 deg
     (array([0.    , 0.0441, 0.    ]), 'tilted')
     """
+    system = require_system(system)
     arrays = SystemArrays.from_system(system)
     guess = np.array([system.p1.position, system.p2.position])
     sol = solve_equilibrium(arrays, guess, max_iter=max_iter)

@@ -48,6 +48,7 @@ from ..core.eq54 import (
 )
 from ..core.kinematics import dcm_123
 from ..errors import ParameterError
+from ..model.system import require_system
 from .equilibrium import Equilibrium, equilibrium
 
 __all__ = ["LinearizedSystem", "linearize"]
@@ -243,6 +244,7 @@ def linearize(system, eq: Equilibrium | None = None) -> LinearizedSystem:
     >>> lin.frame, float(lin.mass[0, 2]), bool(max(lin.eigenvalues().real) < 0)
     ("F_R'", 0.0, True)
     """
+    system = require_system(system)
     e = system.orbit.eccentricity
     if e != 0.0:
         raise ParameterError("orbit.eccentricity", e, "0 (Eq. 54 holds on a circular orbit; use "

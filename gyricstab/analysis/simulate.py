@@ -72,6 +72,7 @@ from ..core.fastrhs import FastRHS
 from ..core.kinematics import coordinates_from_states, state_from_coordinates
 from ..core.tethers import tether_forces
 from ..errors import ParameterError
+from ..model.system import require_system
 from .equilibrium import equilibrium as solve_equilibrium
 from .linearize import linearize
 from .linmodes import linear_modes, mode_initial_state
@@ -251,6 +252,7 @@ def simulate(
     >>> tumble.success, tumble.status, bool(tumble.t[-1] < 0.1 * 2 * 3.1416)
     (False, 1, True)
     """
+    system = require_system(system)
     duration = _checked_span(system, duration, orbits, method, jacobian, rtol,
                              samples_per_orbit)
     if formulation not in _FORMULATIONS:

@@ -81,6 +81,7 @@ from ..core.arrays import SystemArrays
 from ..core.eq54 import COORDINATES, STATE_NAMES
 from ..core.kinematics import skew
 from ..errors import ParameterError
+from ..model.system import TetheredSystem
 
 if TYPE_CHECKING:  # pragma: no cover
     import control
@@ -393,6 +394,10 @@ def to_statespace(
     >>> bool(np.allclose(s, np.sort_complex(lin.eigenvalues() / 2.0), rtol=0, atol=1e-9))
     True
     """
+    if not all(hasattr(lin, a) for a in ("state_matrix", "equilibrium", "orbit_rate")):
+        shown = (f"<TetheredSystem {lin.name!r}>" if isinstance(lin, TetheredSystem)
+                 else f"<{type(lin).__name__}>")
+        raise ParameterError("lin", shown, "a LinearizedSystem: call gs.linearize(system) first")
     if time_unit not in TIME_UNITS:
         raise ParameterError("time_unit", time_unit, "'s' or 'orbit'")
     cols, input_names = _input_columns(inputs)

@@ -62,6 +62,7 @@ __all__ = [
     "RigidBody",
     "Tether",
     "TetheredSystem",
+    "require_system",
 ]
 
 #: Earth's gravitational parameter [m^3/s^2] (EGM2008 / WGS-84 value).
@@ -475,3 +476,22 @@ class TetheredSystem:
         250.0
         """
         return paths.replace_value(self, path, value)
+
+
+def require_system(value: Any, name: str = "system") -> TetheredSystem:
+    """``value`` if it is a :class:`TetheredSystem`; otherwise a :class:`ParameterError`
+    saying what was given and how to get a system.
+
+    Examples
+    --------
+    >>> require_system(None)  # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+    ...
+    gyricstab.errors.ParameterError: system = None: expected a TetheredSystem (from ...)
+    """
+    if isinstance(value, TetheredSystem):
+        return value
+    shown = value if value is None or isinstance(value, (int, float, str)) else \
+        f"<{type(value).__name__}>"
+    raise ParameterError(name, shown, "a TetheredSystem (from gs.load_system(path) or "
+                         "gs.plate_antenna(...))")

@@ -46,6 +46,8 @@ from gyricstab.theory.spectrum import SOURCES, analyse_stack
 from gyricstab.theory.theorems import Facts, theorem_by_id
 
 from ..core.arrays import inertia_ratios
+from ..errors import ParameterError
+from ..model.system import TetheredSystem
 
 __all__ = [
     "StabilityReport",
@@ -390,6 +392,12 @@ def assess(model, *, rtol: float = ZERO_RTOL) -> StabilityReport:
 
 def _gyric_of(model) -> tuple[GyricSystem, float | None, np.ndarray | None]:
     """The model's GyricSystem, orbit rate and system inertia (the last two if it has them)."""
+    if isinstance(model, TetheredSystem):
+        raise ParameterError("model", f"<TetheredSystem {model.name!r}>", "a linear model: "
+                             "call gs.assess(gs.linearize(system))")
+    if not isinstance(model, GyricSystem) and not callable(getattr(model, "to_gyric", None)):
+        raise ParameterError("model", f"<{type(model).__name__}>", "a GyricSystem or a "
+                             "LinearizedSystem (gs.linearize(system))")
     sysg = model if isinstance(model, GyricSystem) else model.to_gyric()
     if not isinstance(sysg, GyricSystem):
         raise TypeError(f"model.to_gyric() returned {type(sysg).__name__}, not GyricSystem")
