@@ -133,7 +133,8 @@ class FloquetReport:
         while following the modes from the circular orbit along the branch: near 1 the
         labels are unambiguous; well below (say 0.5) two modes have mixed on the way.
     timings : dict
-        ``"periodic_motion_s"``, ``"monodromy_s"``, ``"total_s"`` (process time).
+        ``"periodic_motion_s"``, ``"monodromy_s"`` (the Jacobian samples, the integration
+        and the step-halving run), ``"total_s"`` (process time).
 
     Examples
     --------
@@ -336,8 +337,8 @@ def floquet(system, eccentricity: float | None = None, *, motion: PeriodicMotion
     s = motion.scale
     rhs = motion.rhs
     active = (True,) * rhs.n_tethers
-    interp, K, tail, d = _interpolant(motion, samples)
     t1 = time.process_time()
+    interp, K, tail, d = _interpolant(motion, samples)
     if method == "magnus":
         MB, steps_used, halving = _magnus(interp, T, steps, accuracy,
                                           2 * motion.newton_steps)
