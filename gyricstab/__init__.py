@@ -7,15 +7,18 @@ damped gyric systems to it.
 """
 
 from . import errors
+from .analysis.boundary import boundary
 from .analysis.confirm import ConfirmReport, confirm
 from .analysis.equilibrium import Equilibrium, design_lengths, equilibrium
 from .analysis.floquet import FloquetReport, floquet
 from .analysis.linearize import LinearizedSystem, linearize
+from .analysis.margins import MarginsReport, margins
 from .analysis.periodic import periodic_motion
 from .analysis.simresult import SimulationResult
 from .analysis.simulate import simulate
 from .analysis.statespace import StateSpaceModel, to_control, to_statespace
 from .analysis.sweep import sweep
+from .analysis.sweepio import read_sweep
 from .core.dynamics import EquationsOfMotion
 from .model.io import load_system
 from .model.presets import plate_antenna
@@ -41,6 +44,7 @@ __all__ = [
     "FloquetReport",
     "GyricSystem",
     "LinearizedSystem",
+    "MarginsReport",
     "Mode",
     "Orbit",
     "PointMass",
@@ -53,6 +57,7 @@ __all__ = [
     "TetheredSystem",
     "__version__",
     "assess",
+    "boundary",
     "confirm",
     "design_lengths",
     "equilibrium",
@@ -63,8 +68,10 @@ __all__ = [
     "linearize",
     "load_sweep",
     "load_system",
+    "margins",
     "periodic_motion",
     "plate_antenna",
+    "read_sweep",
     "simulate",
     "sweep",
     "to_control",

@@ -11,9 +11,10 @@ import argparse
 import json
 import sys
 from collections.abc import Sequence
+from pathlib import Path
 
 from . import __version__
-from .errors import GyricstabError, ParameterError
+from .errors import ConfigError, GyricstabError, ParameterError
 
 __all__ = ["build_parser", "main"]
 
@@ -32,6 +33,8 @@ def _add_analyze(sub) -> None:
 
 
 def _run_analyze(args) -> int:
+    import numpy as np
+
     from .analysis.linearize import linearize
     from .model.io import load_system
     from .theory.stability import assess
@@ -55,6 +58,22 @@ def _run_analyze(args) -> int:
            f"period {system.orbit.period:.6g} s)", "", "equilibrium (Eq. 53):"]
     out.append(f"  p1 = {_vec(eq.p1)} m   p2 = {_vec(eq.p2)} m   "
                f"({eq.iterations} Newton iterations, force residual {eq.residual:.2e} N)")
+    out.append(f"  attitude (roll, pitch, yaw: 1-2-3 Euler angles of F_R relative to F_O) = "
+               f"{_vec(eq.attitude_deg + 0.0, '.6g')} deg"
+               + ("" if eq.tilted else "   (nadir-aligned)"))
+    out.append(f"  principal moments about along-track, orbit-normal, nadir = "
+               f"{_vec(eq.principal_moments, '.6g')} kg m^2")
+    rep = eq.assignment_report()
+    out.append(f"  principal-axis assignment {eq.assignment} (continued from the design): "
+               f"{rep['region']} as a rigid body")
+    if rep["message"]:
+        out.append(f"    {rep['message']}")
+    if eq.pinned is not None:
+        out.append(f"  two principal moments coincide: {eq.pinned} held at 0; neutral "
+                   f"direction dtheta = {_vec(np.round(eq.neutral[:3], 12) + 0.0, '.3g')}, "
+                   f"|dp| = {np.abs(eq.neutral[3:]).max():.3g} m per rad")
+    if lin.frame != "F_R":
+        out.append("  Eq. 54 coordinates: relative to the equilibrium, in F_R' (= F_O there)")
     I = eq.system_inertia
     out.append(f"  system inertia diag = {_vec(I.diagonal(), '.6g')} kg m^2")
     out.append("  tensions:")
@@ -80,19 +99,41 @@ def _add_simulate_and_confirm(sub) -> None:
                    help="perturbation of a coordinate (theta1 [rad], p1_x [m], ...) or rate "
                    "(theta1_dot [rad/s], ...); repeat for several")
     p.add_argument("--method", default="Radau", help="solve_ivp method (default Radau)")
-    p.add_argument("--rtol", type=float, default=1e-9, help="relative tolerance")
-    p.add_argument("--samples", type=int, default=200, help="output samples per orbit")
+    p.add_argument("--rtol", type=float, default=1e-9,
+                   help="relative tolerance (default 1e-9)")
+    p.add_argument("--samples", type=int, default=200,
+                   help="output samples per orbit (default 200)")
     p.add_argument("-o", "--output", metavar="sim.csv", help="write the time history as CSV")
     p.add_argument("--chart", metavar="sim.png", help="save the chart")
+    p.add_argument("-q", "--quiet", action="store_true",
+                   help="no progress bar (shown on a terminal when a run takes over 2 s)")
     p.set_defaults(func=_run_simulate)
-    c = sub.add_parser("confirm", help="linear eigenvalues against the nonlinear simulation",
-                       description="Start the nonlinear simulation along each attitude mode "
-                       "of SYSTEM.toml and compare the fitted frequency and growth rate with "
-                       "the linear eigenvalue (exit 1 if they disagree).")
+    c = sub.add_parser(
+        "confirm", help="linear eigenvalues against the nonlinear simulation",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+        description="Start the nonlinear simulation along each attitude mode of SYSTEM.toml "
+        "and compare the measured frequency and growth rate with the linear eigenvalue.\n"
+        "A real part is compared relative to its own size where the simulated span resolves "
+        "it\n(from the fit of the motion or from its energy balance); else the mode is 'not "
+        "resolved'.",
+        epilog="exit status: 0 confirmed, 1 not confirmed (a mode disagrees), 3 not resolved "
+        "(none\ndisagrees, some could not be resolved), 2 bad input or a stopped simulation.")
     c.add_argument("system", metavar="SYSTEM.toml")
-    c.add_argument("--amplitude", type=float, default=1e-4, help="mode amplitude [rad]")
-    c.add_argument("--orbits", type=float, default=None, help="span per mode [orbits]")
-    c.add_argument("--modes", choices=("attitude", "all"), default="attitude")
+    c.add_argument("--amplitude", type=float, default=1e-4,
+                   help="mode amplitude [rad] (default 1e-4)")
+    c.add_argument("--orbits", type=float, default=None,
+                   help="span per mode [orbits] (default: 10 periods of the mode, or until a "
+                   "growing mode grew 100-fold)")
+    c.add_argument("--modes", choices=("attitude", "all"), default="attitude",
+                   help="which modes (default attitude)")
+    c.add_argument("--freq-tol", type=float, default=0.01,
+                   help="relative frequency tolerance (default 0.01)")
+    c.add_argument("--rate-tol", type=float, default=0.02,
+                   help="real-part tolerance, relative to its own size (default 0.02)")
+    c.add_argument("--rtol", type=float, default=1e-9,
+                   help="integration tolerance (default 1e-9)")
+    c.add_argument("-q", "--quiet", action="store_true",
+                   help="no progress bar (shown on a terminal when a run takes over 2 s)")
     c.set_defaults(func=_run_confirm)
 
 
@@ -118,8 +159,13 @@ def _run_simulate(args) -> int:
     from .model.io import load_system
 
     system = load_system(args.system)
-    res = simulate(system, orbits=args.orbits, initial=_parse_perturb(args.perturb),
-                   method=args.method, rtol=args.rtol, samples_per_orbit=args.samples)
+    initial = _parse_perturb(args.perturb)
+    period = system.orbit.period
+    with _OrbitBar(not args.quiet and sys.stderr.isatty(), args.orbits) as bar:
+        res = simulate(system, orbits=args.orbits, initial=initial, method=args.method,
+                       rtol=args.rtol, samples_per_orbit=args.samples,
+                       progress=None if bar is None else
+                       (lambda t: bar.update(round(t / period, 3) - bar.n)))
     if len(res.t):
         print(f"{system.name}: {res.orbits[-1]:.4g} orbits in {res.wall_time:.3g} s "
               f"({res.nfev} f evals, {res.method})")
@@ -151,14 +197,41 @@ def _run_simulate(args) -> int:
     return 0
 
 
+class _OrbitBar:
+    """A tqdm bar over simulated orbits on stderr (shown after 2 s), or None."""
+
+    def __init__(self, show: bool, total: float):
+        self.show, self.total, self.bar = show, total, None
+
+    def __enter__(self):
+        if self.show:
+            from tqdm.auto import tqdm
+
+            self.bar = tqdm(total=self.total, unit="orbit", delay=2.0, file=sys.stderr,
+                            leave=False)
+        return self.bar
+
+    def __exit__(self, *exc):
+        if self.bar is not None:
+            self.bar.close()
+        return False
+
+
+#: Exit status of ``gyricstab confirm`` by :attr:`ConfirmReport.outcome`.
+CONFIRM_EXIT = {"confirmed": 0, "not_confirmed": 1, "not_resolved": 3}
+
+
 def _run_confirm(args) -> int:
+    """Confirm; the exit status says the outcome (:data:`CONFIRM_EXIT`)."""
     from .analysis.confirm import confirm
     from .model.io import load_system
 
     system = load_system(args.system)
-    rep = confirm(system, amplitude=args.amplitude, orbits=args.orbits, modes=args.modes)
+    rep = confirm(system, amplitude=args.amplitude, orbits=args.orbits, modes=args.modes,
+                  freq_tol=args.freq_tol, rate_tol=args.rate_tol, rtol=args.rtol,
+                  progress=False if args.quiet else None)
     print(rep)
-    return 0 if rep.agree else 1
+    return CONFIRM_EXIT[rep.outcome]
 
 
 # -- export ---------------------------------------------------------------------------------
@@ -197,7 +270,283 @@ def _run_export(args) -> int:
           f"({', '.join(model.input_names)}), {model.noutputs} outputs "
           f"({', '.join(model.output_names)}); time unit {unit}, w_c = {model.orbit_rate:.6g} "
           "rad/s")
+# -- sweep, plot ----------------------------------------------------------------------------
+def _add_sweep(sub) -> None:
+    from .analysis.plotting import CHARTS
+
+    p = sub.add_parser(
+        "sweep", help="run a sweep file into a CSV (and a chart, and a modes table)",
+        description="Evaluate every point of SPEC.toml (docs/sweeps.md): one CSV row per point "
+        "with the verdict, the theorem, the largest real part, the inertia of K + C + g, the "
+        "tensions and k1, k3. An interrupted run resumes when run again. Several specs run "
+        "one after the other; -o, --chart and --modes then do not apply. "
+        "`gyricstab sweep sweeps/*.toml --charts docs/img` redraws every chart of the "
+        "documentation. Paths typed here may go anywhere; a spec's own outputs stay in its "
+        "folder. No output may be an input.")
+    p.add_argument("spec", metavar="SPEC.toml", nargs="+")
+    p.add_argument("-o", "--output", help="CSV to write (default: the spec's [output].csv)")
+    p.add_argument("--chart", help="PNG to draw (default: the spec's [output].chart)")
+    p.add_argument("--modes", help="modes CSV (default: the spec's [output].modes)")
+    p.add_argument("--charts", metavar="DIR",
+                   help="draw every chart of the spec(s) into DIR, under the file names the "
+                   "specs give (default: where each spec's [output] puts them)")
+    p.add_argument("--workers", type=int, default=None,
+                   help="local processes (default: every core)")
+    p.add_argument("--scheduler", help="address of a Dask scheduler to run on")
+    p.add_argument("--chunk-size", type=int, default=None, help="points per chunk")
+    p.add_argument("--quiet", action="store_true", help="no progress bar, no summary")
+    p.set_defaults(func=_run_sweep)
+
+    q = sub.add_parser("plot", help="draw a chart from a sweep CSV",
+                       description="Redraw a chart from the CSV of `gyricstab sweep`.")
+    q.add_argument("csv", metavar="out.csv")
+    q.add_argument("--x", required=True, help="axis column for the horizontal axis")
+    q.add_argument("--y", help="axis column for the vertical axis (stability map)")
+    q.add_argument("--kind", choices=tuple(CHARTS), default=None,
+                   help="chart (default: map with --y, else loci from --modes)")
+    q.add_argument("--modes", help="modes CSV (loci and eigenvalue charts)")
+    q.add_argument("-o", "--output", required=True, help="PNG to write")
+    q.add_argument("--logx", action="store_true")
+    q.add_argument("--logy", action="store_true")
+    q.set_defaults(func=_run_plot)
+
+
+def _run_sweep(args) -> int:
+    specs = list(args.spec)
+    if args.charts:
+        charts = Path(args.charts)
+        if charts.exists() and not charts.is_dir():
+            raise ConfigError(f"--charts {charts}: expected a folder to draw the charts in, "
+                              "not a file")
+        charts.mkdir(parents=True, exist_ok=True)
+    if len(specs) > 1:
+        for flag in ("output", "chart", "modes"):
+            if getattr(args, flag):
+                raise ConfigError(f"--{flag} names one file: give one SPEC.toml with it "
+                                  f"(got {len(specs)})")
+    for path in specs:
+        _run_one_sweep(args, path)
     return 0
+
+
+def _run_one_sweep(args, spec_path) -> None:
+    from .analysis.plotting import needs_modes, save_chart
+    from .analysis.sweep import DEFAULT_CHUNK_SIZE, sweep
+    from .model.spec import check_outputs, load_sweep
+
+    spec = load_sweep(spec_path)
+    out = Path(args.output) if args.output else spec.output.get("csv")
+    if out is None:
+        raise ConfigError(f"{spec_path}: no output CSV: give -o out.csv or [output].csv")
+    chart = Path(args.chart) if args.chart else spec.output.get("chart")
+    modes = Path(args.modes) if args.modes else spec.output.get("modes")
+    kind = spec.output.get("chart_kind", "map")
+    more = [] if args.chart else list(spec.output.get("more_charts", []))
+    if args.charts:  # a typed folder: the specs' chart file names, there
+        chart = Path(args.charts) / Path(chart).name if chart is not None else None
+        more = [(k, Path(args.charts) / Path(target).name) for k, target in more]
+    kinds = ([kind] if chart is not None else []) + [k for k, _ in more]
+    if modes is None and any(needs_modes(k) for k in kinds):
+        modes = out.with_name(out.stem + "-modes.csv")
+    # Typed paths may go anywhere (the spec's own outputs were held to its folder when it was
+    # read), but no output may be an input or a directory, and no two may be one file.
+    outputs = {"-o" if args.output else "[output].csv": out,
+               "--modes" if args.modes else "modes table": modes,
+               "--chart" if args.chart else "[output].chart": chart,
+               **{f"more_charts[{i}]": target for i, (_, target) in enumerate(more)}}
+    check_outputs({name: path for name, path in outputs.items() if path is not None},
+                  spec.inputs)
+    df = sweep(spec.system, spec.axes, spec.mode, workers=args.workers,
+               scheduler=args.scheduler, path=out, modes_path=modes,
+               chunk_size=args.chunk_size or spec.chunk_size or DEFAULT_CHUNK_SIZE,
+               progress=False if args.quiet else None)
+    if chart is not None:
+        for k, target in [(kind, chart), *more]:
+            save_chart(df, spec.axes, k, target, modes=modes, x=spec.output.get("x"),
+                       y=spec.output.get("y"), title=spec.description or spec.name)
+    if not args.quiet:
+        counts = df["verdict"].value_counts()
+        summary = ", ".join(f"{v} {int(counts[v])}" for v in
+                            ("asymptotically_stable", "stable", "drift", "unstable", "error")
+                            if v in counts)
+        print(f"{spec.name}: {len(df)} points ({summary})")
+        charts = ([chart] if chart else []) + [t for _, t in more]
+        print(f"wrote {out}" + (f", {modes}" if modes else "")
+              + "".join(f", {c}" for c in charts))
+
+
+def _run_plot(args) -> int:
+    from .analysis.plotting import needs_modes, save_chart
+    from .analysis.sweep import COLUMNS
+    from .analysis.sweepio import read_sweep
+    from .model.spec import Axis
+
+    path = Path(args.csv)
+    if not path.exists():
+        raise ConfigError(f"{path}: no such file")
+    df = read_sweep(path)
+    for c in (args.x, args.y):
+        if c is not None and c not in df.columns:
+            raise ConfigError(f"{path}: no column {c!r}; axis columns: "
+                              f"{[c for c in df.columns if c not in COLUMNS]}")
+    kind = args.kind or ("map" if args.y else "loci")
+    axes = [Axis(args.x.removeprefix("scale:"), sorted(set(df[args.x])),
+                 scale=args.x.startswith("scale:"), log=args.logx)]
+    if args.y:
+        axes.append(Axis(args.y.removeprefix("scale:"), sorted(set(df[args.y])),
+                         scale=args.y.startswith("scale:"), log=args.logy))
+    if needs_modes(kind) and not args.modes:
+        beside = path.with_name(path.stem + "-modes.csv")  # where `gyricstab sweep` puts it
+        if not beside.exists():
+            raise ConfigError(f"--kind {kind}: draws the modes table: give --modes MODES.csv "
+                              f"(gyricstab sweep writes one with --modes, or beside the CSV "
+                              f"for 1-D sweeps), or --y COLUMN for a map")
+        args.modes = str(beside)
+    save_chart(df, axes, kind, Path(args.output), modes=args.modes, x=args.x, y=args.y)
+    print(f"wrote {args.output}")
+    return 0
+
+
+# -- bench ----------------------------------------------------------------------------------
+def _add_bench(sub) -> None:
+    p = sub.add_parser("bench", help="benchmarks: sweep cost vs bare eigenvalues, speed-ups",
+                       description="Run the benchmarks and print timings and ratios.")
+    p.set_defaults(func=_run_bench)
+
+
+def _run_bench(args) -> int:
+    from .bench import bench_all
+
+    bench_all()
+    return 0
+
+
+# -- margins, boundary -----------------------------------------------------------------------
+def _add_margins_and_boundary(sub) -> None:
+    """Register ``gyricstab margins`` and ``gyricstab boundary``."""
+    p = sub.add_parser(
+        "margins",
+        help="nearest critical values of each parameter, and eigenvalue sensitivities",
+        description="For the design SYSTEM.toml: per parameter (each tether group's stiffness, "
+        "length and damping, the end masses, the body's principal moments, the orbit) the "
+        "nearest values below and above the design where the stability verdict changes (as "
+        "factors on the design's value, with the mechanism and the mode), and d lambda / d ln p "
+        "and d zeta / d ln p of the least damped modes.",
+    )
+    p.add_argument("system", metavar="SYSTEM.toml", help="system file (docs/configuration.md)")
+    p.add_argument("--path", action="append", metavar="P", dest="paths",
+                   help="a parameter to examine (a path such as tethers.stiffness, or "
+                   "P1-tethers.length, body.I2); repeat for several (default: all)")
+    p.add_argument("--span", type=float, default=10.0,
+                   help="search each side to 1/SPAN and SPAN times the design (default 10)")
+    p.add_argument("--modes", type=int, default=3,
+                   help="least damped modes with sensitivities (default 3)")
+    p.add_argument("--json", action="store_true", help="print one JSON document instead")
+    p.add_argument("--chart", metavar="margins.png", help="save the tornado chart")
+    p.set_defaults(func=_run_margins)
+    b = sub.add_parser(
+        "boundary",
+        help="critical values of one parameter, or the boundary curve through a second",
+        description="The values of parameter P of SYSTEM.toml between LO and HI where the "
+        "stability verdict changes, each refined to 1e-8 relative, with the verdicts on both "
+        "sides, the mechanism (divergence, flutter, krein_collision, equilibrium_lost) and the "
+        "mode. With --along, the boundary curve traced through a second parameter.",
+    )
+    b.add_argument("system", metavar="SYSTEM.toml", help="system file (docs/configuration.md)")
+    b.add_argument("--path", required=True, metavar="P",
+                   help="the parameter (e.g. tethers.length, orbit.rate, P2-tethers.stiffness)")
+    b.add_argument("--bounds", required=True, nargs=2, type=float, metavar=("LO", "HI"))
+    b.add_argument("--relative", action="store_true",
+                   help="LO and HI are factors on the design's value(s) of P")
+    b.add_argument("--along", nargs=4, metavar=("P2", "V1", "V2", "N"),
+                   help="trace the boundary through N values of P2 from V1 to V2")
+    b.add_argument("--log", action="store_true", help="geometric spacing of the --along values")
+    b.add_argument("--samples", type=int, default=9, help="values scanned (default 9)")
+    b.add_argument("--rtol", type=float, default=1e-8, help="relative tolerance (default 1e-8)")
+    b.add_argument("-o", "--output", metavar="out.csv",
+                   help="write the crossings (or the traced curve) as CSV")
+    b.add_argument("--json", action="store_true", help="print one JSON document instead")
+    b.set_defaults(func=_run_boundary)
+
+
+def _run_margins(args) -> int:
+    from .analysis.margins import margins
+    from .model.io import load_system
+
+    rep = margins(load_system(args.system), args.paths, span=args.span, modes=args.modes)
+    if args.json:
+        print(json.dumps(rep.to_dict(), indent=2))
+    else:
+        print(rep)
+    if args.chart:
+        _save_figure(rep.plot, args.chart)
+        if not args.json:
+            print(f"wrote {args.chart}")
+    return 0
+
+
+def _along_values(along, log: bool) -> tuple[str, list[float]]:
+    import numpy as np
+
+    name, v1, v2, n = along
+    try:
+        first, last = float(v1), float(v2)
+    except ValueError:
+        raise ParameterError("--along", along[1:3], "two numbers V1 V2") from None
+    if not n.isdigit() or int(n) < 1:
+        raise ParameterError("--along N", n, "a positive integer")
+    if log and not (first > 0 and last > 0):
+        raise ParameterError("--along", [first, last], "positive V1, V2 with --log")
+    space = np.geomspace if log else np.linspace
+    return name, space(first, last, int(n)).tolist()
+
+
+def _run_boundary(args) -> int:
+    from .analysis.boundary import boundary
+    from .model.files import atomic_write_text
+    from .model.io import load_system
+
+    system = load_system(args.system)
+    along = None if args.along is None else _along_values(args.along, args.log)
+    res = boundary(system, args.path, tuple(args.bounds), along=along, relative=args.relative,
+                   samples=args.samples, rtol=args.rtol)
+    if along is None:
+        table = res.to_pandas()
+        if args.json:
+            print(json.dumps(res.to_dict(), indent=2))
+        else:
+            print(res)
+    else:
+        table = res
+        if args.json:
+            from .theory.modes import to_jsonable
+
+            doc = {"attrs": to_jsonable(dict(res.attrs)),
+                   "rows": to_jsonable(res.to_dict(orient="records"))}
+            print(json.dumps(doc, indent=2))
+        else:
+            ok = res[res["status"] == "refined"]
+            print(f"{args.path} traced through {len(along[1])} values of {along[0]}: "
+                  f"{len(ok)} refined points, {res.attrs['evaluations']} evaluations")
+            print(res.to_string(index=False, max_rows=40))
+    if args.output:
+        atomic_write_text(args.output, table.to_csv(index=False))
+        if not args.json:
+            print(f"wrote {args.output}")
+    return 0
+
+
+def _save_figure(draw, path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    ax = draw()
+    ax.figure.savefig(path, dpi=120)
+    plt.close(ax.figure)
+
+
 
 
 # -- floquet --------------------------------------------------------------------------------
@@ -256,37 +605,12 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     _add_analyze(sub)
     _add_export(sub)
-    # The other subcommands (simulate, confirm, sweep, plot, bench) register here, one
-    # function each, from the module that still holds their command-line glue.
-    for register in _registrars():
-        register(sub)
+    _add_simulate_and_confirm(sub)
+    _add_floquet(sub)
+    _add_sweep(sub)  # sweep and plot
+    _add_margins_and_boundary(sub)
+    _add_bench(sub)
     return parser
-
-
-def _registrars():
-    import importlib
-
-    found = []
-    for entry in (
-        _add_simulate_and_confirm,
-        _add_floquet,
-        ("gyricstab.analysis.sweep", "add_cli"),
-        ("gyricstab.bench", "add_cli"),
-    ):
-        if callable(entry):  # registered here, in cli.py
-            found.append(entry)
-            continue
-        module, name = entry
-        try:
-            mod = importlib.import_module(module)
-        except ModuleNotFoundError as err:
-            if err.name != module:
-                raise
-            continue
-        fn = getattr(mod, name, None)
-        if fn is not None:
-            found.append(fn)
-    return found
 
 
 def main(argv: Sequence[str] | None = None) -> int:

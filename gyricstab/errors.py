@@ -18,7 +18,10 @@ True
 
 from __future__ import annotations
 
+import unicodedata
+
 __all__ = [
+    "MAX_SHOWN",
     "ConfigError",
     "ConvergenceError",
     "EquilibriumError",
@@ -27,7 +30,49 @@ __all__ = [
     "ParameterError",
     "SimulationError",
     "SlackTetherError",
+    "shown",
+    "shown_path",
 ]
+
+#: The longest a value is shown in a message [characters]; a longer one is cut (its length
+#: said), so that a message stays one readable line whatever was given.
+MAX_SHOWN = 200
+
+
+def shown(value: object, limit: int = MAX_SHOWN) -> str:
+    """``repr(value)`` for a message, cut to ``limit`` characters (saying how long it was).
+
+    A ``repr`` is one line (a string's newlines are escaped), so the message is too.
+
+    Examples
+    --------
+    >>> shown("x" * 1000, limit=20)
+    "'xxxxxxxxxxxxxxxxx... (1002 characters)"
+    >>> shown(3.5)
+    '3.5'
+    """
+    text = repr(value)
+    if len(text) <= limit:
+        return text
+    return f"{text[:max(limit - 2, 1)]}... ({len(text)} characters)"
+
+
+def shown_path(path: object) -> str:
+    """A file's path for a message: as it is, or quoted (``repr``) if it holds a control
+    character (a newline, an escape sequence) that would break or colour the one line; cut
+    beyond ``2 * MAX_SHOWN`` characters.
+
+    Examples
+    --------
+    >>> shown_path("sweeps/a.toml"), shown_path("two\\nlines.toml")
+    ('sweeps/a.toml', "'two\\\\nlines.toml'")
+    """
+    text = str(path)
+    if any(unicodedata.category(c).startswith("C") for c in text):
+        text = repr(text)
+    if len(text) > 2 * MAX_SHOWN:  # an absurd path: its start and its length
+        text = f"{text[:2 * MAX_SHOWN - 2]}... ({len(text)} characters)"
+    return text
 
 
 class GyricstabError(Exception):
@@ -42,7 +87,8 @@ class ParameterError(GyricstabError, ValueError):
     field : str
         Dotted path of the parameter, e.g. ``"tethers[2].length"``.
     value : object
-        The offending value.
+        The offending value (kept whole; the message shows it cut to :data:`MAX_SHOWN`
+        characters).
     expected : str
         What was expected, in words.
     """
@@ -51,7 +97,7 @@ class ParameterError(GyricstabError, ValueError):
         self.field = field
         self.value = value
         self.expected = expected
-        super().__init__(f"{field} = {value!r}: expected {expected}")
+        super().__init__(f"{field} = {shown(value)}: expected {expected}")
 
 
 class ConfigError(GyricstabError, ValueError):
@@ -63,7 +109,7 @@ class MatrixError(GyricstabError, ValueError):
 
 
 class EquilibriumError(GyricstabError, RuntimeError):
-    """The configuration has no admissible nadir-pointing equilibrium."""
+    """The configuration has no admissible equilibrium (or design, for ``design_lengths``)."""
 
 
 class SlackTetherError(EquilibriumError):

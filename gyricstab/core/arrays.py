@@ -27,7 +27,7 @@ import numpy as np
 
 from ..errors import ParameterError
 
-__all__ = ["SystemArrays", "system_inertia"]
+__all__ = ["SystemArrays", "inertia_ratios", "system_inertia"]
 
 
 @dataclass(frozen=True)
@@ -255,3 +255,22 @@ def system_inertia(arrays: SystemArrays, p: np.ndarray) -> np.ndarray:
     pc = np.einsum("...ik,...ik->...", p, c)  # sum_ij mu_ij p_i . p_j
     outer = np.einsum("...ik,...il->...kl", p, c)  # sum_ij mu_ij p_i p_j^T
     return arrays.body_inertia + pc[..., None, None] * np.eye(3) - outer
+
+
+def inertia_ratios(inertia) -> tuple[np.ndarray, np.ndarray]:
+    """The rigid-body gravity-gradient inertia ratios ``k1 = (I2 - I3)/I1``,
+    ``k3 = (I2 - I1)/I3`` of system inertias (..., 3, 3) diagonal in F_R.
+
+    These place a design in the classical (k1, k3) plane of a rigid body on a circular orbit
+    (Lagrange region ``k1 > k3 > 0``; DeBra-Delp region for ``k3 < 0``), with axis 1
+    along-track, 2 orbit normal, 3 nadir.
+
+    Examples
+    --------
+    >>> k1, k3 = inertia_ratios(np.diag([2.0, 3.0, 1.0]))
+    >>> float(k1), float(k3)
+    (1.0, 1.0)
+    """
+    d = np.diagonal(np.asarray(inertia, dtype=float), axis1=-2, axis2=-1)
+    I1, I2, I3 = d[..., 0], d[..., 1], d[..., 2]
+    return (I2 - I3) / I1, (I2 - I1) / I3

@@ -31,6 +31,7 @@ __all__ = [
     "cross",
     "dcm_123",
     "dot",
+    "euler_123_from_dcm",
     "euler_rate_matrix",
     "euler_rate_matrix_dot",
     "euler_rates",
@@ -103,12 +104,19 @@ def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 def dot(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """``a . b`` along the last axis (no conjugation: complex arguments pass through).
 
+    For 3-vectors it is written out, ``a1 b1 + a2 b2 + a3 b3`` (the same sum, to the bit, as
+    :func:`numpy.sum` over the axis, and several times faster on small batched arrays).
+
     Examples
     --------
     >>> import numpy as np
     >>> float(dot(np.array([1.0, 2.0, 3.0]), np.array([4.0, 5.0, 6.0])))
     32.0
     """
+    a = np.asarray(a)
+    b = np.asarray(b)
+    if a.shape[-1:] == (3,) and b.shape[-1:] == (3,):
+        return a[..., 0] * b[..., 0] + a[..., 1] * b[..., 1] + a[..., 2] * b[..., 2]
     return np.sum(a * b, axis=-1)
 
 
@@ -145,6 +153,42 @@ def dcm_123(theta: np.ndarray) -> np.ndarray:
         ],
         -2,
     )
+
+
+def euler_123_from_dcm(C: np.ndarray) -> np.ndarray:
+    """The 1-2-3 Euler angles ``theta`` of a direction cosine matrix ``C = C_RO(theta)``.
+
+    The inverse of :func:`dcm_123` (Eq. 34): ``theta2 = asin(C31)``,
+    ``theta1 = atan2(-C32, C33)``, ``theta3 = atan2(-C21, C11)``.  Of the two angle triples
+    that give the same ``C``, the one with ``theta2`` in [-pi/2, pi/2] is returned, the other
+    two angles in (-pi, pi].  Singular at ``theta2 = +-pi/2`` (gimbal lock), where only
+    ``theta1 +- theta3`` is determined.
+
+    Parameters
+    ----------
+    C : array_like, shape (..., 3, 3)
+        A rotation matrix (F_O components -> F_R components).
+
+    Returns
+    -------
+    numpy.ndarray, shape (..., 3)
+        [rad].
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> theta = np.array([[0.1, -0.2, 0.3], [-3.0, 1.5, 2.0]])
+    >>> bool(np.allclose(euler_123_from_dcm(dcm_123(theta)), theta, rtol=0, atol=1e-14))
+    True
+    >>> euler_123_from_dcm(np.eye(3))
+    array([0., 0., 0.])
+    """
+    C = np.asarray(C)
+    th2 = np.arcsin(np.clip(C[..., 2, 0], -1.0, 1.0))
+    th1 = np.arctan2(-C[..., 2, 1], C[..., 2, 2])
+    th3 = np.arctan2(-C[..., 1, 0], C[..., 0, 0])
+    out = np.stack([th1, th2, th3], -1) + 0.0  # (+ 0.0: no negative zeros)
+    return np.where(out <= -np.pi, out + 2.0 * np.pi, out)  # (-pi, pi]
 
 
 def euler_rate_matrix(theta: np.ndarray) -> np.ndarray:

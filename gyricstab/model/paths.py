@@ -46,6 +46,8 @@ gyricstab.errors.ParameterError: tethers[9].length = 9: expected a tether index 
 from __future__ import annotations
 
 import dataclasses
+import math
+import numbers
 import re
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -71,6 +73,7 @@ __all__ = [
 TETHER_FIELDS = ("length", "stiffness", "EA", "damping", "attach", "k")
 
 _MASS_NAMES = ("P1", "P2")
+_INDEX_RE = re.compile(r"-?[0-9]+")
 _TETHERS_RE = re.compile(r"^tethers(?:\[(?P<index>[^\]]+)\])?\.(?P<attr>\w+)$")
 
 
@@ -157,7 +160,7 @@ def parse_path(system: TetheredSystem, path: str) -> ParameterPath:
         if idx is None:
             return ParameterPath(path, "tethers", attr, select_tethers(system), selection=True)
         n = len(system.tethers)
-        if idx.lstrip("-").isdigit():
+        if _INDEX_RE.fullmatch(idx):  # ASCII digits: str.isdigit also takes '²'
             index = int(idx)
             if not -n <= index < n:
                 raise ParameterError(path, index, f"a tether index in 0..{n - 1}")
@@ -275,8 +278,8 @@ def replace_value(system: TetheredSystem, path: str, value: Any) -> TetheredSyst
         except ParameterError as err:
             raise _prefixed(err, f"masses.{p.target}") from None
         return dataclasses.replace(system, **{key: pm})
-    # the only other target parse_path returns
-    return dataclasses.replace(system, name=str(value))
+    # the only other target parse_path returns; the name is checked as any system's is
+    return dataclasses.replace(system, name=value)
 
 
 def scale_value(system: TetheredSystem, path: str, factor: float) -> TetheredSystem:
@@ -289,7 +292,8 @@ def scale_value(system: TetheredSystem, path: str, factor: float) -> TetheredSys
     ------
     ParameterError
         As :func:`replace_value`; also when there is no numeric base value to scale (``EA`` of
-        a tether given by its stiffness, ``orbit.altitude`` of an orbit given by its rate).
+        a tether given by its stiffness, ``orbit.altitude`` of an orbit given by its rate),
+        and for a factor that is not a finite real number (``True`` is not 1).
 
     Examples
     --------
@@ -302,6 +306,10 @@ def scale_value(system: TetheredSystem, path: str, factor: float) -> TetheredSys
     ...
     gyricstab.errors.ParameterError: tethers[0].EA = None: expected a base value to scale
     """
+    if (isinstance(factor, bool) or not isinstance(factor, numbers.Real)
+            or not math.isfinite(factor)):
+        raise ParameterError(f"{path} (scale factor)", factor,
+                             "a finite number to multiply by (not a boolean or a string)")
     p = parse_path(system, path)
     if p.selection:
         base = get_value(system, path)

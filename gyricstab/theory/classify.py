@@ -1,11 +1,13 @@
 """Batched verdicts of stacks of mass-normalized gyric systems: the sweeps' fast path.
 
-:func:`classify_batch` decides a point only where the answer cannot differ from
-:func:`gyricstab.theory.stability.assess`, and leaves every other point to it.  It is built
-from the pieces ``assess`` uses: the spectral toolkit (:mod:`gyricstab.theory.spectral`) for
-the state matrix, resolutions, inverse iteration, the pervasiveness noise and first-order
-growth rates, and the theorem registry (:mod:`gyricstab.theory.theorems`), whose entries'
-batched rules turn what the spectrum shows clearly into verdicts.
+:func:`classify_batch` gives, for every point, what :func:`gyricstab.theory.stability.assess`
+gives.  It is built from the pieces ``assess`` uses: the spectral toolkit
+(:mod:`gyricstab.theory.spectral`) for the state matrix, resolutions, inverse iteration, the
+pervasiveness noise and first-order growth rates; the theorem registry
+(:mod:`gyricstab.theory.theorems`), whose entries' batched rules turn what the spectrum shows
+clearly into verdicts; and, for what its screen cannot decide, assess's analysis itself,
+batched (:func:`gyricstab.theory.spectrum.analyse_stack`).  The margins of the screen are
+derived in docs/accuracy.md.
 
 Examples
 --------
@@ -21,56 +23,84 @@ from __future__ import annotations
 import numpy as np
 
 from gyricstab.theory.spectral import (
+    NOISE_MARGIN,
+    RESOLUTION_SAFETY,
     ZERO_RTOL,
+    FirstOrder,
     condition_numbers,
-    damping_clear,
+    eigenvalue_resolution,
     first_order_growth,
     inertia_counts,
     inverse_iteration,
     normalized_state_matrix,
     resolution_cap,
     resolution_from_condition,
+    sort_order,
 )
+from gyricstab.theory.spectrum import analyse_stack
 from gyricstab.theory.theorems import REGISTRY, BatchFacts, theorem_index
 
-__all__ = ["classify_batch"]
+__all__ = ["DAMPING_SAFETY", "MISSED_MARGIN", "RESOLUTION_BAND", "classify_batch"]
 
 _EPS = np.finfo(float).eps
 
+RESOLUTION_BAND = 1.25
+"""A near-axis real part within this factor of its resolution estimated by inverse iteration
+gets the resolution ``assess`` computes (eig and the inverse of its eigenvectors) instead."""
 
-def classify_batch(Km, Gm, Dm, rtol: float = ZERO_RTOL, separation: float = 10.0,
-                   max_near: int = 4) -> dict[str, np.ndarray]:
-    """Verdicts of a stack of mass-normalized gyric systems, where they are clear-cut.
+DAMPING_SAFETY = 10.0
+"""How many times assess's pervasive-damping threshold the damping on a weak mode must clear
+(against an upper bound of the noise) for the batch to call it pervasive there."""
 
-    The fast path of the sweeps.  It decides a point only where the answer cannot differ
-    from :func:`gyricstab.theory.stability.assess`, and leaves every other point
-    (``decided = False``) to it:
+MISSED_MARGIN = 0.5 * NOISE_MARGIN
+"""At most this margin (against a lower bound of the noise), the damping misses the mode:
+a computed null vector of a mode the damping misses exactly shows ``|Dm u|`` of the order of
+the rounding noise itself (margins of 1 to 2 here, 1e-11 in assess's SVD when a symmetry keeps
+the zeros), half of the threshold ``NOISE_MARGIN`` assess applies."""
+
+
+def classify_batch(Km, Gm, Dm, rtol: float = ZERO_RTOL, separation: float = RESOLUTION_BAND,
+                   max_near: int | None = None) -> dict[str, np.ndarray]:
+    """Verdicts of a stack of mass-normalized gyric systems, as assess gives them.
+
+    The fast path of the sweeps: every column equals what
+    :func:`gyricstab.theory.stability.assess` gives (verdict, theorem, largest growth rate,
+    smallest damping ratio, pervasiveness, inertia counts).  A cheap screen decides almost
+    every point; the points it cannot decide go through
+    :func:`~gyricstab.theory.spectrum.analyse_stack` (assess's own analysis, batched:
+    ``analysed``).  Only a point with non-finite eigenvalues is left undecided
+    (``decided = False``).  The screen:
 
     * the dense eigenvalues of the state matrix (eigenvalues only);
     * eigenvalues farther from the imaginary axis than ``RESOLUTION_SAFETY * sqrt(eps) *
       ||A||_F`` (the largest resolution
       :func:`~gyricstab.theory.spectral.eigenvalue_resolution` ever assigns) are resolved
-      whatever their condition number;
-    * for each of the (at most ``max_near``) eigenvalues nearer the axis, one step of
-      inverse iteration gives the right and left eigenvectors, hence the condition number
-      and the resolution ``res_j``.  A real part beyond ``separation * res_j`` stands; below
-      ``res_j / separation`` the first-order perturbation estimate
-      ``-w u^H D u / u^H (2 w - i G) u`` is used
-      when ``D`` clearly acts on the mode (``|D u|`` above ten times the rounding noise of
-      ``assess``'s pervasive-damping test);
-    * a single zero eigenvalue of ``K`` on which ``D`` vanishes (``v0^T D v0 = 0``) gives a
-      double zero eigenvalue with a Jordan chain (a solution ``K x = -(G + D) v0`` exists
-      exactly when ``v0^T D v0 = 0``): drift, the free yaw of a square antenna.
+      whatever their condition number, and those nearer than ``10 eps ||A||_F /
+      separation`` (the smallest resolution, over the band) are not;
+    * for the eigenvalues in between, one step of inverse iteration gives the right and
+      left eigenvectors, hence the condition number and the resolution ``res_j``; where the
+      real part is within a factor ``separation`` of it, the resolution is computed as
+      assess computes it (eig and the inverse of its eigenvectors, for those points only),
+      so that dense and first-order values are chosen exactly as assess chooses them;
+    * an unresolved mode gets the first-order estimate ``-w u^H D u / u^H (2 w - i G) u``
+      of its undamped mode ``u`` (inverse iteration on the undamped pencil) where the
+      damping surely passes assess's pervasive-damping test on it (:data:`DAMPING_SAFETY`),
+      or growth 0 where it surely fails (the damping misses the mode: :data:`MISSED_MARGIN`,
+      not pervasive); in between, and for clusters, the point goes to the analysis;
+    * a single zero eigenvalue of ``K`` on which ``D`` vanishes (``v0^T D v0 = 0``, and
+      assess's test on ``v0`` surely fails) gives a double zero eigenvalue with a Jordan
+      chain (a solution ``K x = -(G + D) v0`` exists exactly when ``v0^T D v0 = 0``): drift,
+      the free yaw of a square antenna.
 
     Then each point goes to the theorem of :data:`~gyricstab.theory.theorems.REGISTRY` that
-    applies to it (presuming damping, where there is some, to be pervasive), and that
-    theorem's batched rule decides or not.  Decided are: asymptotically stable with K > 0
-    (Kelvin–Tait–Chetaev, damping pervasive), unstable where the theorem does not hinge on
-    pervasiveness, drift from one free coordinate, and, with no damping at all, stable for
-    K > 0 (Kelvin–Tait–Chetaev) or drift for K >= 0 with one free coordinate (energy bounds
-    everything but it).  Clusters of near-axis eigenvalues, marginal damping, even negative
-    index with damping and anything the theorems and eigenvalues disagree on are left to
-    ``assess``.
+    applies to it, and that theorem's batched rule decides or not (the damping is pervasive
+    where every real part is resolved or estimated with the damping acting on the mode).
+    The rules decide: asymptotically stable (or, damping missing a mode, stable) with K > 0
+    (Kelvin–Tait–Chetaev), unstable for an odd index or with pervasive damping
+    (Thomson–Tait–Chetaev), unstable from the eigenvalues, drift from one free coordinate,
+    and, with no damping at all, stable for K > 0 or drift for K >= 0 with one free
+    coordinate.  ``pervasive`` is None on rows where neither the verdict nor the theorem
+    needed it (unstable by an odd index).
 
     Parameters
     ----------
@@ -80,14 +110,18 @@ def classify_batch(Km, Gm, Dm, rtol: float = ZERO_RTOL, separation: float = 10.0
     rtol : float
         Zero tolerance factor of the inertia (as :func:`gyricstab.theory.stability.inertia`).
     separation : float
-        How many resolutions a real part must clear to count as resolved.
-    max_near : int
-        Points with more near-axis eigenvalues (upper half-plane) are left undecided.
+        The band (a factor) around its estimated resolution within which a real part gets
+        the resolution assess computes (default :data:`RESOLUTION_BAND`; the result does
+        not depend on it, only the work: a wider band computes more resolutions exactly).
+    max_near : int, optional
+        Points with more near-axis eigenvalues (upper half-plane) go to the analysis
+        (default: no limit).
 
     Returns
     -------
     dict of arrays over N
-        ``decided`` (bool), ``verdict``, ``theorem`` (str, ``""`` where undecided),
+        ``decided`` (bool), ``analysed`` (bool: decided by the batched analysis rather than
+        the screen), ``verdict``, ``theorem`` (str, ``""`` where undecided),
         ``max_real`` (float), ``min_damping_ratio`` (float), ``pervasive`` (object: True,
         False or None), ``n_neg``, ``n_zero`` (int), ``eigenvalues`` (N, 2n) complex,
         ``growth`` (N, 2n): the real parts used (perturbation estimates where they apply).
@@ -103,7 +137,8 @@ def classify_batch(Km, Gm, Dm, rtol: float = ZERO_RTOL, separation: float = 10.0
     """
     Km, Gm, Dm = (np.asarray(x, dtype=float) for x in (Km, Gm, Dm))
     N = Km.shape[0]
-    _, n_zero, n_neg = inertia_counts(np.linalg.eigvalsh(Km), rtol)
+    kev, kvec = np.linalg.eigh(Km)  # as assess: its inertia counts, the null vector
+    _, n_zero, n_neg = inertia_counts(kev, rtol)
     gz = ~np.any(Gm != 0, axis=(-2, -1))
     dz = ~np.any(Dm != 0, axis=(-2, -1))
     A = normalized_state_matrix(Km, Gm, Dm)
@@ -114,44 +149,102 @@ def classify_batch(Km, Gm, Dm, rtol: float = ZERO_RTOL, separation: float = 10.0
     finite = np.all(np.isfinite(w), -1)
     undecided = ~finite
 
-    free = _free_coordinate(Km, Dm, n_zero)
+    free = _free_coordinate(kev, kvec, Dm, n_zero)
     undecided |= (n_zero == 1) & ~free | (n_zero > 1)
     zero_pair = _zero_pair(w, free)
     growth[zero_pair] = 0.0
 
     near = (np.abs(w.real) <= resolution_cap(normA)[:, None]) & (w.imag >= 0) & ~zero_pair
-    undecided |= near.sum(-1) > max_near
+    if max_near is not None:
+        undecided |= near.sum(-1) > max_near
     rows, cols = np.nonzero(near & ~undecided[:, None])
+    missed = np.zeros(N, dtype=bool)
     if len(rows):
-        _near_axis(Km, Gm, Dm, w, normA, rows, cols, separation, growth, undecided)
+        missed = _near_axis(Km, Gm, Dm, A, w, normA, np.max(np.abs(kev), -1), rows, cols,
+                            separation, growth, undecided)
 
-    facts = BatchFacts(n_neg, n_zero, gz, dz, pervasive=~dz, resolved=~undecided,
-                       growing=np.any(growth > 0, -1), free=free, finite=finite)
+    # resolved: every real part clears its resolution, or the damping clearly acts on the
+    # mode and its first-order estimate stands in, or clearly misses it and it stays on the
+    # axis.  The damping is pervasive where there is some and it misses no mode (one it
+    # missed would have stayed on the axis, unresolved)
+    facts = BatchFacts(n_neg, n_zero, gz, dz, pervasive=~dz & ~undecided & ~missed,
+                       resolved=~undecided, growing=np.any(growth > 0, -1), free=free,
+                       finite=finite, missed=missed & ~undecided)
     verdict, theorem, pervasive, undamped = _decide(facts, N)
     growth[undamped] = 0.0
+    zeta = _assess_damping_ratio(w, growth)
+    # what the screen leaves, the analysis of assess decides (batched, to the bit)
+    rest = np.nonzero((verdict == "") & finite)[0]
+    for part in _analysable(Km, Gm, Dm, rest, rtol, gz, dz):
+        idx, full = part
+        verdict[idx] = full.verdict
+        theorem[idx] = full.theorem
+        pervasive[idx] = full.pervasive.tolist()
+        order = np.argsort(sort_order(w[idx]), -1)  # back to the order of w
+        growth[idx] = np.take_along_axis(full.growth, order, -1)
+        zeta[idx] = _assess_damping_ratio(full.eigenvalues, full.growth)
     decided = verdict != ""
+    analysed = np.zeros(N, dtype=bool)
+    analysed[rest] = decided[rest]
     return {
-        "decided": decided, "verdict": verdict, "theorem": theorem,
+        "decided": decided, "analysed": analysed, "verdict": verdict, "theorem": theorem,
         "max_real": np.where(decided, growth.max(-1), np.nan),
-        "min_damping_ratio": np.where(decided, _min_damping_ratio(w, growth, zero_pair),
-                                      np.nan),
+        "min_damping_ratio": np.where(decided, zeta, np.nan),
         "pervasive": pervasive, "n_neg": n_neg, "n_zero": n_zero, "eigenvalues": w,
         "growth": growth,
     }
 
 
-def _free_coordinate(Km, Dm, n_zero) -> np.ndarray:
+def _analysable(Km, Gm, Dm, rest, rtol, gz, dz):
+    """The batched analysis of the points ``rest``: ``(indices, StackAnalysis)`` parts; a
+    point on which LAPACK fails is left out (undecided: the sweep's one-by-one fallback then
+    reports assess's error)."""
+    if not len(rest):
+        return []
+    try:
+        return [(rest, analyse_stack(Km[rest], Gm[rest], Dm[rest], rtol, gyric_zero=gz[rest],
+                                     damping_zero=dz[rest]))]
+    except np.linalg.LinAlgError:
+        parts = []
+        for i in rest:
+            one = np.array([i])
+            try:
+                parts.append((one, analyse_stack(Km[one], Gm[one], Dm[one], rtol,
+                                                 gyric_zero=gz[one], damping_zero=dz[one])))
+            except np.linalg.LinAlgError:
+                continue
+        return parts
+
+
+def _assess_damping_ratio(w, growth) -> np.ndarray:
+    """The smallest damping ratio of the modes ``assess`` reports (``Im >= 0``): ``-g /
+    |g + i Im w|``, nan where that is 0 (:func:`gyricstab.theory.modes.damping_ratio`)."""
+    absl = np.hypot(growth, w.imag)
+    with np.errstate(all="ignore"):
+        zeta = np.where((w.imag >= 0) & (absl > 0), -growth / absl + 0.0, np.nan)
+    return np.where(np.all(np.isnan(zeta), -1), np.nan,
+                    np.nanmin(np.where(np.isnan(zeta), np.inf, zeta), -1))
+
+
+def _free_coordinate(kev, kvec, Dm, n_zero) -> np.ndarray:
     """Points with one zero eigenvalue of ``K`` on whose null vector ``v0`` the damping
-    vanishes (``v0^T D v0 = 0``): a free coordinate, the double zero is a Jordan block."""
-    N, n = Km.shape[0], Km.shape[-1]
+    vanishes (``v0^T D v0 = 0``): a free coordinate, the double zero is a Jordan block.
+
+    The damping must also fail assess's pervasive-damping test on ``v0`` surely:
+    ``||Dm v0||`` at most a tenth of ``NOISE_MARGIN`` times a lower bound of its rounding
+    noise, ``RESOLUTION_SAFETY eps ||Dm||_F / sqrt(n)`` (its last term, ``||Dm||_2`` bounded
+    below), so that the damping is reported not pervasive as assess reports it.
+    """
+    N, n = kev.shape
     one = np.nonzero(n_zero == 1)[0]
     free = np.zeros(N, dtype=bool)
     if len(one):  # the null vector v0, only where there is exactly one
-        kev1, kvec1 = np.linalg.eigh(Km[one])
-        v0 = kvec1[np.arange(len(one)), :, np.argmin(np.abs(kev1), -1)]
+        v0 = kvec[one, :, np.argmin(np.abs(kev[one]), -1)]
         d0 = np.einsum("ni,nij,nj->n", v0, Dm[one], v0)
         normD = np.linalg.norm(Dm[one], axis=(-2, -1))  # Frobenius: a bound on the 2-norm
-        free[one] = d0 <= ZERO_RTOL * n * _EPS * normD
+        action = np.linalg.norm(np.einsum("nij,nj->ni", Dm[one], v0), axis=-1)
+        floor = RESOLUTION_SAFETY * _EPS * normD / np.sqrt(n)
+        free[one] = (d0 <= ZERO_RTOL * n * _EPS * normD) & (action <= 0.1 * NOISE_MARGIN * floor)
     return free
 
 
@@ -172,48 +265,142 @@ def _start_vector(n: int, k: int) -> np.ndarray:
     return np.broadcast_to(r, (k, n, 1))
 
 
-def _near_axis(Km, Gm, Dm, w, normA, rows, cols, separation, growth, undecided) -> None:
+def _near_axis(Km, Gm, Dm, A, w, normA, norm_K, rows, cols, band, growth,
+               undecided) -> np.ndarray:
     """Resolve the near-axis eigenvalues ``w[rows, cols]`` (in place on ``growth`` and
-    ``undecided``): condition numbers by inverse iteration, first-order estimates."""
+    ``undecided``) as :func:`~gyricstab.theory.stability.assess` does: the dense real part
+    where it clears its resolution, else the first-order estimate where the damping clearly
+    acts on the mode."""
     n = Km.shape[-1]
     lam = w[rows, cols]
-    # the nearest other eigenvalue (its conjugate apart): a cluster is left to assess
+    # the nearest other eigenvalue (its conjugate apart): a cluster is left to the analysis
     gap = np.abs(w[rows] - lam[:, None])
     gap[np.arange(len(rows)), cols] = np.inf
     gap[np.abs(w[rows] - np.conj(lam)[:, None]) == 0] = np.inf
     gap = gap.min(-1)
     floor = resolution_from_condition(normA[rows], 1.0)  # kappa = 1
-    shift = lam + floor * (1 + 1j)
-    x, y = inverse_iteration(Km[rows], Gm[rows] + Dm[rows], shift, _start_vector(n, len(rows)))
-    kappa = condition_numbers(x, y)
+    cap = resolution_cap(normA[rows])
+    start = _start_vector(n, len(rows))
+    re = lam.real.copy()
+    om = lam.imag
+    # below floor / band a real part is unresolved whatever its condition number (>= 1)
+    deep = np.abs(re) < floor / band
+    kappa = np.ones(len(rows))
+    res = floor.copy()
+    some = np.nonzero(~deep)[0]
+    if len(some):
+        x, y = inverse_iteration(Km[rows[some]], Gm[rows[some]] + Dm[rows[some]],
+                                 lam[some] + floor[some] * (1 + 1j), start[some])
+        kappa[some] = condition_numbers(x, y)
+        with np.errstate(all="ignore"):
+            res[some] = np.minimum(resolution_from_condition(normA[rows[some]], kappa[some]),
+                                   cap[some])
     with np.errstate(all="ignore"):
-        res = np.minimum(resolution_from_condition(normA[rows], kappa),
-                         resolution_cap(normA[rows]))
-        u = x[:, :n]
-        om = lam.imag
-        fo = first_order_growth(u, Gm[rows], Dm[rows], om)
-        uu = np.real(np.sum(np.conj(u) * u, -1))
-    # inverse iteration mixes in other modes by ~res/gap: keep clear of clusters
-    clustered = gap <= 1e3 * np.maximum(res, floor)
-    resolved = np.abs(lam.real) > separation * res
-    damped = np.zeros(len(rows), dtype=bool)
-    weak = np.nonzero(~resolved & (om > 0) & (fo.damping_work > 0))[0]
+        ratio = np.abs(re) / res
+    # too near its resolution for the estimated condition number to decide: the resolution
+    # (and the eigenvalue) as assess computes them, eig and the inverse of its vectors
+    exact = ~deep & np.isfinite(kappa) & (ratio > 1.0 / band) & (ratio < band)
+    if np.any(exact):
+        pts = np.unique(rows[exact])
+        we, _, rese = eigenvalue_resolution(A[pts])
+        mine = np.isin(rows, pts)
+        at = np.searchsorted(pts, rows[mine])
+        j = np.argmin(np.abs(we[at] - lam[mine][:, None]), -1)
+        res[mine] = rese[at, j]
+        re[mine] = we[at, j].real
+    resolved = np.abs(re) > res
+    # the undamped mode (inverse iteration on the undamped pencil at the same frequency):
+    # the estimate assess makes, -w u^H D u / u^H (2 w - i G) u with u the undamped mode
+    fo = FirstOrder(np.full(len(rows), np.nan), np.zeros(len(rows)), np.zeros(len(rows)))
+    u = np.zeros((len(rows), n), dtype=complex)
+    weak = np.nonzero(~resolved & (om > 0))[0]
     if len(weak):
         rw = rows[weak]
-        Du = np.linalg.norm(np.einsum("kij,kj->ki", Dm[rw], u[weak]), axis=-1)
-        damped[weak] = damping_clear(Km[rw], Gm[rw], Dm[rw], om[weak], Du / np.sqrt(uu[weak]))
-    # the estimate applies to an oscillating mode on the axis whose dense real part is
-    # clearly below resolution (assess makes the same choice); the band in between
-    # (res / separation .. separation * res) is left to assess
-    below = np.abs(lam.real) < res / separation
-    usable = below & damped & (om > 0) & (np.abs(fo.growth) <= separation * res)
-    bad = ~np.isfinite(kappa) | clustered | ~(resolved | usable)
+        with np.errstate(all="ignore"):
+            u[weak] = np.linalg.solve(_pencil(Km[rw], Gm[rw], 1j * om[weak] + floor[weak]
+                                              * (1 + 1j)), -start[weak])[..., 0]
+            f = first_order_growth(u[weak], Gm[rw], Dm[rw], om[weak])
+        for k in range(3):
+            fo[k][weak] = f[k]
+        # the deep ones: their resolution from the undamped mode's condition number (the
+        # pencil is Hermitian on the axis: the left vector is the right one)
+        dw = weak[deep[weak]]
+        if len(dw):
+            ud, sd = u[dw], 1j * om[dw]
+            x0 = np.concatenate([ud, sd[:, None] * ud], -1)
+            y0 = np.concatenate([np.einsum("kji,kj->ki", Gm[rows[dw]], ud)
+                                 + np.conj(sd)[:, None] * ud, ud], -1)
+            kappa[dw] = condition_numbers(x0, y0)
+            with np.errstate(all="ignore"):
+                res[dw] = np.minimum(resolution_from_condition(normA[rows[dw]], kappa[dw]),
+                                     cap[dw])
+    damped = np.zeros(len(rows), dtype=bool)
+    missed = np.zeros(len(rows), dtype=bool)
+    if len(weak):
+        rw = rows[weak]
+        nG = np.linalg.norm(Gm[rw], axis=(-2, -1))  # ||Gm||_2 within [F / sqrt(n), F]
+        lo, hi = _damping_margin(Km[rw], Gm[rw], Dm[rw], om[weak], u[weak], norm_K[rw],
+                                 (nG / np.sqrt(n), nG))
+        # assess's test (margin > NOISE_MARGIN) surely passes, or surely fails: the damping
+        # misses the mode, which stays on the axis (assess: a "structure" estimate, growth 0)
+        damped[weak] = (lo > DAMPING_SAFETY * NOISE_MARGIN) & (fo.damping_work[weak] > 0)
+        missed[weak] = hi <= MISSED_MARGIN
+    # inverse iteration mixes in other modes by ~res/gap: keep clear of clusters
+    clustered = gap <= 1e3 * np.maximum(res, floor)
+    usable = ~resolved & damped & (om > 0) & (np.abs(fo.growth) <= 10.0 * res)
+    bad = ~np.isfinite(kappa) | clustered | ~(resolved | usable | missed)
     undecided[rows[bad]] = True
-    pick = usable & ~bad
-    growth[rows[pick], cols[pick]] = fo.growth[pick]
+    with np.errstate(invalid="ignore"):
+        value = np.where(resolved, re, np.where(missed, 0.0, fo.growth))
+    pick = ~bad
+    growth[rows[pick], cols[pick]] = value[pick]
     # the conjugate partner gets the same growth rate
     partner = np.argmin(np.abs(w[rows] - np.conj(lam)[:, None]), -1)
-    growth[rows[pick], partner[pick]] = fo.growth[pick]
+    conj = pick & (om > 0)
+    growth[rows[conj], partner[conj]] = value[conj]
+    out = np.zeros(len(undecided), dtype=bool)
+    out[rows[missed & ~bad]] = True
+    return out
+
+
+def _pencil(Km, C, s) -> np.ndarray:
+    """``Km + s C + s^2 I`` for stacks and shifts ``s (k,)``, in few passes."""
+    k, n = Km.shape[0], Km.shape[-1]
+    Q = np.empty((k, n, n), dtype=complex)
+    np.multiply(s[:, None, None], C, out=Q)
+    Q += Km
+    Q.reshape(k, n * n)[:, :: n + 1] += (s * s)[:, None]
+    return Q
+
+
+def _damping_margin(Km, Gm, Dm, om, u, nK, nG) -> tuple[np.ndarray, np.ndarray]:
+    """Bounds ``(lo, hi)`` of the pervasive-damping margin assess finds on the undamped mode
+    ``u`` at ``i om``: ``|Dm u| / |u|`` over bounds of its rounding noise (docs/accuracy.md).
+
+    Assess's noise is ``RESOLUTION_SAFETY eps (s_Q sqrt(sum_j ||Dm v_j||^2 / s_j^2) +
+    ||Dm||_2)`` over the other singular pairs ``(s_j, v_j)`` of the Hermitian ``Q0(i om)``,
+    ``s_Q = ||Km||_2 + om^2 + om ||Gm||_2``.  The sum is ``||Q_d^-1 Dm||_F^2`` for ``Q_d =
+    Q0 + s_Q u u^H / |u|^2`` (the null direction deflated) less the deflated direction's own
+    term ``(|Dm u| / (|u| s_Q))^2``: one solve instead of a decomposition.  ``||Dm||_2`` lies
+    between ``||Dm||_F / sqrt(n)`` and ``||Dm||_F``; ``nK`` is ``||Km||_2`` (the largest
+    eigenvalue modulus), ``nG`` the bounds ``(low, high)`` of ``||Gm||_2``.
+    """
+    n = Km.shape[-1]
+    scale_lo, scale = nK + om * om + om * nG[0], nK + om * om + om * nG[1]
+    uu = np.real(np.sum(np.conj(u) * u, -1))
+    Q = _pencil(Km, Gm, 1j * om)
+    uu_h = u[:, :, None] * np.conj(u)[:, None, :]
+    uu_h *= (scale / uu)[:, None, None]
+    Q += uu_h
+    nD = np.linalg.norm(Dm, axis=(-2, -1))
+    with np.errstate(all="ignore"):
+        action = np.linalg.norm(np.einsum("kij,kj->ki", Dm, u), axis=-1) / np.sqrt(uu)
+        total = np.linalg.norm(np.linalg.solve(Q, Dm.astype(complex)), axis=(-2, -1))
+        # less the deflated direction's own term ||Dm u|| / (s_Q + mu_1), mu_1 ~ 0
+        spread = np.sqrt(np.maximum(total**2 - (action / scale) ** 2, 0.0))
+        noise_hi = RESOLUTION_SAFETY * _EPS * (scale * spread + nD)
+        noise_lo = RESOLUTION_SAFETY * _EPS * (scale_lo * spread + nD / np.sqrt(n))
+        return action / noise_hi, np.where(noise_lo > 0, action / noise_lo, np.inf)
 
 
 def _decide(facts: BatchFacts, N: int):
@@ -235,12 +422,3 @@ def _decide(facts: BatchFacts, N: int):
             if outcome.undamped:
                 undamped |= hit
     return verdict, theorem, pervasive, undamped
-
-
-def _min_damping_ratio(w, growth, zero_pair) -> np.ndarray:
-    """Smallest ``-growth / |w|`` over the upper half-plane (the free pair apart)."""
-    with np.errstate(all="ignore"):
-        absw = np.abs(w)
-        zeta = np.where((w.imag >= 0) & (absw > 0) & ~zero_pair, -growth / absw, np.nan)
-        return np.where(np.all(np.isnan(zeta), -1), np.nan,
-                        np.nanmin(np.where(np.isnan(zeta), np.inf, zeta), -1))

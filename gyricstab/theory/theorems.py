@@ -84,8 +84,8 @@ class Facts:
 
 @dataclass(frozen=True)
 class BatchFacts(Facts):
-    """:class:`Facts` of a stack (``pervasive`` presumed where there is damping), and what
-    the dense spectrum of each point shows.
+    """:class:`Facts` of a stack, and what the dense spectrum of each point shows
+    (``pervasive``: where the batch established that the damping is pervasive).
 
     Attributes
     ----------
@@ -98,12 +98,15 @@ class BatchFacts(Facts):
         double zero eigenvalue is a Jordan block (drift).
     finite : array of bool
         Every eigenvalue is finite.
+    missed : array of bool
+        The damping surely misses a mode on the imaginary axis (it stays there, growth 0):
+        the damping is not pervasive.
 
     Examples
     --------
     >>> f = BatchFacts(np.array([0]), np.array([0]), np.array([False]), np.array([False]),
     ...                np.array([True]), np.array([True]), np.array([False]),
-    ...                np.array([False]), np.array([True]))
+    ...                np.array([False]), np.array([True]), np.array([False]))
     >>> bool(f.resolved[0])
     True
     """
@@ -112,6 +115,7 @@ class BatchFacts(Facts):
     growing: Any = None
     free: Any = None
     finite: Any = None
+    missed: Any = None
 
 
 @dataclass(frozen=True)
@@ -242,9 +246,11 @@ def _ktc_reason(f: Facts, verdict: str, modes) -> str:
 
 
 def _ktc_batched(f: BatchFacts) -> list[Outcome]:
-    # every mode decays: the damping is pervasive (Kelvin–Tait–Chetaev)
-    decaying = f.resolved & ~f.damping_zero & ~f.growing
-    return [Outcome(decaying, "asymptotically_stable", pervasive=True), *_energy_bounded(f)]
+    # every mode decays: the damping is pervasive (Kelvin–Tait–Chetaev); a mode the damping
+    # misses stays on the axis: not pervasive, stable
+    damped = f.resolved & ~f.damping_zero & ~f.growing
+    return [Outcome(damped & ~f.missed, "asymptotically_stable", pervasive=True),
+            Outcome(damped & f.missed, "stable", pervasive=False), *_energy_bounded(f)]
 
 
 def _gs_reason(f: Facts, verdict: str, modes) -> str:
@@ -265,20 +271,23 @@ def _eigenvalues_reason(f: Facts, verdict: str, modes) -> str:
 
 
 def _eigenvalues_batched(f: BatchFacts) -> list[Outcome]:
-    # one free coordinate and the rest decays: drift.  Without damping (and G != 0) the
-    # energy bounds every motion but the free coordinate's, whose Jordan chain exists as
-    # D vanishes on it: drift too, every real part zero.
-    free = f.free & (f.n_neg == 0)
-    undamped = free & f.damping_zero & ~f.gyric_zero & f.finite
-    decaying = free & f.resolved & ~f.growing & ~undamped
+    # one free coordinate (its Jordan chain exists as D vanishes on it, whatever the rest of
+    # K) and the rest decays: drift.  Without damping (and G != 0) and K >= 0 the energy
+    # bounds every motion but the free coordinate's: drift too, every real part zero.
+    undamped = f.free & (f.n_neg == 0) & f.damping_zero & ~f.gyric_zero & f.finite
+    decaying = f.free & f.resolved & ~f.growing & ~undamped & ~f.missed
     growing = f.resolved & f.growing & ~undamped
+    # a growing mode decides; the damping is not pervasive where it misses a mode
     return [Outcome(undamped, "drift", pervasive=False, undamped=True),
-            Outcome(decaying, "drift", pervasive=False), Outcome(growing, "unstable")]
+            Outcome(decaying, "drift", pervasive=False),
+            Outcome(growing & ~f.missed, "unstable"),
+            Outcome(growing & f.missed, "unstable", pervasive=False)]
 
 
-def _nothing(f: BatchFacts) -> list[Outcome]:
-    """The theorem hinges on the pervasiveness, which the batch does not test."""
-    return []
+def _pervasive_unstable(f: BatchFacts) -> list[Outcome]:
+    """Even index and pervasive damping: a resolved growing mode decides, where the batch
+    found the damping pervasive."""
+    return [Outcome(f.resolved & f.growing & f.pervasive, "unstable", pervasive=True)]
 
 
 REGISTRY: tuple[Theorem, ...] = (
@@ -342,7 +351,7 @@ REGISTRY: tuple[Theorem, ...] = (
         reason=lambda f, verdict, modes: (
             f"K has {f.n_neg} (even) negative eigenvalues and the damping is pervasive: "
             f"gyroscopic stabilization is destroyed, {f.n_neg} roots have Re > 0."),
-        batched=_nothing,
+        batched=_pervasive_unstable,
         unstable_roots=lambda f: f.n_neg,
     ),
     Theorem(
