@@ -73,6 +73,21 @@ def test_circular_multipliers_are_exp_lambda_T():
     assert r.checks_passed
 
 
+def test_circular_tilted_design_matches_eq54_about_its_tilted_state():
+    from systems import random_design
+
+    design = random_design(0)                   # tilted by about 1.2, 0.7, 0.3 deg
+    assert np.degrees(np.abs(gs.equilibrium(design).attitude)).max() > 0.5
+    r = gs.floquet(design)
+    lin = gs.linearize(design)
+    lam = lin.eigenvalues()
+    T = design.orbit.period
+    assert np.abs(np.sort(np.abs(r.multipliers)) - np.sort(np.abs(np.exp(lam * T)))).max() \
+        < 1e-9
+    assert _match(r.exponents, lam) < 1e-9
+    assert r.verdict == gs.assess(lin).verdict and r.label_overlap > 0.99
+
+
 def test_circular_square_antenna_drifts():
     square = gs.plate_antenna()
     r = gs.floquet(square)

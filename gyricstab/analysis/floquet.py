@@ -596,7 +596,9 @@ def _circular_vectors(motion: PeriodicMotion, system):
     lin = linearize(circular)
     modes = linear_modes(circular, lin)
     n = circular.orbit.mean_motion
-    q0 = np.concatenate([np.zeros(3), lin.equilibrium.p1, lin.equilibrium.p2])
+    eq = lin.equilibrium
+    q0 = np.concatenate([np.asarray(getattr(eq, "attitude", np.zeros(3)), dtype=float),
+                         eq.p1, eq.p2])   # a tilted equilibrium keeps its attitude
     h = 1e-30
     Tx = np.empty((18, 18))
     for k in range(18):  # d Y / d x by complex step (state_from_coordinates is analytic)
