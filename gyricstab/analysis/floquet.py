@@ -133,7 +133,8 @@ class FloquetReport:
         while following the modes from the circular orbit along the branch: near 1 the
         labels are unambiguous; well below (say 0.5) two modes have mixed on the way.
     timings : dict
-        ``"periodic_motion_s"``, ``"monodromy_s"``, ``"total_s"`` (process time).
+        ``"periodic_motion_s"``, ``"monodromy_s"`` (the Jacobian samples, the integration
+        and the step-halving run), ``"total_s"`` (process time).
 
     Examples
     --------
@@ -336,8 +337,8 @@ def floquet(system, eccentricity: float | None = None, *, motion: PeriodicMotion
     s = motion.scale
     rhs = motion.rhs
     active = (True,) * rhs.n_tethers
-    interp, K, tail, d = _interpolant(motion, samples)
     t1 = time.process_time()
+    interp, K, tail, d = _interpolant(motion, samples)
     if method == "magnus":
         MB, steps_used, halving = _magnus(interp, T, steps, accuracy,
                                           2 * motion.newton_steps)
@@ -595,7 +596,9 @@ def _circular_vectors(motion: PeriodicMotion, system):
     lin = linearize(circular)
     modes = linear_modes(circular, lin)
     n = circular.orbit.mean_motion
-    q0 = np.concatenate([np.zeros(3), lin.equilibrium.p1, lin.equilibrium.p2])
+    eq = lin.equilibrium
+    q0 = np.concatenate([np.asarray(getattr(eq, "attitude", np.zeros(3)), dtype=float),
+                         eq.p1, eq.p2])   # a tilted equilibrium keeps its attitude
     h = 1e-30
     Tx = np.empty((18, 18))
     for k in range(18):  # d Y / d x by complex step (state_from_coordinates is analytic)
