@@ -122,3 +122,11 @@ class ConvergenceError(GyricstabError, RuntimeError):
 
 class SimulationError(GyricstabError, RuntimeError):
     """A nonlinear simulation could not be completed (solver failure, Euler-angle singularity)."""
+
+
+class GyricstabWarning(UserWarning):
+    """Base class of the warnings gyricstab gives on purpose (the CLI prints each as one line)."""
+
+
+class PathMeaningWarning(GyricstabWarning):
+    """A parameter path whose meaning changed between versions (see CHANGELOG.md)."""

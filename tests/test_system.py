@@ -234,7 +234,8 @@ def test_replace_paths():
     assert s.replace("tether_P1P2.stiffness", 9.0).mass_tether.k == 9.0
     assert s.replace("masses.P1.mass", 10.0).p1.mass == 10.0
     ea = s.replace("tethers.EA", 3e5)
-    assert all(t.k == pytest.approx(3e5 / t.length) for t in ea.tethers)
+    assert all(t.k == pytest.approx(3e5 / t.length) for t in ea.body_tethers)
+    assert ea.mass_tether == s.mass_tether  # tethers.* leaves the P1-P2 tether alone
     assert s.replace("orbit.altitude", 4e5).orbit.rate is None
     assert s.get("name") == s.name and s.get("orbit.rate") == 1.0
     assert s.get("masses.P2.mass") == 200.0 and s.get("tethers[0].k") == s.tethers[0].k
@@ -261,22 +262,27 @@ def test_parse_path_names_the_tethers():
         parse_path(s, "preset.length")
 
 
-def test_tethers_path_includes_the_mass_tether_today():
-    # What `tethers.<field>` means with a P1-P2 tether: every tether, that one included.
-    # Issue 11 item 5 will make it the body tethers only; this test records today's meaning.
+def test_tethers_path_means_the_body_tethers_only():
+    # Since 0.2.0 `tethers.<field>` names the body tethers; the P1-P2 tether is reached by
+    # `tether_P1P2.<field>` alone (before, tethers.damping also set it).
     s = plate_antenna(mass_tether={"stiffness": 5e3, "damping": 1.0}, stand_off=290.0)
     p = parse_path(s, "tethers.damping")
-    assert p.selection and p.tethers == select_tethers(s) == tuple(range(9))
-    assert s.replace("tethers.damping", 3.0).mass_tether.damping == 3.0
-    assert s.get("tethers.damping") == [200.0] * 8 + [1.0]
+    assert p.selection and p.tethers == select_tethers(s) == tuple(range(8))
+    changed = s.replace("tethers.damping", 3.0)
+    assert changed.mass_tether.damping == 1.0
+    assert [t.damping for t in changed.body_tethers] == [3.0] * 8
+    assert s.get("tethers.damping") == [200.0] * 8
+    assert s.replace("tether_P1P2.damping", 3.0).mass_tether.damping == 3.0
 
 
 def test_scale_value_scales_each_tether_by_its_own_value():
     s = plate_antenna(tether_length=(300.0, 200.0), mass_tether={"length": 500.0,
                                                                  "stiffness": 1e3})
     scaled = scale_value(s, "tethers.length", 2.0)
-    assert [t.length for t in scaled.tethers] == [2.0 * t.length for t in s.tethers]
-    assert scaled == replace_tethers(s, range(9), "length", [2 * t.length for t in s.tethers])
+    assert [t.length for t in scaled.body_tethers] == [2.0 * t.length for t in s.body_tethers]
+    assert scaled.mass_tether.length == 500.0  # the body tethers only
+    assert scaled == replace_tethers(s, range(8), "length",
+                                     [2 * t.length for t in s.body_tethers])
     # stiffness of a tether given by EA is k = EA / l; scaling sets k and drops EA
     ea = plate_antenna(EA=6e6)
     k = scale_value(ea, "tethers[2].stiffness", 0.5).tethers[2]

@@ -71,8 +71,8 @@ import numpy as np
 from ..core.arrays import SystemArrays, inertia_ratios
 from ..core.eq53 import solve_equilibrium
 from ..core.eq54 import COORDINATES, eq54_matrices, eq54_relative
-from ..errors import ConfigError, GyricstabError, ParameterError
-from ..model.paths import parse_path
+from ..errors import ConfigError, GyricstabError, ParameterError, PathMeaningWarning
+from ..model.paths import body_tethers_note, parse_path
 from ..model.presets import preset_parameters
 from ..model.spec import Axis
 from ..model.system import TetheredSystem
@@ -215,6 +215,7 @@ def sweep_plan(system, axes, mode: str = "grid") -> SweepPlan:
     _require_circular(base)
     axes = _axes(axes)
     _check_axes(axes, mode, preset)
+    _note_body_tethers(base, axes)
     shape = tuple(len(a) for a in axes) if mode == "grid" else (len(axes[0]),)
     order = SystemArrays.from_system(base).order
     sel = tuple(_tether_selection(base, a.path, order) for a in axes)
@@ -310,6 +311,14 @@ def _check_values(plan: SweepPlan) -> None:
             except GyricstabError:
                 continue  # a point failure (e.g. a designed length), reported as a row
             _require_circular(s)
+
+
+def _note_body_tethers(system: TetheredSystem, axes: tuple[Axis, ...]) -> None:
+    # tethers.<field> left out the P1-P2 tether in 0.2.0: a spec written before says so once
+    for a in axes:
+        note = body_tethers_note(system, a.path)
+        if note is not None:
+            warnings.warn(note, PathMeaningWarning, stacklevel=3)
 
 
 def _tether_selection(system, path: str, order) -> tuple | None:

@@ -14,8 +14,9 @@ The paths:
   ``rate`` clears ``altitude`` and the converse);
 * ``body.mass``, ``body.inertia``;
 * ``masses.P1.mass``, ``masses.P2.position``, ... (``mass`` or ``position`` of P1 or P2);
-* ``tethers.<field>``: the tethers :func:`select_tethers` returns (today every tether, the
-  P1-P2 tether included); reading gives a list, one value per tether;
+* ``tethers.<field>``: the body tethers (:func:`select_tethers`; since 0.2.0 not the P1-P2
+  tether, which ``tether_P1P2.<field>`` alone reaches); reading gives a list, one value per
+  body tether;
 * ``tethers[3].<field>``: one tether by index (a negative index counts from the end), or
   ``tethers[body-P1#0].<field>`` by name;
 * ``tether_P1P2.<field>``: the P1-P2 tether;
@@ -61,6 +62,7 @@ if TYPE_CHECKING:
 __all__ = [
     "TETHER_FIELDS",
     "ParameterPath",
+    "body_tethers_note",
     "get_value",
     "parse_path",
     "replace_tethers",
@@ -112,20 +114,49 @@ class ParameterPath:
 
 
 def select_tethers(system: TetheredSystem) -> tuple[int, ...]:
-    """The tethers a ``tethers.<field>`` path names: their indices in ``system.tethers``.
+    """The tethers a ``tethers.<field>`` path names: the body tethers' indices in
+    ``system.tethers``.
 
-    Today this is every tether, the P1-P2 tether included: ``tethers.length`` also sets the
-    P1-P2 tether's length.  (Issue 11 item 5 makes it the body tethers only, with the P1-P2
-    tether reached by ``tether_P1P2.<field>`` alone; that change is this function.)
+    The P1-P2 tether is not among them: it joins the two end masses, its length is of another
+    order (the body tethers' spans end to end) and it is reached by ``tether_P1P2.<field>``
+    alone.  Until 0.1 ``tethers.<field>`` set every tether, so that ``tethers.length`` gave the
+    P1-P2 tether a body tether's length; :func:`body_tethers_note` says so where a path's
+    meaning changed.
 
     Examples
     --------
     >>> from gyricstab.model.presets import plate_antenna
     >>> s = plate_antenna(stand_off=290.0, mass_tether={"stiffness": 1e4})
-    >>> select_tethers(s)          # 8 body tethers and the P1-P2 tether
-    (0, 1, 2, 3, 4, 5, 6, 7, 8)
+    >>> len(s.tethers), select_tethers(s)      # 8 body tethers; the P1-P2 tether is index 8
+    (9, (0, 1, 2, 3, 4, 5, 6, 7))
     """
-    return tuple(range(len(system.tethers)))
+    return tuple(i for i, t in enumerate(system.tethers) if t.is_body_tether)
+
+
+def body_tethers_note(system: TetheredSystem, path: str) -> str | None:
+    """What a ``tethers.<field>`` path no longer sets on ``system``, or None.
+
+    A system with a P1-P2 tether is the one case where the meaning of ``tethers.<field>``
+    changed in 0.2.0 (:func:`select_tethers`); the note says how to include that tether again.
+
+    Examples
+    --------
+    >>> from gyricstab.model.presets import plate_antenna
+    >>> s = plate_antenna(stand_off=290.0, mass_tether={"stiffness": 1e4})
+    >>> print(body_tethers_note(s, "tethers.stiffness"))
+    tethers.stiffness sets the 8 body tethers only, not the P1-P2 tether (changed in 0.2.0:
+    it used to set every tether); to vary the P1-P2 tether too, add an axis tether_P1P2.stiffness
+    >>> body_tethers_note(plate_antenna(), "tethers.stiffness") is None
+    True
+    """
+    m = _TETHERS_RE.match(path) if isinstance(path, str) else None
+    if not m or m.group("index") is not None or system.mass_tether is None:
+        return None
+    attr = m.group("attr")
+    n = len(select_tethers(system))
+    return (f"{path} sets the {n} body tethers only, not the P1-P2 tether (changed in 0.2.0: "
+            f"it used to set every tether); to vary the P1-P2 tether too, add an axis "
+            f"tether_P1P2.{attr}")
 
 
 def parse_path(system: TetheredSystem, path: str) -> ParameterPath:

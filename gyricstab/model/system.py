@@ -442,8 +442,8 @@ class TetheredSystem:
     def get(self, path: str) -> Any:
         """The value at a parameter path such as ``"tethers[2].length"`` (see :meth:`replace`).
 
-        For a path over every tether (``"tethers.stiffness"``) the values are returned as a
-        list.  See :func:`gyricstab.model.paths.get_value`.
+        For a path over the body tethers (``"tethers.stiffness"``) the values are returned as
+        a list, one per body tether.  See :func:`gyricstab.model.paths.get_value`.
 
         Examples
         --------
@@ -458,7 +458,7 @@ class TetheredSystem:
 
         Paths: ``orbit.rate``, ``orbit.altitude``, ``orbit.eccentricity``, ``body.mass``,
         ``body.inertia``, ``masses.P1.mass``, ``masses.P2.position``, ``tethers.stiffness``
-        (every tether), ``tethers.EA``, ``tethers.length``, ``tethers.damping``,
+        (the body tethers), ``tethers.EA``, ``tethers.length``, ``tethers.damping``,
         ``tethers[3].length`` (one, by index), ``tethers[body-P1#0].damping`` (by name),
         ``tether_P1P2.stiffness`` (the P1–P2 tether).  Setting ``stiffness`` on a tether given
         by ``EA`` (or the converse) switches it to the new kind.  See
