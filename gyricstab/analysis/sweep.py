@@ -71,7 +71,7 @@ import numpy as np
 from ..core.arrays import SystemArrays, inertia_ratios
 from ..core.eq53 import solve_equilibrium
 from ..core.eq54 import COORDINATES, eq54_matrices, eq54_relative
-from ..errors import ConfigError, GyricstabError, ParameterError
+from ..errors import ConfigError, GyricstabError, ParameterError, shown_path
 from ..model.paths import parse_path
 from ..model.presets import preset_parameters
 from ..model.spec import Axis
@@ -81,7 +81,15 @@ from ..theory.modes import coordinate_label
 from ..theory.spectral import krein_energy, mass_normalize, normalized_state_matrix
 from ..theory.stability import StabilityWarning, assess
 from .linearize import linearize
-from .sweepio import SweepStream, dask_client, progress_bar, read_sweep, run_chunks
+from .sweepio import (
+    SweepStream,
+    SweepSummary,
+    count_table,
+    dask_client,
+    progress_bar,
+    read_sweep,
+    run_chunks,
+)
 from .sweepschema import (
     ATTITUDE_COLUMNS,
     COLUMNS,
@@ -95,6 +103,8 @@ from .sweepschema import (
 __all__ = [
     "COLUMNS",
     "DEFAULT_CHUNK_SIZE",
+    "FRAME_BYTES_PER_POINT",
+    "MAX_FRAME_POINTS",
     "MODE_COLUMNS",
     "Axis",
     "SweepPlan",
@@ -187,12 +197,13 @@ class SweepPlan:
         return hashlib.sha256(text.encode()).hexdigest()
 
 
-def sweep_plan(system, axes, mode: str = "grid") -> SweepPlan:
+def sweep_plan(system, axes, mode: str = "grid", *, check_values: bool = True) -> SweepPlan:
     """Validate a sweep and return its plan (used by :func:`sweep`; exposed for tools).
 
     ``system`` is a TetheredSystem, a dict of ``plate_antenna`` parameters (optionally with
     ``family``), or the path of a system TOML file.  Every axis value is checked on the base
-    system here, so that a bad value is an error before any work starts.
+    system here (unless ``check_values`` is False), so that a bad value is an error before
+    any work starts.  ``n_points`` is an exact integer, however large the grid.
 
     Raises
     ------
@@ -223,8 +234,9 @@ def sweep_plan(system, axes, mode: str = "grid") -> SweepPlan:
            for a, s in zip(axes, sel, strict=True)):
         fast = False
     plan = SweepPlan(system=base, preset=preset, axes=axes, mode=mode, shape=shape,
-                     n_points=int(np.prod(shape)), fast=fast, tether_sel=sel)
-    _check_values(plan)
+                     n_points=math.prod(shape), fast=fast, tether_sel=sel)
+    if check_values:
+        _check_values(plan)
     return plan
 
 
@@ -821,7 +833,8 @@ def _mode_frame(plan: SweepPlan, start: int, stop: int, mdata: list, tracker: _T
 # ------------------------------------------------------------------------------------------
 def sweep(system, axes, mode: str = "grid", *, workers: int | None = None, client=None,
           scheduler: str | None = None, path=None, modes_path=None,
-          chunk_size: int = DEFAULT_CHUNK_SIZE, progress: bool | None = None):
+          chunk_size: int = DEFAULT_CHUNK_SIZE, progress: bool | None = None,
+          return_frame: bool = True):
     """Sweep parameters of a system: one row per point (:data:`COLUMNS`).
 
     Parameters
@@ -839,10 +852,15 @@ def sweep(system, axes, mode: str = "grid", *, workers: int | None = None, clien
     client : dask.distributed.Client, optional
         Run the chunks on this Dask cluster.
     scheduler : str, optional
-        Address of a Dask scheduler to connect to (instead of ``client``).
+        Address of a Dask scheduler to connect to (instead of ``client``); one that does not
+        answer within :data:`~gyricstab.analysis.sweepio.SCHEDULER_TIMEOUT` seconds is an
+        error, before any work.
     path : str or Path, optional
-        Stream the rows to this CSV (via ``<path>.partial``, renamed when complete).  Running
-        the same sweep again after an interruption resumes where it stopped.
+        Stream the rows to this CSV (via ``<path>.partial``, renamed when complete: an
+        existing file is replaced only then, atomically).  Running the same sweep again
+        after an interruption resumes where it stopped, once the partial files are verified
+        against their sidecar (else it starts again from zero and says why on stderr).  Two
+        sweeps on one output at the same time: the second refuses (a lock, ``<path>.lock``).
         :func:`gyricstab.read_sweep` reads it back.
     modes_path : str or Path, optional
         Also write the modes table (:data:`MODE_COLUMNS`, branches tracked by MAC); needs
@@ -852,10 +870,16 @@ def sweep(system, axes, mode: str = "grid", *, workers: int | None = None, clien
         depend on it.
     progress : bool, optional
         Progress bar on stderr; default: only on a terminal and not under ``CI``.
+    return_frame : bool
+        False (needs ``path``): keep no rows in memory beyond the chunks in flight, and
+        return a :class:`~gyricstab.analysis.sweepio.SweepSummary` instead of the frame (the
+        counts of each verdict and status, the fallback rows); read the table back with
+        :func:`gyricstab.read_sweep`.  The way to run a grid of more than
+        :data:`MAX_FRAME_POINTS` points.
 
     Returns
     -------
-    pandas.DataFrame
+    pandas.DataFrame or SweepSummary
         Axis columns then :data:`COLUMNS`, one row per point, in point order.
         ``df.attrs["fallback_rows"]`` (a tuple of int, ascending) gives the row positions
         (0-based, in point order; ``df.iloc`` positions of the returned frame) of the points
@@ -863,13 +887,17 @@ def sweep(system, axes, mode: str = "grid", *, workers: int | None = None, clien
         and :func:`gyricstab.assess`: the points the batch could not decide, and those whose
         batched equilibrium failed (which may end as error rows).  Every other ``ok`` row was
         decided by the batched path.  It is not written to the CSV; a resumed run reports the
-        rows of the chunks done before the interruption too.
+        rows of the chunks done before the interruption too.  With ``return_frame=False``,
+        the summary.
 
     Raises
     ------
     ConfigError, ParameterError
-        A bad sweep (unknown path, empty axis, bad value, an eccentric orbit): before any
-        work starts.
+        Before any work starts: a bad sweep (unknown path, empty axis, bad value, an
+        eccentric orbit); ``path`` or ``modes_path`` a directory, or one file for both; a
+        frame of more than :data:`MAX_FRAME_POINTS` points to return; another sweep writing
+        the same output; a Dask scheduler that does not answer.  During the sweep: an output
+        that cannot be written (a full disk): the chunks written are kept for a resume.
 
     Examples
     --------
@@ -880,80 +908,172 @@ def sweep(system, axes, mode: str = "grid", *, workers: int | None = None, clien
     (['asymptotically_stable', 'error'], ['ok', 'error'])
     >>> df["message"][1][:17]
     'SlackTetherError:'
+
+    Streamed, without the frame:
+
+    >>> import tempfile, pathlib
+    >>> out = pathlib.Path(tempfile.mkdtemp()) / "k.csv"
+    >>> s = sweep({"length": 120.0, "width": 80.0}, {"preset.stiffness": [2e4, 3e4]},
+    ...           path=out, return_frame=False, progress=False)
+    >>> s.n_points, s.statuses, len(gs.read_sweep(out))
+    (2, {'ok': 2}, 2)
     """
-    plan = sweep_plan(system, axes, mode)
-    workers = _check_run(chunk_size, path, modes_path, workers)
+    plan = sweep_plan(system, axes, mode, check_values=False)
+    workers = _check_run(plan, chunk_size, path, modes_path, workers, return_frame)
+    _check_values(plan)  # after the size: a huge grid is refused without a look at its values
+    want_modes = modes_path is not None
     own_client = None
     if scheduler is not None and client is None:
-        own_client = client = dask_client(scheduler)
-    want_modes = modes_path is not None
-    bounds = [(a, min(a + chunk_size, plan.n_points))
-              for a in range(0, plan.n_points, chunk_size)]
+        own_client = client = dask_client(scheduler)  # before any file: a dead one fails here
+    bounds = _Chunks(plan.n_points, chunk_size)
     tracker = _Tracker(plan.shape, plan.mode)
     stream, done = None, 0
-    if path is not None:
-        stream = SweepStream(Path(path), modes_path, plan.fingerprint(chunk_size, want_modes))
-        done = _resume(stream, tracker, chunk_size, plan.n_points)
     frames: list = []
     fallback_rows: list[int] = []
-    keep = stream is None or not done  # else the frame is read back from the file
-    bar = progress_bar(plan.n_points, min(done * chunk_size, plan.n_points), progress)
     try:
-        results = run_chunks(evaluate_chunk, plan, bounds[done:], want_modes,
-                             workers=workers, client=client)
-        for k, res in enumerate(results):
-            a, b = bounds[done + k]
-            frame = _frame(plan, a, b, res["columns"])
-            mframe = _mode_frame(plan, a, b, res["modes"], tracker) if want_modes else None
-            fallback = [a + i for i in res["fallback"]]
-            fallback_rows.extend(fallback)
-            if stream is not None:
-                stream.append(frame, mframe, header=(done + k == 0),
-                              tracker_state=tracker.state() if want_modes else None,
-                              fallback=fallback)
-            if keep:
-                frames.append(frame)
-            bar.update(b - a)
+        if path is not None:
+            stream = SweepStream(Path(path), modes_path,
+                                 plan.fingerprint(chunk_size, want_modes),
+                                 chunk_size=chunk_size, n_points=plan.n_points)
+            done = _resume(stream, tracker, chunk_size, plan.n_points)
+        # kept only for a frame to return that is not read back from the file
+        keep = return_frame and (stream is None or not done)
+        bar = progress_bar(plan.n_points, min(done * chunk_size, plan.n_points), progress)
+        try:
+            results = run_chunks(evaluate_chunk, plan, bounds.after(done), want_modes,
+                                 workers=workers, client=client)
+            for k, res in enumerate(results):
+                a, b = bounds[done + k]
+                frame = _frame(plan, a, b, res["columns"])
+                mframe = _mode_frame(plan, a, b, res["modes"], tracker) if want_modes else None
+                fallback = [a + i for i in res["fallback"]]
+                fallback_rows.extend(fallback)
+                if stream is not None:
+                    stream.append(frame, mframe, header=(done + k == 0),
+                                  tracker_state=tracker.state() if want_modes else None,
+                                  fallback=fallback)
+                if keep:
+                    frames.append(frame)
+                bar.update(b - a)
+        finally:
+            bar.close()
+        return _result(plan, stream, done, frames, fallback_rows, return_frame)
     finally:
-        bar.close()
+        if stream is not None:
+            stream.close()
         if own_client is not None:
             own_client.close()
-    return _result(plan, stream, done, frames, fallback_rows)
 
 
-def _check_run(chunk_size, path, modes_path, workers) -> int:
-    """Validate the run options; returns the number of workers."""
-    if not (isinstance(chunk_size, int) and chunk_size > 0):
+#: The largest frame :func:`sweep` returns [points]: at about :data:`FRAME_BYTES_PER_POINT`
+#: a row, some 1.3 GiB.  A larger grid streams to a file (``path=``, ``return_frame=False``).
+MAX_FRAME_POINTS = 4_000_000
+#: The memory a returned frame takes per point [bytes], measured (benchmarks/memory_bench.py).
+FRAME_BYTES_PER_POINT = 350
+#: The largest sweep at all [points]: the points are numbered by 64-bit integers.
+MAX_POINTS = 2**63 - 1
+
+
+class _Chunks:
+    """The chunks' ``(start, stop)`` bounds, made when asked (a huge sweep has millions)."""
+
+    def __init__(self, n: int, size: int, first: int = 0):
+        self.n, self.size, self.first = n, size, first
+
+    def __len__(self) -> int:
+        return max(-(-self.n // self.size) - self.first, 0)
+
+    def __getitem__(self, k: int) -> tuple[int, int]:
+        a = (self.first + k) * self.size
+        return a, min(a + self.size, self.n)
+
+    def __iter__(self):
+        return (self[k] for k in range(len(self)))
+
+    def after(self, done: int) -> _Chunks:
+        return _Chunks(self.n, self.size, self.first + done)
+
+
+def _check_run(plan: SweepPlan, chunk_size, path, modes_path, workers, return_frame) -> int:
+    """Validate the run options before any work; returns the number of workers."""
+    if not (isinstance(chunk_size, int) and not isinstance(chunk_size, bool)
+            and chunk_size > 0):
         raise ParameterError("chunk_size", chunk_size, "a positive integer")
     if modes_path is not None and path is None:
         raise ParameterError("modes_path", str(modes_path), "also a path for the point table")
+    if not isinstance(return_frame, bool):
+        raise ParameterError("return_frame", return_frame, "True or False")
+    for name, p in (("path", path), ("modes_path", modes_path)):
+        if p is not None and Path(p).is_dir():
+            raise ConfigError(f"{name} = {shown_path(p)}: is a directory, expected a CSV file "
+                              "to write")
+    if path is not None and modes_path is not None and _same_file(path, modes_path):
+        raise ConfigError(f"modes_path = {shown_path(modes_path)}: the same file as path; "
+                          "expected another file for the modes table")
+    n = plan.n_points
+    if n > MAX_POINTS:
+        raise ConfigError(f"the sweep has {n:,} points: more than {MAX_POINTS:,}, the most "
+                          "that can be numbered")
+    if return_frame and n > MAX_FRAME_POINTS:
+        gib = n * FRAME_BYTES_PER_POINT / 2**30
+        raise ConfigError(
+            f"the sweep has {n:,} points: its frame would take about {gib:,.1f} GiB "
+            f"({FRAME_BYTES_PER_POINT} B a point; at most {MAX_FRAME_POINTS:,} points are "
+            "returned as a frame); stream it to a file instead: sweep(..., path='out.csv', "
+            "return_frame=False), then gs.read_sweep('out.csv') or pandas.read_csv(..., "
+            "chunksize=...) to read it")
+    if not return_frame and path is None:
+        raise ParameterError("return_frame", False, "True, or a path to stream the rows to")
     if workers is None:
         workers = os.cpu_count() or 1
-    if not (isinstance(workers, int) and workers >= 1):
+    if not (isinstance(workers, int) and not isinstance(workers, bool) and workers >= 1):
         raise ParameterError("workers", workers, "a positive integer")
     return workers
 
 
+def _same_file(a, b) -> bool:
+    a, b = Path(a), Path(b)
+    try:
+        if a.exists() and b.exists():
+            return os.path.samefile(a, b)
+    except OSError:
+        pass
+    return os.path.abspath(a) == os.path.abspath(b)
+
+
 def _resume(stream: SweepStream, tracker: _Tracker, chunk_size: int, n_points: int) -> int:
-    """Open the stream; on a resume restore the tracker and say so (one line on stderr).
-    Returns the chunks already done."""
+    """Open the stream (it takes the output's lock); on a resume restore the tracker and
+    say so, on a partial run that cannot be resumed say why it starts again (one line on
+    stderr).  Returns the chunks already done."""
     done = stream.open()
     if done:
         if stream.tracker_state is not None:
             tracker.restore(stream.tracker_state)
         have = min(done * chunk_size, n_points)
-        print(f"gyricstab sweep: resuming {stream.partial}: {have} of {n_points} points "
-              "already done", file=sys.stderr)
+        print(f"gyricstab sweep: resuming {shown_path(stream.partial)}: {have} of {n_points} "
+              "points already done", file=sys.stderr)
+    elif stream.restarted is not None:
+        print(f"gyricstab sweep: restarting {shown_path(stream.partial)} from zero: "
+              f"{stream.restarted}", file=sys.stderr)
     return done
 
 
-def _result(plan: SweepPlan, stream, done: int, frames: list, fallback_rows: list[int]):
-    """The returned frame: the chunks' frames, or (after a resume) the file read back."""
+def _result(plan: SweepPlan, stream, done: int, frames: list, fallback_rows: list[int],
+            return_frame: bool = True):
+    """The returned frame: the chunks' frames, or (after a resume) the file read back; or,
+    without a frame, the summary."""
     import pandas as pd
 
+    replaced: tuple = ()
     if stream is not None:
-        stream.finish()
+        replaced = stream.finish()
         fallback_rows = stream.fallback_rows
+    if not return_frame:
+        counts = count_table(stream.path)
+        return SweepSummary(path=stream.path, modes_path=stream.files.modes_path,
+                            n_points=plan.n_points, verdicts=counts["verdict"],
+                            statuses=counts["status"],
+                            fallback_rows=tuple(sorted(fallback_rows)), replaced=replaced)
     if stream is not None and done:
         df = read_sweep(stream.path)
     elif not frames:

@@ -6,13 +6,16 @@ evaluates them) and the outside world, in order:
 * where they run: :func:`run_chunks` evaluates chunks in this process, in local processes or on
   a Dask cluster (:func:`dask_client`) and yields their results in chunk order, with a bounded
   number in flight; :func:`progress_bar` shows how far it got;
-* where they go: :class:`SweepStream` appends each chunk's rows to ``<out>.partial`` (and the
-  modes table's to ``<modes>.partial``), records after every chunk in a sidecar
-  ``<out>.partial.json`` how many chunks are in and the byte length of each file, keeps the
-  rows that left the batched path in ``<out>.partial.fallback`` and the mode tracker's state
-  in ``<out>.partial.npz``, and renames the files into place when the sweep is complete.  A
-  rerun of an interrupted sweep (same fingerprint) truncates the files to the last complete
-  chunk and goes on from there;
+* where they go: :class:`SweepStream` locks the outputs (``<out>.lock``: a second sweep on
+  the same output refuses), appends each chunk's rows to ``<out>.partial`` (and the modes
+  table's to ``<modes>.partial``), created exclusively and never opened through a symbolic
+  link; keeps the rows that left the batched path in ``<out>.partial.fallback``; and records
+  after every chunk, in a sidecar ``<out>.partial.json`` written atomically, the format
+  version, the sweep's fingerprint, the chunks done, per file its byte length, line count
+  and SHA-256, and the mode tracker's state.  When the sweep is complete the files are
+  renamed into place: an existing output is replaced only then, atomically.  A rerun of an
+  interrupted sweep resumes only when every record matches (a tail beyond the last recorded
+  chunk is cut off); on any mismatch it starts again from zero and says why;
 * how they come back: :func:`read_sweep` reads a table written by a sweep, with its dtypes.
 
 The files' names are made in one place (:class:`PartialFiles`), the decision to resume in one
@@ -32,8 +35,14 @@ Examples
 
 from __future__ import annotations
 
+import base64
+import contextlib
+import hashlib
+import io
 import json
+import logging
 import os
+import stat
 import sys
 from collections import deque
 from collections.abc import Callable, Iterable, Iterator, Sequence
@@ -43,12 +52,13 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import ConfigError
-from ..model.files import atomic_path
+from ..errors import ConfigError, shown, shown_path
+from ..model.files import atomic_path, read_input
 from .sweepschema import (
     COLUMNS,
     COUNT_COLUMNS,
     FLOAT_COLUMNS,
+    FORMAT_VERSION,
     MODE_COLUMNS,
     MODE_FLOAT_COLUMNS,
     typed_modes,
@@ -56,8 +66,11 @@ from .sweepschema import (
 )
 
 __all__ = [
+    "SCHEDULER_TIMEOUT",
     "PartialFiles",
     "SweepStream",
+    "SweepSummary",
+    "count_table",
     "csv_text",
     "dask_client",
     "load_tracker_state",
@@ -66,6 +79,8 @@ __all__ = [
     "run_chunks",
     "save_tracker_state",
 ]
+
+_log = logging.getLogger("gyricstab.sweep")
 
 
 # ------------------------------------------------------------------------------------------
@@ -140,14 +155,20 @@ def _on_dask(fn, shared, chunks, args, client) -> Iterator[Any]:
                          chunks, window)
 
 
-def dask_client(scheduler: str):
+#: How long :func:`dask_client` waits for a scheduler to answer [s].
+SCHEDULER_TIMEOUT = 5.0
+
+
+def dask_client(scheduler: str, timeout: float = SCHEDULER_TIMEOUT):
     """A ``dask.distributed.Client`` connected to the scheduler at ``scheduler`` (the caller
     closes it).
 
     Raises
     ------
     ConfigError
-        dask.distributed is not installed.
+        dask.distributed is not installed; the address is not one; no scheduler answered
+        within ``timeout`` seconds (:data:`SCHEDULER_TIMEOUT`: a dead address fails, it does
+        not hang).
 
     Examples
     --------
@@ -164,7 +185,14 @@ def dask_client(scheduler: str):
     except ImportError:  # pragma: no cover
         raise ConfigError("scheduler: dask.distributed is not installed "
                           "(pip install 'gyricstab[dask]')") from None
-    return Client(scheduler)
+    if not isinstance(scheduler, str):
+        raise ConfigError(f"scheduler = {shown(scheduler)}: expected the address of a Dask "
+                          "scheduler, a string such as 'tcp://host:8786'")
+    try:
+        return Client(scheduler, timeout=timeout)
+    except (OSError, TimeoutError, ValueError) as err:
+        raise ConfigError(f"scheduler = {shown(scheduler)}: no Dask scheduler answered within "
+                          f"{timeout:g} s ({' '.join(str(err).split())})") from None
 
 
 def progress_bar(total: int, initial: int, progress: bool | None, desc: str = "sweep"):
@@ -216,17 +244,20 @@ class PartialFiles:
     partial, modes_partial : Path
         ``<path>.partial`` and ``<modes_path>.partial``: the rows so far.
     sidecar : Path
-        ``<path>.partial.json``: fingerprint, chunks done, byte length of each file.
+        ``<path>.partial.json``: what the partial files hold (format version, fingerprint,
+        chunks done, and per file its byte length, line count and SHA-256), and the mode
+        tracker's state after the last chunk.
     fallback : Path
         ``<path>.partial.fallback``: one line per chunk, the rows that left the batched path.
-    tracker : Path
-        ``<path>.partial.npz``: the mode tracker's state after the last chunk.
+    locks : tuple of Path
+        ``<path>.lock`` (and ``<modes_path>.lock``): held while the sweep runs.
 
     Examples
     --------
     >>> f = PartialFiles.of("out/a.csv", "out/a-modes.csv")
-    >>> f.partial.name, f.sidecar.name, f.fallback.name, f.tracker.name
-    ('a.csv.partial', 'a.csv.partial.json', 'a.csv.partial.fallback', 'a.csv.partial.npz')
+    >>> f.partial.name, f.sidecar.name, f.fallback.name, [p.name for p in f.locks]
+    ('a.csv.partial', 'a.csv.partial.json', 'a.csv.partial.fallback', \
+['a.csv.lock', 'a-modes.csv.lock'])
     """
 
     path: Path
@@ -235,35 +266,206 @@ class PartialFiles:
     modes_partial: Path | None
     sidecar: Path
     fallback: Path
-    tracker: Path
+    locks: tuple[Path, ...]
 
     @classmethod
     def of(cls, path, modes_path=None) -> PartialFiles:
         """The files of a sweep writing ``path`` (and ``modes_path``)."""
         path = Path(path)
         modes_path = Path(modes_path) if modes_path is not None else None
-        sidecar = _beside(path, ".partial.json")
         return cls(path=path, modes_path=modes_path, partial=_beside(path, ".partial"),
                    modes_partial=_beside(modes_path, ".partial") if modes_path else None,
-                   sidecar=sidecar, fallback=_beside(path, ".partial.fallback"),
-                   tracker=sidecar.with_suffix(".npz"))
+                   sidecar=_beside(path, ".partial.json"),
+                   fallback=_beside(path, ".partial.fallback"),
+                   locks=tuple(_beside(p, ".lock") for p in (path, modes_path) if p))
 
-    def tables(self) -> tuple[Path, ...]:
-        """The partial files that receive rows (and the fallback rows), in writing order."""
-        return tuple(f for f in (self.partial, self.modes_partial, self.fallback)
-                     if f is not None)
+    def tables(self) -> tuple[tuple[str, Path], ...]:
+        """``(key, file)`` of the partial files that receive rows (and the fallback rows), in
+        writing order; the key names the file in the sidecar."""
+        return tuple((k, f) for k, f in (("points", self.partial),
+                                         ("modes", self.modes_partial),
+                                         ("fallback", self.fallback)) if f is not None)
 
 
 def _beside(path: Path, ext: str) -> Path:
     return path.with_name(path.name + ext)
 
 
-def _size(path: Path | None) -> int:
-    return path.stat().st_size if path is not None and path.exists() else 0
+_NOFOLLOW = getattr(os, "O_NOFOLLOW", 0)
+_CLOEXEC = getattr(os, "O_CLOEXEC", 0)
+#: The largest sidecar read back [bytes] (a few kB in practice).
+_MAX_SIDECAR = 4 * 2**20
+
+
+def _write_all(fd: int, data: bytes, path: Path) -> None:
+    """Write all of ``data`` (``os.write`` may write less, e.g. at a file-size limit)."""
+    view = memoryview(data)
+    try:
+        while view:
+            view = view[os.write(fd, view):]
+    except OSError as err:
+        raise ConfigError(f"{shown_path(path)}: cannot write: {err.strerror or err} (the "
+                          "chunks written so far are kept: run the same sweep again to "
+                          "resume)") from None
+
+
+class _Table:
+    """One partial file, open for appending, with its running length, lines and SHA-256."""
+
+    def __init__(self, key: str, path: Path, fd: int, size: int = 0, lines: int = 0,
+                 digest=None):
+        self.key, self.path, self.fd = key, path, fd
+        self.size, self.lines = size, lines
+        self.digest = digest if digest is not None else hashlib.sha256()
+
+    def write(self, data: bytes) -> None:
+        _write_all(self.fd, data, self.path)
+        self.digest.update(data)
+        self.size += len(data)
+        self.lines += data.count(b"\n")
+
+    def record(self) -> dict:
+        return {"bytes": self.size, "lines": self.lines, "sha256": self.digest.hexdigest()}
+
+    def close(self) -> None:
+        if self.fd >= 0:
+            os.close(self.fd)
+            self.fd = -1
+
+
+def _create(path: Path) -> int:
+    """A new, empty file opened for appending: created exclusively, never through a link.
+
+    An old file there (a stale partial, or a planted symbolic link) is removed first:
+    ``unlink`` removes a link, never its target.  If a file appears between the two, the
+    sweep refuses rather than write through it.
+    """
+    name = shown_path(path)
+    try:
+        if os.path.lexists(path):
+            if path.is_dir() and not path.is_symlink():
+                raise ConfigError(f"{name}: is a directory, expected a sweep's partial file")
+            os.unlink(path)
+        return os.open(path, os.O_WRONLY | os.O_APPEND | os.O_CREAT | os.O_EXCL | _NOFOLLOW
+                       | _CLOEXEC, 0o666)
+    except FileExistsError:
+        raise ConfigError(f"{name}: a file appeared there while the sweep created it; "
+                          "refusing to write through it") from None
+    except OSError as err:
+        raise ConfigError(f"{name}: cannot create: {err.strerror or err}") from None
+
+
+def _reopen(key: str, path: Path, rec: dict) -> tuple[_Table | None, str | None]:
+    """The partial file ``path`` verified against its sidecar record: ``(table, None)``, its
+    tail beyond the record cut off (a chunk the sidecar never recorded), or ``(None,
+    reason)``."""
+    name = path.name
+    try:
+        fd = os.open(path, os.O_RDWR | os.O_APPEND | _NOFOLLOW | _CLOEXEC)
+    except FileNotFoundError:
+        return None, f"{name} is missing"
+    except OSError as err:
+        if os.path.islink(path):
+            return None, f"{name} is a symbolic link, not a partial file (the link is " \
+                         "removed, its target left untouched)"
+        return None, f"{name} cannot be opened ({err.strerror or err})"
+    try:
+        st = os.fstat(fd)
+        if not stat.S_ISREG(st.st_mode):
+            raise _Mismatch(f"{name} is not a regular file")
+        want, lines_want, sha_want = int(rec["bytes"]), int(rec["lines"]), str(rec["sha256"])
+        if st.st_size < want:
+            raise _Mismatch(f"{name} is shorter than its sidecar says ({st.st_size} of "
+                            f"{want} bytes)")
+        digest, lines, pos = hashlib.sha256(), 0, 0
+        while pos < want:
+            block = os.pread(fd, min(1 << 20, want - pos), pos)
+            if not block:
+                break
+            digest.update(block)
+            lines += block.count(b"\n")
+            pos += len(block)
+        if digest.hexdigest() != sha_want:
+            raise _Mismatch(f"{name}: its first {want} bytes do not match the checksum its "
+                            "sidecar records")
+        if lines != lines_want:
+            raise _Mismatch(f"{name} holds {lines} lines, its sidecar says {lines_want}")
+        if st.st_size > want:
+            os.ftruncate(fd, want)
+    except _Mismatch as why:
+        os.close(fd)
+        return None, str(why)
+    except (OSError, KeyError, TypeError, ValueError) as err:
+        os.close(fd)
+        return None, f"{name} cannot be checked against its sidecar ({err})"
+    return _Table(key, path, fd, want, lines, digest), None
+
+
+class _Mismatch(Exception):
+    """A partial file that does not match its sidecar (internal: becomes a restart)."""
+
+
+@dataclass(frozen=True)
+class SweepSummary:
+    """What a sweep streamed to its file, returned by ``gs.sweep(..., return_frame=False)``.
+
+    Attributes
+    ----------
+    path, modes_path : Path
+        The tables written (``modes_path`` None: none).
+    n_points : int
+        Rows in the points table.
+    verdicts, statuses : dict
+        How many rows have each ``verdict`` and each ``status``.
+    fallback_rows : tuple of int
+        As ``df.attrs["fallback_rows"]`` of the frame.
+    replaced : tuple of Path
+        The outputs that existed before and were replaced, by an atomic rename, when the
+        sweep completed.
+    """
+
+    path: Path
+    modes_path: Path | None
+    n_points: int
+    verdicts: dict
+    statuses: dict
+    fallback_rows: tuple
+    replaced: tuple
+
+
+def count_table(path, columns=("verdict", "status")) -> dict:
+    """How many rows of a sweep CSV have each value of ``columns``, read in blocks (bounded
+    memory whatever the file's length).
+
+    Examples
+    --------
+    >>> import tempfile, pathlib
+    >>> p = pathlib.Path(tempfile.mkdtemp()) / "t.csv"
+    >>> _ = p.write_text("verdict,status\\nstable,ok\\nerror,error\\nstable,ok\\n")
+    >>> count_table(p)
+    {'verdict': {'stable': 2, 'error': 1}, 'status': {'ok': 2, 'error': 1}}
+    """
+    import pandas as pd
+
+    counts: dict = {c: {} for c in columns}
+    for block in pd.read_csv(path, usecols=list(columns), keep_default_na=False, dtype=str,
+                             chunksize=1 << 16):
+        for c in columns:
+            for v, n in block[c].value_counts(sort=False).items():
+                counts[c][v] = counts[c].get(v, 0) + int(n)
+    return counts
 
 
 class SweepStream:
     """A sweep's tables written chunk by chunk, resumable, renamed into place when complete.
+
+    While it is open it holds a lock on its outputs (``<path>.lock``, with ``filelock``): a
+    second sweep on the same output refuses.  The partial files are created exclusively
+    and never opened through a symbolic link.  After every chunk the sidecar records the
+    format version, the fingerprint, the chunks done and, per partial file, its byte
+    length, line count and SHA-256; a rerun resumes only when every one of them matches
+    (else it starts again from zero and :attr:`restarted` says why).  An existing output is
+    replaced only by the atomic rename of :meth:`finish`, after the last chunk.
 
     Parameters
     ----------
@@ -274,6 +476,19 @@ class SweepStream:
     fingerprint : str
         Identifies the sweep (its plan, chunk size and tables): a partial run is resumed only
         when its sidecar records the same.
+    chunk_size, n_points : int, optional
+        The sweep's chunking: when given, the points table's line count is checked against
+        the chunks the sidecar says are done (a header and ``min(chunks * chunk_size,
+        n_points)`` rows).
+
+    Attributes
+    ----------
+    chunks_done : int
+    restarted : str or None
+        Why a partial run found there was not resumed (None: resumed, or nothing there).
+    tracker_state : dict or None
+        The mode tracker's state the resumed run had recorded.
+    fallback_rows : list of int
 
     Examples
     --------
@@ -284,20 +499,30 @@ class SweepStream:
     >>> s.open()
     0
     >>> s.append(pd.DataFrame({"x": [1.0]}), None, header=True, fallback=(0,))
-    >>> SweepStream(out, None, "fp").open()     # an interrupted run: one chunk is in
+    >>> s.close()                              # interrupted: one chunk is in
+    >>> s = SweepStream(out, None, "fp")
+    >>> s.open()
     1
     >>> s.append(pd.DataFrame({"x": [2.0]}), None, header=False)
     >>> s.finish()
+    ()
     >>> out.read_text(), s.fallback_rows
     ('x\\n1.0\\n2.0\\n', [0])
+    >>> sorted(p.name for p in out.parent.iterdir())
+    ['t.csv']
     """
 
-    def __init__(self, path, modes_path, fingerprint: str):
+    def __init__(self, path, modes_path, fingerprint: str, *, chunk_size: int | None = None,
+                 n_points: int | None = None):
         self.files = PartialFiles.of(path, modes_path)
         self.fingerprint = fingerprint
+        self.chunk_size, self.n_points = chunk_size, n_points
         self.chunks_done = 0
         self.tracker_state: dict | None = None
         self.fallback_rows: list[int] = []
+        self.restarted: str | None = None
+        self._tables: list[_Table] = []
+        self._locks: list = []
 
     @property
     def path(self) -> Path:
@@ -309,94 +534,235 @@ class SweepStream:
         """``<path>.partial``, the points table so far."""
         return self.files.partial
 
+    def __enter__(self) -> SweepStream:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
     def open(self) -> int:
-        """Resume if a matching partial run exists, else start afresh; returns the number of
-        chunks already done."""
-        meta = self._read_sidecar()
-        if self._resumable(meta):
-            self._resume(meta)
-        else:
-            self._start()
+        """Lock the outputs, then resume a matching partial run or start afresh; returns the
+        number of chunks already done.
+
+        Raises
+        ------
+        ConfigError
+            Another sweep holds the lock on an output; an output's folder cannot be made; a
+            partial file cannot be created.
+        """
+        for p in (self.files.path, self.files.modes_path):
+            if p is not None:
+                try:
+                    p.parent.mkdir(parents=True, exist_ok=True)
+                except OSError as err:
+                    raise ConfigError(f"{shown_path(p)}: cannot make its folder: "
+                                      f"{err.strerror or err}") from None
+        self._lock()
+        try:
+            meta, why = self._read_sidecar()
+            if meta is not None:
+                why = self._resume(meta)
+            if meta is None or why is not None:
+                self._start()
+            self.restarted = why
+        except BaseException:
+            self.close()
+            raise
         return self.chunks_done
 
-    def _read_sidecar(self) -> dict | None:
+    def _lock(self) -> None:
+        from filelock import FileLock, Timeout
+
+        for lock_path in self.files.locks:
+            lock = FileLock(str(lock_path), timeout=0)
+            try:
+                lock.acquire()
+            except Timeout:
+                self.close()
+                raise ConfigError(f"{shown_path(lock_path.with_suffix(''))}: another sweep is "
+                                  f"writing this output (it holds {lock_path.name}); wait for "
+                                  "it to finish, or write to another file") from None
+            except OSError as err:
+                self.close()
+                raise ConfigError(f"{shown_path(lock_path)}: cannot lock the output: "
+                                  f"{err.strerror or err}") from None
+            self._locks.append((lock_path, lock))
+
+    def _read_sidecar(self) -> tuple[dict | None, str | None]:
+        """The sidecar, or (None, why it is not usable: None when there is no partial run)."""
+        f = self.files
+        if not os.path.lexists(f.sidecar):
+            present = [p.name for _, p in f.tables() if os.path.lexists(p)]
+            return None, (f"{present[0]} has no sidecar {f.sidecar.name}" if present else None)
         try:
-            return json.loads(self.files.sidecar.read_text())
-        except (OSError, ValueError):
-            return None
+            meta = json.loads(read_input(f.sidecar, limit=_MAX_SIDECAR))
+        except (ConfigError, ValueError) as err:
+            return None, f"its sidecar {f.sidecar.name} is unreadable ({err})"
+        if not isinstance(meta, dict):
+            return None, f"its sidecar {f.sidecar.name} is not a table"
+        return meta, None
 
-    def _resumable(self, meta: dict | None) -> bool:
+    def _resume(self, meta: dict) -> str | None:
+        """Reopen and verify every partial file; None when resumed, else why not."""
         f = self.files
-        return bool(meta and meta.get("fingerprint") == self.fingerprint
-                    and f.partial.exists()
-                    and (f.modes_partial is None or f.modes_partial.exists())
-                    and f.fallback.exists() and "fallback_bytes" in meta)
+        version = meta.get("format_version")
+        if version != FORMAT_VERSION:
+            return (f"the partial run is of format version {version!r}, this gyricstab "
+                    f"writes version {FORMAT_VERSION}")
+        if meta.get("fingerprint") != self.fingerprint:
+            return "the sweep changed (its system, axes, mode, chunk size or tables differ " \
+                   "from the partial run's)"
+        try:
+            chunks, records = int(meta["chunks"]), meta["tables"]
+            if isinstance(meta["chunks"], bool) or chunks < 0 or not isinstance(records, dict):
+                raise ValueError(meta["chunks"])
+            why = self._check_counts(chunks, records)
+            if why is not None:
+                return why
+            tracker = meta.get("tracker")
+            state = None
+            if f.modes_partial is not None and chunks:
+                state = _tracker_from_text(tracker)
+        except (KeyError, TypeError, ValueError, OSError) as err:
+            return f"its sidecar {f.sidecar.name} is malformed ({type(err).__name__}: {err})"
+        for key, p in f.tables():
+            table, why = _reopen(key, p, records[key])
+            if why is not None:
+                return why
+            self._tables.append(table)
+        fb = next(t for t in self._tables if t.key == "fallback")
+        text = os.pread(fb.fd, fb.size, 0).decode("ascii", "replace")
+        try:
+            self.fallback_rows = [int(x) for x in text.split()]
+        except ValueError:
+            return f"{f.fallback.name} holds something other than row numbers"
+        self.tracker_state = state
+        self.chunks_done = chunks
+        return None
 
-    def _resume(self, meta: dict) -> None:
-        f = self.files
-        _truncate(f.partial, meta["bytes"])
-        _truncate(f.fallback, meta["fallback_bytes"])
-        self.fallback_rows = [int(x) for x in f.fallback.read_text().split()]
-        if f.modes_partial is not None:
-            _truncate(f.modes_partial, meta["modes_bytes"])
-            if f.tracker.exists():
-                self.tracker_state = load_tracker_state(f.tracker)
-        self.chunks_done = int(meta["chunks"])
+    def _check_counts(self, chunks: int, records: dict) -> str | None:
+        """The sidecar's chunk count against the line counts it records."""
+        for key, _ in self.files.tables():
+            rec = records[key]
+            if not all(isinstance(rec[k], int) and not isinstance(rec[k], bool)
+                       for k in ("bytes", "lines")) or not isinstance(rec["sha256"], str):
+                raise ValueError(f"tables.{key}")
+        if records["fallback"]["lines"] != chunks:
+            return (f"its sidecar says {chunks} chunks are done, but records "
+                    f"{records['fallback']['lines']} chunks of fallback rows")
+        if self.chunk_size is not None and self.n_points is not None:
+            n_chunks = -(-self.n_points // self.chunk_size)
+            if chunks > n_chunks:
+                return f"its sidecar says {chunks} chunks are done, of {n_chunks}"
+            rows = min(chunks * self.chunk_size, self.n_points)
+            want = rows + 1 if chunks else 0
+            if records["points"]["lines"] != want:
+                return (f"its sidecar says {chunks} chunks ({rows} points) are done, but "
+                        f"records {records['points']['lines']} lines of points")
+        return None
 
     def _start(self) -> None:
-        self.files.path.parent.mkdir(parents=True, exist_ok=True)
-        for p in self.files.tables():
-            p.parent.mkdir(parents=True, exist_ok=True)
-            p.write_bytes(b"")
+        for t in self._tables:
+            t.close()
+        self._tables = [_Table(key, p, _create(p)) for key, p in self.files.tables()]
         self.chunks_done = 0
-        self._write_sidecar()
+        self.fallback_rows = []
+        self.tracker_state = None
+        self._write_sidecar(None)
 
     def append(self, frame, mframe, header: bool, tracker_state: dict | None = None,
                fallback: Sequence[int] = ()) -> None:
         """Append one chunk: its rows, its modes rows, the rows of it that left the batched
-        path; then the tracker's state and the sidecar."""
-        f = self.files
+        path (each file flushed to disk); then the sidecar, with the tracker's state.
+
+        Raises
+        ------
+        ConfigError
+            A file cannot be written (the disk is full, a file-size limit): the chunks
+            written before are kept, and the same sweep run again resumes after them.
+        """
+        texts = {"points": csv_text(frame, header),
+                 "modes": csv_text(mframe, header) if mframe is not None else "",
+                 "fallback": " ".join(str(i) for i in fallback) + "\n"}
+        for t in self._tables:
+            t.write(texts[t.key].encode("utf-8"))
+            os.fsync(t.fd)
         self.fallback_rows.extend(fallback)
-        texts = [(p, csv_text(df, header))
-                 for p, df in ((f.partial, frame), (f.modes_partial, mframe)) if p is not None]
-        texts.append((f.fallback, " ".join(str(i) for i in fallback) + "\n"))
-        for p, text in texts:
-            with open(p, "a", encoding="utf-8", newline="") as fh:
-                fh.write(text)
-                fh.flush()
-                os.fsync(fh.fileno())
         self.chunks_done += 1
-        if tracker_state is not None:
-            save_tracker_state(f.tracker, tracker_state)
-        self._write_sidecar()
+        self._write_sidecar(tracker_state)
 
-    def _write_sidecar(self) -> None:
-        f = self.files
-        meta = {"fingerprint": self.fingerprint, "chunks": self.chunks_done,
-                "bytes": _size(f.partial), "modes_bytes": _size(f.modes_partial),
-                "fallback_bytes": _size(f.fallback)}
-        with atomic_path(f.sidecar) as tmp:
-            tmp.write_text(json.dumps(meta))
+    def _write_sidecar(self, tracker_state: dict | None) -> None:
+        meta = {"format_version": FORMAT_VERSION, "fingerprint": self.fingerprint,
+                "chunks": self.chunks_done,
+                "tables": {t.key: t.record() for t in self._tables},
+                "tracker": _tracker_to_text(tracker_state)}
+        try:
+            with atomic_path(self.files.sidecar) as tmp:
+                tmp.write_text(json.dumps(meta))
+        except OSError as err:
+            raise ConfigError(f"{shown_path(self.files.sidecar)}: cannot write: "
+                              f"{err.strerror or err} (the chunks recorded before are kept: "
+                              "run the same sweep again to resume)") from None
 
-    def finish(self) -> None:
-        """Rename the complete tables into place and remove the bookkeeping files."""
+    def finish(self) -> tuple[Path, ...]:
+        """Rename the complete tables into place (an existing output is replaced only here,
+        atomically), remove the bookkeeping files and release the lock.  Returns the
+        outputs that existed and were replaced."""
         f = self.files
-        os.replace(f.partial, f.path)
-        if f.modes_partial is not None:
-            os.replace(f.modes_partial, f.modes_path)
-        for p in (f.sidecar, f.tracker, f.fallback):
-            if p.exists():
+        for t in self._tables:
+            t.close()
+        replaced = []
+        for part, final in ((f.partial, f.path), (f.modes_partial, f.modes_path)):
+            if part is not None:
+                if os.path.lexists(final):
+                    replaced.append(final)
+                os.replace(part, final)
+        for p in (f.sidecar, f.fallback):
+            with contextlib.suppress(FileNotFoundError):
                 p.unlink()
+        for p in replaced:
+            _log.info("replaced %s with the complete sweep (atomic rename)", p)
+        self.close()
+        return tuple(replaced)
+
+    def close(self) -> None:
+        """Close the files and release the lock, keeping the partial files (an interrupted
+        run resumes from them)."""
+        for t in self._tables:
+            t.close()
+        while self._locks:
+            lock_path, lock = self._locks.pop()
+            # removed while still held: whoever opens it next makes a new one
+            with contextlib.suppress(OSError):
+                lock_path.unlink()
+            lock.release()
 
 
-def _truncate(path: Path, size: int) -> None:
-    with open(path, "r+b") as fh:
-        fh.truncate(size)
+def _tracker_to_text(state: dict | None) -> str | None:
+    if state is None:
+        return None
+    buf = io.BytesIO()
+    _save_tracker(buf, state)
+    return base64.b64encode(buf.getvalue()).decode("ascii")
+
+
+def _tracker_from_text(text) -> dict:
+    if not isinstance(text, str):
+        raise ValueError("no tracker state")
+    return load_tracker_state(io.BytesIO(base64.b64decode(text, validate=True)))
+
+
+def _save_tracker(target, state: dict) -> None:
+    arrays = {"next_id": np.array(state["next_id"])}
+    for key in ("prev", "line_first"):
+        if state[key] is not None:
+            arrays[f"{key}_Y"], arrays[f"{key}_ids"] = state[key]
+    np.savez(target, **arrays)
 
 
 def save_tracker_state(path, state: dict) -> None:
     """Write a mode tracker's state (``prev`` and ``line_first``: None or (shapes, ids);
-    ``next_id``) to an ``.npz`` file, atomically.
+    ``next_id``) to an ``.npz`` file, atomically.  (A sweep keeps it in its sidecar.)
 
     Examples
     --------
@@ -409,22 +775,17 @@ def save_tracker_state(path, state: dict) -> None:
     >>> st["next_id"], st["line_first"], st["prev"][1].tolist()
     (2, None, [0, 1])
     """
-    arrays = {"next_id": np.array(state["next_id"])}
-    for key in ("prev", "line_first"):
-        if state[key] is not None:
-            arrays[f"{key}_Y"], arrays[f"{key}_ids"] = state[key]
     with atomic_path(path) as tmp:
-        np.savez(tmp, **arrays)
+        _save_tracker(tmp, state)
 
 
 def load_tracker_state(path) -> dict:
-    """Read what :func:`save_tracker_state` wrote."""
-    with np.load(path) as z:
+    """Read what :func:`save_tracker_state` wrote (a path or a binary file object)."""
+    with np.load(path, allow_pickle=False) as z:
         st: dict = {"next_id": int(z["next_id"])}
         for key in ("prev", "line_first"):
             st[key] = (z[f"{key}_Y"], z[f"{key}_ids"]) if f"{key}_Y" in z else None
     return st
-
 
 # ------------------------------------------------------------------------------------------
 # how they come back
