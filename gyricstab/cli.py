@@ -332,6 +332,7 @@ def _run_sweep(args) -> int:
 def _run_one_sweep(args, spec_path) -> None:
     from .analysis.plotting import needs_modes, save_chart
     from .analysis.sweep import DEFAULT_CHUNK_SIZE, sweep
+    from .analysis.sweepio import read_sweep
     from .model.spec import check_outputs, load_sweep
 
     spec = load_sweep(spec_path)
@@ -356,23 +357,28 @@ def _run_one_sweep(args, spec_path) -> None:
                **{f"more_charts[{i}]": target for i, (_, target) in enumerate(more)}}
     check_outputs({name: path for name, path in outputs.items() if path is not None},
                   spec.inputs)
-    df = sweep(spec.system, spec.axes, spec.mode, workers=args.workers,
-               scheduler=args.scheduler, path=out, modes_path=modes,
-               chunk_size=args.chunk_size or spec.chunk_size or DEFAULT_CHUNK_SIZE,
-               progress=False if args.quiet else None)
+    # streamed: O(chunk) rows in memory; the frame is read back only for the charts
+    summary = sweep(spec.system, spec.axes, spec.mode, workers=args.workers,
+                    scheduler=args.scheduler, path=out, modes_path=modes,
+                    chunk_size=args.chunk_size or spec.chunk_size or DEFAULT_CHUNK_SIZE,
+                    progress=False if args.quiet else None, return_frame=False)
     if chart is not None:
+        df = read_sweep(out)
         for k, target in [(kind, chart), *more]:
             save_chart(df, spec.axes, k, target, modes=modes, x=spec.output.get("x"),
                        y=spec.output.get("y"), title=spec.description or spec.name)
     if not args.quiet:
-        counts = df["verdict"].value_counts()
-        summary = ", ".join(f"{v} {int(counts[v])}" for v in
-                            ("asymptotically_stable", "stable", "drift", "unstable", "error")
-                            if v in counts)
-        print(f"{spec.name}: {len(df)} points ({summary})")
+        counts = summary.verdicts
+        summary_text = ", ".join(f"{v} {int(counts[v])}" for v in
+                                 ("asymptotically_stable", "stable", "drift", "unstable",
+                                  "error") if v in counts)
+        print(f"{spec.name}: {summary.n_points} points ({summary_text})")
         charts = ([chart] if chart else []) + [t for _, t in more]
         print(f"wrote {out}" + (f", {modes}" if modes else "")
-              + "".join(f", {c}" for c in charts))
+              + "".join(f", {c}" for c in charts)
+              + ("" if not summary.replaced else " (replaced "
+                 + ", ".join(str(p) for p in summary.replaced)
+                 + " by an atomic rename, after the run completed)"))
 
 
 def _run_plot(args) -> int:
