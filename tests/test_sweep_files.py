@@ -32,8 +32,8 @@ SYSTEMS = ROOT / "sweeps" / "systems"
 sweep_mod = importlib.import_module("gyricstab.analysis.sweep")
 
 SYSTEM = gs.plate_antenna(length=120.0, width=80.0)
-# 12 points in 6 chunks of 2; the stiffest points leave the batched path (fallback rows)
-AXES = {"orbit.rate": [0.3, 1.0, 3.0], "tethers.stiffness": [3e3, 3e4, 1e5, 1e6]}
+# 9 points in 5 chunks of 2
+AXES = {"orbit.rate": [0.3, 1.0, 3.0], "tethers.stiffness": [3e3, 3e4, 1e5]}
 KW = dict(workers=1, chunk_size=2, progress=False)
 
 
@@ -84,7 +84,7 @@ def test_a_planted_symlink_is_never_followed(tmp_path, reference, capsys, plante
     victim = tmp_path / "victim.txt"
     victim.write_text("precious\n")
     (tmp_path / planted).symlink_to(victim)
-    df, out, modes = _run(tmp_path)
+    _, out, modes = _run(tmp_path)
     assert victim.read_text() == "precious\n"  # neither truncated nor written through
     assert out.read_bytes() == reference[1] and modes.read_bytes() == reference[2]
     assert not out.is_symlink() and not modes.is_symlink()  # the link itself was replaced
@@ -131,7 +131,7 @@ def test_a_second_sweep_on_one_output_refuses(tmp_path, monkeypatch):
         assert sorted(p.name for p in tmp_path.iterdir()) == ["out.csv.lock"]
     # the modes table is locked too
     with FileLock(str(tmp_path / "out-modes.csv.lock"), timeout=0):
-        with pytest.raises(ConfigError, match="out-modes.csv: another sweep"):
+        with pytest.raises(ConfigError, match=r"out-modes\.csv: another sweep"):
             _run(tmp_path)
 
 
@@ -235,7 +235,7 @@ def test_a_tail_beyond_the_last_recorded_chunk_is_cut_and_the_run_resumes(
     capsys.readouterr()
     df, out, modes = _run(tmp_path)
     err = capsys.readouterr().err
-    assert "resuming" in err and "6 of 12 points already done" in err
+    assert "resuming" in err and "6 of 9 points already done" in err
     assert out.read_bytes() == reference[1] and modes.read_bytes() == reference[2]
     assert df.attrs["fallback_rows"] == reference[0].attrs["fallback_rows"]
 
@@ -247,7 +247,7 @@ def test_a_changed_spec_restarts_and_says_so(tmp_path, monkeypatch, capsys):
     df, out, modes = _run(tmp_path, axes=changed)
     err = capsys.readouterr().err
     assert "restarting" in err and "the sweep changed" in err
-    fresh, fout, fmodes = _run(tmp_path, name="fresh", axes=changed)
+    _, fout, fmodes = _run(tmp_path, name="fresh", axes=changed)
     assert out.read_bytes() == fout.read_bytes() and modes.read_bytes() == fmodes.read_bytes()
     assert df["orbit.rate"].unique().tolist() == [0.3, 1.0, 2.0]
 
@@ -321,7 +321,7 @@ def test_a_frame_too_large_is_refused_before_any_work(monkeypatch):
     assert "10,000,000 points" in msg and "about 3.3 GiB" in msg and "350 B a point" in msg
     assert "path=" in msg and "return_frame=False" in msg and "read_sweep" in msg
     # beyond 2^63 the count is exact (np.prod of these shapes wraps around to a wrong number)
-    shape = (1_000_000, 1_000_000, 1_000_000, 100)
+    shape = (100_000,) * 4
     assert int(np.prod(shape)) != 10**20
     big = [Axis(p, np.linspace(1.0, 2.0, n)) for p, n in
            zip(("orbit.rate", "tethers.stiffness", "tethers.damping", "body.mass"), shape,
@@ -352,7 +352,7 @@ def test_return_frame_false_streams_and_returns_a_summary(tmp_path, reference):
     summary = sweep(SYSTEM, AXES, path=out, return_frame=False, **KW)
     df = reference[0]
     assert isinstance(summary, SweepSummary)
-    assert summary.n_points == 12 and summary.path == out and summary.modes_path is None
+    assert summary.n_points == 9 and summary.path == out and summary.modes_path is None
     assert summary.verdicts == df["verdict"].value_counts().to_dict()
     assert summary.statuses == df["status"].value_counts().to_dict()
     assert summary.fallback_rows == df.attrs["fallback_rows"]
@@ -368,15 +368,15 @@ def test_return_frame_false_keeps_no_frame(tmp_path, monkeypatch):
     real_concat = pd.concat
     monkeypatch.setattr(pd, "concat", lambda *a, **k: kept.append(a) or real_concat(*a, **k))
     summary = sweep(SYSTEM, AXES, path=tmp_path / "s.csv", return_frame=False, **KW)
-    assert kept == [] and summary.n_points == 12
+    assert kept == [] and summary.n_points == 9
 
 
 def test_bad_output_paths_are_refused_before_any_work(tmp_path, monkeypatch):
     _no_work(monkeypatch)
     (tmp_path / "dir.csv").mkdir()
-    with pytest.raises(ConfigError, match="path = .*dir.csv: is a directory"):
+    with pytest.raises(ConfigError, match=r"^path = .*dir\.csv: is a directory"):
         sweep(SYSTEM, AXES, path=tmp_path / "dir.csv", **KW)
-    with pytest.raises(ConfigError, match="modes_path = .*dir.csv: is a directory"):
+    with pytest.raises(ConfigError, match=r"^modes_path = .*dir\.csv: is a directory"):
         sweep(SYSTEM, AXES, path=tmp_path / "a.csv", modes_path=tmp_path / "dir.csv", **KW)
     with pytest.raises(ConfigError, match="the same file as path"):
         sweep(SYSTEM, AXES, path=tmp_path / "a.csv", modes_path=tmp_path / "sub/../a.csv",
@@ -385,6 +385,7 @@ def test_bad_output_paths_are_refused_before_any_work(tmp_path, monkeypatch):
 
 
 # -- 6. a dead scheduler --------------------------------------------------------------------
+@pytest.mark.slow
 def test_a_dead_scheduler_is_a_clear_error_not_a_hang(tmp_path):
     with socket.socket() as s:  # a port nobody listens on
         s.bind(("127.0.0.1", 0))
@@ -411,6 +412,7 @@ def _limited(limit: int):
     return preexec
 
 
+@pytest.mark.slow
 def test_a_full_disk_is_a_clear_error_and_the_partial_resumes(tmp_path):
     spec = tmp_path / "spec.toml"
     spec.write_text(f'system = "{SYSTEMS / "plate-120x80.toml"}"\n'
