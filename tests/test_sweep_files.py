@@ -382,6 +382,12 @@ def test_bad_output_paths_are_refused_before_any_work(tmp_path, monkeypatch):
         sweep(SYSTEM, AXES, path=tmp_path / "a.csv", modes_path=tmp_path / "sub/../a.csv",
               **KW)
     assert sorted(p.name for p in tmp_path.iterdir()) == ["dir.csv"]
+    system_file = tmp_path / "system.toml"
+    system_file.write_bytes((SYSTEMS / "plate-120x80.toml").read_bytes())
+    for kw in ({"path": system_file}, {"path": tmp_path / "a.csv", "modes_path": system_file}):
+        with pytest.raises(ConfigError, match="is the system file the sweep reads"):
+            sweep(str(system_file), {"orbit.rate": [1.0]}, progress=False, **kw)
+    assert system_file.read_bytes() == (SYSTEMS / "plate-120x80.toml").read_bytes()
 
 
 # -- 6. a dead scheduler --------------------------------------------------------------------

@@ -919,7 +919,8 @@ def sweep(system, axes, mode: str = "grid", *, workers: int | None = None, clien
     (2, {'ok': 2}, 2)
     """
     plan = sweep_plan(system, axes, mode, check_values=False)
-    workers = _check_run(plan, chunk_size, path, modes_path, workers, return_frame)
+    inputs = [system] if isinstance(system, str | os.PathLike) else []
+    workers = _check_run(plan, chunk_size, path, modes_path, workers, return_frame, inputs)
     _check_values(plan)  # after the size: a huge grid is refused without a look at its values
     want_modes = modes_path is not None
     own_client = None
@@ -994,7 +995,8 @@ class _Chunks:
         return _Chunks(self.n, self.size, self.first + done)
 
 
-def _check_run(plan: SweepPlan, chunk_size, path, modes_path, workers, return_frame) -> int:
+def _check_run(plan: SweepPlan, chunk_size, path, modes_path, workers, return_frame,
+               inputs=()) -> int:
     """Validate the run options before any work; returns the number of workers."""
     if not (isinstance(chunk_size, int) and not isinstance(chunk_size, bool)
             and chunk_size > 0):
@@ -1010,6 +1012,11 @@ def _check_run(plan: SweepPlan, chunk_size, path, modes_path, workers, return_fr
     if path is not None and modes_path is not None and _same_file(path, modes_path):
         raise ConfigError(f"modes_path = {shown_path(modes_path)}: the same file as path; "
                           "expected another file for the modes table")
+    for name, p in (("path", path), ("modes_path", modes_path)):
+        for i in inputs:
+            if p is not None and _same_file(p, i):
+                raise ConfigError(f"{name} = {shown_path(p)}: is the system file the sweep "
+                                  "reads; an output never overwrites an input")
     n = plan.n_points
     if n > MAX_POINTS:
         raise ConfigError(f"the sweep has {n:,} points: more than {MAX_POINTS:,}, the most "
