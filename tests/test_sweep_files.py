@@ -286,6 +286,9 @@ def test_an_existing_output_is_replaced_only_when_the_run_completes(tmp_path, re
     assert out.read_bytes() == reference[1] and modes.read_bytes() == reference[2]
     assert out.stat().st_ino == inode  # the partial file itself, renamed into place
     assert summary.replaced == (out, modes)
+    # the counts of a resumed run cover the chunks done before the interruption too
+    assert summary.verdicts == reference[0]["verdict"].value_counts().to_dict()
+    assert summary.statuses == reference[0]["status"].value_counts().to_dict()
     assert [r.getMessage() for r in caplog.records] == [
         f"replaced {out} with the complete sweep (atomic rename)",
         f"replaced {modes} with the complete sweep (atomic rename)"]

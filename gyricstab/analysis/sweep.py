@@ -931,6 +931,7 @@ def sweep(system, axes, mode: str = "grid", *, workers: int | None = None, clien
     stream, done = None, 0
     frames: list = []
     fallback_rows: list[int] = []
+    counts: dict = {"verdict": {}, "status": {}}  # of the rows streamed without a frame
     try:
         if path is not None:
             stream = SweepStream(Path(path), modes_path,
@@ -955,10 +956,14 @@ def sweep(system, axes, mode: str = "grid", *, workers: int | None = None, clien
                                   fallback=fallback)
                 if keep:
                     frames.append(frame)
+                elif not return_frame:
+                    for c in counts:
+                        for v, m in frame[c].value_counts(sort=False).items():
+                            counts[c][v] = counts[c].get(v, 0) + int(m)
                 bar.update(b - a)
         finally:
             bar.close()
-        return _result(plan, stream, done, frames, fallback_rows, return_frame)
+        return _result(plan, stream, done, frames, fallback_rows, return_frame, counts)
     finally:
         if stream is not None:
             stream.close()
@@ -1066,9 +1071,10 @@ def _resume(stream: SweepStream, tracker: _Tracker, chunk_size: int, n_points: i
 
 
 def _result(plan: SweepPlan, stream, done: int, frames: list, fallback_rows: list[int],
-            return_frame: bool = True):
+            return_frame: bool = True, counts: dict | None = None):
     """The returned frame: the chunks' frames, or (after a resume) the file read back; or,
-    without a frame, the summary."""
+    without a frame, the summary (its counts those of the rows streamed, or after a resume
+    the file's, counted in blocks)."""
     import pandas as pd
 
     replaced: tuple = ()
@@ -1076,7 +1082,8 @@ def _result(plan: SweepPlan, stream, done: int, frames: list, fallback_rows: lis
         replaced = stream.finish()
         fallback_rows = stream.fallback_rows
     if not return_frame:
-        counts = count_table(stream.path)
+        if done or counts is None:
+            counts = count_table(stream.path)
         return SweepSummary(path=stream.path, modes_path=stream.files.modes_path,
                             n_points=plan.n_points, verdicts=counts["verdict"],
                             statuses=counts["status"],
