@@ -8,6 +8,7 @@ import importlib
 import json
 import logging
 import os
+import shutil
 import signal
 import socket
 import subprocess
@@ -67,6 +68,20 @@ def _interrupt(monkeypatch, d: Path, after: int = 3, axes=AXES) -> None:
     monkeypatch.setattr(sweep_mod, "evaluate_chunk", real)
     meta = json.loads((d / "out.csv.partial.json").read_text())
     assert meta["chunks"] == after
+
+
+@pytest.fixture(scope="module")
+def interrupted(tmp_path_factory):
+    """The files of a run interrupted after 3 of its 5 chunks."""
+    d = tmp_path_factory.mktemp("interrupted")
+    with pytest.MonkeyPatch.context() as mp:
+        _interrupt(mp, d)
+    return d
+
+
+def _copy_interrupted(src: Path, d: Path) -> None:
+    for p in src.iterdir():
+        shutil.copyfile(p, d / p.name)
 
 
 def _no_work(monkeypatch):
@@ -207,10 +222,9 @@ TAMPERS = {
 
 
 @pytest.mark.parametrize("tamper", list(TAMPERS))
-def test_a_tampered_partial_run_restarts_and_says_why(tmp_path, reference, monkeypatch,
+def test_a_tampered_partial_run_restarts_and_says_why(tmp_path, reference, interrupted,
                                                       capsys, tamper):
-    _interrupt(monkeypatch, tmp_path)
-    capsys.readouterr()
+    _copy_interrupted(interrupted, tmp_path)
     edit, reason = TAMPERS[tamper]
     edit(tmp_path)
     df, out, modes = _run(tmp_path)
@@ -224,10 +238,10 @@ def test_a_tampered_partial_run_restarts_and_says_why(tmp_path, reference, monke
 
 
 def test_a_tail_beyond_the_last_recorded_chunk_is_cut_and_the_run_resumes(
-        tmp_path, reference, monkeypatch, capsys):
+        tmp_path, reference, interrupted, capsys):
     # killed between writing a chunk's rows and recording them: the rows are there, the
     # sidecar does not count them
-    _interrupt(monkeypatch, tmp_path)
+    _copy_interrupted(interrupted, tmp_path)
     with open(tmp_path / "out.csv.partial", "ab") as fh:
         fh.write(b"0.3,1e6,half a row")
     with open(tmp_path / "out-modes.csv.partial", "ab") as fh:
@@ -240,9 +254,8 @@ def test_a_tail_beyond_the_last_recorded_chunk_is_cut_and_the_run_resumes(
     assert df.attrs["fallback_rows"] == reference[0].attrs["fallback_rows"]
 
 
-def test_a_changed_spec_restarts_and_says_so(tmp_path, monkeypatch, capsys):
-    _interrupt(monkeypatch, tmp_path)
-    capsys.readouterr()
+def test_a_changed_spec_restarts_and_says_so(tmp_path, interrupted, capsys):
+    _copy_interrupted(interrupted, tmp_path)
     changed = {**AXES, "orbit.rate": [0.3, 1.0, 2.0]}
     df, out, modes = _run(tmp_path, axes=changed)
     err = capsys.readouterr().err
