@@ -331,7 +331,7 @@ def _run_sweep(args) -> int:
 
 def _run_one_sweep(args, spec_path) -> None:
     from .analysis.plotting import needs_modes, save_chart
-    from .analysis.sweep import DEFAULT_CHUNK_SIZE, sweep
+    from .analysis.sweep import DEFAULT_CHUNK_SIZE, sweep, sweep_summary
     from .model.spec import check_outputs, load_sweep
 
     spec = load_sweep(spec_path)
@@ -365,11 +365,7 @@ def _run_one_sweep(args, spec_path) -> None:
             save_chart(df, spec.axes, k, target, modes=modes, x=spec.output.get("x"),
                        y=spec.output.get("y"), title=spec.description or spec.name)
     if not args.quiet:
-        counts = df["verdict"].value_counts()
-        summary = ", ".join(f"{v} {int(counts[v])}" for v in
-                            ("asymptotically_stable", "stable", "drift", "unstable", "error")
-                            if v in counts)
-        print(f"{spec.name}: {len(df)} points ({summary})")
+        print(f"{spec.name}: {len(df)} points ({sweep_summary(df)})")
         charts = ([chart] if chart else []) + [t for _, t in more]
         print(f"wrote {out}" + (f", {modes}" if modes else "")
               + "".join(f", {c}" for c in charts))

@@ -48,8 +48,9 @@ def _assess_all(system, axes, mode):
                 warnings.simplefilter("ignore")
                 r = assess(gs.linearize(point_system(plan, v)))
             out.append((r.verdict, r.theorem, r.max_real))
-        except GyricstabError:
-            out.append(("error", "", np.nan))
+        except GyricstabError as err:  # a slack tether: no equilibrium
+            out.append(("no_equilibrium" if isinstance(err, gs.errors.EquilibriumError)
+                        else "error", "", np.nan))
     return out
 
 
@@ -86,7 +87,7 @@ def test_verdicts_agree_with_assess(base, axes, mode):
     assert len(df) == len(ref)
     for i, (v, th, mr) in enumerate(ref):
         assert df["verdict"][i] == v, (i, df.iloc[i].to_dict())
-        if v != "error":
+        if v not in ("error", "no_equilibrium"):
             assert df["theorem"][i] == th
             assert df["status"][i] == "ok"
             assert df["max_real_rad_s"][i] == pytest.approx(mr, rel=1e-6, abs=1e-12 * abs(mr)
@@ -211,7 +212,7 @@ def test_fallback_rows_are_the_points_evaluated_one_by_one(monkeypatch):
     assert rows == (3, 6)
     assert sorted(seen) == sorted(zip(df["orbit.rate"].iloc[list(rows)],
                                       df["tethers.stiffness"].iloc[list(rows)], strict=True))
-    assert df["status"].iloc[[3, 6]].tolist() == ["error", "error"]
+    assert df["status"].iloc[[3, 6]].tolist() == ["no_equilibrium", "no_equilibrium"]
     assert df["message"][3].startswith("SlackTetherError")
     assert df["verdict"][2] == _one_by_one(point_system(sweep_plan(
         gs.plate_antenna(length=120.0, width=80.0), axes), [0.3, 1e6]))["verdict"]
@@ -301,8 +302,8 @@ def test_columns_and_order():
 def test_error_points_are_rows():
     df = sweep(gs.plate_antenna(length=120.0, width=80.0),
                {"tethers.stiffness": [2e4, 100.0, 3e4]}, progress=False)
-    assert df["status"].tolist() == ["ok", "error", "ok"]
-    assert df["verdict"][1] == "error"
+    assert df["status"].tolist() == ["ok", "no_equilibrium", "ok"]
+    assert df["verdict"][1] == "no_equilibrium"
     assert df["message"][1].startswith("SlackTetherError: tether(s) body-P1#0")
     assert np.isnan(df["max_real_rad_s"][1])
 
@@ -541,7 +542,7 @@ def test_read_sweep_gives_back_the_frame(tmp_path):
                modes_path=tmp_path / "m.csv")
     # slack (error) rows, unstable rows decided batched (pervasiveness not needed), stable
     # rows with and without pervasive damping: every kind of missing and present value
-    assert df["status"].tolist().count("error") == 2
+    assert df["status"].tolist().count("no_equilibrium") == 2
     assert df["stiffness_negative"].isna().sum() == 2
     assert set(df["damping_pervasive"].astype(object).map(repr)) == {"<NA>", "True", "False"}
     assert ((df["verdict"] == "unstable") & df["damping_pervasive"].isna()).any()

@@ -187,8 +187,9 @@ def stability_map(df, x: str, y: str, ax=None, logx: bool | None = None,
         ax.set_xscale("log")
     if logy:
         ax.set_yscale("log")
+    present = {v if v in names else "error" for v in df["verdict"]}  # no_equilibrium too
     handles = [Patch(facecolor=VERDICT_COLORS[n], label=_VERDICT_TEXT[n])
-               for n in names if n in set(df["verdict"])]
+               for n in names if n in present]
     if contours and len(xs) > 1 and len(ys) > 1 and np.isfinite(zre).sum() > 3:
         X, Y = np.meshgrid(xs, ys)
         finite = zre[np.isfinite(zre)]

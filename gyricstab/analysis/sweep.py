@@ -4,9 +4,11 @@ One job: the sweep engine.  A sweep is a base system (a
 :class:`~gyricstab.model.system.TetheredSystem`, or the parameters of the ``plate_antenna``
 preset) and axes (:class:`~gyricstab.model.spec.Axis`: a parameter path and its values),
 combined as a full grid (the first axis varies slowest) or zipped: its plan
-(:func:`sweep_plan`).  Every point becomes one row of :data:`COLUMNS`; a point that fails (no
-equilibrium, a slack tether, a solve that does not converge) becomes a row with
-``status = "error"`` and the reason.  :func:`sweep` runs a plan chunk by chunk
+(:func:`sweep_plan`).  Every point becomes one row of :data:`COLUMNS` with a status
+(:mod:`gyricstab.model.status`): a point without an admissible equilibrium (a slack tether)
+is ``no_equilibrium``, one whose evaluation fails (a solve that does not converge, any
+fault) ``error``, each with the reason; a verdict at the limit of double precision is
+``precision_limited`` (:func:`evaluate_chunk`).  :func:`sweep` runs a plan chunk by chunk
 (:func:`evaluate_chunk`) through :mod:`gyricstab.analysis.sweepio`, which runs the chunks (in
 this process, local processes or Dask) and streams their rows to CSV.
 
@@ -71,14 +73,27 @@ import numpy as np
 from ..core.arrays import SystemArrays, inertia_ratios
 from ..core.eq53 import solve_equilibrium
 from ..core.eq54 import COORDINATES, eq54_matrices, eq54_relative
-from ..errors import ConfigError, GyricstabError, ParameterError
+from ..errors import ConfigError, EquilibriumError, GyricstabError, ParameterError
 from ..model.paths import parse_path
 from ..model.presets import preset_parameters
 from ..model.spec import Axis
+from ..model.status import (
+    ERROR,
+    NO_EQUILIBRIUM,
+    OK,
+    PRECISION_LIMITED,
+    STATUSES,
+    VERDICT_STATUSES,
+)
 from ..model.system import TetheredSystem
 from ..theory.classify import classify_batch
 from ..theory.modes import coordinate_label
-from ..theory.spectral import krein_energy, mass_normalize, normalized_state_matrix
+from ..theory.spectral import (
+    ZERO_RTOL,
+    krein_energy,
+    mass_normalize,
+    normalized_state_matrix,
+)
 from ..theory.stability import StabilityWarning, assess
 from .linearize import linearize
 from .sweepio import SweepStream, dask_client, progress_bar, read_sweep, run_chunks
@@ -89,6 +104,7 @@ from .sweepschema import (
     MODE_COLUMNS,
     empty_columns,
     empty_frame,
+    table_attrs,
     typed_points,
 )
 
@@ -96,17 +112,28 @@ __all__ = [
     "COLUMNS",
     "DEFAULT_CHUNK_SIZE",
     "MODE_COLUMNS",
+    "PRECISION_RTOL",
     "Axis",
     "SweepPlan",
     "chunk_state_matrices",
+    "efold_orbits",
     "evaluate_chunk",
     "point_system",
     "sweep",
     "sweep_plan",
+    "sweep_summary",
 ]
 
 #: Points per chunk (the unit of work, of streaming and of resuming).
 DEFAULT_CHUNK_SIZE = 1024
+
+#: A point is ``precision_limited`` where the attitude-scale quantities (rates and stiffnesses
+#: of order ``w_c``, ``w_c^2``) are resolved no better than this, relative: the damping rates
+#: of the state matrix so far above ``w_c`` that ``eps (||Dm||_2 / w_c)^2`` exceeds it, or a
+#: zero stiffness count with the inertia's zero tolerance above ``PRECISION_RTOL w_c^2``.
+PRECISION_RTOL = 1e-3
+
+_EPS = np.finfo(float).eps
 
 _BATCH_ITER = 30
 _TETHER_ATTRS = {"length": "length", "stiffness": "stiffness", "k": "stiffness", "EA": "EA",
@@ -584,6 +611,14 @@ def evaluate_chunk(plan: SweepPlan, start: int, stop: int, modes: bool = False) 
     :func:`gyricstab.linearize` and :func:`gyricstab.assess` instead of the batched path.
     Deterministic (the same points give the same numbers whatever else is in the chunk).
 
+    Each row gets a status (:mod:`gyricstab.model.status`): ``ok``; ``precision_limited``
+    (a verdict whose numbers are at the limit of double precision: :data:`PRECISION_RTOL`,
+    the classifier's or assess's own flag where they give one, or a NaN damping ratio);
+    ``no_equilibrium`` (an :class:`~gyricstab.errors.EquilibriumError`: a slack tether, no
+    admissible equilibrium); ``error`` (any other failure).  Without a verdict the
+    ``verdict`` column holds the status.  An exception anywhere in the batched evaluation
+    sends the whole chunk point by point, where a failing point is one row.
+
     Examples
     --------
     >>> import gyricstab as gs
@@ -591,14 +626,33 @@ def evaluate_chunk(plan: SweepPlan, start: int, stop: int, modes: bool = False) 
     ...                   {"tethers.stiffness": [2e4, 100.0]})
     >>> res = evaluate_chunk(plan, 0, 2)
     >>> res["columns"]["status"].tolist(), res["fallback"]
-    (['ok', 'error'], [1])
+    (['ok', 'no_equilibrium'], [1])
     """
     vals = plan.values(start, stop)
+    n = vals.shape[0]
+    system_at = _PointSystems(plan, vals)
+    # (eccentric orbits: their evaluation is dispatched here, before the circular path)
+    try:
+        cols, todo, mode_data = _batched_chunk(plan, vals, system_at, modes)
+    except Exception:  # one extreme point must not abort the chunk
+        # the chunk point by point: a point that fails there is one error row
+        cols, todo = empty_columns(n), np.ones(n, dtype=bool)
+        mode_data = [None] * n if modes else None
+    fallback = [int(i) for i in np.nonzero(todo)[0]]
+    for i in fallback:
+        d = _fallback(cols, i, system_at)
+        if modes and mode_data[i] is None:
+            mode_data[i] = d
+    return {"columns": cols, "modes": mode_data, "fallback": fallback}
+
+
+def _batched_chunk(plan: SweepPlan, vals: np.ndarray, system_at, modes: bool):
+    """Steps 1-5 for a chunk: its columns, the points left to the one-by-one fallback and
+    the mode data of the batched points."""
     n = vals.shape[0]
     cols = empty_columns(n)
     todo = np.zeros(n, dtype=bool)  # -> per-point fallback
     mode_data: list | None = [None] * n if modes else None
-    system_at = _PointSystems(plan, vals)
     found = _batched_points(plan, vals, cols, system_at)
     if found is not None:
         batch, eq, sub, arrays, nm = found
@@ -614,10 +668,7 @@ def evaluate_chunk(plan: SweepPlan, start: int, stop: int, modes: bool = False) 
                 w, X = np.linalg.eig(A)
                 for i, d in zip(idx, _mode_data(w, X, nm.Li, nm.Gm, rate), strict=True):
                     mode_data[i] = d
-    fallback = [int(i) for i in np.nonzero(todo)[0]]
-    for i in fallback:
-        _fallback(cols, i, system_at)
-    return {"columns": cols, "modes": mode_data, "fallback": fallback}
+    return cols, todo, mode_data
 
 
 def _classify(cols: dict, idx: np.ndarray, nm: _Normalized, rate: np.ndarray,
@@ -633,6 +684,7 @@ def _classify(cols: dict, idx: np.ndarray, nm: _Normalized, rate: np.ndarray,
     cols["theorem"][at] = fast["theorem"][d]
     cols["max_real_rad_s"][at] = fast["max_real"][d]
     cols["max_real_per_wc"][at] = fast["max_real"][d] / rate[d]
+    cols["efold_orbits"][at] = efold_orbits(cols["max_real_per_wc"][at])
     cols["min_damping_ratio"][at] = fast["min_damping_ratio"][d]
     cols["stiffness_negative"][at] = fast["n_neg"][d]
     cols["stiffness_zero"][at] = fast["n_zero"][d]
@@ -643,7 +695,15 @@ def _classify(cols: dict, idx: np.ndarray, nm: _Normalized, rate: np.ndarray,
     deg = np.degrees(attitude[d]) + 0.0
     for j, c in enumerate(ATTITUDE_COLUMNS):
         cols[c][at] = deg[:, j]
-    cols["status"][at] = "ok"
+    cols["status"][at] = OK
+    notes = _scale_notes(nm.Dm[d], nm.Km[d], rate[d], fast["n_zero"][d])
+    if "precision_limited" in fast:  # the classifier's own flag (theory, issue 11 item 4)
+        theirs = np.asarray(fast["precision_limited"], dtype=bool)[d]
+        said = np.asarray(fast.get("precision_note", np.full(len(d), "", dtype=object)))[d]
+        notes = [_join(a, str(b) if t else "") for a, b, t in zip(notes, said, theirs,
+                                                                   strict=True)]
+    for i, note in zip(at, notes, strict=True):
+        _precision(cols, int(i), note)
     return d
 
 
@@ -671,28 +731,103 @@ def chunk_state_matrices(plan: SweepPlan, start: int, stop: int) -> np.ndarray:
     return normalized_state_matrix(nm.Km, nm.Gm, nm.Dm)
 
 
+def efold_orbits(max_real_per_wc) -> np.ndarray:
+    """The slowest e-folding time in orbits, ``1 / (-max Re lambda) / T`` with the orbit
+    period ``T = 2 pi / w_c``: ``-1 / (2 pi max_real_per_wc)``.
+
+    ``inf`` where the largest real part is not negative (stable, drift, unstable: the slowest
+    motion never decays); NaN where it is (no verdict).
+
+    Examples
+    --------
+    >>> efold_orbits([-1 / (2 * np.pi), -1e-3, 0.0, 0.2, np.nan]).round(3).tolist()
+    [1.0, 159.155, inf, inf, nan]
+    """
+    x = np.asarray(max_real_per_wc, dtype=float)
+    with np.errstate(divide="ignore"):
+        return np.where(np.isnan(x), np.nan, np.where(x < 0, -1.0 / (2 * np.pi * x), np.inf))
+
+
+def _scale_notes(Dm, Km, rate, n_zero) -> list[str]:
+    """Per point: why its attitude-scale quantities are resolved no better than
+    :data:`PRECISION_RTOL` (``""`` where they are), from its mass-normalized damping and
+    stiffness (stacks) and orbit rate.
+
+    Damping rates far above ``w_c`` (``||Dm||_2``, the largest) make the state matrix badly
+    scaled: its attitude eigenvalues' real parts come out ``eps (||Dm||_2 / w_c)^2`` off,
+    relative (checked against 50-digit eigenvalues on the 120 x 80 plate, docs/sweeps.md).
+    A stiffness eigenvalue counted as zero under a tolerance (``ZERO_RTOL n eps
+    max|eig Km|``, that of :func:`gyricstab.inertia`) above ``PRECISION_RTOL w_c^2`` may be
+    an attitude stiffness rather than a zero."""
+    Dm, Km = np.asarray(Dm, dtype=float), np.asarray(Km, dtype=float)
+    rate = np.asarray(rate, dtype=float)
+    n = Km.shape[-1]
+    with np.errstate(all="ignore"):
+        d = np.abs(np.linalg.eigvalsh(Dm)).max(-1) / rate
+        tol = ZERO_RTOL * n * _EPS * np.abs(np.linalg.eigvalsh(Km)).max(-1) / rate ** 2
+    out = []
+    for dj, tj, zj in zip(d, tol, np.asarray(n_zero), strict=True):
+        notes = []
+        if not _EPS * dj ** 2 <= PRECISION_RTOL:
+            notes.append(f"damping rates up to {dj:.3g} w_c: the attitude eigenvalues' real "
+                         f"parts are resolved to ~{_EPS * dj ** 2:.1g} relative only "
+                         "(eps (||Dm|| / w_c)^2)")
+        if zj > 0 and not tj <= PRECISION_RTOL:
+            notes.append(f"{int(zj)} stiffness eigenvalue(s) counted as zero under a "
+                         f"tolerance of {tj:.3g} w_c^2 (stiffnesses up to "
+                         f"{tj / (ZERO_RTOL * n * _EPS):.3g} w_c^2): they may be attitude "
+                         "stiffnesses")
+        out.append("; ".join(notes))
+    return out
+
+
+def _join(*notes: str) -> str:
+    return "; ".join(x for x in notes if x)
+
+
+def _precision(cols, i: int, note: str = "") -> None:
+    """Mark row ``i`` (one with a verdict) ``precision_limited`` where ``note`` says why or
+    its numbers are not finite; the note goes first in its message."""
+    if not math.isfinite(cols["max_real_rad_s"][i]):
+        note = _join(note, f"max real part {cols['max_real_rad_s'][i]}")
+    if math.isnan(cols["min_damping_ratio"][i]):
+        note = _join(note, "min damping ratio undefined (NaN)")
+    if note:
+        cols["status"][i] = PRECISION_LIMITED
+        cols["message"][i] = _join("precision limited: " + note, cols["message"][i])
+
+
 def _error(cols, i: int, err: Exception) -> None:
-    cols["verdict"][i] = "error"
-    cols["status"][i] = "error"
+    """Row ``i`` without a verdict: ``no_equilibrium`` for an
+    :class:`~gyricstab.errors.EquilibriumError` (a slack tether, no admissible equilibrium),
+    else ``error``; the verdict column holds the status, the message the error."""
+    status = NO_EQUILIBRIUM if isinstance(err, EquilibriumError) else ERROR
+    cols["verdict"][i] = status
+    cols["status"][i] = status
     cols["message"][i] = f"{type(err).__name__}: {' '.join(str(err).split())}"
 
 
-def _fallback(cols, i: int, system_at) -> None:
-    """One point through gs.linearize + gs.assess (the ambiguous and the failing points)."""
+def _fallback(cols, i: int, system_at):
+    """One point through gs.linearize + gs.assess (the ambiguous and the failing points).
+
+    Any exception is this point's row (``no_equilibrium`` or ``error``), never the sweep's
+    end.  Returns the point's mode data (None where there is none)."""
     try:
         system = system_at(i)
         lin = linearize(system)
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always", StabilityWarning)
             r = assess(lin)
-    except (GyricstabError, np.linalg.LinAlgError) as err:
+        nm = mass_normalize(lin.mass, lin.gyric, lin.damping, lin.stiffness)
+    except Exception as err:  # a point's failure is its row
         _error(cols, i, err)
-        return
+        return None
     zetas = [m.damping_ratio for m in r.modes if not math.isnan(m.damping_ratio)]
     cols["verdict"][i] = r.verdict
     cols["theorem"][i] = r.theorem
     cols["max_real_rad_s"][i] = r.max_real
     cols["max_real_per_wc"][i] = r.max_real / lin.orbit_rate
+    cols["efold_orbits"][i] = float(efold_orbits(cols["max_real_per_wc"][i]))
     cols["min_damping_ratio"][i] = min(zetas) if zetas else np.nan
     cols["stiffness_negative"][i] = r.inertia["stiffness"][2]
     cols["stiffness_zero"][i] = r.inertia["stiffness"][1]
@@ -702,10 +837,22 @@ def _fallback(cols, i: int, system_at) -> None:
     cols["k3"][i] = r.k3
     for c, v in zip(ATTITUDE_COLUMNS, lin.equilibrium.attitude_deg + 0.0, strict=True):
         cols[c][i] = float(v)
-    cols["status"][i] = "ok"
+    cols["status"][i] = OK
     msgs = [" ".join(str(c.message).split()) for c in caught
             if issubclass(c.category, StabilityWarning)]
     cols["message"][i] = "; ".join(msgs)
+    note = _scale_notes(nm.damping[None], nm.stiffness[None], [lin.orbit_rate],
+                        [r.inertia["stiffness"][1]])[0]
+    if getattr(r, "precision_limited", False):  # assess's own flag (theory, issue 11 item 4)
+        note = _join(note, str(getattr(r, "precision_note", "")) or "flagged by assess")
+    _precision(cols, i, note)
+    try:
+        A = normalized_state_matrix(nm.stiffness, nm.gyric, nm.damping)
+        w, X = np.linalg.eig(A[None])
+        return _mode_data(w, X, nm.inverse_factor[None], nm.gyric[None],
+                          np.array([lin.orbit_rate]))[0]
+    except Exception:  # the row stands without its modes
+        return None
 
 
 # ------------------------------------------------------------------------------------------
@@ -787,7 +934,9 @@ def _frame(plan: SweepPlan, start: int, stop: int, cols: dict):
     data: dict[str, Any] = {c: vals[:, j] for j, c in enumerate(plan.columns)}
     for c in COLUMNS:
         data[c] = cols[c]
-    return typed_points(pd.DataFrame(data), plan.columns)
+    df = pd.DataFrame(data)
+    df.attrs.update(table_attrs(plan.columns, plan.system.name, plan.system.orbit.mean_motion))
+    return typed_points(df, plan.columns)
 
 
 def _mode_frame(plan: SweepPlan, start: int, stop: int, mdata: list, tracker: _Tracker):
@@ -877,7 +1026,7 @@ def sweep(system, axes, mode: str = "grid", *, workers: int | None = None, clien
     >>> df = sweep({"length": 120.0, "width": 80.0},
     ...            {"preset.stiffness": [2e4, 100.0]}, progress=False)
     >>> df["verdict"].tolist(), df["status"].tolist()
-    (['asymptotically_stable', 'error'], ['ok', 'error'])
+    (['asymptotically_stable', 'no_equilibrium'], ['ok', 'no_equilibrium'])
     >>> df["message"][1][:17]
     'SlackTetherError:'
     """
@@ -919,6 +1068,32 @@ def sweep(system, axes, mode: str = "grid", *, workers: int | None = None, clien
         if own_client is not None:
             own_client.close()
     return _result(plan, stream, done, frames, fallback_rows)
+
+
+def sweep_summary(df) -> str:
+    """The counts of a points table in one line: the verdicts (of the rows that have one),
+    then the statuses other than ``ok``, in the order of
+    :data:`gyricstab.model.status.STATUSES` (what ``gyricstab sweep`` prints).
+
+    Examples
+    --------
+    >>> import pandas as pd
+    >>> df = pd.DataFrame({"verdict": ["unstable", "no_equilibrium", "asymptotically_stable",
+    ...                                "asymptotically_stable"],
+    ...                    "status": ["ok", "no_equilibrium", "precision_limited", "ok"]})
+    >>> sweep_summary(df)
+    'asymptotically_stable 2, unstable 1; no equilibrium 1, precision limited 1'
+    """
+    judged = df["verdict"][df["status"].isin(VERDICT_STATUSES)].value_counts()
+    verdicts = [v for v in ("asymptotically_stable", "stable", "drift", "unstable")
+                if v in judged] + sorted(set(judged.index) - {"asymptotically_stable",
+                                                              "stable", "drift", "unstable"})
+    statuses = df["status"].value_counts()
+    words = ", ".join(f"{v} {int(judged[v])}" for v in verdicts)
+    said = ", ".join(f"{st.replace('_', ' ')} {int(statuses[st])}"
+                     for st in [*STATUSES, *sorted(set(statuses.index) - set(STATUSES))]
+                     if st != OK and st in statuses)
+    return "; ".join(x for x in (words, said) if x)
 
 
 def _check_run(chunk_size, path, modes_path, workers) -> int:

@@ -464,7 +464,7 @@ def read_sweep(path):
     ...               {"tethers.stiffness": [2e4, 100.0]}, path=out, progress=False)
     >>> back = gs.read_sweep(out)
     >>> back["status"].tolist(), back["stiffness_zero"].tolist()
-    (['ok', 'error'], [0, <NA>])
+    (['ok', 'no_equilibrium'], [0, <NA>])
     >>> back.equals(df)
     True
     """

@@ -28,22 +28,27 @@ __all__ = [
     "ATTITUDE_COLUMNS",
     "COLUMNS",
     "COUNT_COLUMNS",
+    "DTYPES",
     "FLOAT_COLUMNS",
     "FORMAT_VERSION",
     "MODE_COLUMNS",
     "MODE_FLOAT_COLUMNS",
     "MODE_INT_COLUMNS",
     "TEXT_COLUMNS",
+    "UNITS",
+    "axis_unit",
     "empty_columns",
     "empty_frame",
+    "table_attrs",
     "typed_modes",
     "typed_points",
 ]
 
 #: The result columns after the axis columns, in order.
 COLUMNS = (
-    "verdict", "theorem", "max_real_rad_s", "max_real_per_wc", "min_damping_ratio",
-    "stiffness_negative", "stiffness_zero", "damping_pervasive", "min_tension_N", "k1", "k3",
+    "verdict", "theorem", "max_real_rad_s", "max_real_per_wc", "efold_orbits",
+    "min_damping_ratio", "stiffness_negative", "stiffness_zero", "damping_pervasive",
+    "min_tension_N", "k1", "k3",
     "attitude_roll_deg", "attitude_pitch_deg", "attitude_yaw_deg", "status", "message",
 )
 #: The equilibrium's attitude offsets (:attr:`gyricstab.Equilibrium.attitude`, 1-2-3 Euler
@@ -55,12 +60,13 @@ MODE_COLUMNS = (
     "damping_ratio", "label", "krein",
 )
 #: Version of the files' layout; part of the resume fingerprint (a partial run written in
-#: another version is not resumed).  2: the attitude columns.
-FORMAT_VERSION = 2
+#: another version is not resumed).  2: the attitude columns.  3: the ``efold_orbits``
+#: column, and the statuses ``no_equilibrium`` and ``precision_limited``.
+FORMAT_VERSION = 3
 
 #: Real-valued result columns (missing: NaN).
-FLOAT_COLUMNS = ("max_real_rad_s", "max_real_per_wc", "min_damping_ratio", "min_tension_N",
-                 "k1", "k3", *ATTITUDE_COLUMNS)
+FLOAT_COLUMNS = ("max_real_rad_s", "max_real_per_wc", "efold_orbits", "min_damping_ratio",
+                 "min_tension_N", "k1", "k3", *ATTITUDE_COLUMNS)
 #: Integer result columns that may be missing (``Int64``; -1 in a chunk's arrays).
 COUNT_COLUMNS = ("stiffness_negative", "stiffness_zero")
 #: Text columns (never missing: empty).
@@ -69,6 +75,31 @@ TEXT_COLUMNS = ("verdict", "theorem", "status", "message")
 MODE_FLOAT_COLUMNS = ("frequency_rad_s", "frequency_per_wc", "growth_rate_rad_s",
                       "damping_ratio")
 MODE_INT_COLUMNS = ("point", "mode", "branch", "krein")
+
+#: The pandas dtype of each result column of a points table (the axis columns are
+#: ``float``): what :func:`typed_points` gives and :func:`gyricstab.read_sweep` restores.
+DTYPES = {c: ("str" if c in TEXT_COLUMNS else "Int64" if c in COUNT_COLUMNS
+              else "boolean" if c == "damping_pervasive" else "float") for c in COLUMNS}
+
+#: The unit of each result column (``df.attrs["units"]``): SI, ``"w_c"`` for a rate in units
+#: of the orbit rate, ``"orbits"`` for a time in orbit periods, ``"1"`` for a pure number,
+#: ``""`` for text and counts.
+UNITS = {
+    "verdict": "", "theorem": "", "max_real_rad_s": "rad/s", "max_real_per_wc": "w_c",
+    "efold_orbits": "orbits", "min_damping_ratio": "1", "stiffness_negative": "",
+    "stiffness_zero": "", "damping_pervasive": "", "min_tension_N": "N", "k1": "1", "k3": "1",
+    **{c: "deg" for c in ATTITUDE_COLUMNS}, "status": "", "message": "",
+}
+
+#: Units of the axis columns by the last part of their parameter path (a ``scale:`` axis is
+#: a pure number; a path not listed here gets ``""``).
+_AXIS_UNITS = {
+    "rate": "rad/s", "mean_motion": "rad/s", "altitude": "m", "radius": "m", "mu": "m^3/s^2",
+    "eccentricity": "1", "mass": "kg", "length": "m", "stiffness": "N/m", "k": "N/m",
+    "EA": "N", "damping": "N s/m", "inertia": "kg m^2", "width": "m", "end_mass": "kg",
+    "stand_off": "m", "aspect_ratio": "1", "attach_fraction": "1", "mass_tether": "kg",
+    "tether_length": "m",
+}
 
 
 def empty_columns(n: int) -> dict[str, np.ndarray]:
@@ -96,12 +127,62 @@ def empty_columns(n: int) -> dict[str, np.ndarray]:
     return out
 
 
+def axis_unit(column: str) -> str:
+    """The unit of an axis column (its parameter path, or ``scale:<path>``: a pure number).
+
+    Examples
+    --------
+    >>> axis_unit("orbit.rate"), axis_unit("tethers[2].stiffness"), axis_unit("scale:body.mass")
+    ('rad/s', 'N/m', '1')
+    """
+    if column.startswith("scale:"):
+        return "1"
+    return _AXIS_UNITS.get(column.rsplit(".", 1)[-1], "")
+
+
+def table_attrs(axis_columns: Sequence[str], system: str | None = None,
+                w_c: float | None = None) -> dict:
+    """The ``attrs`` of a points table: ``system`` (the base system's name), ``w_c`` (its
+    orbit rate [rad/s]; with an ``orbit.rate`` or ``orbit.altitude`` axis each row has its
+    own, ``max_real_rad_s / max_real_per_wc``), ``units`` (column -> unit, :data:`UNITS`
+    and :func:`axis_unit`) and ``format_version`` (:data:`FORMAT_VERSION`).
+
+    Examples
+    --------
+    >>> a = table_attrs(["orbit.rate"], "plate", 1.0)
+    >>> a["system"], a["w_c"], a["units"]["orbit.rate"], a["units"]["efold_orbits"]
+    ('plate', 1.0, 'rad/s', 'orbits')
+    >>> a["format_version"] == FORMAT_VERSION
+    True
+    """
+    units = {c: axis_unit(c) for c in axis_columns}
+    units.update(UNITS)
+    return {"system": system, "w_c": None if w_c is None else float(w_c), "units": units,
+            "format_version": FORMAT_VERSION}
+
+
+def _rate_of_rows(df) -> float | None:
+    """The orbit rate the rows were computed at, if it is one (``max_real_rad_s /
+    max_real_per_wc`` on the rows that have both, to 1e-12); None when it varies or no row
+    tells."""
+    both = df[np.isfinite(df["max_real_per_wc"]) & (df["max_real_per_wc"] != 0)]
+    if not len(both):
+        return None
+    r = (both["max_real_rad_s"] / both["max_real_per_wc"]).to_numpy(dtype=float)
+    if not np.all(np.isfinite(r)) or np.ptp(r) > 1e-12 * np.abs(r).max():
+        return None
+    return float(np.median(r))
+
+
 def typed_points(df, axis_columns: Sequence[str]):
-    """Give a points table its dtypes (in place; returns it).
+    """Give a points table its dtypes (:data:`DTYPES`) and its ``attrs``
+    (:func:`table_attrs`), in place; returns it.
 
     ``df`` holds the axis columns and :data:`COLUMNS`, as built from
     :func:`empty_columns` arrays or as read from a CSV: a count of -1 (or missing) becomes
-    ``<NA>``, ``damping_pervasive`` None/NaN becomes ``<NA>``.
+    ``<NA>``, ``damping_pervasive`` None/NaN becomes ``<NA>``.  The ``system`` and ``w_c``
+    already in ``df.attrs`` are kept; a table read from a CSV (which holds neither) gets
+    ``system = None`` and the orbit rate of its rows when they have one.
 
     Examples
     --------
@@ -110,6 +191,8 @@ def typed_points(df, axis_columns: Sequence[str]):
     >>> df = typed_points(pd.DataFrame({"body.mass": [1000], **cols}), ["body.mass"])
     >>> df["body.mass"].dtype, bool(df["stiffness_negative"].isna().all())
     (dtype('float64'), True)
+    >>> df.attrs["units"]["body.mass"], df.attrs["format_version"] == FORMAT_VERSION
+    ('kg', True)
     """
     import pandas as pd
 
@@ -123,6 +206,9 @@ def typed_points(df, axis_columns: Sequence[str]):
     df["damping_pervasive"] = pd.array(df["damping_pervasive"].astype(object), dtype="boolean")
     for c in TEXT_COLUMNS:
         df[c] = df[c].fillna("").astype(str)
+    w_c = df.attrs.get("w_c", None)
+    df.attrs.update(table_attrs(axis_columns, df.attrs.get("system"),
+                                _rate_of_rows(df) if w_c is None else w_c))
     return df
 
 
