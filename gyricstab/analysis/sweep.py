@@ -814,7 +814,8 @@ def _fallback(cols, i: int, system_at):
     end.  Returns the point's mode data (None where there is none)."""
     try:
         system = system_at(i)
-        lin = linearize(system)
+        with np.errstate(all="ignore"):  # an extreme point's overflow is its row, not noise
+            lin = linearize(system)
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always", StabilityWarning)
             r = assess(lin)

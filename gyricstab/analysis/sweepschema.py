@@ -79,7 +79,7 @@ MODE_INT_COLUMNS = ("point", "mode", "branch", "krein")
 #: The pandas dtype of each result column of a points table (the axis columns are
 #: ``float``): what :func:`typed_points` gives and :func:`gyricstab.read_sweep` restores.
 DTYPES = {c: ("str" if c in TEXT_COLUMNS else "Int64" if c in COUNT_COLUMNS
-              else "boolean" if c == "damping_pervasive" else "float") for c in COLUMNS}
+              else "boolean" if c == "damping_pervasive" else "float64") for c in COLUMNS}
 
 #: The unit of each result column (``df.attrs["units"]``): SI, ``"w_c"`` for a rate in units
 #: of the orbit rate, ``"orbits"`` for a time in orbit periods, ``"1"`` for a pure number,
