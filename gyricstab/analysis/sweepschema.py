@@ -5,9 +5,11 @@ One job: say what a sweep's two tables are, for the engine that fills them
 (:mod:`gyricstab.analysis.sweepio`).  The points table is the axis columns (one per axis: its
 parameter path, or ``scale:<path>``) then :data:`COLUMNS`; the modes table is the axis columns
 then :data:`MODE_COLUMNS`.  In a DataFrame the axis columns and the real-valued results are
-``float``, the stiffness counts ``Int64`` (missing on error rows), ``damping_pervasive``
-``boolean`` (missing where the verdict did not need it) and the text columns ``str`` (empty,
-never missing).  In the CSV a missing value is an empty field.
+``float``, the stiffness counts ``Int64`` (missing on rows without a verdict),
+``damping_pervasive`` ``boolean`` (missing where the verdict did not need it) and the text
+columns ``str`` (empty, never missing): :data:`DTYPES`.  In the CSV a missing value is an
+empty field.  A points table's ``attrs`` (:func:`table_attrs`) give the system's name, its
+orbit rate, the unit of every column (:data:`UNITS`) and the :data:`FORMAT_VERSION`.
 
 Examples
 --------
