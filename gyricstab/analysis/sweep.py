@@ -755,7 +755,7 @@ def _scale_notes(Dm, Km, rate, n_zero) -> list[str]:
 
     Damping rates far above ``w_c`` (``||Dm||_2``, the largest) make the state matrix badly
     scaled: its attitude eigenvalues' real parts come out ``eps (||Dm||_2 / w_c)^2`` off,
-    relative (checked against 50-digit eigenvalues on the 120 x 80 plate, docs/sweeps.md).
+    relative (checked against 30-digit eigenvalues on the 120 x 80 plate: tests/test_sweep_rows.py).
     A stiffness eigenvalue counted as zero under a tolerance (``ZERO_RTOL n eps
     max|eig Km|``, that of :func:`gyricstab.inertia`) above ``PRECISION_RTOL w_c^2`` may be
     an attitude stiffness rather than a zero."""
@@ -765,8 +765,11 @@ def _scale_notes(Dm, Km, rate, n_zero) -> list[str]:
     with np.errstate(all="ignore"):
         d = np.abs(np.linalg.eigvalsh(Dm)).max(-1) / rate
         tol = ZERO_RTOL * n * _EPS * np.abs(np.linalg.eigvalsh(Km)).max(-1) / rate ** 2
-    out = []
-    for dj, tj, zj in zip(d, tol, np.asarray(n_zero), strict=True):
+    n_zero = np.asarray(n_zero)
+    out = [""] * len(d)
+    for j in np.flatnonzero(~(_EPS * d ** 2 <= PRECISION_RTOL)
+                            | ((n_zero > 0) & ~(tol <= PRECISION_RTOL))):
+        dj, tj, zj = d[j], tol[j], n_zero[j]
         notes = []
         if not _EPS * dj ** 2 <= PRECISION_RTOL:
             notes.append(f"damping rates up to {dj:.3g} w_c: the attitude eigenvalues' real "
@@ -777,7 +780,7 @@ def _scale_notes(Dm, Km, rate, n_zero) -> list[str]:
                          f"tolerance of {tj:.3g} w_c^2 (stiffnesses up to "
                          f"{tj / (ZERO_RTOL * n * _EPS):.3g} w_c^2): they may be attitude "
                          "stiffnesses")
-        out.append("; ".join(notes))
+        out[j] = "; ".join(notes)
     return out
 
 
