@@ -134,6 +134,25 @@ def test_an_injected_failure_in_the_batch_is_one_error_row(monkeypatch):
     assert (clean["status"] == "ok").sum() == 7  # two slack rows among the rest
 
 
+def test_a_chunk_evaluated_point_by_point_keeps_its_modes(tmp_path, monkeypatch):
+    """When the batch fails, the points evaluated one by one still give their modes: the
+    modes table equals the clean run's (frequencies and damping ratios to 1e-9 / 1e-6)."""
+    axes = {"orbit.rate": [0.5, 2.0], "tethers.stiffness": [100.0, 3e4]}
+    sweep(PLATE, axes, workers=1, progress=False, path=tmp_path / "a.csv",
+          modes_path=tmp_path / "am.csv")
+    monkeypatch.setattr(sweep_mod, "classify_batch",
+                        lambda *a, **k: (_ for _ in ()).throw(FloatingPointError("x")))
+    df = sweep(PLATE, axes, workers=1, progress=False, path=tmp_path / "b.csv",
+               modes_path=tmp_path / "bm.csv")
+    assert df.attrs["fallback_rows"] == (0, 1, 2, 3)
+    clean, fell = gs.read_sweep(tmp_path / "am.csv"), gs.read_sweep(tmp_path / "bm.csv")
+    assert len(fell) == len(clean) > 0
+    assert fell["point"].tolist() == clean["point"].tolist()
+    np.testing.assert_allclose(fell["frequency_rad_s"], clean["frequency_rad_s"], rtol=1e-9,
+                               atol=1e-12)
+    np.testing.assert_allclose(fell["damping_ratio"], clean["damping_ratio"], rtol=1e-6)
+
+
 def _assert_rows_equal(a, b):
     for c in a.columns:
         if c in ("max_real_rad_s", "max_real_per_wc", "efold_orbits", "min_damping_ratio"):
@@ -319,6 +338,8 @@ def test_rows_equal_assess_on_random_points_of_every_shipped_system(name):
             Axis("tethers.damping", [*(10 ** rng.uniform(-1, 1, n)), 1.0], scale=True)]
     n += 1
     df = sweep(system, axes, "zip", workers=1, progress=False)
+    # the rows with a verdict come from the batched path, not from assess itself
+    assert not set(df.attrs["fallback_rows"]) & set(np.flatnonzero(df["status"] == "ok"))
     plan = sweep_plan(system, axes, "zip")
     seen = set()
     for i, v in enumerate(plan.values(0, n)):
