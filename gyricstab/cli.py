@@ -332,7 +332,7 @@ def _run_sweep(args) -> int:
 
 def _run_one_sweep(args, spec_path) -> None:
     from .analysis.plotting import needs_modes, save_chart
-    from .analysis.sweep import DEFAULT_CHUNK_SIZE, sweep
+    from .analysis.sweep import DEFAULT_CHUNK_SIZE, summary_line, sweep
     from .analysis.sweepio import read_sweep
     from .model.spec import check_outputs, load_sweep
 
@@ -369,11 +369,8 @@ def _run_one_sweep(args, spec_path) -> None:
             save_chart(df, spec.axes, k, target, modes=modes, x=spec.output.get("x"),
                        y=spec.output.get("y"), title=spec.description or spec.name)
     if not args.quiet:
-        counts = summary.verdicts
-        summary_text = ", ".join(f"{v} {int(counts[v])}" for v in
-                                 ("asymptotically_stable", "stable", "drift", "unstable",
-                                  "error") if v in counts)
-        print(f"{spec.name}: {summary.n_points} points ({summary_text})")
+        counts = summary_line(summary.verdicts, summary.statuses)
+        print(f"{spec.name}: {summary.n_points} points ({counts})")
         charts = ([chart] if chart else []) + [t for _, t in more]
         print(f"wrote {out}" + (f", {modes}" if modes else "")
               + "".join(f", {c}" for c in charts)
