@@ -365,7 +365,8 @@ def test_rows_equal_assess_on_random_points_of_every_shipped_system(name):
         else:
             assert row["verdict"] == "unstable", where
     assert "ok" in seen and seen <= set(STATUSES) - {"error", "folded"}
-    if system.orbit.rate is not None:
+    if system.orbit.rate is not None and system.mass_tether is None:
+        # (tethers.* leaves the P1-P2 tether alone: with one, it still holds the masses)
         assert df["status"].iloc[-1] == "no_equilibrium"
 
 

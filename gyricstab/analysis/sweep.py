@@ -136,8 +136,8 @@ __all__ = [
     "efold_orbits",
     "evaluate_chunk",
     "point_system",
-    "sweep",
     "summary_line",
+    "sweep",
     "sweep_plan",
     "sweep_summary",
 ]
