@@ -24,23 +24,30 @@ import numpy as np
 
 from gyricstab.theory.spectral import (
     NOISE_MARGIN,
+    PERVASIVE_MARGIN,
+    PRECISION_BAND,
     RESOLUTION_SAFETY,
     ZERO_RTOL,
     FirstOrder,
+    axis_damping_margin,
     condition_numbers,
     eigenvalue_resolution,
     first_order_growth,
     inertia_counts,
     inverse_iteration,
     normalized_state_matrix,
+    precision_notes,
     resolution_cap,
     resolution_from_condition,
     sort_order,
+    spectrum_precision,
+    zero_tolerance,
 )
-from gyricstab.theory.spectrum import analyse_stack
+from gyricstab.theory.spectrum import SOURCES, analyse_stack
 from gyricstab.theory.theorems import REGISTRY, BatchFacts, theorem_index
 
-__all__ = ["DAMPING_SAFETY", "MISSED_MARGIN", "RESOLUTION_BAND", "classify_batch"]
+__all__ = ["DAMPING_SAFETY", "MISSED_CERTAIN", "MISSED_MARGIN", "RESOLUTION_BAND",
+           "classify_batch"]
 
 _EPS = np.finfo(float).eps
 
@@ -53,10 +60,16 @@ DAMPING_SAFETY = 10.0
 (against an upper bound of the noise) for the batch to call it pervasive there."""
 
 MISSED_MARGIN = 0.5 * NOISE_MARGIN
-"""At most this margin (against a lower bound of the noise), the damping misses the mode:
+"""At most this margin (against a lower bound of the noise), the damping may miss the mode:
 a computed null vector of a mode the damping misses exactly shows ``|Dm u|`` of the order of
 the rounding noise itself (margins of 1 to 2 here, 1e-11 in assess's SVD when a symmetry keeps
-the zeros), half of the threshold ``NOISE_MARGIN`` assess applies."""
+the zeros).  Such a mode is then checked by assess's own test at its frequency
+(:func:`~gyricstab.theory.spectral.axis_damping_margin`), which must be at most a tenth of
+the precision band (:data:`MISSED_CERTAIN`)."""
+
+MISSED_CERTAIN = 0.1 * PRECISION_BAND * PERVASIVE_MARGIN
+"""assess's margin at most this: the damping surely misses the mode, and assess does not
+flag it as precision-limited (its band starts at ``PRECISION_BAND * PERVASIVE_MARGIN``)."""
 
 
 def classify_batch(Km, Gm, Dm, rtol: float = ZERO_RTOL, separation: float = RESOLUTION_BAND,
@@ -154,7 +167,10 @@ def classify_batch(Km, Gm, Dm, rtol: float = ZERO_RTOL, separation: float = RESO
     zero_pair = _zero_pair(w, free)
     growth[zero_pair] = 0.0
 
-    near = (np.abs(w.real) <= resolution_cap(normA)[:, None]) & (w.imag >= 0) & ~zero_pair
+    cap_all = resolution_cap(normA)[:, None]
+    near = (np.abs(w.real) <= cap_all) & (w.imag >= 0) & ~zero_pair
+    # an eigenvalue that may not be resolved even in modulus: assess flags it, its analysis
+    undecided |= np.any(near & (np.hypot(w.real, w.imag) <= cap_all), -1)
     if max_near is not None:
         undecided |= near.sum(-1) > max_near
     rows, cols = np.nonzero(near & ~undecided[:, None])
@@ -173,10 +189,20 @@ def classify_batch(Km, Gm, Dm, rtol: float = ZERO_RTOL, separation: float = RESO
     verdict, theorem, pervasive, undamped = _decide(facts, N)
     growth[undamped] = 0.0
     zeta = _assess_damping_ratio(w, growth)
+    # the screen's points: only the stiffness and the damping ratio can limit the precision
+    # (every eigenvalue it decides is resolved, estimated or structural, and the margins it
+    # relies on are clear of the precision band)
+    nothing = np.zeros(N, dtype=int)
+    limited, note = precision_notes(kev, zero_tolerance(kev, rtol), zeta, nothing, nothing,
+                                    np.zeros(N), ~dz)
     # what the screen leaves, the analysis of assess decides (batched, to the bit)
     rest = np.nonzero((verdict == "") & finite)[0]
     for part in _analysable(Km, Gm, Dm, rest, rtol, gz, dz):
         idx, full = part
+        limited[idx], note[idx] = spectrum_precision(
+            kev[idx], rtol, full.eigenvalues, full.resolution, full.growth,
+            full.source == SOURCES.index("structure"), full.source == SOURCES.index("unresolved"),
+            full.undamped.margin, ~dz[idx])
         verdict[idx] = full.verdict
         theorem[idx] = full.theorem
         pervasive[idx] = full.pervasive.tolist()
@@ -191,7 +217,8 @@ def classify_batch(Km, Gm, Dm, rtol: float = ZERO_RTOL, separation: float = RESO
         "max_real": np.where(decided, growth.max(-1), np.nan),
         "min_damping_ratio": np.where(decided, zeta, np.nan),
         "pervasive": pervasive, "n_neg": n_neg, "n_zero": n_zero, "eigenvalues": w,
-        "growth": growth,
+        "growth": growth, "precision_limited": np.where(decided, limited, False),
+        "precision_note": np.where(decided, note, "").astype(object),
     }
 
 
@@ -230,10 +257,11 @@ def _free_coordinate(kev, kvec, Dm, n_zero) -> np.ndarray:
     """Points with one zero eigenvalue of ``K`` on whose null vector ``v0`` the damping
     vanishes (``v0^T D v0 = 0``): a free coordinate, the double zero is a Jordan block.
 
-    The damping must also fail assess's pervasive-damping test on ``v0`` surely:
-    ``||Dm v0||`` at most a tenth of ``NOISE_MARGIN`` times a lower bound of its rounding
-    noise, ``RESOLUTION_SAFETY eps ||Dm||_F / sqrt(n)`` (its last term, ``||Dm||_2`` bounded
-    below), so that the damping is reported not pervasive as assess reports it.
+    The damping must also fail assess's pervasive-damping test on ``v0`` surely, below its
+    precision band: ``||Dm v0||`` at most ``PRECISION_BAND * PERVASIVE_MARGIN`` times a lower
+    bound of its rounding noise, ``RESOLUTION_SAFETY eps ||Dm||_F / sqrt(n)`` (its last term,
+    ``||Dm||_2`` bounded below), so that the damping is reported not pervasive, and not
+    precision-limited, as assess reports it.
     """
     N, n = kev.shape
     one = np.nonzero(n_zero == 1)[0]
@@ -244,7 +272,10 @@ def _free_coordinate(kev, kvec, Dm, n_zero) -> np.ndarray:
         normD = np.linalg.norm(Dm[one], axis=(-2, -1))  # Frobenius: a bound on the 2-norm
         action = np.linalg.norm(np.einsum("nij,nj->ni", Dm[one], v0), axis=-1)
         floor = RESOLUTION_SAFETY * _EPS * normD / np.sqrt(n)
-        free[one] = (d0 <= ZERO_RTOL * n * _EPS * normD) & (action <= 0.1 * NOISE_MARGIN * floor)
+        # assess's margin on v0 at most PRECISION_BAND * PERVASIVE_MARGIN: not pervasive, and
+        # not within its precision band either (docs/accuracy.md)
+        free[one] = (d0 <= ZERO_RTOL * n * _EPS * normD) & (
+            action <= PRECISION_BAND * PERVASIVE_MARGIN * floor)
     return free
 
 
@@ -341,10 +372,14 @@ def _near_axis(Km, Gm, Dm, A, w, normA, norm_K, rows, cols, band, growth,
         nG = np.linalg.norm(Gm[rw], axis=(-2, -1))  # ||Gm||_2 within [F / sqrt(n), F]
         lo, hi = _damping_margin(Km[rw], Gm[rw], Dm[rw], om[weak], u[weak], norm_K[rw],
                                  (nG / np.sqrt(n), nG))
-        # assess's test (margin > NOISE_MARGIN) surely passes, or surely fails: the damping
+        # assess's test (margin > PERVASIVE_MARGIN) surely passes, or surely fails: the damping
         # misses the mode, which stays on the axis (assess: a "structure" estimate, growth 0)
-        damped[weak] = (lo > DAMPING_SAFETY * NOISE_MARGIN) & (fo.damping_work[weak] > 0)
-        missed[weak] = hi <= MISSED_MARGIN
+        damped[weak] = (lo > DAMPING_SAFETY * PERVASIVE_MARGIN) & (fo.damping_work[weak] > 0)
+        maybe = np.nonzero(hi <= MISSED_MARGIN)[0]
+        if len(maybe):  # assess's own margin at the frequency, clear of its precision band
+            wm = weak[maybe]
+            missed[wm] = axis_damping_margin(Km[rows[wm]], Gm[rows[wm]], Dm[rows[wm]],
+                                             om[wm]) <= MISSED_CERTAIN
     # inverse iteration mixes in other modes by ~res/gap: keep clear of clusters
     clustered = gap <= 1e3 * np.maximum(res, floor)
     usable = ~resolved & damped & (om > 0) & (np.abs(fo.growth) <= 10.0 * res)

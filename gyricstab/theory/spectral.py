@@ -25,8 +25,18 @@ Conventions
 * **Rounding noise** (:func:`rounding_noise`) of ``X V`` when ``V`` is a computed near-null
   space of a pencil ``Q`` with the other singular pairs ``(s_j, v_j)``: ``RESOLUTION_SAFETY
   eps (s_Q sqrt(sum_j ||X v_j||^2 / s_j^2) + ||X||)`` (first-order subspace perturbation).
-  A quantity is nonzero when it clears ``NOISE_MARGIN = 10`` noises: the pervasive-damping
-  test (:func:`restricted_null`, :func:`damping_clear`).
+  The damping acts on ``V`` when ``sigma_min(Dm V)`` clears ``PERVASIVE_MARGIN = 1`` noise
+  (the pervasive-damping test: :func:`restricted_null`, :func:`damping_clear`); a structural
+  block (``G`` or ``D`` on the null space of ``K``) is nonzero when it clears
+  ``NOISE_MARGIN = 10`` noises.  The derivation is in docs/accuracy.md.
+* **Cross-check** (:func:`cross_check_bounds`): a dense real part's sign is certain beyond
+  ``CROSS_CHECK_BAND = 10`` resolutions; the theorem and the eigenvalues disagree only where
+  no sign within that band reconciles them.
+* **Precision limits** (:func:`precision_notes`): what double precision could not resolve
+  (a stiffness eigenvalue counted as zero above the eigensolver's rounding
+  :func:`zero_floor`, an eigenvalue not resolved even in modulus, a real part below
+  resolution with no estimate, a non-finite damping ratio, a pervasive margin within
+  :data:`PRECISION_BAND`), said in words.
 * **Krein energy** (:func:`krein_energy`, :func:`krein_matrix`) of an undamped mode ``i w``,
   ``u^H (2 w I - i Gm) u``; its sign is the Krein signature (the mode's energy is ``w``
   times it).
@@ -55,27 +65,36 @@ import numpy as np
 import scipy.linalg as sla
 
 __all__ = [
+    "CROSS_CHECK_BAND",
     "NOISE_MARGIN",
+    "PERVASIVE_MARGIN",
+    "PRECISION_BAND",
     "RESOLUTION_SAFETY",
     "ZERO_RTOL",
+    "CrossCheck",
     "FirstOrder",
     "MassNormalized",
     "NullSplit",
+    "axis_damping_margin",
     "axis_pencil",
     "cluster_growth",
     "cluster_labels",
     "clusters",
     "condition_numbers",
+    "cross_check_bounds",
     "damping_clear",
     "eigenvalue_resolution",
+    "eigenvalue_verdict",
     "first_order_growth",
     "inertia_counts",
     "inverse_iteration",
     "krein_energy",
     "krein_matrix",
     "mass_normalize",
+    "min_damping_ratio",
     "normalized_state_matrix",
     "null_split",
+    "precision_notes",
     "quadratic_pencil",
     "resolution_cap",
     "resolution_from_condition",
@@ -84,8 +103,10 @@ __all__ = [
     "sort_order",
     "sorted_eigenvalues",
     "spectral_verdict",
+    "spectrum_precision",
     "state_matrix",
     "zero_eigenvalues",
+    "zero_floor",
     "zero_tolerance",
 ]
 
@@ -98,7 +119,25 @@ RESOLUTION_SAFETY = 10.0
 """Safety factor of the eigenvalue resolution ``eps * ||A||_F * kappa_j``."""
 
 NOISE_MARGIN = 10.0
-"""How many rounding noises a quantity must clear to count as nonzero."""
+"""How many rounding noises a structural quantity (a block of ``G`` or ``D`` on the null
+space of ``K``) must clear to count as nonzero."""
+
+PERVASIVE_MARGIN = 1.0
+"""How many rounding noises (:func:`rounding_noise`) ``sigma_min(Dm V)`` must clear for the
+damping to count as acting on an undamped eigenspace ``V`` (the pervasive-damping test).  The
+noise is already a bound with the safety :data:`RESOLUTION_SAFETY` over the first-order
+backward-error estimate (docs/accuracy.md): measured against 40 digits the computed
+``sigma_min`` is within 0.015 noises of the exact one, and a mode the damping misses exactly
+shows at most 0.03 noises."""
+
+PRECISION_BAND = 0.3
+"""A pervasive margin in ``(PRECISION_BAND * PERVASIVE_MARGIN, PERVASIVE_MARGIN]`` is
+*precision-limited*: the damping is not certified to act, but neither is it surely absent
+(exactly missed modes measure below 0.03)."""
+
+CROSS_CHECK_BAND = 10.0
+"""The theorem-vs-eigenvalue cross-check takes the sign of a dense real part as certain only
+beyond ``CROSS_CHECK_BAND`` times its resolution (:func:`cross_check_bounds`)."""
 
 
 # --------------------------------------------------------------------------------------
@@ -617,7 +656,7 @@ def rounding_noise(X, others, svals, scale, norm=None) -> np.ndarray:
 
 
 def restricted_null(X, V, noise: float) -> tuple[np.ndarray, float]:
-    """Basis (within span ``V``) of the ``c`` with ``||X V c|| <= NOISE_MARGIN noise``.
+    """Basis (within span ``V``) of the ``c`` with ``||X V c|| <= PERVASIVE_MARGIN noise``.
 
     Returns
     -------
@@ -638,7 +677,7 @@ def restricted_null(X, V, noise: float) -> tuple[np.ndarray, float]:
     _, s, Wh = np.linalg.svd(X @ V)
     s_full = np.zeros(V.shape[1])
     s_full[: len(s)] = s
-    thr = NOISE_MARGIN * noise
+    thr = PERVASIVE_MARGIN * noise
     k = int(np.sum(s_full <= thr))
     W = Wh.conj().T
     basis = W[:, V.shape[1] - k:] if k else np.zeros((V.shape[1], 0), dtype=complex)
@@ -649,7 +688,7 @@ def restricted_null(X, V, noise: float) -> tuple[np.ndarray, float]:
 def damping_clear(stiffness, gyric, damping, frequency, action) -> np.ndarray:
     """Whether damping visibly acts on near-axis modes: the batched pervasiveness test.
 
-    ``action = |Dm u| / |u|`` of a mode near ``i w`` must clear :data:`NOISE_MARGIN` times the
+    ``action = |Dm u| / |u|`` of a mode near ``i w`` must clear :data:`PERVASIVE_MARGIN` times the
     :func:`rounding_noise` of ``Dm`` on the near-null vector of ``Q0(i w)``
     (:func:`axis_pencil`), with scale ``||Km|| + w^2 + w ||Gm||``: the test
     :func:`gyricstab.theory.stability.assess` applies to each cluster.
@@ -673,7 +712,44 @@ def damping_clear(stiffness, gyric, damping, frequency, action) -> np.ndarray:
     scale = nK + om**2 + om * nG
     noise = rounding_noise(np.asarray(damping, dtype=float).astype(complex), split.others,
                            split.others_sv, scale)
-    return action > NOISE_MARGIN * noise
+    return action > PERVASIVE_MARGIN * noise
+
+
+def axis_damping_margin(stiffness, gyric, damping, frequency) -> np.ndarray:
+    """The pervasive-damping margin of a single undamped mode near ``i w``, for stacks.
+
+    ``|Dm u| / noise`` with ``u`` the smallest right singular vector of the Hermitian
+    ``Q0(i w)`` (:func:`axis_pencil`) and the noise of :func:`rounding_noise` over the other
+    singular pairs, scale ``s_Q = ||Km||_2 + w^2 + w ||Gm||_2``: assess's margin on that
+    mode, taken at ``w`` (the batch takes the damped frequency, which differs from the
+    undamped one at second order in ``D``).
+
+    Parameters
+    ----------
+    stiffness, gyric, damping : array (k, n, n)
+    frequency : array (k,)
+
+    Examples
+    --------
+    >>> K, G = np.diag([1.0, 4.0])[None], np.zeros((1, 2, 2))
+    >>> D = np.diag([0.0, 1.0])[None]
+    >>> axis_damping_margin(K, G, D, np.array([1.0])).tolist()   # the damping misses x1
+    [0.0]
+    """
+    om = np.asarray(frequency, dtype=float)
+    Km = np.asarray(stiffness, dtype=float)
+    Gm = np.asarray(gyric, dtype=float)
+    Dm = np.asarray(damping, dtype=float)
+    Q = axis_pencil(Km, Gm, om)
+    split = null_split(0.5 * (Q + np.conj(np.swapaxes(Q, -1, -2))), 1)
+    nK = np.linalg.norm(Km, 2, axis=(-2, -1))
+    nG = np.linalg.norm(Gm, 2, axis=(-2, -1))
+    noise = rounding_noise(Dm.astype(complex), split.others, split.others_sv,
+                           nK + om**2 + om * nG)
+    action = np.linalg.norm(np.einsum("kij,kj->ki", Dm, split.basis[..., 0]), axis=-1)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return np.where(noise > 0, action / np.where(noise > 0, noise, 1.0),
+                        np.where(action > 0, np.inf, 0.0))
 
 
 # --------------------------------------------------------------------------------------
@@ -789,3 +865,231 @@ def cluster_growth(V, damping, krein: np.ndarray, frequency: float):
     growth = np.array([-frequency * float(np.real(mu[j])) for j in order])
     signs = [int(np.sign(np.real(C[:, j].conj() @ krein @ C[:, j]))) for j in order]
     return growth, signs
+
+
+# --------------------------------------------------------------------------------------
+# the cross-check and the precision limits
+# --------------------------------------------------------------------------------------
+def eigenvalue_verdict(growth, on_axis, defective) -> np.ndarray:
+    """The eigenvalues' verdict from the growth rates as reported, for stacks ``(..., N)``.
+
+    ``unstable`` if some growth rate is > 0, else ``drift`` if an on-axis eigenvalue is
+    defective, else ``stable`` if one is on the axis, else ``asymptotically_stable``.
+
+    Examples
+    --------
+    >>> eigenvalue_verdict([[-1.0, 0.0], [-1.0, 2.0]], [[False, True], [False, False]],
+    ...                    [[False, False], [False, False]]).tolist()
+    ['stable', 'unstable']
+    """
+    g = np.asarray(growth, dtype=float)
+    on = np.asarray(on_axis, dtype=bool)
+    df = np.asarray(defective, dtype=bool)
+    out = np.where(np.any(g > 0, -1), "unstable",
+                   np.where(np.any(df & on, -1), "drift",
+                            np.where(np.any(on, -1), "stable", "asymptotically_stable")))
+    return np.asarray(out).astype(object).astype(str)
+
+
+class CrossCheck(NamedTuple):
+    """What the eigenvalues allow, for :func:`cross_check_bounds` (a named tuple).
+
+    Examples
+    --------
+    >>> cross_check_bounds([[1e-14 + 1j, -1.0]], [[1e-15, 1e-15]], [[1e-14, -1.0]],
+    ...                    [[True, True]], [[False, False]], [[False, False]]).n_possible.tolist()
+    [1]
+    """
+
+    verdicts: tuple
+    """Three ``(...,)`` arrays of str: the eigenvalues' verdict with every uncertain sign taken
+    negative, zero (on the axis) and positive."""
+    n_sure: np.ndarray
+    """Growth rates > 0 whose sign is certain."""
+    n_possible: np.ndarray
+    """Growth rates that may be > 0 (the certain ones and the uncertain ones)."""
+    uncertain: np.ndarray
+    """``(..., N)``: dense real parts within ``band`` resolutions of zero."""
+
+
+def cross_check_bounds(eigenvalues, resolution, growth, dense, on_axis, defective,
+                       band: float = CROSS_CHECK_BAND) -> CrossCheck:
+    """The eigenvalue verdicts and unstable-root counts the spectrum allows, for stacks.
+
+    A dense real part taken as resolved (``dense``, ``|Re| > res``) may still have the wrong
+    sign when the resolution, a first-order bound with a safety factor, is underestimated
+    (an ill-conditioned or clustered eigenvalue, whose condition number comes from the same
+    rounded eigenvectors): within ``band * res`` its sign is *uncertain*.  First-order
+    estimates and structural zeros are taken as they are.  The theorem and the eigenvalues
+    disagree only if no choice of the uncertain signs reconciles them (docs/accuracy.md).
+
+    Parameters
+    ----------
+    eigenvalues, resolution, growth : array (..., N)
+        Dense eigenvalues, their resolution, the growth rates reported.
+    dense, on_axis, defective : array (..., N) bool
+        Growth from the dense value; on the axis; defective there.
+    band : float
+
+    Returns
+    -------
+    CrossCheck
+
+    Examples
+    --------
+    >>> cc = cross_check_bounds([[2e-15 + 1j, 5e-12 + 2j]], [[1e-15, 1e-15]],
+    ...                         [[2e-15, 5e-12]], [[True, True]], [[False, False]],
+    ...                         [[False, False]])
+    >>> [v.tolist() for v in cc.verdicts], cc.n_sure.tolist(), cc.n_possible.tolist()
+    ([['unstable'], ['unstable'], ['unstable']], [1], [2])
+    """
+    w = np.asarray(eigenvalues)
+    res = np.asarray(resolution, dtype=float)
+    g = np.asarray(growth, dtype=float)
+    on = np.asarray(on_axis, dtype=bool)
+    df = np.asarray(defective, dtype=bool)
+    unsure = np.asarray(dense, dtype=bool) & (np.abs(w.real) <= band * res)
+    mag = np.where(unsure, np.maximum(np.abs(g), np.finfo(float).tiny), 0.0)
+    verdicts = (eigenvalue_verdict(np.where(unsure, -mag, g), on & ~unsure, df),
+                eigenvalue_verdict(np.where(unsure, 0.0, g), on | unsure, df & ~unsure),
+                eigenvalue_verdict(np.where(unsure, mag, g), on & ~unsure, df))
+    n_sure = np.sum((g > 0) & ~unsure, -1)
+    n_possible = np.sum((g > 0) | unsure, -1)
+    return CrossCheck(verdicts, n_sure, n_possible, unsure)
+
+
+def zero_floor(eigenvalues) -> np.ndarray:
+    """``n * eps * max|eig|``: the symmetric eigensolver's own rounding, for stacks ``(..., n)``.
+
+    An eigenvalue counted as zero (:func:`zero_tolerance`, 100 times this) but above this
+    floor may be a genuine, unresolved small eigenvalue: :func:`precision_notes` says so.
+
+    Examples
+    --------
+    >>> bool(zero_floor([1.0, 0.0]) == 2 * np.finfo(float).eps)
+    True
+    """
+    ev = np.asarray(eigenvalues, dtype=float)
+    return ev.shape[-1] * _EPS * np.max(np.abs(ev), axis=-1, initial=0.0)
+
+
+def min_damping_ratio(eigenvalues, growth) -> np.ndarray:
+    """The smallest damping ratio ``-g / |g + i Im w|`` over the eigenvalues with ``Im >= 0``,
+    nan where that is 0 (for stacks ``(..., N)``; nan where every one is nan).
+
+    Examples
+    --------
+    >>> min_damping_ratio(np.array([[-1.0 + 1j, -1.0 - 1j, 0j]]), np.array([[-1.0, -1.0, 0.0]]))
+    array([0.70710678])
+    """
+    w = np.asarray(eigenvalues)
+    g = np.asarray(growth, dtype=float)
+    absl = np.hypot(g, w.imag)
+    with np.errstate(all="ignore"):
+        zeta = np.where((w.imag >= 0) & (absl > 0), -g / absl + 0.0, np.nan)
+    return np.where(np.all(np.isnan(zeta), -1), np.nan,
+                    np.nanmin(np.where(np.isnan(zeta), np.inf, zeta), -1))
+
+
+def precision_notes(stiffness_eigenvalues, zero_tol, zeta, unresolved, lost, margin,
+                    damped) -> tuple[np.ndarray, np.ndarray]:
+    """Which verdicts double precision limited, and a sentence saying what, for stacks.
+
+    Parameters
+    ----------
+    stiffness_eigenvalues : array (P, n)
+        Eigenvalues of ``Km``.
+    zero_tol : array (P,)
+        Their zero tolerance (:func:`zero_tolerance`).
+    zeta : array (P,)
+        The smallest damping ratio reported (:func:`min_damping_ratio`).
+    unresolved : array (P,) int
+        Eigenvalues (``Im >= 0``) with ``|Re|`` below resolution and no first-order estimate.
+    lost : array (P,) int
+        Eigenvalues (``Im >= 0``, not a structural zero) with ``|lambda| <= resolution``:
+        not resolved even in modulus.
+    margin : array (P,)
+        The pervasive margin.
+    damped : array (P,) bool
+        ``D`` is not zero.
+
+    Returns
+    -------
+    limited : numpy.ndarray (P,) bool
+    note : numpy.ndarray (P,) object
+        ``""`` where nothing limited the precision; else the reasons, joined by ``"; "``.
+
+    Examples
+    --------
+    >>> lim, note = precision_notes(np.array([[1e-14, 1.0]]), np.array([1e-13]), [0.1], [0], [0],
+    ...                             [1e6], [True])
+    >>> bool(lim[0]), note[0].split(' (')[0]
+    (True, '1 stiffness eigenvalue(s) counted as zero lie above the eigensolver rounding')
+    """
+    kev = np.abs(np.asarray(stiffness_eigenvalues, dtype=float))
+    tol = np.asarray(zero_tol, dtype=float)
+    floor = zero_floor(kev)
+    big = np.max(kev, -1, initial=0.0)
+    hidden = (kev <= tol[:, None]) & (kev > floor[:, None])
+    zeta = np.asarray(zeta, dtype=float)
+    unresolved = np.asarray(unresolved)
+    lost = np.asarray(lost)
+    margin = np.asarray(margin, dtype=float)
+    band = (np.asarray(damped, dtype=bool) & (margin > PRECISION_BAND * PERVASIVE_MARGIN)
+            & (margin <= PERVASIVE_MARGIN))
+    P = kev.shape[0]
+    note = np.full(P, "", dtype=object)
+    limited = np.zeros(P, dtype=bool)
+    for p in range(P):
+        why = []
+        if hidden[p].any():
+            rel = kev[p][hidden[p]] / big[p]
+            span = f"{rel.min():.2g}" + (f" .. {rel.max():.2g}" if len(rel) > 1 else "")
+            why.append(f"{len(rel)} stiffness eigenvalue(s) counted as zero lie above the "
+                       f"eigensolver rounding ({span} of the largest; floor "
+                       f"{floor[p] / big[p]:.2g}, tolerance {tol[p] / big[p]:.2g}): the "
+                       "spread of K exceeds double precision")
+        if lost[p]:
+            why.append(f"{int(lost[p])} eigenvalue(s) not resolved even in modulus "
+                       "(|lambda| <= resolution): the spectrum spans more than double "
+                       "precision resolves")
+        if unresolved[p]:
+            why.append(f"{int(unresolved[p])} eigenvalue(s) with |Re| below resolution and "
+                       "no first-order estimate (growth reported as 0)")
+        if not np.isfinite(zeta[p]):
+            why.append("the smallest damping ratio is not finite")
+        if band[p]:
+            why.append(f"the damping acts on a mode only within rounding noise (pervasive "
+                       f"margin {margin[p]:.2g}, certified above {PERVASIVE_MARGIN:g}): "
+                       "not certified pervasive")
+        if why:
+            limited[p] = True
+            note[p] = "; ".join(why)
+    return limited, note
+
+
+def spectrum_precision(stiffness_eigenvalues, rtol, eigenvalues, resolution, growth,
+                       structural, unresolved, margin, damped) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`precision_notes` of analysed spectra (stacks ``(P, N)``): what ``assess`` flags.
+
+    ``structural``: growth kept at its value by the structure (a zero, or on the axis);
+    ``unresolved``: below resolution with no estimate.  An eigenvalue with ``Im >= 0`` that
+    is neither and has ``|lambda| <= res`` is not resolved even in modulus.
+
+    Examples
+    --------
+    >>> w = np.array([[1e-20 + 1e-3j, 1e-20 - 1e-3j]])
+    >>> lim, note = spectrum_precision(np.array([[1.0]]), ZERO_RTOL, w, np.full((1, 2), 1.0),
+    ...                                np.zeros((1, 2)), np.zeros((1, 2), bool),
+    ...                                np.zeros((1, 2), bool), [0.0], [False])
+    >>> bool(lim[0]), note[0].split(":")[0]
+    (True, '1 eigenvalue(s) not resolved even in modulus (|lambda| <= resolution)')
+    """
+    kev = np.asarray(stiffness_eigenvalues, dtype=float)
+    w = np.asarray(eigenvalues)
+    upper = w.imag >= 0
+    unres = np.asarray(unresolved, dtype=bool) & upper
+    lost = upper & ~np.asarray(structural, dtype=bool) & ~unres & (
+        np.hypot(w.real, w.imag) <= np.asarray(resolution, dtype=float))
+    return precision_notes(kev, zero_tolerance(kev, rtol), min_damping_ratio(w, growth),
+                           unres.sum(-1), lost.sum(-1), margin, damped)

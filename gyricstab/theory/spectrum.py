@@ -28,6 +28,7 @@ import numpy as np
 
 from gyricstab.theory.spectral import (
     ZERO_RTOL,
+    cross_check_bounds,
     eigenvalue_resolution,
     inertia_counts,
     normalized_state_matrix,
@@ -35,7 +36,7 @@ from gyricstab.theory.spectral import (
     sort_order,
     zero_eigenvalues,
 )
-from gyricstab.theory.theorems import Facts, theorem_by_id, theorem_verdict
+from gyricstab.theory.theorems import Facts, theorem_agrees, theorem_by_id, theorem_verdict
 from gyricstab.theory.undamped import UndampedBatch, analyse_undamped_batch
 
 __all__ = ["SOURCES", "StackAnalysis", "analyse_stack", "match_estimates",
@@ -157,6 +158,7 @@ def analyse_stack(Km, Gm, Dm, rtol: float = ZERO_RTOL, gyric_zero=None,
                                    np.where(np.any(on_axis, -1), "stable",
                                             "asymptotically_stable"))).astype(object)
     n_unstable = np.sum(growth > 0, -1)
+    check = cross_check_bounds(w, res, growth, source == 0, on_axis, defective)
     pervasive = und.pervasive
     theorem = np.empty(P, dtype=object)
     th_verdict = np.empty(P, dtype=object)
@@ -173,13 +175,12 @@ def analyse_stack(Km, Gm, Dm, rtol: float = ZERO_RTOL, gyric_zero=None,
         t, v = theorem_verdict(*row[:2], *row[2:].astype(bool))
         t, v = str(t), str(v)
         theorem[mine], th_verdict[mine] = t, v
-        if v:
-            ok = ev_verdict[mine] == v
+        if v:  # a disagreement no uncertain sign reconciles (docs/accuracy.md)
             roots = theorem_by_id(t).unstable_roots
-            if roots is not None:
-                f = Facts(int(row[0]), int(row[1]), bool(row[2]), bool(row[3]), bool(row[4]))
-                ok &= n_unstable[mine] == roots(f)
-            consistent[mine] = ok
+            f = Facts(int(row[0]), int(row[1]), bool(row[2]), bool(row[3]), bool(row[4]))
+            consistent[mine] = theorem_agrees(v, None if roots is None else roots(f),
+                                              check.verdicts, check.n_sure,
+                                              check.n_possible)[mine]
             verdict[mine] = v
     return StackAnalysis(
         eigenvalues=w, vectors=X, resolution=res, growth=growth, source=source,

@@ -41,9 +41,15 @@ import numpy as np
 
 from gyricstab.theory.gyric import GyricSystem
 from gyricstab.theory.modes import MODE_FIELDS, build_modes, to_jsonable
-from gyricstab.theory.spectral import ZERO_RTOL, inertia_counts, mass_normalize
+from gyricstab.theory.spectral import (
+    ZERO_RTOL,
+    cross_check_bounds,
+    inertia_counts,
+    mass_normalize,
+    spectrum_precision,
+)
 from gyricstab.theory.spectrum import SOURCES, analyse_stack
-from gyricstab.theory.theorems import Facts, theorem_by_id
+from gyricstab.theory.theorems import Facts, disagreement, theorem_by_id
 
 from ..core.arrays import inertia_ratios
 from ..errors import ParameterError
@@ -171,6 +177,13 @@ class StabilityReport:
         Orbit rate ``w_c`` [rad/s] and the rigid-body gravity-gradient parameters
         ``k1 = (I2 - I3)/I1``, ``k3 = (I2 - I1)/I3`` of the system inertia, when the model has
         them.
+    precision_limited : bool
+        Double precision limited the verdict or its numbers (see ``precision_note``).
+    precision_note : str
+        What limited it (``""`` if nothing): stiffness eigenvalues counted as zero above the
+        eigensolver's rounding, eigenvalues not resolved even in modulus, real parts below
+        resolution with no estimate, a non-finite damping ratio, a pervasive margin within
+        rounding noise (:func:`gyricstab.theory.spectral.precision_notes`).
 
     Examples
     --------
@@ -203,6 +216,8 @@ class StabilityReport:
     orbit_rate: float | None = None
     k1: float | None = None
     k3: float | None = None
+    precision_limited: bool = False
+    precision_note: str = ""
 
     def to_dict(self) -> dict:
         """JSON-safe dict: plain floats, str, lists; complex numbers as ``[re, im]``."""
@@ -281,6 +296,8 @@ class StabilityReport:
         if not self.consistent:
             lines.append(f"WARNING: theorem says {self.theorem_verdict!r}, eigenvalues say "
                          f"{self.eigenvalue_verdict!r}")
+        if self.precision_limited:
+            lines.append(f"PRECISION-LIMITED: {self.precision_note}")
         if self.strongly_stable is not None:
             lines.append(f"undamped problem strongly stable: {self.strongly_stable}")
         if self.k1 is not None:
@@ -373,13 +390,21 @@ def assess(model, *, rtol: float = ZERO_RTOL) -> StabilityReport:
     k1, k3 = _rigid_parameters(sys_inertia)
 
     reason = decides.reason(facts, verdict, modes)
-    if not consistent:
-        msg = (f"theorem {theorem!r} gives {th_verdict!r} but the eigenvalues give "
-               f"{ev_verdict!r} ({n_unstable} with Re > 0); check the matrices and the "
-               "tolerances")
+    if not consistent:  # a disagreement beyond resolution (docs/accuracy.md): say how
+        cc = cross_check_bounds(s.eigenvalues[0], res, growth, s.source[0] == 0,
+                                s.on_axis[0], s.defective[0])
+        roots = None if decides.unstable_roots is None else decides.unstable_roots(facts)
+        msg = disagreement(theorem, th_verdict, roots, ev_verdict, int(cc.n_sure[()]),
+                           int(cc.n_possible[()]),
+                           any(str(v) == th_verdict for v in cc.verdicts)) + (
+            "; check the matrices and the tolerances")
         reason += " INCONSISTENT: " + msg + "."
         warnings.warn(msg, StabilityWarning, stacklevel=2)
 
+    limited, note = spectrum_precision(
+        np.linalg.eigh(Km[None])[0], rtol, s.eigenvalues, s.resolution, s.growth,
+        s.source == SOURCES.index("structure"), s.source == SOURCES.index("unresolved"),
+        und.margin, [not damping_zero])
     return StabilityReport(
         verdict=verdict, theorem=theorem, reason=reason, inertia=inert,
         damping_pervasive=facts.pervasive, pervasive_margin=float(und.margin),
@@ -387,6 +412,7 @@ def assess(model, *, rtol: float = ZERO_RTOL) -> StabilityReport:
         eigenvalue_verdict=ev_verdict, theorem_verdict=th_verdict, n_unstable=n_unstable,
         strongly_stable=und.strongly, krein_margin=und.krein_margin, modes=modes,
         eigenvalues=w, coordinates=sysg.coordinates, orbit_rate=orbit_rate, k1=k1, k3=k3,
+        precision_limited=bool(limited[0]), precision_note=str(note[0]),
     )
 
 

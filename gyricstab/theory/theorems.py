@@ -37,6 +37,8 @@ from typing import Any
 
 import numpy as np
 
+from gyricstab.theory.spectral import CROSS_CHECK_BAND
+
 __all__ = [
     "REGISTRY",
     "THEOREMS",
@@ -45,7 +47,9 @@ __all__ = [
     "Facts",
     "Outcome",
     "Theorem",
+    "disagreement",
     "eigenvalue_reason",
+    "theorem_agrees",
     "theorem_by_id",
     "theorem_for",
     "theorem_index",
@@ -454,3 +458,51 @@ def theorem_by_id(identifier: str) -> Theorem:
     'K > 0'
     """
     return _BY_ID[identifier]
+
+
+def theorem_agrees(verdict: str, roots, verdicts, n_sure, n_possible) -> np.ndarray:
+    """Whether a theorem's verdict (and root count) is reconciled by the spectrum, for stacks.
+
+    ``verdicts`` are the eigenvalue verdicts the uncertain signs allow
+    (:attr:`gyricstab.theory.spectral.CrossCheck.verdicts`); ``roots`` the number of
+    eigenvalues with ``Re > 0`` the theorem predicts (None: it predicts no number), which must
+    lie in ``[n_sure, n_possible]``.  Only a disagreement no uncertain sign removes is one.
+
+    Examples
+    --------
+    >>> v = (np.array(["unstable"]), np.array(["unstable"]), np.array(["unstable"]))
+    >>> theorem_agrees("unstable", 2, v, np.array([2]), np.array([3])).tolist()
+    [True]
+    >>> theorem_agrees("unstable", 2, v, np.array([3]), np.array([3])).tolist()
+    [False]
+    """
+    ok = np.zeros(np.shape(n_sure), dtype=bool)
+    for allowed in verdicts:
+        ok |= np.asarray(allowed) == verdict
+    if roots is not None:
+        ok &= (np.asarray(n_sure) <= roots) & (roots <= np.asarray(n_possible))
+    return ok
+
+
+def disagreement(theorem: str, verdict: str, roots, eigenvalue_verdict: str, n_sure: int,
+                 n_possible: int, verdict_allowed: bool = False) -> str:
+    """What :func:`gyricstab.theory.stability.assess` says when the theorem and the
+    eigenvalues disagree beyond resolution (:func:`theorem_agrees` False).
+
+    ``verdict_allowed``: some choice of the uncertain signs gives the theorem's verdict (so
+    the root count is what disagrees).
+
+    Examples
+    --------
+    >>> disagreement("thomson_tait_chetaev_pervasive", "unstable", 2, "unstable", 3, 3)[:78]
+    "theorem 'thomson_tait_chetaev_pervasive' predicts exactly 2 eigenvalue(s) with"
+    >>> disagreement("kelvin_tait_chetaev", "stable", None, "unstable", 1, 1)[:80]
+    "theorem 'kelvin_tait_chetaev' gives 'stable' but the eigenvalues give 'unstable'"
+    """
+    band = f"{CROSS_CHECK_BAND:g} times their resolution"
+    if eigenvalue_verdict != verdict and not verdict_allowed:
+        return (f"theorem {theorem!r} gives {verdict!r} but the eigenvalues give "
+                f"{eigenvalue_verdict!r} ({n_sure} eigenvalue(s) with Re > 0 beyond {band}, "
+                f"at most {n_possible})")
+    return (f"theorem {theorem!r} predicts exactly {roots} eigenvalue(s) with Re > 0 but the "
+            f"eigenvalues show {n_sure} beyond {band} (at most {n_possible} within it)")

@@ -44,6 +44,7 @@ import numpy as np
 
 from gyricstab.theory.spectral import (
     NOISE_MARGIN,
+    PERVASIVE_MARGIN,
     ZERO_RTOL,
     axis_pencil,
     cluster_growth,
@@ -310,7 +311,7 @@ def analyse_undamped_batch(Km, Gm, Dm, kev, kvec, zero_mask, has_damping) -> Und
         first = np.ones(len(hm), dtype=bool)
         first[1:] = rp[hm[1:]] != rp[hm[:-1]]
         margin[rp[hm[first]]] = np.minimum.reduceat(st.margins[hm], np.nonzero(first)[0])
-    failed = np.bincount(rp[hm], st.margins[hm] <= NOISE_MARGIN, minlength=P) > 0
+    failed = np.bincount(rp[hm], st.margins[hm] <= PERVASIVE_MARGIN, minlength=P) > 0
     pervasive = has_damping & ~failed
     return UndampedBatch(st.lam, st.pert, st.krein, st.defective, st.est_count, pervasive,
                          margin, st.undamped_stable, st.zero_present, st.krein_lists(),
@@ -389,7 +390,7 @@ def _noise_and_null(Dm, V, others, svals, scale, normD):
     _, s, Wh = np.linalg.svd(Dm @ V)
     s_full = np.zeros((k, g))
     s_full[:, : s.shape[-1]] = s
-    thr = NOISE_MARGIN * noise
+    thr = PERVASIVE_MARGIN * noise
     kz = np.sum(s_full <= thr[:, None], -1)
     with np.errstate(divide="ignore", invalid="ignore"):
         margin = np.where(noise > 0, s_full[:, -1] / np.where(noise > 0, noise, 1.0),
