@@ -404,7 +404,7 @@ def assess(model, *, rtol: float = ZERO_RTOL) -> StabilityReport:
     limited, note = spectrum_precision(
         np.linalg.eigh(Km[None])[0], rtol, s.eigenvalues, s.resolution, s.growth,
         s.source == SOURCES.index("structure"), s.source == SOURCES.index("unresolved"),
-        und.margin, [not damping_zero])
+        [und.margin], [not damping_zero])
     return StabilityReport(
         verdict=verdict, theorem=theorem, reason=reason, inertia=inert,
         damping_pervasive=facts.pervasive, pervasive_margin=float(und.margin),
