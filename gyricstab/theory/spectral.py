@@ -1040,7 +1040,8 @@ def precision_notes(stiffness_eigenvalues, zero_tol, zeta, unresolved, lost, mar
     P = kev.shape[0]
     note = np.full(P, "", dtype=object)
     limited = np.zeros(P, dtype=bool)
-    for p in range(P):
+    flagged = hidden.any(-1) | (lost > 0) | (unresolved > 0) | ~np.isfinite(zeta) | band
+    for p in np.nonzero(flagged)[0].tolist():
         why = []
         if hidden[p].any():
             rel = kev[p][hidden[p]] / big[p]
@@ -1062,9 +1063,8 @@ def precision_notes(stiffness_eigenvalues, zero_tol, zeta, unresolved, lost, mar
             why.append(f"the damping acts on a mode only within rounding noise (pervasive "
                        f"margin {margin[p]:.2g}, certified above {PERVASIVE_MARGIN:g}): "
                        "not certified pervasive")
-        if why:
-            limited[p] = True
-            note[p] = "; ".join(why)
+        limited[p] = True
+        note[p] = "; ".join(why)
     return limited, note
 
 
