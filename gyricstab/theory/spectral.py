@@ -876,6 +876,17 @@ def eigenvalue_verdict(growth, on_axis, defective) -> np.ndarray:
     ``unstable`` if some growth rate is > 0, else ``drift`` if an on-axis eigenvalue is
     defective, else ``stable`` if one is on the axis, else ``asymptotically_stable``.
 
+    Parameters
+    ----------
+    growth : array (..., N)
+        The growth rates reported.
+    on_axis, defective : array (..., N) bool
+        On the imaginary axis (growth exactly 0); defective there.
+
+    Returns
+    -------
+    numpy.ndarray (...) of str
+
     Examples
     --------
     >>> eigenvalue_verdict([[-1.0, 0.0], [-1.0, 2.0]], [[False, True], [False, False]],

@@ -14,7 +14,8 @@ and reported as a :class:`~gyricstab.theory.modes.Mode`; the theorem registry
 dense real part is below its resolution the first-order value is reported
 (``growth_source = "perturbation"``), or exactly 0 where the structure keeps the eigenvalue
 on the axis (``"structure"``).  ``G`` or ``D`` is treated as *absent* only when it is exactly
-zero: weak damping is still damping.
+zero: weak damping is still damping.  Where double precision limited the verdict or its
+numbers the report says what did (``precision_limited``, ``precision_note``; docs/accuracy.md).
 
 Examples
 --------

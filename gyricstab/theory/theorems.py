@@ -20,6 +20,11 @@ the last, ``eigenvalues``, always applies.  **Adding a theorem** means adding on
 :data:`REGISTRY` at its place of precedence: both ``assess`` and ``classify_batch`` iterate
 the registry.
 
+**The cross-check** of a theorem's verdict against the eigenvalues' (:func:`theorem_agrees`,
+:func:`disagreement`) finds a disagreement only where no uncertain sign of the spectrum
+(:func:`gyricstab.theory.spectral.cross_check_bounds`) reconciles the two, and says which
+part disagrees: the verdict, or the number of roots with ``Re > 0``.
+
 Examples
 --------
 >>> [t.id for t in REGISTRY][:3]
