@@ -411,14 +411,16 @@ def _run_plot(args) -> int:
 def _add_bench(sub) -> None:
     p = sub.add_parser("bench", help="benchmarks: sweep cost vs bare eigenvalues, speed-ups",
                        description="Run the benchmarks and print timings and ratios.")
+    from .bench import add_arguments
+
+    add_arguments(p)
     p.set_defaults(func=_run_bench)
 
 
 def _run_bench(args) -> int:
-    from .bench import bench_all
+    from .bench import run
 
-    bench_all()
-    return 0
+    return run(args)
 
 
 # -- margins, boundary -----------------------------------------------------------------------
