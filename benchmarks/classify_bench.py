@@ -192,31 +192,111 @@ def bench_assess(runs: int) -> None:
         print(f"{name:32s} {best * 1e3:8.2f} {med * 1e3:10.2f}", flush=True)
 
 
+def hermitian_form(Km, Gm, Dm):
+    """The stretch of issue 10, measured: where ``Km = L L^T > 0``, the undamped state
+    matrix is similar (by ``diag(L^T, I)``) to the real skew-symmetric ``S = [[0, L^T], [-L,
+    -Gm]]``, and the damped one to ``S - E``, ``E = diag(0, Dm)``.  Returns the points with
+    ``Km > 0``, the Hermitian ``H = i S`` (whose eigenvalues ``mu`` give ``i mu = eig S``)
+    and ``E``."""
+    n = Km.shape[-1]
+    kev = np.linalg.eigvalsh(Km)
+    pd = np.nonzero(kev[:, 0] > 1e-10 * np.abs(kev).max(-1))[0]  # clearly: Cholesky holds
+    L = np.linalg.cholesky(Km[pd])
+    S = np.zeros((len(pd), 2 * n, 2 * n))
+    S[:, :n, n:] = np.swapaxes(L, -1, -2)
+    S[:, n:, :n] = -L
+    S[:, n:, n:] = -Gm[pd]
+    E = np.zeros_like(S)
+    E[:, n:, n:] = Dm[pd]
+    return pd, 1j * S, E
+
+
+def perturbed_eigenvalues(H, E, cluster_rtol=1e-6):
+    """Eigenvalues of ``S - E`` (``S = -i H``) to first order in ``E``: ``i mu_j - v_j^H E
+    v_j``, with the degenerate form (the eigenvalues of ``V^H E V`` over a cluster of
+    ``mu`` within ``cluster_rtol``) where undamped eigenvalues nearly coincide."""
+    mu, V = np.linalg.eigh(H)
+    lam0 = 1j * mu
+    EV = E @ V
+    d = np.einsum("kij,kij->kj", np.conj(V), EV).real
+    lam = lam0 - d
+    # clusters: consecutive mu (sorted) closer than cluster_rtol |mu|
+    close = np.diff(mu, axis=-1) <= cluster_rtol * np.maximum(np.abs(mu[:, 1:]), 1e-300)
+    for k, j in zip(*np.nonzero(close), strict=True):
+        idx = [j, j + 1]
+        Vc = V[k][:, idx]
+        Ec = np.conj(Vc.T) @ E[k] @ Vc
+        lam[k, idx] = lam0[k, idx] - np.linalg.eigvals(Ec)
+    return lam
+
+
+def bench_hermitian(label: str, stack, runs: int) -> None:
+    """Cost and accuracy of the Hermitian form against the dense eigenvalues of a stack."""
+    Km, Gm, Dm = stack
+    P, n = Km.shape[0], Km.shape[-1]
+    pd, H, E = hermitian_form(Km, Gm, Dm)
+    if not len(pd):
+        print(f"{label:44s} {P:5d} no point with Km > 0", flush=True)
+        return
+    A = np.zeros((len(pd), 2 * n, 2 * n))
+    A[:, :n, n:] = np.eye(n)
+    A[:, n:, :n] = -Km[pd]
+    A[:, n:, n:] = -(Gm[pd] + Dm[pd])
+    t_eig, t_h, _ = _paired(lambda: np.linalg.eigvals(A), lambda: np.linalg.eigvalsh(H), runs)
+    _, t_hv, _ = _paired(lambda: None, lambda: np.linalg.eigh(H), runs)
+    _, t_full, _ = _paired(lambda: None, lambda: perturbed_eigenvalues(
+        *hermitian_form(Km, Gm, Dm)[1:]), runs)
+    w = np.linalg.eigvals(A)
+    lam = perturbed_eigenvalues(H, E)
+    # each dense eigenvalue against the nearest estimate: relative to |lambda|
+    err = np.abs(w[:, :, None] - lam[:, None, :]).min(-1) / np.maximum(np.abs(w), 1e-300)
+    worst = err.max(-1)
+    ok = np.mean(worst <= 1e-6)
+    print(f"{label:44s} {len(pd):5d}/{P:<5d} {t_h / t_eig:6.2f} {t_hv / t_eig:6.2f} "
+          f"{t_full / t_eig:6.2f} {np.median(worst):9.2e} {worst.max():9.2e} "
+          f"{100 * ok:7.2f}%", flush=True)
+
+
 def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="10 x 10 grids, 3 runs")
     ap.add_argument("--runs", type=int, default=None, help="timed runs per measurement")
     ap.add_argument("--no-user", action="store_true", help="only the shipped systems")
+    ap.add_argument("--hermitian", action="store_true",
+                    help="the stretch: cost and first-order accuracy of the Hermitian form")
     args = ap.parse_args(argv)
     n1, n2 = (10, 10) if args.quick else (30, 20)
     runs = args.runs or (3 if args.quick else 7)
-    print(f"numpy {np.__version__}; BLAS threads pinned to 1; CPU time, best of {runs} runs "
-          "after a warm-up; ratio = classify (with assess on what it leaves) / bare eigvals: "
-          "of the bests, median and range of the pairs timed in alternation")
-    print(f"{'stack':44s} {'pts':>5s} {'cls us':>8s} {'eig us':>7s} {'ratio':>6s} "
-          f"{'med':>6s} {'range':^11s} {'undecided':>9s} {'analysed':>8s}")
+    bench = bench_stack
+    if args.hermitian:
+        print("Hermitian form (Km > 0 points) against bare eigvals of the same points: "
+              "eigvalsh / eigvals, eigh / eigvals, Cholesky + eigh + first-order damping / "
+              "eigvals; the first-order eigenvalues' error relative to |lambda| (median and "
+              "worst point), and the points where every eigenvalue is within 1e-6 |lambda|")
+        print(f"{'stack':44s} {'pd/pts':>11s} {'evalsh':>6s} {'eigh':>6s} {'+pert':>6s} "
+              f"{'median':>9s} {'worst':>9s} {'<=1e-6':>8s}")
+
+        def bench(label, stack, lins, runs):
+            return bench_hermitian(label, stack, runs)
+    else:
+        print(f"numpy {np.__version__}; BLAS threads pinned to 1; CPU time, best of {runs} "
+              "runs after a warm-up; ratio = classify (with assess on what it leaves) / bare "
+              "eigvals: of the bests, median and range of the pairs timed in alternation")
+        print(f"{'stack':44s} {'pts':>5s} {'cls us':>8s} {'eig us':>7s} {'ratio':>6s} "
+              f"{'med':>6s} {'range':^11s} {'undecided':>9s} {'analysed':>8s}")
     for name in NAMES:
         base = gs.load_system(SYSTEMS / f"{name}.toml")
         for sweep, axes in shipped_sweeps(name, n1, n2).items():
             (p1, v1), (p2, v2) = axes.items()
             systems = [base.replace(p1, a).replace(p2, b) for a in v1 for b in v2]
             stack, lins = stack_of(systems)
-            bench_stack(f"{name}: {sweep}", stack, lins, runs)
+            bench(f"{name}: {sweep}", stack, lins, runs)
     if not args.no_user:
         for label, systems in user_sweeps(n1, n2).items():
             stack, lins = stack_of(systems)
-            bench_stack(label, stack, lins, runs)
-    bench_assess(runs)
+            bench(label, stack, lins, runs)
+    if not args.hermitian:
+        bench_assess(runs)
 
 
 if __name__ == "__main__":
