@@ -414,7 +414,12 @@ def bench_workers(points: int = 20_000, runs: int = 5, workers: int = 2,
     dict
         ``t1_s``, ``tN_s`` (medians), ``speedup`` (of the medians), ``spread`` (the smallest
         and largest speed-up of the pairs), ``load`` (the load average before and after:
-        the machine's other work shows there), ``points``, ``workers``.
+        the machine's other work shows there), ``points``, ``workers``; and the CPU times
+        (medians), which the machine's load does not inflate: ``cpu1_s`` (one worker),
+        ``cpu_parent_s`` and ``cpu_children_s`` (the ``workers`` run's parent and its worker
+        processes), and ``ideal_speedup`` = ``workers * cpu1_s / (cpu_children_s +
+        cpu_parent_s)``: the most an otherwise idle machine with ``workers`` cores could
+        give (every core busy all the time, the parent's work included).
     """
     import numpy as np
 
@@ -428,17 +433,33 @@ def bench_workers(points: int = 20_000, runs: int = 5, workers: int = 2,
             "tethers.stiffness": np.geomspace(3e3, 3e4, n2)}
     load0 = os.getloadavg()[0]
     sweep(base, {k: v[:8] for k, v in axes.items()}, workers=1, progress=False)  # warm-up
-    t1, tn = [], []
+    t1, tn, cpu1, cpu_parent, cpu_children = [], [], [], [], []
     for _ in range(runs):
         for w, acc in ((1, t1), (workers, tn)):
+            c0, p0 = _children_cpu(), time.process_time()
             t0 = time.perf_counter()
             sweep(base, axes, workers=w, chunk_size=chunk_size, progress=False)
             acc.append(time.perf_counter() - t0)
+            (cpu1 if w == 1 else cpu_parent).append(time.process_time() - p0)
+            if w != 1:  # the pool's processes are joined (reaped) when the sweep returns
+                cpu_children.append(_children_cpu() - c0)
     pairs = sorted(a / b for a, b in zip(t1, tn, strict=True))
-    return {"points": n1 * n2, "workers": workers, "t1_s": statistics.median(t1),
-            "tN_s": statistics.median(tn),
-            "speedup": statistics.median(t1) / statistics.median(tn),
-            "spread": (pairs[0], pairs[-1]), "load": (load0, os.getloadavg()[0])}
+    med = statistics.median
+    return {"points": n1 * n2, "workers": workers, "t1_s": med(t1), "tN_s": med(tn),
+            "speedup": med(t1) / med(tn), "spread": (pairs[0], pairs[-1]),
+            "load": (load0, os.getloadavg()[0]), "cpu1_s": med(cpu1),
+            "cpu_parent_s": med(cpu_parent), "cpu_children_s": med(cpu_children),
+            "ideal_speedup": med(cpu1) * workers / (med(cpu_children) + med(cpu_parent))}
+
+
+def _children_cpu() -> float:
+    """CPU time of this process's reaped children [s] (0 where the platform has none)."""
+    try:
+        import resource
+    except ImportError:  # not on Windows
+        return 0.0
+    r = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return r.ru_utime + r.ru_stime
 
 
 def machine() -> dict:
@@ -584,7 +605,9 @@ def format_table(out: dict, markdown: bool = False) -> str:
                      f"1 worker {w['t1_s']:.2f} s, {w['workers']} workers {w['tN_s']:.2f} s: "
                      f"speed-up {w['speedup']:.2f} (pairs {w['spread'][0]:.2f}-"
                      f"{w['spread'][1]:.2f}; load average {w['load'][0]:.1f} before, "
-                     f"{w['load'][1]:.1f} after)")
+                     f"{w['load'][1]:.1f} after); CPU: 1 worker {w['cpu1_s']:.2f} s, "
+                     f"{w['workers']} workers {w['cpu_children_s']:.2f} s + parent "
+                     f"{w['cpu_parent_s']:.2f} s: {w['ideal_speedup']:.2f} on idle cores")
     sep = "\n\n" if markdown else "\n"
     return sep.join(lines[:1]) + "\n" + "\n".join(lines[1:]) + "\n"
 

@@ -100,3 +100,14 @@ def test_write_markdown_replaces_only_between_the_markers(tmp_path):
     fresh = tmp_path / "new.md"
     write_markdown(fresh, "t\n")
     assert fresh.read_text() == f"{BEGIN}\nt\n{END}\n"
+
+
+@pytest.mark.slow
+def test_worker_benchmark_measures_work_done_in_the_worker_processes():
+    """The 2-worker run's chunks are evaluated by the workers (their CPU time is counted),
+    and the 1-worker run in this process."""
+    from gyricstab.bench import bench_workers
+
+    out = bench_workers(points=64, runs=1, chunk_size=16)
+    assert out["points"] == 64 and out["workers"] == 2
+    assert out["cpu_children_s"] > 0.0 and out["cpu1_s"] > 0.0
