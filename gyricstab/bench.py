@@ -283,7 +283,14 @@ def _best_cpu(fn, runs: int) -> float:
 
 def bench_assess(runs: int = 20) -> list[dict]:
     """:func:`gyricstab.assess` per shipped system: ``{"system", "ms"}`` (CPU, best of
-    ``runs`` after a warm-up)."""
+    ``runs`` after a warm-up).
+
+    Examples
+    --------
+    >>> rows = bench_assess(runs=1)
+    >>> [r["system"] for r in rows][:2], all(r["ms"] > 0 for r in rows)
+    (['reference-antenna', 'plate-120x80'], True)
+    """
     from .analysis.linearize import linearize
     from .model.presets import reference_systems
     from .theory.stability import assess
@@ -314,7 +321,7 @@ def bench_confirm(cap: float = 60.0) -> list[dict]:
     """:func:`gyricstab.confirm` with its defaults per shipped system and on the 800 km design
     of issue 10 (:data:`DESIGN_800KM`), each in a child process given ``cap`` seconds: wall
     time, outcome, modes, right-hand-side evaluations (``s`` is None where it did not
-    finish)."""
+    finish).  No example here (seven simulations): ``gyricstab bench`` prints it."""
     import multiprocessing as mp
 
     from .model.presets import plate_antenna, reference_systems
@@ -379,7 +386,13 @@ def bench_simulate(orbits: float = 1.0, verbose: bool = True) -> dict:
 
 def bench_floquet(eccentricity: float = 0.02) -> dict:
     """One Floquet point of the 120 m x 80 m plate (:func:`gyricstab.floquet`, defaults):
-    ``s`` (CPU), ``verdict``."""
+    ``s`` (CPU), ``verdict``.
+
+    Examples
+    --------
+    >>> bench_floquet()["verdict"]
+    'asymptotically_stable'
+    """
     from .analysis.floquet import floquet
     from .model.presets import plate_antenna
 
@@ -392,7 +405,14 @@ def bench_floquet(eccentricity: float = 0.02) -> dict:
 
 def bench_boundary() -> dict:
     """The stability boundary of the 120 m x 80 m plate in its tether length (80 .. 150 m):
-    ``s`` (CPU), ``evaluations``, ``assessments``, ``crossings``."""
+    ``s`` (CPU), ``evaluations``, ``assessments``, ``crossings``.
+
+    Examples
+    --------
+    >>> out = bench_boundary()
+    >>> out["evaluations"], out["crossings"]
+    (14, 1)
+    """
     from .analysis.boundary import boundary
     from .model.presets import plate_antenna
 
@@ -463,7 +483,15 @@ def _children_cpu() -> float:
 
 
 def machine() -> dict:
-    """The machine: CPU model, cores, Python, numpy, scipy, BLAS, load average, date (UTC)."""
+    """The machine: CPU model, cores, Python, numpy, scipy, BLAS, load average, date (UTC).
+
+    Examples
+    --------
+    >>> import numpy
+    >>> m = machine()
+    >>> m["numpy"] == numpy.__version__, m["date"].endswith("UTC")
+    (True, True)
+    """
     import platform
     from datetime import datetime
 
@@ -648,7 +676,16 @@ def write_markdown(path, text: str) -> None:
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    """The options of ``gyricstab bench``."""
+    """The options of ``gyricstab bench``.
+
+    Examples
+    --------
+    >>> p = argparse.ArgumentParser()
+    >>> add_arguments(p)
+    >>> a = p.parse_args(["--quick", "--markdown", "perf.md"])
+    >>> a.quick, a.full, a.workers, a.markdown
+    (True, False, False, 'perf.md')
+    """
     parser.add_argument("--quick", action="store_true",
                         help="8 x 8 grids of the shipped systems only, one run, no confirm")
     parser.add_argument("--full", action="store_true",
