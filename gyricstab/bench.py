@@ -176,7 +176,8 @@ def bench_sweep_case(case: SweepCase, runs: int = 3, chunk_size: int = 1024) -> 
         with an equilibrium that went through gs.assess one by one), ``fallback_fraction``
         (of the points with an equilibrium) and ``no_equilibrium`` (points whose batched
         equilibrium failed, tried one by one: error rows).
-        CPU times, the best of ``runs`` after a warm-up, the three timed in alternation.
+        CPU times after a warm-up, the three timed in alternation: the best of ``runs``
+        sweeps and of ``3 runs`` eigenvalue and classifier runs.
 
     Examples
     --------
@@ -218,10 +219,12 @@ def bench_sweep_case(case: SweepCase, runs: int = 3, chunk_size: int = 1024) -> 
     run_classify()
     ts, te, tc = [], [], []
     for _ in range(max(1, runs)):
-        for f, acc in ((run_sweep, ts), (run_eig, te), (run_classify, tc)):
-            t0 = time.process_time()
-            f()
-            acc.append(time.process_time() - t0)
+        # the two short ones three times a round: a best of more samples, on a loaded machine
+        for f, acc, reps in ((run_sweep, ts, 1), (run_eig, te, 3), (run_classify, tc, 3)):
+            for _ in range(reps):
+                t0 = time.process_time()
+                f()
+                acc.append(time.process_time() - t0)
     t_sw, t_eig, t_cls = min(ts), min(te), min(tc)
     rows = list(df.attrs["fallback_rows"])
     fallback = int((df["status"].to_numpy()[rows] == "ok").sum()) if rows else 0
@@ -614,22 +617,26 @@ def format_table(out: dict, markdown: bool = False) -> str:
         lines.append(f"| {name} | {a} | {cs} | {co} |" if markdown
                      else f"{name:34s} {a:>10s} {cs:>10s}  {co}")
     sim = out["simulate"]
-    lines += ["", f"simulate (LEO antenna, Radau, rtol 1e-9, {sim['orbits']:g} orbit, CPU): "
+    bullet = "- " if markdown else ""
+    lines += ["", f"{bullet}simulate (LEO antenna, Radau, rtol 1e-9, {sim['orbits']:g} orbit, "
+              "CPU): "
               f"analytic Jacobian {sim['analytic_s_per_orbit']:.3g} s/orbit "
               f"({sim['nfev_analytic']} f evals), solve_ivp's finite differences "
               f"{sim['fd_s_per_orbit']:.3g} s/orbit ({sim['nfev_fd']} f evals): ratio "
               f"{sim['ratio']:.3g}"]
     if out["floquet"]:
         f = out["floquet"]
-        lines.append(f"floquet (120 x 80 plate, e = {f['eccentricity']:g}): {f['s']:.2f} s "
+        lines.append(f"{bullet}floquet (120 x 80 plate, e = {f['eccentricity']:g}): {f['s']:.2f} s "
                      f"CPU, {f['verdict']}")
     b = out["boundary"]
-    lines.append(f"boundary (120 x 80 plate, tethers.length in [80, 150]): {b['s'] * 1e3:.0f} ms "
-                 f"CPU, {b['evaluations']} evaluations, {b['assessments']} assessments, "
+    lines.append(f"{bullet}boundary (120 x 80 plate, tethers.length in [80, 150]): "
+                 f"{b['s'] * 1e3:.0f} ms CPU, {b['evaluations']} evaluations, "
+                 f"{b['assessments']} assessments, "
                  f"{b['crossings']} crossing(s)")
     w = out["workers"]
     if w:
-        lines.append(f"{w['workers']} workers vs 1 on {w['points']} points (wall, median of 5): "
+        lines.append(f"{bullet}{w['workers']} workers vs 1 on {w['points']} points (wall, "
+                     "median of 5): "
                      f"1 worker {w['t1_s']:.2f} s, {w['workers']} workers {w['tN_s']:.2f} s: "
                      f"speed-up {w['speedup']:.2f} (pairs {w['spread'][0]:.2f}-"
                      f"{w['spread'][1]:.2f}; load average {w['load'][0]:.1f} before, "
