@@ -174,8 +174,8 @@ def bench_sweep_case(case: SweepCase, runs: int = 3, chunk_size: int = 1024) -> 
         ``eigvals_us`` (per state matrix), ``ratio`` (sweep / eigvals, total times),
         ``classify_ratio`` (the batched classifier alone / eigvals), ``fallback`` (points
         with an equilibrium that went through gs.assess one by one), ``fallback_fraction``
-        (of the points with an equilibrium) and ``no_equilibrium`` (points whose batched
-        equilibrium failed, tried one by one: error rows).
+        (of the points with an equilibrium) and ``no_equilibrium`` (points without a batched
+        equilibrium: tried one by one, error rows where none exists).
         CPU times after a warm-up, the three timed in alternation: the best of ``runs``
         sweeps and of ``3 runs`` eigenvalue and classifier runs.
 
@@ -226,15 +226,21 @@ def bench_sweep_case(case: SweepCase, runs: int = 3, chunk_size: int = 1024) -> 
                 f()
                 acc.append(time.process_time() - t0)
     t_sw, t_eig, t_cls = min(ts), min(te), min(tc)
-    rows = list(df.attrs["fallback_rows"])
-    fallback = int((df["status"].to_numpy()[rows] == "ok").sum()) if rows else 0
+    # every point whose batched equilibrium failed goes one by one (fallback_rows), and so
+    # does every point with one that the batch leaves undecided; a point whose system
+    # cannot be built is an error row at once (not a fallback row)
+    rows = np.zeros(plan.n_points, dtype=bool)
+    rows[list(df.attrs["fallback_rows"])] = True
+    built_not = int(np.sum((df["status"].to_numpy() == "error") & ~rows))
+    no_eq = plan.n_points - m
+    fallback = int(rows.sum()) - (no_eq - built_not)
     return {"system": case.system, "sweep": case.sweep, "points": plan.n_points,
             "with_equilibrium": m, "sweep_us": t_sw / plan.n_points * 1e6,
             "eigvals_us": t_eig / max(m, 1) * 1e6,
             "ratio": t_sw / t_eig if m else float("nan"),
             "classify_ratio": t_cls / t_eig if m else float("nan"),
             "fallback": fallback, "fallback_fraction": fallback / max(m, 1),
-            "no_equilibrium": len(rows) - fallback}
+            "no_equilibrium": no_eq}
 
 
 def bench_sweep(points: int = 20_000, chunk_size: int = 1024,
