@@ -430,8 +430,8 @@ def _spec(tmp_path, body: str) -> Path:
     ('[[axes]]\npath = "orbit.rate"\nvalues = [1.0, -2.0]\n', "orbit.rate = -2.0"),
     ('[[axes]]\npath = "orbit.rate"\nlinspace = [1.0, 2.0]\n', "linspace"),
     ('[[axes]]\npath = "orbit.rate"\nvalues = [1.0]\nspacing = 2\n', "unknown key 'spacing'"),
-    ('[[axes]]\npath = "orbit.eccentricity"\nvalues = [0.0, 0.3, 0.9]\n',
-     "orbit.eccentricity = 0.3: expected 0"),
+    ('[[axes]]\npath = "orbit.eccentricity"\nvalues = [0.0, 0.3, 1.2]\n',
+     "orbit.eccentricity = 1.2: expected 0 <= e < 1"),
 ])
 def test_bad_spec_exits_2(tmp_path, capsys, body, needle):
     spec = _spec(tmp_path, body)
@@ -475,58 +475,7 @@ def test_cli_runs_several_specs_and_refuses_one_output_for_them(tmp_path, capsys
     assert "--output names one file" in capsys.readouterr().err
 
 
-# -- eccentric orbits -------------------------------------------------------------------
-def _eccentric(e):
-    base = gs.load_system(SYSTEMS / "plate-120x80.toml")
-    return gs.TetheredSystem(**{**base.__dict__, "orbit": gs.Orbit(rate=1.0, eccentricity=e)})
-
-
-@pytest.mark.parametrize(("system", "axes", "value"), [
-    pytest.param(gs.load_system(SYSTEMS / "plate-120x80.toml"),
-                 {"orbit.eccentricity": [0.0, 0.3, 0.9]}, 0.3, id="axis"),
-    pytest.param(_eccentric(0.3), {"orbit.rate": [0.5, 2.0]}, 0.3, id="base"),
-    pytest.param(_eccentric(0.3), [Axis("orbit.eccentricity", [0.0, 1.0], scale=True)], 0.3,
-                 id="base-with-a-scale-axis"),
-])
-def test_eccentric_orbit_refused_before_any_work(tmp_path, monkeypatch, system, axes, value):
-    """Eq. 54 holds on a circular orbit: the sweep's linear path would give the circular
-    rows at every eccentricity (it did: identical rows at e = 0, 0.3, 0.9), so a non-zero
-    eccentricity is an error naming the field, before a chunk is evaluated or a file made."""
-    def no_work(*args, **kwargs):
-        raise AssertionError("a chunk was evaluated")
-
-    monkeypatch.setattr(sweep_mod, "evaluate_chunk", no_work)
-    with pytest.raises(gs.errors.ParameterError) as info:
-        sweep(system, axes, workers=1, progress=False, path=tmp_path / "e.csv")
-    err = info.value
-    assert (err.field, err.value) == ("orbit.eccentricity", value)
-    assert str(err).startswith(f"orbit.eccentricity = {value}: expected 0 (")
-    assert "circular orbit" in str(err)
-    assert list(tmp_path.iterdir()) == []
-
-
-def test_zero_eccentricity_axis_is_the_circular_sweep():
-    system = gs.load_system(SYSTEMS / "plate-120x80.toml")
-    df = sweep(system, {"orbit.eccentricity": [0.0], "orbit.rate": [0.5, 2.0]}, workers=1,
-               progress=False)
-    ref = sweep(system, {"orbit.rate": [0.5, 2.0]}, workers=1, progress=False)
-    pd.testing.assert_frame_equal(df.drop(columns="orbit.eccentricity"), ref,
-                                  check_exact=True)
-
-
-def test_cli_refuses_an_eccentric_system(tmp_path, capsys):
-    text = (SYSTEMS / "plate-120x80.toml").read_text().replace(
-        "[orbit]\nrate = 1\n", "[orbit]\nrate = 1\neccentricity = 0.3\n")
-    assert "eccentricity = 0.3" in text
-    (tmp_path / "ecc.toml").write_text(text)
-    spec = tmp_path / "spec.toml"
-    spec.write_text('system = "ecc.toml"\n[[axes]]\npath = "orbit.rate"\nvalues = [1.0]\n')
-    code = cli.main(["sweep", str(spec), "-o", str(tmp_path / "o.csv"), "--quiet"])
-    err = capsys.readouterr().err
-    assert code == 2
-    assert err.startswith("gyricstab sweep: error: orbit.eccentricity = 0.3: expected 0")
-    assert err.count("\n") == 1 and "Traceback" not in err
-    assert not (tmp_path / "o.csv").exists() and not (tmp_path / "o.csv.partial").exists()
+# -- eccentric orbits: tests/test_floquet_sweep.py (the Floquet sweep) --------------------
 
 
 # -- reading a sweep back ----------------------------------------------------------------

@@ -58,7 +58,13 @@ import numpy as np
 
 from ..core.kinematics import state_from_coordinates
 from ..core.variational import TrigInterpolant, balancing, magnus_monodromy, variational_fun
-from ..errors import ConvergenceError, GyricstabError, ParameterError, SlackTetherError
+from ..errors import (
+    ConvergenceError,
+    EquilibriumError,
+    GyricstabError,
+    ParameterError,
+    SlackTetherError,
+)
 from ..theory.modes import Mode
 from ..theory.spectral import eigenvalue_resolution, sort_order
 from .linearize import linearize
@@ -737,7 +743,9 @@ def floquet_point(system, eccentricity: float | None = None, *, keep_report: boo
     -------
     dict
         ``floquet_verdict``, ``max_multiplier_modulus``, ``floquet_status`` (``"ok"``,
-        ``"slack"``, ``"no_periodic_motion"``, ``"folded"``, ``"error"``), ``floquet_message``,
+        ``"slack"``, ``"no_equilibrium"`` (the circular equilibrium the branch starts at has
+        none), ``"no_periodic_motion"``, ``"folded"``, ``"error"``), ``floquet_message``
+        (on a failure: the error's type, a colon and its message),
         ``checks_passed``, ``pinned`` (comma-separated) and ``floquet_time_s`` [s, process
         time].
 
@@ -755,13 +763,15 @@ def floquet_point(system, eccentricity: float | None = None, *, keep_report: boo
     try:
         r = floquet(system, eccentricity, **options)
     except SlackTetherError as err:
-        out.update(floquet_status="slack", floquet_message=str(err))
+        out.update(floquet_status="slack", floquet_message=_error_text(err))
+    except EquilibriumError as err:
+        out.update(floquet_status="no_equilibrium", floquet_message=_error_text(err))
     except ConvergenceError as err:
         folded = getattr(err, "fold", None) is not None
         out.update(floquet_status="folded" if folded else "no_periodic_motion",
-                   floquet_message=str(err))
-    except GyricstabError as err:
-        out.update(floquet_status="error", floquet_message=str(err))
+                   floquet_message=_error_text(err))
+    except (GyricstabError, np.linalg.LinAlgError) as err:
+        out.update(floquet_status="error", floquet_message=_error_text(err))
     else:
         out.update(floquet_verdict=r.verdict, max_multiplier_modulus=r.max_multiplier_modulus,
                    floquet_message=r.reason, checks_passed=r.checks_passed,
@@ -770,4 +780,8 @@ def floquet_point(system, eccentricity: float | None = None, *, keep_report: boo
     if keep_report:
         out["report"] = r
     return out
+
+
+def _error_text(err: Exception) -> str:
+    return f"{type(err).__name__}: {' '.join(str(err).split())}"
 

@@ -454,6 +454,8 @@ class _Orbit:
         from scipy.integrate import solve_ivp
 
         Y0 = u * self.scale
+        if not np.all(np.isfinite(Y0)):  # a Newton step that overflowed: a failed trial
+            return None, None
         act = self.active
         num = self.numerics
         extra = {}

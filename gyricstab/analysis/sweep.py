@@ -39,8 +39,10 @@ How a chunk of points is evaluated (no per-point Python work on the common path)
 ``damping_pervasive`` is empty only on rows whose verdict did not need it (an odd negative
 index of ``K + C + g``: unstable whatever the damping).
 
-Eq. 54 holds on a circular orbit: a sweep refuses a non-zero ``orbit.eccentricity`` (of the
-base system or at any axis value) before any work.
+Eq. 54 holds on a circular orbit: a sweep with an ``orbit.eccentricity`` axis, or on an
+eccentric base system, evaluates its chunks by the Floquet analysis instead
+(:mod:`gyricstab.analysis.sweepfloquet`: the same columns, filled from
+:func:`gyricstab.floquet`, with ``floquet_verdict`` and ``max_multiplier_modulus``).
 
 Examples
 --------
@@ -81,6 +83,8 @@ from ..theory.modes import coordinate_label
 from ..theory.spectral import krein_energy, mass_normalize, normalized_state_matrix
 from ..theory.stability import StabilityWarning, assess
 from .linearize import linearize
+from .periodic import check_eccentricity
+from .sweepfloquet import evaluate_floquet_chunk, is_eccentric
 from .sweepio import SweepStream, dask_client, progress_bar, read_sweep, run_chunks
 from .sweepschema import (
     ATTITUDE_COLUMNS,
@@ -113,8 +117,6 @@ _TETHER_ATTRS = {"length": "length", "stiffness": "stiffness", "k": "stiffness",
                  "damping": "damping"}
 _FAST_SIMPLE = {"orbit.rate", "orbit.altitude", "orbit.eccentricity", "body.mass",
                 "masses.P1.mass", "masses.P2.mass"}
-_CIRCULAR = ("0 (a sweep evaluates Eq. 54, which holds on a circular orbit; use simulate "
-             "for eccentric orbits)")
 
 
 # ------------------------------------------------------------------------------------------
@@ -197,8 +199,8 @@ def sweep_plan(system, axes, mode: str = "grid") -> SweepPlan:
     Raises
     ------
     ConfigError, ParameterError
-        Unknown path, empty axis, a value outside its domain, zipped axes of unequal length,
-        a non-zero ``orbit.eccentricity`` (of the base system or at an axis value).
+        Unknown path, empty axis, a value outside its domain (an eccentric orbit whose
+        periapsis is inside the primary), zipped axes of unequal length.
 
     Examples
     --------
@@ -206,10 +208,10 @@ def sweep_plan(system, axes, mode: str = "grid") -> SweepPlan:
     >>> plan = sweep_plan({"length": 120.0, "width": 80.0}, {"preset.end_mass": [50.0, 80.0]})
     >>> plan.n_points, plan.preset
     (2, (('length', 120.0), ('width', 80.0)))
-    >>> sweep_plan(gs.plate_antenna(), {"orbit.eccentricity": [0.0, 0.3]})
+    >>> sweep_plan(gs.plate_antenna(), {"orbit.eccentricity": [0.0, 1.3]})
     Traceback (most recent call last):
     ...
-    gyricstab.errors.ParameterError: orbit.eccentricity = 0.3: expected 0 (a sweep ...
+    gyricstab.errors.ParameterError: orbit.eccentricity = 1.3: expected 0 <= e < 1 ...
     """
     base, preset = _base_system(system)
     _require_circular(base)
@@ -256,9 +258,8 @@ def _base_system(system) -> tuple[TetheredSystem, tuple | None]:
 
 
 def _require_circular(system: TetheredSystem) -> None:
-    e = system.orbit.eccentricity
-    if e != 0.0:
-        raise ParameterError("orbit.eccentricity", e, _CIRCULAR)
+    # an eccentric orbit goes through the Floquet analysis (sweepfloquet): only its domain
+    check_eccentricity(system)
 
 
 def _axes(axes) -> tuple[Axis, ...]:
@@ -593,6 +594,8 @@ def evaluate_chunk(plan: SweepPlan, start: int, stop: int, modes: bool = False) 
     >>> res["columns"]["status"].tolist(), res["fallback"]
     (['ok', 'error'], [1])
     """
+    if is_eccentric(plan):  # no Eq. 54: the Floquet analysis, point by point
+        return evaluate_floquet_chunk(plan, start, stop, modes, point_system)
     vals = plan.values(start, stop)
     n = vals.shape[0]
     cols = empty_columns(n)
@@ -828,7 +831,8 @@ def sweep(system, axes, mode: str = "grid", *, workers: int | None = None, clien
     ----------
     system : TetheredSystem, dict or path
         The base system; a dict of ``plate_antenna`` parameters (needed for ``preset.*``
-        axes); or a system TOML file.  Its orbit must be circular (Eq. 54).
+        axes); or a system TOML file.  On an eccentric orbit (or with an
+        ``orbit.eccentricity`` axis) the points go through :func:`gyricstab.floquet`.
     axes : mapping path -> values, or sequence of Axis
         In order; the first axis varies slowest in a grid.  ``Axis(..., scale=True)``
         multiplies the base value (column ``scale:<path>``).
@@ -868,8 +872,7 @@ def sweep(system, axes, mode: str = "grid", *, workers: int | None = None, clien
     Raises
     ------
     ConfigError, ParameterError
-        A bad sweep (unknown path, empty axis, bad value, an eccentric orbit): before any
-        work starts.
+        A bad sweep (unknown path, empty axis, bad value): before any work starts.
 
     Examples
     --------

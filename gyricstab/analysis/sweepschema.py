@@ -29,6 +29,7 @@ __all__ = [
     "COLUMNS",
     "COUNT_COLUMNS",
     "FLOAT_COLUMNS",
+    "FLOQUET_COLUMNS",
     "FORMAT_VERSION",
     "MODE_COLUMNS",
     "MODE_FLOAT_COLUMNS",
@@ -65,6 +66,15 @@ FLOAT_COLUMNS = ("max_real_rad_s", "max_real_per_wc", "min_damping_ratio", "min_
 COUNT_COLUMNS = ("stiffness_negative", "stiffness_zero")
 #: Text columns (never missing: empty).
 TEXT_COLUMNS = ("verdict", "theorem", "status", "message")
+
+# -- eccentric orbits (gyricstab.analysis.sweepfloquet): the Floquet columns, after the
+# -- others; empty (missing) on a circular sweep's rows.  Format 3: these columns.
+#: The Floquet verdict and the largest multiplier modulus of a point on an eccentric orbit.
+FLOQUET_COLUMNS = ("floquet_verdict", "max_multiplier_modulus")
+COLUMNS = (*COLUMNS, *FLOQUET_COLUMNS)
+FLOAT_COLUMNS = (*FLOAT_COLUMNS, "max_multiplier_modulus")
+TEXT_COLUMNS = (*TEXT_COLUMNS, "floquet_verdict")
+FORMAT_VERSION = 3
 #: Real-valued columns of the modes table (missing: NaN), and its integer columns.
 MODE_FLOAT_COLUMNS = ("frequency_rad_s", "frequency_per_wc", "growth_rate_rad_s",
                       "damping_ratio")
