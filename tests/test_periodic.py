@@ -29,7 +29,6 @@ from systems import asymmetric_system
 import gyricstab as gs
 from gyricstab.analysis.periodic import (
     PeriodicMotion,
-    check_eccentricity,
     periodic_branch,
     periodic_motion,
     state_scale,
@@ -101,19 +100,27 @@ def test_an_eccentricity_outside_0_1_is_refused(e):
         gs.plate_antenna().replace("orbit.eccentricity", 1.0)
 
 
-def test_a_periapsis_inside_the_primary_is_refused():
-    leo = gs.plate_antenna(altitude=500e3)
-    a = leo.orbit.radius + 500e3        # the semi-major axis, from the mean motion
-    limit = 1.0 - leo.orbit.radius / a
-    with pytest.raises(ParameterError) as info:
-        check_eccentricity(leo, 1.01 * limit)
-    err = info.value
-    assert err.field == "orbit.eccentricity"
-    assert "periapsis" in str(err) and "orbit.radius" in str(err)
-    assert f"e < {limit:.6g}" in str(err)
-    assert check_eccentricity(leo, 0.99 * limit).orbit.eccentricity == 0.99 * limit
-    # a normalized orbit (given by its rate) has no primary to hit
-    assert check_eccentricity(gs.plate_antenna(), 0.9).orbit.eccentricity == 0.9
+def test_altitude_is_the_perigee_altitude_and_sets_the_period():
+    """On an eccentric orbit ``orbit.altitude`` is the perigee altitude h: by hand,
+    a = (R + h) / (1 - e) = 2000 m / 0.95, w_c = sqrt(mu / a^3) = 0.95^1.5 rad/s (mu = 8e9,
+    R + h = 2000 m), and the motion's period (that of the monodromy) is 2 pi / w_c."""
+    plate = gs.plate_antenna(**PLATE).replace("orbit.altitude", 1000.0)
+    plate = plate.replace("orbit.radius", 1000.0).replace("orbit.mu", 8e9)
+    assert plate.orbit.mean_motion == 1.0
+    m = periodic_motion(plate, eccentricity=0.05)
+    wc = 0.95 ** 1.5
+    assert m.system.orbit.altitude == 1000.0 and m.system.orbit.eccentricity == 0.05
+    assert abs(m.system.orbit.semi_major_axis - 2000.0 / 0.95) < 1e-12 * 2000.0
+    assert abs(m.system.orbit.mean_motion / wc - 1.0) < 1e-14
+    assert abs(m.period / (2.0 * math.pi / wc) - 1.0) < 1e-14
+    # periapsis at t = 0, at R + h = 2000 m: the orbit rate there is sqrt(mu (1 + e) / r^3)
+    nu_dot0 = m.rhs.eom.orbit_state(0.0)[1]
+    assert abs(nu_dot0 / math.sqrt(8e9 * 1.05 / 2000.0**3) - 1.0) < 1e-13
+    # the continuation held the mean motion: the same motion as on the normalized orbit
+    same = periodic_motion(gs.plate_antenna(**PLATE, rate=wc), eccentricity=0.05)
+    assert abs(m.amplitudes["theta2"] - same.amplitudes["theta2"]) < 1e-9
+    r = gs.floquet(plate, eccentricity=0.05, motion=m)
+    assert r.period == m.period and r.orbit_rate == m.system.orbit.mean_motion
 
 
 def test_a_slack_tether_is_named_with_its_true_anomaly():

@@ -69,7 +69,7 @@ from ..theory.modes import Mode
 from ..theory.spectral import eigenvalue_resolution, sort_order
 from .linearize import linearize
 from .linmodes import linear_modes
-from .periodic import PeriodicMotion, jacobian_samples, periodic_motion
+from .periodic import PeriodicMotion, circular_counterpart, jacobian_samples, periodic_motion
 
 __all__ = ["CHECK_TOL", "JACOBIAN_RTOL", "FloquetReport", "floquet", "floquet_point"]
 
@@ -597,8 +597,7 @@ def _unit_cluster(Ms, w):
 
 def _circular_vectors(motion: PeriodicMotion, system):
     """Labels, eigenvalues and scaled Y-eigenvectors of the circular orbit's linear modes."""
-    circular = system.replace("orbit.eccentricity", 0.0) if system.orbit.eccentricity \
-        else system
+    circular = circular_counterpart(system)
     lin = linearize(circular)
     modes = linear_modes(circular, lin)
     n = circular.orbit.mean_motion

@@ -9,11 +9,13 @@ its stability.
 
 Orbit conventions
     ``t = 0`` at periapsis (true anomaly nu = 0); the period of the motion is the orbit's,
-    ``T = 2 pi / orbit.mean_motion``.  ``orbit.rate`` is the mean motion w_c.  An orbit given
-    by ``orbit.altitude`` takes its semi-major axis from :attr:`~gyricstab.Orbit.mean_motion`
-    (``a = (mu / w_c^2)^(1/3)``), and its periapsis ``a (1 - e)`` must clear the primary
-    (``orbit.radius``).  An orbit given by its rate alone is normalized: the primary is not
-    consulted.
+    ``T = 2 pi / orbit.mean_motion``.  ``orbit.rate`` is the mean motion w_c.
+    ``orbit.altitude`` is the *perigee* altitude ``h``: the semi-major axis is
+    ``a = (R + h) / (1 - e)`` (``R = orbit.radius``), the mean motion ``sqrt(mu / a^3)`` and the
+    period ``T = 2 pi sqrt(a^3 / mu)``; the periapsis ``R + h`` clears the primary by
+    construction.  An orbit given by its rate alone is normalized: the primary is not
+    consulted.  The continuation in e (below) holds the target's mean motion: its circular
+    orbit is :func:`circular_counterpart`, not the circular orbit at the perigee altitude.
 Shooting
     The unknown is the state ``Y0 = Y(0)`` at periapsis; the residual of the period map is
     ``R(Y0) = Y(T; Y0) - Y0``.  Newton's method solves ``R = 0`` with the Jacobian
@@ -62,6 +64,7 @@ Examples
 
 from __future__ import annotations
 
+import dataclasses
 import itertools
 import math
 from dataclasses import dataclass, field
@@ -79,6 +82,7 @@ __all__ = [
     "Y_NAMES",
     "PeriodicMotion",
     "check_eccentricity",
+    "circular_counterpart",
     "fast_turns",
     "jacobian_samples",
     "periodic_branch",
@@ -109,8 +113,8 @@ def check_eccentricity(system, eccentricity=None):
     """The system on the orbit of eccentricity ``eccentricity`` (default: its own), checked.
 
     Raises :class:`~gyricstab.errors.ParameterError` naming the field for an eccentricity
-    outside [0, 1) and for an orbit (given by ``orbit.altitude``) whose periapsis
-    ``a (1 - e)`` is inside the primary.
+    outside [0, 1).  (An orbit given by ``orbit.altitude`` has its periapsis at that
+    altitude, outside the primary: :class:`~gyricstab.Orbit`.)
 
     Examples
     --------
@@ -121,11 +125,9 @@ def check_eccentricity(system, eccentricity=None):
     Traceback (most recent call last):
     ...
     gyricstab.errors.ParameterError: eccentricity = 1.0: expected 0 <= e < 1 (a closed orbit)
-    >>> leo = gs.plate_antenna(altitude=500e3)
-    >>> check_eccentricity(leo, 0.1)
-    Traceback (most recent call last):
-    ...
-    gyricstab.errors.ParameterError: orbit.eccentricity = 0.1: expected an orbit whose ...
+    >>> leo = check_eccentricity(gs.plate_antenna(altitude=500e3), 0.1)
+    >>> round(leo.orbit.semi_major_axis * (1 - 0.1) - leo.orbit.radius)   # perigee altitude
+    500000
     """
     if eccentricity is not None:
         try:
@@ -136,19 +138,35 @@ def check_eccentricity(system, eccentricity=None):
             raise ParameterError("eccentricity", eccentricity, "0 <= e < 1 (a closed orbit)")
         if e != system.orbit.eccentricity:
             system = system.replace("orbit.eccentricity", e)
-    orbit = system.orbit
-    e = orbit.eccentricity
-    if orbit.altitude is not None and e > 0.0:
-        a = (orbit.mu / orbit.mean_motion**2) ** (1.0 / 3.0)
-        periapsis = a * (1.0 - e)
-        if periapsis <= orbit.radius:
-            raise ParameterError(
-                "orbit.eccentricity", e,
-                f"an orbit whose periapsis a (1 - e) = {periapsis:.6g} m clears the primary "
-                f"(orbit.radius = {orbit.radius:.6g} m; semi-major axis a = {a:.6g} m from "
-                f"the mean motion): e < {1.0 - orbit.radius / a:.6g}",
-            )
     return system
+
+
+def circular_counterpart(system):
+    """The system on the circular orbit of the same mean motion (where the continuation in
+    e starts): ``orbit.eccentricity = 0``, and an orbit given by its (perigee) altitude
+    given instead by its mean motion, which setting e = 0 would otherwise change.
+
+    Examples
+    --------
+    >>> import gyricstab as gs
+    >>> leo = gs.plate_antenna(altitude=500e3).replace("orbit.eccentricity", 0.1)
+    >>> c = circular_counterpart(leo)
+    >>> c.orbit.eccentricity, c.orbit.mean_motion == leo.orbit.mean_motion
+    (0.0, True)
+    """
+    if system.orbit.eccentricity == 0.0:
+        return system
+    if system.orbit.altitude is not None:
+        system = system.replace("orbit.rate", system.orbit.mean_motion)
+    return system.replace("orbit.eccentricity", 0.0)
+
+
+def _held(system):
+    """``system`` with an altitude-given orbit given by its mean motion instead (the
+    continuation varies e at that mean motion)."""
+    if system.orbit.altitude is None or system.orbit.eccentricity == 0.0:
+        return system
+    return system.replace("orbit.rate", system.orbit.mean_motion)
 
 
 def state_scale(system, eq=None) -> np.ndarray:
@@ -648,14 +666,14 @@ def periodic_motion(system, eccentricity: float | None = None, *, start=None,
     >>> square.pinned
     ('theta3',)
     """
-    target = check_eccentricity(system, eccentricity)
+    original = check_eccentricity(system, eccentricity)
+    target = _held(original)
     if not (isinstance(tol, int | float) and tol > 0):
         raise ParameterError("tol", tol, "a positive number")
     if start is not None and not isinstance(start, PeriodicMotion):
         raise ParameterError("start", type(start).__name__, "a PeriodicMotion")
-    design = start.system if start is not None else target
-    circular = design.replace("orbit.eccentricity", 0.0) if design.orbit.eccentricity \
-        else design
+    design = _held(start.system) if start is not None else target
+    circular = circular_counterpart(design)
     eq = solve_equilibrium(circular)
     scale = state_scale(circular, eq) if start is None else start.scale
     rhs0 = FastRHS(circular)
@@ -684,13 +702,17 @@ def periodic_motion(system, eccentricity: float | None = None, *, start=None,
         err.reached, err.eccentricity, err.fold = None, 0.0, None
         raise err
     if start is None:
-        return _continue(ctx, 0.0, Y_eq / scale, M0)
-    M = start.newton_monodromies[-1] if start.newton_monodromies else M0
-    same_design = design.replace("orbit.eccentricity", target.orbit.eccentricity) == target
-    if same_design:  # continue in e from the motion's eccentricity
-        return _continue(ctx, start.eccentricity, start.initial_state / scale, M)
-    return _continue(ctx, target.orbit.eccentricity, start.initial_state / scale, M,
-                     first_is_start=False)
+        motion = _continue(ctx, 0.0, Y_eq / scale, M0)
+    else:
+        M = start.newton_monodromies[-1] if start.newton_monodromies else M0
+        same_design = start.system.replace("orbit.eccentricity",
+                                           original.orbit.eccentricity) == original
+        if same_design:  # continue in e from the motion's eccentricity
+            motion = _continue(ctx, start.eccentricity, start.initial_state / scale, M)
+        else:
+            motion = _continue(ctx, target.orbit.eccentricity, start.initial_state / scale, M,
+                               first_is_start=False)
+    return motion if target is original else dataclasses.replace(motion, system=original)
 
 
 @dataclass(frozen=True)

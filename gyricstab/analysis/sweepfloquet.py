@@ -61,6 +61,7 @@ from ..errors import GyricstabError
 from ..model.status import ERROR, FOLDED, NO_EQUILIBRIUM, OK
 from .equilibrium import equilibrium
 from .floquet import floquet_point
+from .periodic import circular_counterpart
 from .sweepschema import ATTITUDE_COLUMNS, empty_columns
 
 __all__ = ["evaluate_floquet_chunk", "is_eccentric"]
@@ -173,8 +174,8 @@ def _fill(cols: dict, i: int, row: dict, r) -> None:
     cols["max_real_rad_s"][i] = growth
     cols["max_real_per_wc"][i] = growth / wc
     cols["min_tension_N"][i] = float(m.tensions.min()) if m.tensions.size else math.nan
-    circular = m.system.replace("orbit.eccentricity", 0.0)
-    k1, k3 = inertia_ratios(np.diag(equilibrium(circular).principal_moments))
+    k1, k3 = inertia_ratios(np.diag(equilibrium(circular_counterpart(m.system))
+                                    .principal_moments))
     cols["k1"][i], cols["k3"][i] = float(k1), float(k3)
     att = np.degrees(m.q[:, 0:3].mean(axis=0)) + 0.0
     for j, c in enumerate(ATTITUDE_COLUMNS):

@@ -81,7 +81,10 @@ class Orbit:
     Give either the mean orbit rate ``rate`` (w_c [rad/s]) or the ``altitude`` [m] above a
     primary of radius ``radius`` [m] and gravitational parameter ``mu`` [m^3/s^2] (default:
     the Earth).  The linear model (Eq. 54) is for a circular orbit; ``eccentricity`` is used
-    only by the nonlinear equations, where ``rate`` is the mean motion.
+    only by the nonlinear equations and the Floquet analysis, where ``rate`` is the mean
+    motion and ``altitude`` the *perigee* altitude: the semi-major axis is
+    ``a = (radius + altitude) / (1 - e)`` and the mean motion ``sqrt(mu / a^3)`` (so the
+    periapsis, ``radius + altitude``, is held when only ``eccentricity`` changes).
 
     Examples
     --------
@@ -89,6 +92,8 @@ class Orbit:
     0.0011068
     >>> Orbit(rate=1.0).period == 2 * math.pi
     True
+    >>> round(Orbit(altitude=500e3, eccentricity=0.1).semi_major_axis)   # [m]
+    7642374
     """
 
     rate: float | None = None
@@ -130,8 +135,16 @@ class Orbit:
         """w_c [rad/s]: the orbit rate (mean motion of an eccentric orbit)."""
         if self.rate is not None:
             return self.rate
-        a = self.radius + self.altitude
+        a = self.semi_major_axis
         return math.sqrt(self.mu / a**3)
+
+    @property
+    def semi_major_axis(self) -> float | None:
+        """``a = (radius + altitude) / (1 - e)`` [m] (the altitude is the perigee's); None
+        for an orbit given by its rate."""
+        if self.altitude is None:
+            return None
+        return (self.radius + self.altitude) / (1.0 - self.eccentricity)
 
     # The name used throughout the paper and the package.
     @property
