@@ -146,7 +146,8 @@ def test_a_folded_branch_is_a_folded_row():
     df = sweep(near_rigid(0.36), {"orbit.eccentricity": [0.005, 0.01]}, workers=1,
                progress=False)
     assert df["status"].tolist() == ["ok", "folded"]
-    assert df["verdict"][1] == "" and "folds" in df["message"][1]
+    assert df["verdict"][1] == "folded" and df["floquet_verdict"][1] == ""
+    assert "folds" in df["message"][1]
 
 
 def test_cli_sweeps_an_eccentric_spec(tmp_path):
@@ -158,3 +159,41 @@ def test_cli_sweeps_an_eccentric_spec(tmp_path):
     df = pd.read_csv(out)
     assert df["floquet_verdict"].tolist() == ["asymptotically_stable"] * 2
     assert (df["max_multiplier_modulus"] < 1).all()
+
+
+# -- the rigid limit's (k_p, e) diagram from a sweep file -----------------------------------
+RIGID = dict(length=120.0, width=80.0, end_mass=0.2, stand_off=50.0, stiffness=31.2,
+             damping=0.0)
+
+
+@pytest.mark.parametrize("kp", [0.05, 1.0 / 3.0, 0.9])
+def test_the_pitch_ratio_preset_parameter_sets_the_systems_kp(kp):
+    """k_p = (I1 - I3) / I2 of the system inertia at equilibrium (not the body's), k3 = 2/3,
+    and the rigid pitch frequency sqrt(3 k_p) w_c of Eq. 54 (the near-rigid body)."""
+    system = gs.plate_antenna(**RIGID, pitch_ratio=kp)
+    eq = gs.equilibrium(system)
+    I1, I2, I3 = np.diag(eq.system_inertia)
+    assert abs((I1 - I3) / I2 - kp) < 1e-12 and abs((I2 - I1) / I3 - 2.0 / 3.0) < 1e-12
+    assert np.diag(system.body.inertia_matrix)[1] == 1000.0 * 120.0**2 / 12.0  # B2 kept
+    r = gs.assess(gs.linearize(system))
+    pitch = [m.frequency for m in r.modes if m.label == "pitch" and m.frequency > 0]
+    assert abs(pitch[0] / math.sqrt(3.0 * kp) - 1.0) < 1e-3
+
+
+def test_the_pitch_ratio_refuses_what_the_body_cannot_take():
+    with pytest.raises(ParameterError, match=r"pitch_ratio = 1\.2: expected 0 < k_p < 1"):
+        gs.plate_antenna(**RIGID, pitch_ratio=1.2)
+    # the default 200 kg end masses carry most of I1: no positive body moment gives 0.1
+    with pytest.raises(ParameterError, match="lighten the end masses"):
+        gs.plate_antenna(pitch_ratio=0.1)
+
+
+def test_the_shipped_kp_eccentricity_spec_is_a_floquet_sweep():
+    from gyricstab.analysis.sweepfloquet import is_eccentric
+    from gyricstab.model.spec import load_sweep
+
+    spec = load_sweep(ROOT / "sweeps" / "kp-eccentricity.toml")
+    plan = sweep_plan(dict(spec.system), spec.axes, spec.mode)
+    assert is_eccentric(plan) and plan.shape == (19, 10)
+    assert spec.chunk_size % plan.shape[-1] == 0      # whole lines of e per chunk
+    assert plan.columns == ["preset.pitch_ratio", "orbit.eccentricity"]

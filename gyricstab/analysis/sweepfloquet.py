@@ -13,14 +13,15 @@ The columns of a Floquet row
     real part of the Floquet exponents, ``log max|mu| / T`` (``max_real_per_wc`` over w_c);
     ``min_tension_N`` the smallest tension over the orbit; ``k1``, ``k3`` of the circular
     equilibrium's inertia; the attitude columns the mean attitude over the orbit [deg];
-    ``message`` the Floquet reason when a check failed or a coordinate is pinned (else
-    empty).  ``min_damping_ratio``, the stiffness counts and ``damping_pervasive`` belong to
+    ``message`` the Floquet reason when the point is unstable (it names the mode), a check
+    failed or a coordinate is pinned (else empty).  ``min_damping_ratio``, the stiffness counts and ``damping_pervasive`` belong to
     Eq. 54 and stay missing.
 Status
-    ``ok``; ``folded`` where the periodic motion followed has folded (no verdict);
-    ``no_equilibrium`` where a tether slackens on the periodic motion, or the circular
-    equilibrium it is continued from has none (verdict ``no_equilibrium``, no Floquet
-    verdict); ``error`` for any other failure (verdict ``error``): :mod:`gyricstab.model.status`.
+    ``ok``; ``folded`` where the periodic motion followed has folded; ``no_equilibrium``
+    where a tether slackens on the periodic motion, or the circular equilibrium it is
+    continued from has none; ``error`` for any other failure (:mod:`gyricstab.model.status`).
+    A row without a verdict has its status in ``verdict`` (as the circular sweep's error
+    rows have ``error``) and an empty ``floquet_verdict``; ``message`` says why.
 Continuation along the last axis
     Within a chunk, a point whose predecessor is on the same line of the grid's last axis
     (the next point of a zip) starts from the predecessor's periodic motion (``start=``): a
@@ -159,7 +160,7 @@ def _point(system, start):
 
 def _failed(cols: dict, i: int, status: str, message: str) -> None:
     cols["status"][i] = status
-    cols["verdict"][i] = "" if status == FOLDED else status
+    cols["verdict"][i] = status  # no verdict: the status, as the circular error rows
     cols["message"][i] = " ".join(str(message).split())
 
 
@@ -182,7 +183,7 @@ def _fill(cols: dict, i: int, row: dict, r) -> None:
         cols[c][i] = float(att[j])
     cols["status"][i] = OK
     notes = []
-    if not r.checks_passed or r.motion.pinned:
+    if not r.checks_passed or r.motion.pinned or r.verdict == "unstable":
         notes.append(r.reason)
     if r.motion.pinned:
         notes.append(f"pinned {row['pinned']}")

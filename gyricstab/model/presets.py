@@ -38,6 +38,7 @@ from .values import (
     name_string,
     nonnegative_number,
     positive_number,
+    real_number,
 )
 
 __all__ = [
@@ -123,6 +124,7 @@ def plate_antenna(
     altitude: float | None = None,
     mu: float = MU_EARTH,
     name: str = "plate antenna",
+    pitch_ratio: float | None = None,
 ) -> TetheredSystem:
     """A rectangular plate antenna with an end mass on each side tied to its four corners.
 
@@ -156,6 +158,17 @@ def plate_antenna(
     rate, altitude, mu : float
         The orbit: rate w_c [rad/s], or altitude [m] over the Earth (``mu`` [m^3/s^2]).
     name : str
+    pitch_ratio : float, optional
+        The pitch inertia ratio ``k_p = (I1 - I3) / I2`` of the *system* inertia at
+        equilibrium, ``0 < k_p < 1`` (the rigid limit's pitch frequency is
+        ``sqrt(3 k_p) w_c``).  It replaces the plate's principal moments ``(B1, B2, B3)``
+        by a rigid body's: ``B2`` (the plate's pitch moment) is kept, ``B3`` and ``B1`` are
+        chosen so that the system has ``I3 = 0.6 (1 - k_p) I2`` and ``I1 = k_p I2 + I3``
+        (the end masses' share found from the equilibrium, which the body's moments do not
+        move), so ``k3 = (I2 - I1) / I3 = 2/3`` and ``k1 > k3``: the Lagrange region on a
+        circular orbit, whatever ``k_p``.  For the rigid limit's (k_p, e) diagram
+        (``preset.pitch_ratio`` in a sweep).  The end masses' share must leave the body
+        positive moments (light end masses: a body that carries the inertia).
 
     Returns
     -------
@@ -171,6 +184,11 @@ def plate_antenna(
     0.0011067...
     >>> gs.plate_antenna(stand_off=290.0).tethers[0].length   # designed for the stand-off [m]
     296.257...
+    >>> rigid = gs.plate_antenna(end_mass=0.2, stand_off=50.0, stiffness=31.2, damping=0.0,
+    ...                          pitch_ratio=0.25)         # light masses: a near-rigid body
+    >>> I = gs.equilibrium(rigid).system_inertia.diagonal()
+    >>> round(float((I[0] - I[2]) / I[1]), 12), round(float((I[1] - I[0]) / I[2]), 12)
+    (0.25, 0.666666666667)
     """
     # every parameter's type and domain first, each by its own name
     length = positive_number("length", length, "m")
@@ -186,6 +204,10 @@ def plate_antenna(
     altitude = _optional("altitude", altitude, "m", nonnegative_number)
     mu = positive_number("mu", mu, "m^3/s^2")
     name = name_string("name", name)
+    if pitch_ratio is not None:
+        pitch_ratio = real_number("pitch_ratio", pitch_ratio, "0 < k_p < 1")
+        if not 0.0 < pitch_ratio < 1.0:
+            raise ParameterError("pitch_ratio", pitch_ratio, "0 < k_p < 1")
     lengths = None if tether_length is None else _pair("tether_length", tether_length, "m")
     if stiffness is None and EA is None:
         raise ParameterError("stiffness", None, "a tether stiffness [N/m], or give EA [N]")
@@ -256,7 +278,40 @@ def plate_antenna(
         from ..core.eq53 import design_lengths
 
         system = design_lengths(system, (0.0, 0.0, h1), (0.0, 0.0, -h2))
+    if pitch_ratio is not None:
+        system = _with_pitch_ratio(system, pitch_ratio)
     return system
+
+
+def _with_pitch_ratio(system: TetheredSystem, kp: float) -> TetheredSystem:
+    """The body's principal moments set for the system's pitch ratio ``kp`` (plate_antenna's
+    ``pitch_ratio``): the end masses' share of the system inertia from the equilibrium
+    (nadir-aligned: the body's moments do not move it)."""
+    import numpy as np
+
+    from ..core.arrays import SystemArrays
+    from ..core.eq53 import solve_equilibrium
+
+    sol = solve_equilibrium(SystemArrays.from_system(system),
+                            np.array([system.p1.position, system.p2.position]))
+    if not (bool(sol.converged) and bool(sol.taut)):
+        raise ParameterError("pitch_ratio", kp, "a design with a taut equilibrium, at which "
+                             "the inertia ratio is set (this one has none)")
+    B = np.diag(system.body.inertia_matrix)
+    share = np.diagonal(sol.inertia_O) - B
+    I2 = B[1] + share[1]
+    I3 = 0.6 * (1.0 - kp) * I2
+    I1 = kp * I2 + I3
+    try:
+        body = RigidBody(system.body.mass, (float(I1 - share[0]), float(B[1]),
+                                            float(I3 - share[2])))
+    except ParameterError as err:
+        raise ParameterError(
+            "pitch_ratio", kp, f"a ratio the body's moments can give with these end masses "
+            f"(their share of I1, I2, I3 is {share[0]:.4g}, {share[1]:.4g}, {share[2]:.4g} "
+            f"kg m^2 against the plate's B2 = {B[1]:.4g}; the body would need {err.field} "
+            f"{err.expected}): lighten the end masses or enlarge the plate") from None
+    return system.replace("body.inertia", body.inertia)
 
 
 def reference_systems() -> dict[str, tuple[str, TetheredSystem]]:
