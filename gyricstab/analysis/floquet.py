@@ -121,9 +121,11 @@ class FloquetReport:
     accuracy : ndarray (18,)
         How well each ``|mu|`` is known: the largest of the step-halving estimate, the
         rounding resolution of the eigenvalue, what the Jacobian's own accuracy allows
-        (:data:`JACOBIAN_RTOL` through the exponent's componentwise condition number) and a
-        failed check's error, at least 1e-12.  A multiplier with ``| |mu| - 1 | <=`` its
-        accuracy counts as on the unit circle.
+        (:data:`JACOBIAN_RTOL` through the exponent's componentwise condition number), a
+        failed check's error and, for an undamped system, the reciprocal-pairs error
+        (its multipliers leave the circle only in pairs ``mu, 1/mu``: a departure below
+        the pairs' mismatch is not resolved), at least 1e-12.  A multiplier with
+        ``| |mu| - 1 | <=`` its accuracy counts as on the unit circle.
     max_multiplier_modulus : float
     checks : dict
         Name -> ``{"error": float, "tolerance": float, "passed": bool, "note": str}``:
@@ -361,6 +363,11 @@ def floquet(system, eccentricity: float | None = None, *, motion: PeriodicMotion
     band_checks = max([c["error"] for k, c in checks.items()
                        if k in ("liouville", "reciprocal_pairs") and not c["passed"]],
                       default=0.0)
+    # undamped: a multiplier leaves the circle only with its reciprocal, so a departure
+    # below the pairs' mismatch is not resolved (it was a spurious 1e-11 "instability")
+    pairs = checks.get("reciprocal_pairs")
+    if pairs is not None and math.isfinite(pairs["error"]):
+        band_checks = max(band_checks, pairs["error"])
     acc_jac = _jacobian_accuracy(interp.mean(), w, XB, T)
     accuracy_k = np.maximum.reduce([np.full(18, _FLOOR), res_round, acc_step, acc_jac,
                                     np.full(18, band_checks)])
@@ -409,8 +416,14 @@ def _interpolant(motion: PeriodicMotion, samples):
     if K < 4:
         raise ParameterError("samples", samples, "an integer >= 4")
     previous = math.inf
+    J = None
     while True:
-        J = jacobian_samples(motion.rhs, motion.state_at, motion.period, K)
+        if J is None or len(J) * 2 != K:
+            J = jacobian_samples(motion.rhs, motion.state_at, motion.period, K)
+        else:  # doubled: the old samples are the even ones, only the odd ones are new
+            odd = jacobian_samples(motion.rhs, motion.state_at, motion.period, K // 2,
+                                   t0=motion.period / K)
+            J = np.stack([J, odd], axis=1).reshape(K, 18, 18)
         Js = J * (s[None, None, :] / s[None, :, None])
         d = balancing(Js[0]) * s
         interp = TrigInterpolant(J * (d[None, None, :] / d[None, :, None]), motion.period)

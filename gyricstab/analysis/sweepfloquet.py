@@ -14,10 +14,12 @@ The columns of a Floquet row
     ``min_tension_N`` the smallest tension over the orbit; ``k1``, ``k3`` of the circular
     equilibrium's inertia; the attitude columns the mean attitude over the orbit [deg];
     ``message`` the Floquet reason when the point is unstable (it names the mode), a check
-    failed or a coordinate is pinned (else empty).  ``min_damping_ratio``, the stiffness counts and ``damping_pervasive`` belong to
-    Eq. 54 and stay missing.
+    failed or a coordinate is pinned (else empty).  ``min_damping_ratio``, the stiffness
+    counts and ``damping_pervasive`` belong to Eq. 54 and stay missing.
 Status
-    ``ok``; ``folded`` where the periodic motion followed has folded; ``no_equilibrium``
+    ``ok``; ``precision_limited`` where the verdict (unstable, or asymptotically stable)
+    rests on a multiplier within 10 times its accuracy of the unit circle (the message says
+    so); ``folded`` where the periodic motion followed has folded; ``no_equilibrium``
     where a tether slackens on the periodic motion, or the circular equilibrium it is
     continued from has none; ``error`` for any other failure (:mod:`gyricstab.model.status`).
     A row without a verdict has its status in ``verdict`` (as the circular sweep's error
@@ -59,7 +61,7 @@ import numpy as np
 
 from ..core.arrays import inertia_ratios
 from ..errors import GyricstabError
-from ..model.status import ERROR, FOLDED, NO_EQUILIBRIUM, OK
+from ..model.status import ERROR, FOLDED, NO_EQUILIBRIUM, OK, PRECISION_LIMITED
 from .equilibrium import equilibrium
 from .floquet import floquet_point
 from .periodic import circular_counterpart
@@ -181,13 +183,37 @@ def _fill(cols: dict, i: int, row: dict, r) -> None:
     att = np.degrees(m.q[:, 0:3].mean(axis=0)) + 0.0
     for j, c in enumerate(ATTITUDE_COLUMNS):
         cols[c][i] = float(att[j])
-    cols["status"][i] = OK
+    cols["status"][i] = _precision(r)
     notes = []
+    if cols["status"][i] == PRECISION_LIMITED:
+        notes.append(_PRECISION_NOTE)
     if not r.checks_passed or r.motion.pinned or r.verdict == "unstable":
         notes.append(r.reason)
     if r.motion.pinned:
         notes.append(f"pinned {row['pinned']}")
     cols["message"][i] = " ".join("; ".join(notes).split())
+
+
+#: A verdict decided by a multiplier within this many times its accuracy of the unit
+#: circle rests on the numerical resolution.
+PRECISION_FACTOR = 10.0
+_PRECISION_NOTE = (f"precision limited: the deciding multiplier is within "
+                   f"{PRECISION_FACTOR:g} times its accuracy of the unit circle")
+
+
+def _precision(r) -> str:
+    """``precision_limited`` where an ``unstable`` or ``asymptotically_stable`` verdict
+    rests on a multiplier within :data:`PRECISION_FACTOR` accuracies of the circle (e.g. an
+    undamped design's 1e-11 growth an orbit, which the continued and the fresh branch
+    decided differently), else ``ok``."""
+    gap = np.abs(np.abs(r.multipliers) - 1.0)
+    if r.verdict == "unstable":
+        k = int(np.argmax(np.abs(r.multipliers)))
+    elif r.verdict == "asymptotically_stable":
+        k = int(np.argmin(gap))
+    else:
+        return OK
+    return PRECISION_LIMITED if gap[k] <= PRECISION_FACTOR * r.accuracy[k] else OK
 
 
 def _mode_data(r) -> tuple:

@@ -21,6 +21,8 @@ True
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 __all__ = [
@@ -367,6 +369,19 @@ def coordinates_from_states(Y: np.ndarray, nu_dot: np.ndarray) -> tuple[np.ndarr
     return q, qdot
 
 
+def _kepler_scalar(M: float, e: float) -> float:
+    """:func:`kepler_true_anomaly` of one float, in plain floats (the same iteration and
+    stopping rule; ~10x faster than numpy on a scalar)."""
+    E = M + e * math.sin(M)
+    for _ in range(50):
+        dE = (E - e * math.sin(E) - M) / (1.0 - e * math.cos(E))
+        E = E - dE
+        if abs(dE) < 1e-15 * (1.0 + abs(E)):
+            break
+    return 2.0 * math.atan2(math.sqrt(1.0 + e) * math.sin(E / 2),
+                            math.sqrt(1.0 - e) * math.cos(E / 2))
+
+
 def kepler_true_anomaly(mean_anomaly: np.ndarray, e: float) -> np.ndarray:
     """True anomaly from mean anomaly by Newton's method on Kepler's equation.
 
@@ -393,6 +408,8 @@ def kepler_true_anomaly(mean_anomaly: np.ndarray, e: float) -> np.ndarray:
     >>> bool(np.isclose(kepler_true_anomaly(np.pi, 0.5), np.pi))   # apoapsis
     True
     """
+    if isinstance(mean_anomaly, float) and e != 0.0:  # one time (the ODE right-hand sides)
+        return np.float64(_kepler_scalar(mean_anomaly, float(e)))
     M = np.asarray(mean_anomaly, dtype=float)
     if e == 0.0:
         return M.copy()
