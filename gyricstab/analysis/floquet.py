@@ -58,12 +58,18 @@ import numpy as np
 
 from ..core.kinematics import state_from_coordinates
 from ..core.variational import TrigInterpolant, balancing, magnus_monodromy, variational_fun
-from ..errors import ConvergenceError, GyricstabError, ParameterError, SlackTetherError
+from ..errors import (
+    ConvergenceError,
+    EquilibriumError,
+    GyricstabError,
+    ParameterError,
+    SlackTetherError,
+)
 from ..theory.modes import Mode
 from ..theory.spectral import eigenvalue_resolution, sort_order
 from .linearize import linearize
 from .linmodes import linear_modes
-from .periodic import PeriodicMotion, jacobian_samples, periodic_motion
+from .periodic import PeriodicMotion, circular_counterpart, jacobian_samples, periodic_motion
 
 __all__ = ["CHECK_TOL", "JACOBIAN_RTOL", "FloquetReport", "floquet", "floquet_point"]
 
@@ -115,9 +121,11 @@ class FloquetReport:
     accuracy : ndarray (18,)
         How well each ``|mu|`` is known: the largest of the step-halving estimate, the
         rounding resolution of the eigenvalue, what the Jacobian's own accuracy allows
-        (:data:`JACOBIAN_RTOL` through the exponent's componentwise condition number) and a
-        failed check's error, at least 1e-12.  A multiplier with ``| |mu| - 1 | <=`` its
-        accuracy counts as on the unit circle.
+        (:data:`JACOBIAN_RTOL` through the exponent's componentwise condition number), a
+        failed check's error and, for an undamped system, the reciprocal-pairs error
+        (its multipliers leave the circle only in pairs ``mu, 1/mu``: a departure below
+        the pairs' mismatch is not resolved), at least 1e-12.  A multiplier with
+        ``| |mu| - 1 | <=`` its accuracy counts as on the unit circle.
     max_multiplier_modulus : float
     checks : dict
         Name -> ``{"error": float, "tolerance": float, "passed": bool, "note": str}``:
@@ -355,6 +363,11 @@ def floquet(system, eccentricity: float | None = None, *, motion: PeriodicMotion
     band_checks = max([c["error"] for k, c in checks.items()
                        if k in ("liouville", "reciprocal_pairs") and not c["passed"]],
                       default=0.0)
+    # undamped: a multiplier leaves the circle only with its reciprocal, so a departure
+    # below the pairs' mismatch is not resolved (it was a spurious 1e-11 "instability")
+    pairs = checks.get("reciprocal_pairs")
+    if pairs is not None and math.isfinite(pairs["error"]):
+        band_checks = max(band_checks, pairs["error"])
     acc_jac = _jacobian_accuracy(interp.mean(), w, XB, T)
     accuracy_k = np.maximum.reduce([np.full(18, _FLOOR), res_round, acc_step, acc_jac,
                                     np.full(18, band_checks)])
@@ -403,8 +416,14 @@ def _interpolant(motion: PeriodicMotion, samples):
     if K < 4:
         raise ParameterError("samples", samples, "an integer >= 4")
     previous = math.inf
+    J = None
     while True:
-        J = jacobian_samples(motion.rhs, motion.state_at, motion.period, K)
+        if J is None or len(J) * 2 != K:
+            J = jacobian_samples(motion.rhs, motion.state_at, motion.period, K)
+        else:  # doubled: the old samples are the even ones, only the odd ones are new
+            odd = jacobian_samples(motion.rhs, motion.state_at, motion.period, K // 2,
+                                   t0=motion.period / K)
+            J = np.stack([J, odd], axis=1).reshape(K, 18, 18)
         Js = J * (s[None, None, :] / s[None, :, None])
         d = balancing(Js[0]) * s
         interp = TrigInterpolant(J * (d[None, None, :] / d[None, :, None]), motion.period)
@@ -591,8 +610,7 @@ def _unit_cluster(Ms, w):
 
 def _circular_vectors(motion: PeriodicMotion, system):
     """Labels, eigenvalues and scaled Y-eigenvectors of the circular orbit's linear modes."""
-    circular = system.replace("orbit.eccentricity", 0.0) if system.orbit.eccentricity \
-        else system
+    circular = circular_counterpart(system)
     lin = linearize(circular)
     modes = linear_modes(circular, lin)
     n = circular.orbit.mean_motion
@@ -737,7 +755,9 @@ def floquet_point(system, eccentricity: float | None = None, *, keep_report: boo
     -------
     dict
         ``floquet_verdict``, ``max_multiplier_modulus``, ``floquet_status`` (``"ok"``,
-        ``"slack"``, ``"no_periodic_motion"``, ``"folded"``, ``"error"``), ``floquet_message``,
+        ``"slack"``, ``"no_equilibrium"`` (the circular equilibrium the branch starts at has
+        none), ``"no_periodic_motion"``, ``"folded"``, ``"error"``), ``floquet_message``
+        (on a failure: the error's type, a colon and its message),
         ``checks_passed``, ``pinned`` (comma-separated) and ``floquet_time_s`` [s, process
         time].
 
@@ -755,13 +775,15 @@ def floquet_point(system, eccentricity: float | None = None, *, keep_report: boo
     try:
         r = floquet(system, eccentricity, **options)
     except SlackTetherError as err:
-        out.update(floquet_status="slack", floquet_message=str(err))
+        out.update(floquet_status="slack", floquet_message=_error_text(err))
+    except EquilibriumError as err:
+        out.update(floquet_status="no_equilibrium", floquet_message=_error_text(err))
     except ConvergenceError as err:
         folded = getattr(err, "fold", None) is not None
         out.update(floquet_status="folded" if folded else "no_periodic_motion",
-                   floquet_message=str(err))
-    except GyricstabError as err:
-        out.update(floquet_status="error", floquet_message=str(err))
+                   floquet_message=_error_text(err))
+    except (GyricstabError, np.linalg.LinAlgError) as err:
+        out.update(floquet_status="error", floquet_message=_error_text(err))
     else:
         out.update(floquet_verdict=r.verdict, max_multiplier_modulus=r.max_multiplier_modulus,
                    floquet_message=r.reason, checks_passed=r.checks_passed,
@@ -770,4 +792,8 @@ def floquet_point(system, eccentricity: float | None = None, *, keep_report: boo
     if keep_report:
         out["report"] = r
     return out
+
+
+def _error_text(err: Exception) -> str:
+    return f"{type(err).__name__}: {' '.join(str(err).split())}"
 

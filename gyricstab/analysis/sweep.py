@@ -41,8 +41,10 @@ How a chunk of points is evaluated (no per-point Python work on the common path)
 ``damping_pervasive`` is empty only on rows whose verdict did not need it (an odd negative
 index of ``K + C + g``: unstable whatever the damping).
 
-Eq. 54 holds on a circular orbit: a sweep refuses a non-zero ``orbit.eccentricity`` (of the
-base system or at any axis value) before any work.
+Eq. 54 holds on a circular orbit: a sweep with an ``orbit.eccentricity`` axis, or on an
+eccentric base system, evaluates its chunks by the Floquet analysis instead
+(:mod:`gyricstab.analysis.sweepfloquet`: the same columns, filled from
+:func:`gyricstab.floquet`, with ``floquet_verdict`` and ``max_multiplier_modulus``).
 
 Examples
 --------
@@ -103,6 +105,8 @@ from ..theory.spectral import (
 )
 from ..theory.stability import StabilityWarning, assess
 from .linearize import linearize
+from .periodic import check_eccentricity
+from .sweepfloquet import evaluate_floquet_chunk, is_eccentric
 from .sweepio import (
     SweepStream,
     SweepSummary,
@@ -158,8 +162,6 @@ _TETHER_ATTRS = {"length": "length", "stiffness": "stiffness", "k": "stiffness",
                  "damping": "damping"}
 _FAST_SIMPLE = {"orbit.rate", "orbit.altitude", "orbit.eccentricity", "body.mass",
                 "masses.P1.mass", "masses.P2.mass"}
-_CIRCULAR = ("0 (a sweep evaluates Eq. 54, which holds on a circular orbit; use simulate "
-             "for eccentric orbits)")
 
 
 # ------------------------------------------------------------------------------------------
@@ -243,8 +245,8 @@ def sweep_plan(system, axes, mode: str = "grid", *, check_values: bool = True) -
     Raises
     ------
     ConfigError, ParameterError
-        Unknown path, empty axis, a value outside its domain, zipped axes of unequal length,
-        a non-zero ``orbit.eccentricity`` (of the base system or at an axis value).
+        Unknown path, empty axis, a value outside its domain (an eccentric orbit whose
+        periapsis is inside the primary), zipped axes of unequal length.
 
     Examples
     --------
@@ -252,10 +254,10 @@ def sweep_plan(system, axes, mode: str = "grid", *, check_values: bool = True) -
     >>> plan = sweep_plan({"length": 120.0, "width": 80.0}, {"preset.end_mass": [50.0, 80.0]})
     >>> plan.n_points, plan.preset
     (2, (('length', 120.0), ('width', 80.0)))
-    >>> sweep_plan(gs.plate_antenna(), {"orbit.eccentricity": [0.0, 0.3]})
+    >>> sweep_plan(gs.plate_antenna(), {"orbit.eccentricity": [0.0, 1.3]})
     Traceback (most recent call last):
     ...
-    gyricstab.errors.ParameterError: orbit.eccentricity = 0.3: expected 0 (a sweep ...
+    gyricstab.errors.ParameterError: orbit.eccentricity = 1.3: expected 0 <= e < 1 ...
     """
     base, preset = _base_system(system)
     _require_circular(base)
@@ -304,9 +306,8 @@ def _base_system(system) -> tuple[TetheredSystem, tuple | None]:
 
 
 def _require_circular(system: TetheredSystem) -> None:
-    e = system.orbit.eccentricity
-    if e != 0.0:
-        raise ParameterError("orbit.eccentricity", e, _CIRCULAR)
+    # an eccentric orbit goes through the Floquet analysis (sweepfloquet): only its domain
+    check_eccentricity(system)
 
 
 def _axes(axes) -> tuple[Axis, ...]:
@@ -657,10 +658,11 @@ def evaluate_chunk(plan: SweepPlan, start: int, stop: int, modes: bool = False) 
     >>> res["columns"]["status"].tolist(), res["fallback"]
     (['ok', 'no_equilibrium'], [1])
     """
+    if is_eccentric(plan):  # no Eq. 54: the Floquet analysis, point by point
+        return evaluate_floquet_chunk(plan, start, stop, modes, point_system)
     vals = plan.values(start, stop)
     n = vals.shape[0]
     system_at = _PointSystems(plan, vals)
-    # (eccentric orbits: their evaluation is dispatched here, before the circular path)
     try:
         cols, todo, mode_data = _batched_chunk(plan, vals, system_at, modes)
     except Exception:  # one extreme point must not abort the chunk
@@ -1011,7 +1013,8 @@ def sweep(system, axes, mode: str = "grid", *, workers: int | None = None, clien
     ----------
     system : TetheredSystem, dict or path
         The base system; a dict of ``plate_antenna`` parameters (needed for ``preset.*``
-        axes); or a system TOML file.  Its orbit must be circular (Eq. 54).
+        axes); or a system TOML file.  On an eccentric orbit (or with an
+        ``orbit.eccentricity`` axis) the points go through :func:`gyricstab.floquet`.
     axes : mapping path -> values, or sequence of Axis
         In order; the first axis varies slowest in a grid.  ``Axis(..., scale=True)``
         multiplies the base value (column ``scale:<path>``).
@@ -1064,8 +1067,8 @@ def sweep(system, axes, mode: str = "grid", *, workers: int | None = None, clien
     ------
     ConfigError, ParameterError
         Before any work starts: a bad sweep (unknown path, empty axis, bad value, an
-        eccentric orbit); ``path`` or ``modes_path`` a directory, or one file for both; a
-        frame of more than :data:`MAX_FRAME_POINTS` points to return; another sweep writing
+        eccentricity outside [0, 1)); ``path`` or ``modes_path`` a directory, or one file
+        for both; a frame of more than :data:`MAX_FRAME_POINTS` points to return; another sweep writing
         the same output; a Dask scheduler that does not answer.  During the sweep: an output
         that cannot be written (a full disk): the chunks written are kept for a resume.
 

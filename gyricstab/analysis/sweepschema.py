@@ -32,6 +32,7 @@ __all__ = [
     "COUNT_COLUMNS",
     "DTYPES",
     "FLOAT_COLUMNS",
+    "FLOQUET_COLUMNS",
     "FORMAT_VERSION",
     "MODE_COLUMNS",
     "MODE_FLOAT_COLUMNS",
@@ -73,6 +74,15 @@ FLOAT_COLUMNS = ("max_real_rad_s", "max_real_per_wc", "efold_orbits", "min_dampi
 COUNT_COLUMNS = ("stiffness_negative", "stiffness_zero")
 #: Text columns (never missing: empty).
 TEXT_COLUMNS = ("verdict", "theorem", "status", "message")
+
+# -- eccentric orbits (gyricstab.analysis.sweepfloquet): the Floquet columns, after the
+# -- others; empty (missing) on a circular sweep's rows.  Format 3: these columns.
+#: The Floquet verdict and the largest multiplier modulus of a point on an eccentric orbit.
+FLOQUET_COLUMNS = ("floquet_verdict", "max_multiplier_modulus")
+COLUMNS = (*COLUMNS, *FLOQUET_COLUMNS)
+FLOAT_COLUMNS = (*FLOAT_COLUMNS, "max_multiplier_modulus")
+TEXT_COLUMNS = (*TEXT_COLUMNS, "floquet_verdict")
+FORMAT_VERSION = 3
 #: Real-valued columns of the modes table (missing: NaN), and its integer columns.
 MODE_FLOAT_COLUMNS = ("frequency_rad_s", "frequency_per_wc", "growth_rate_rad_s",
                       "damping_ratio")
