@@ -4,7 +4,7 @@ how the least damped modes move with it.
 One job: :func:`margins` answers "how far is my design from instability, and what moves it
 there?" for one system.  Per parameter (each tether group's stiffness, length and damping,
 the end masses, the body's principal moments, the orbit rate or altitude:
-:func:`~gyricstab.analysis.boundary.margin_parameters`, or the ones asked for) it finds the
+:func:`~gyricstab.analysis.parameters.margin_parameters`, or the ones asked for) it finds the
 nearest critical values below and above the design, as factors on the design's value
 (:func:`~gyricstab.analysis.boundary.nearest_crossings`: a geometric scan outward to
 ``1/span`` and ``span``, then the refinement of :mod:`gyricstab.analysis.boundary`), with
@@ -31,8 +31,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..theory.stability import assess
-from .boundary import Crossing, margin_parameters, nearest_crossings, parameter
+from .boundary import nearest_crossings
+from .crossings import Crossing
 from .linearize import linearize
+from .parameters import margin_parameters, parameter
 from .sensitivity import Sensitivity, least_damped, sensitivities
 
 __all__ = ["Margin", "MarginsReport", "margins"]
@@ -309,9 +311,9 @@ def margins(system, paths=None, *, span: float = 10.0, samples: int = 8, modes: 
         The design (it must have an equilibrium).
     paths : sequence of str or Parameter, optional
         The parameters: paths of :mod:`gyricstab.model.paths` or derived names of
-        :func:`~gyricstab.analysis.boundary.parameter` (``P1-tethers.stiffness``,
+        :func:`~gyricstab.analysis.parameters.parameter` (``P1-tethers.stiffness``,
         ``body.I2``, ...), each as a factor on the design's value(s).  Default:
-        :func:`~gyricstab.analysis.boundary.margin_parameters`.
+        :func:`~gyricstab.analysis.parameters.margin_parameters`.
     span : float
         Each side is searched to ``1/span`` and ``span`` times the design's value.
     samples : int

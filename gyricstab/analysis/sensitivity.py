@@ -34,7 +34,7 @@ derivative is not defined (``separation`` tells how close the nearest other eige
 Examples
 --------
 >>> import gyricstab as gs
->>> from gyricstab.analysis.boundary import parameter
+>>> from gyricstab.analysis.parameters import parameter
 >>> plate = gs.plate_antenna(length=120.0, width=80.0)
 >>> (s,) = sensitivities(plate, parameter(plate, "orbit.rate"), modes=1)
 >>> s.mode, round(s.frequency, 6)
@@ -111,7 +111,7 @@ def matrix_derivatives(system, param, lin: LinearizedSystem | None = None) -> di
     system : TetheredSystem
         The design (``param.build(param.value)`` should be it).
     param : Parameter
-        See :func:`gyricstab.analysis.boundary.parameter`.
+        See :func:`gyricstab.analysis.parameters.parameter`.
     lin : LinearizedSystem, optional
         The design's linear model, if at hand.
 
@@ -126,7 +126,7 @@ def matrix_derivatives(system, param, lin: LinearizedSystem | None = None) -> di
     --------
     >>> import numpy as np
     >>> import gyricstab as gs
-    >>> from gyricstab.analysis.boundary import parameter
+    >>> from gyricstab.analysis.parameters import parameter
     >>> plate = gs.plate_antenna(length=120.0, width=80.0)
     >>> d = matrix_derivatives(plate, parameter(plate, "orbit.rate"))
     >>> d["positions"].round(3).tolist()   # the masses ride out as w_c grows [m / (rad/s)]
@@ -250,7 +250,7 @@ def sensitivities(system, param, *, modes=3, lin: LinearizedSystem | None = None
     system : TetheredSystem
         The design.
     param : Parameter
-        The parameter (:func:`gyricstab.analysis.boundary.parameter`); ``v`` is its value.
+        The parameter (:func:`gyricstab.analysis.parameters.parameter`); ``v`` is its value.
     modes : int or sequence of Mode
         How many of the least damped modes (:func:`least_damped`), or the modes themselves
         (from :func:`~gyricstab.assess` of the same system).
@@ -264,7 +264,7 @@ def sensitivities(system, param, *, modes=3, lin: LinearizedSystem | None = None
     Examples
     --------
     >>> import gyricstab as gs
-    >>> from gyricstab.analysis.boundary import parameter
+    >>> from gyricstab.analysis.parameters import parameter
     >>> plate = gs.plate_antenna(length=120.0, width=80.0)
     >>> s = sensitivities(plate, parameter(plate, "tethers.length", relative=True), modes=2)
     >>> [(x.mode, bool(x.d_frequency > 0)) for x in s]    # longer tethers, faster modes
