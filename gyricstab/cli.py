@@ -353,17 +353,20 @@ def _run_one_sweep(args, spec_path) -> None:
     outputs = {"-o" if args.output else "[output].csv": out,
                "--modes" if args.modes else "modes table": modes,
                "--chart" if args.chart else "[output].chart": chart,
-               **{f"more_charts[{i}]": target for i, (_, target) in enumerate(more)}}
+               **{f"more_charts[{i}]": target for i, (_, target) in enumerate(more)},
+               "[output].boundary": spec.output.get("boundary")}
     check_outputs({name: path for name, path in outputs.items() if path is not None},
                   spec.inputs)
     df = sweep(spec.system, spec.axes, spec.mode, workers=args.workers,
                scheduler=args.scheduler, path=out, modes_path=modes,
                chunk_size=args.chunk_size or spec.chunk_size or DEFAULT_CHUNK_SIZE,
                progress=False if args.quiet else None)
+    overlay = _sweep_boundary(spec)  # the [boundary] table's curve: CSV, and over the maps
     if chart is not None:
         for k, target in [(kind, chart), *more]:
             save_chart(df, spec.axes, k, target, modes=modes, x=spec.output.get("x"),
-                       y=spec.output.get("y"), title=spec.description or spec.name)
+                       y=spec.output.get("y"), title=spec.description or spec.name,
+                       **(overlay if k == "map" else {}))
     if not args.quiet:
         counts = df["verdict"].value_counts()
         summary = ", ".join(f"{v} {int(counts[v])}" for v in
@@ -371,6 +374,7 @@ def _run_one_sweep(args, spec_path) -> None:
                             if v in counts)
         print(f"{spec.name}: {len(df)} points ({summary})")
         charts = ([chart] if chart else []) + [t for _, t in more]
+        charts += [spec.output["boundary"]] if "boundary" in spec.output else []
         print(f"wrote {out}" + (f", {modes}" if modes else "")
               + "".join(f", {c}" for c in charts))
 
@@ -450,12 +454,16 @@ def _add_margins_and_boundary(sub) -> None:
         description="The values of parameter P of SYSTEM.toml between LO and HI where the "
         "stability verdict changes, each refined to 1e-8 relative, with the verdicts on both "
         "sides, the mechanism (divergence, flutter, krein_collision, equilibrium_lost) and the "
-        "mode. With --along, the boundary curve traced through a second parameter.",
+        "mode. With --along, the boundary curve traced through a second parameter. Without "
+        "--path, FILE is a sweep file whose [boundary] table says what to trace "
+        "(docs/boundaries.md); the CSV goes to -o or its [output].boundary.",
     )
-    b.add_argument("system", metavar="SYSTEM.toml", help="system file (docs/configuration.md)")
-    b.add_argument("--path", required=True, metavar="P",
+    b.add_argument("system", metavar="FILE",
+                   help="SYSTEM.toml (docs/configuration.md) with --path and --bounds, or "
+                   "SPEC.toml with a [boundary] table")
+    b.add_argument("--path", metavar="P",
                    help="the parameter (e.g. tethers.length, orbit.rate, P2-tethers.stiffness)")
-    b.add_argument("--bounds", required=True, nargs=2, type=float, metavar=("LO", "HI"))
+    b.add_argument("--bounds", nargs=2, type=float, metavar=("LO", "HI"))
     b.add_argument("--relative", action="store_true",
                    help="LO and HI are factors on the design's value(s) of P")
     b.add_argument("--along", nargs=4, metavar=("P2", "V1", "V2", "N"),
@@ -506,10 +514,54 @@ def _run_boundary(args) -> int:
     from .model.files import atomic_write_text
     from .model.io import load_system
 
+    if args.path is None:
+        return _run_spec_boundary(args)
+    if args.bounds is None:
+        raise ConfigError("--path needs --bounds LO HI (or give a SPEC.toml with a "
+                          "[boundary] table and no --path)")
     system = load_system(args.system)
     along = None if args.along is None else _along_values(args.along, args.log)
     res = boundary(system, args.path, tuple(args.bounds), along=along, relative=args.relative,
                    samples=args.samples, rtol=args.rtol)
+    table = _show_boundary(args, res, args.path, along)
+    if args.output:
+        atomic_write_text(args.output, table.to_csv(index=False))
+        if not args.json:
+            print(f"wrote {args.output}")
+    return 0
+
+
+def _run_spec_boundary(args) -> int:
+    from .analysis.boundaryspec import spec_boundary
+    from .model.files import atomic_write_text
+    from .model.spec import check_outputs, load_sweep
+
+    extra = [f for f in ("bounds", "along") if getattr(args, f) is not None]
+    extra += [f"--{f}" for f in ("relative", "log") if getattr(args, f)]
+    if extra:
+        raise ConfigError(f"{args.system}: {', '.join(extra)} apply with --path; a sweep "
+                          "file's [boundary] table says what to trace")
+    spec = load_sweep(args.system)
+    b = spec.boundary
+    if b is None:
+        raise ConfigError(f"{args.system}: no [boundary] table (path, bounds, along; see "
+                          "docs/boundaries.md), and no --path")
+    out = Path(args.output) if args.output else spec.output.get("boundary")
+    if out is not None:
+        check_outputs({"-o" if args.output else "[output].boundary": out}, spec.inputs)
+    res = spec_boundary(spec)
+    along = (b.along, b.values) if b.along is not None else None
+    table = _show_boundary(args, res, b.path, along)
+    if out is not None:
+        Path(out).parent.mkdir(parents=True, exist_ok=True)
+        atomic_write_text(out, table.to_csv(index=False))
+        if not args.json:
+            print(f"wrote {out}")
+    return 0
+
+
+def _show_boundary(args, res, path, along):
+    """Print a boundary result (or its JSON); returns its table."""
     if along is None:
         table = res.to_pandas()
         if args.json:
@@ -526,14 +578,32 @@ def _run_boundary(args) -> int:
             print(json.dumps(doc, indent=2))
         else:
             ok = res[res["status"] == "refined"]
-            print(f"{args.path} traced through {len(along[1])} values of {along[0]}: "
+            print(f"{path} traced through {len(along[1])} values of {along[0]}: "
                   f"{len(ok)} refined points, {res.attrs['evaluations']} evaluations")
             print(res.to_string(index=False, max_rows=40))
-    if args.output:
-        atomic_write_text(args.output, table.to_csv(index=False))
-        if not args.json:
-            print(f"wrote {args.output}")
-    return 0
+    return table
+
+
+def _sweep_boundary(spec) -> dict:
+    """Trace a sweep file's [boundary] (writing its [output].boundary CSV); returns the keyword
+    arguments that draw it over a map chart (none when the charts take no ``boundaries``)."""
+    if spec.boundary is None:
+        return {}
+    import inspect
+
+    from .analysis.boundaryspec import boundary_table, spec_boundary
+    from .analysis.plotting import save_chart
+    from .model.files import atomic_write_text
+
+    res = spec_boundary(spec)
+    out = spec.output.get("boundary")
+    if out is not None:
+        Path(out).parent.mkdir(parents=True, exist_ok=True)
+        atomic_write_text(out, boundary_table(res).to_csv(index=False))
+    drawable = hasattr(res, "columns") and spec.boundary.overlay
+    if drawable and "boundaries" in inspect.signature(save_chart).parameters:
+        return {"boundaries": [res]}
+    return {}
 
 
 def _save_figure(draw, path) -> None:

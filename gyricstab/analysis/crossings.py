@@ -294,9 +294,13 @@ class Search:
                         + self.locate(m, b, depth + 1, splits + 1))
         mech = mechanism_between(ev, a, b)
         pa = ev(a)
-        note = (f"no equilibrium at one end ({type(pa.error or ev(b).error).__name__})"
-                if mech == "equilibrium_lost" else
-                "no continuous indicator changes sign across the bracket")
+        err = pa.error or ev(b).error
+        if mech == "equilibrium_lost":
+            note = f"no equilibrium at one end ({type(err).__name__})"
+        elif err is not None:
+            note = f"no valid model at one end ({type(err).__name__}: {err})"
+        else:
+            note = "no continuous indicator changes sign across the bracket"
         return [Crossing(_middle(a, b), (a, b), False, mech, va, vb, "", float("nan"), "",
                          ev.evaluations - start, note)]
 

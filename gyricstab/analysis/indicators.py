@@ -37,7 +37,7 @@ import numpy as np
 
 from ..core.arrays import SystemArrays
 from ..core.eq53 import balance, solve_positions
-from ..errors import ConvergenceError, EquilibriumError, SlackTetherError
+from ..errors import ConvergenceError, EquilibriumError, MatrixError, SlackTetherError
 from ..model.system import TetheredSystem
 from ..theory.gyric import GyricSystem
 from ..theory.modes import coordinate_label, participation
@@ -52,6 +52,7 @@ from .linearize import linearize
 
 __all__ = [
     "MECHANISMS",
+    "MODEL_ERROR",
     "NO_EQUILIBRIUM",
     "Evaluator",
     "Indicator",
@@ -72,6 +73,10 @@ MECHANISMS = ("divergence", "flutter", "krein_collision", "equilibrium_lost")
 
 #: The verdict of a parameter value where the model has no equilibrium.
 NO_EQUILIBRIUM = "no_equilibrium"
+
+#: The verdict of a parameter value whose equilibrium gives no valid model (the sweep's
+#: ``error``: e.g. a mass matrix too ill-conditioned to be told positive definite).
+MODEL_ERROR = "error"
 
 _MATCH = 0.95  # eigenvector cosine that matches stiffness modes across a bracket
 
@@ -136,7 +141,10 @@ def evaluate(value: float, obj) -> Point:
             return Point(value, None, err, _slack_tensions(obj), names)
         except (EquilibriumError, ConvergenceError) as err:
             return Point(value, None, err, None, names)
-        return Point(value, lin, None, lin.equilibrium.tensions, names)
+        try:
+            return Point(value, lin, None, lin.equilibrium.tensions, names)
+        except MatrixError as err:  # Eq. 54 that is no valid gyric system: an error point
+            return Point(value, None, err, lin.equilibrium.tensions, names)
     if isinstance(obj, GyricSystem) or hasattr(obj, "to_gyric"):
         tensions = getattr(getattr(obj, "equilibrium", None), "tensions", None)
         names = getattr(getattr(obj, "equilibrium", None), "tether_names", ())
@@ -167,7 +175,10 @@ class Evaluator:
 
     def verdict(self, value: float) -> str:
         pt = self(value)
-        return NO_EQUILIBRIUM if pt.model is None else pt.report(self).verdict
+        if pt.model is None:
+            return NO_EQUILIBRIUM if isinstance(pt.error, EquilibriumError | ConvergenceError) \
+                else MODEL_ERROR
+        return pt.report(self).verdict
 
 
 # ---------------------------------------------------------------------------------------
@@ -377,7 +388,10 @@ def mechanism_between(ev: Evaluator, a: float, b: float) -> str | None:
     on one side), a stiffness eigenvalue through zero, or else a pair leaving the axis."""
     pa, pb = ev(a), ev(b)
     if pa.model is None or pb.model is None:
-        return "equilibrium_lost"
+        lost = [p for p in (pa, pb) if p.model is None]
+        if all(isinstance(p.error, EquilibriumError | ConvergenceError) for p in lost):
+            return "equilibrium_lost"
+        return None  # no valid model on one side: the mechanism cannot be told
     if int(np.sum(pa.kev < 0)) != int(np.sum(pb.kev < 0)):
         return "divergence"
     if "unstable" not in (pa.report(ev).verdict, pb.report(ev).verdict):

@@ -44,7 +44,8 @@ import numpy as np
 
 from ..errors import ConfigError, GyricstabError, ParameterError, shown, shown_path
 from .io import load_system_or_preset
-from .presets import build_preset, check_exclusive, preset_table
+from .paths import parse_path
+from .presets import build_preset, check_exclusive, preset_parameters, preset_table
 from .status import STATUSES
 from .system import TetheredSystem
 from .toml import check_keys, read_toml
@@ -58,8 +59,10 @@ __all__ = [
     "MAX_DESCRIPTION_LENGTH",
     "STATUSES",
     "Axis",
+    "BoundarySpec",
     "SweepSpec",
     "axis_from_dict",
+    "boundary_from_dict",
     "check_outputs",
     "load_sweep",
 ]
@@ -76,9 +79,10 @@ MAX_CHUNK_SIZE = 1 << 20
 #: The longest description [characters].
 MAX_DESCRIPTION_LENGTH = 1000
 
-_SWEEP_KEYS = {"name", "description", "system", "preset", "mode", "axes", "output", "chunk_size"}
+_SWEEP_KEYS = {"name", "description", "system", "preset", "mode", "axes", "output", "chunk_size",
+               "boundary"}
 _AXIS_KEYS = {"path", "values", "linspace", "logspace", "scale"}
-_OUTPUT_KEYS = {"csv", "chart", "modes", "chart_kind", "x", "y", "more_charts"}
+_OUTPUT_KEYS = {"csv", "chart", "modes", "chart_kind", "x", "y", "more_charts", "boundary"}
 
 
 @dataclass(frozen=True, slots=True, repr=False)
@@ -246,7 +250,8 @@ class SweepSpec:
     axes : tuple of Axis
     mode : {"grid", "zip"}
     output : mapping
-        ``csv``, ``chart``, ``modes`` (paths resolved against the sweep file's folder),
+        ``csv``, ``chart``, ``modes``, ``boundary`` (paths resolved against the sweep file's
+        folder),
         ``chart_kind``, ``x``, ``y``, ``more_charts`` (a tuple of (kind, path)).  The paths
         were checked by :func:`check_outputs` when the file was read.
     chunk_size : int or None
@@ -254,6 +259,8 @@ class SweepSpec:
         The sweep file.
     inputs : tuple of Path
         The files the spec reads (the spec itself, its system file): never an output.
+    boundary : BoundarySpec or None
+        The ``[boundary]`` table: the stability boundary to trace beside the sweep.
 
     Examples
     --------
@@ -276,9 +283,12 @@ class SweepSpec:
     chunk_size: int | None
     source: Path
     inputs: tuple[Path, ...] = field(default=())
+    boundary: BoundarySpec | None = None
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "axes", tuple(self.axes))
+        if self.boundary is not None and not isinstance(self.boundary, BoundarySpec):
+            raise ParameterError("boundary", self.boundary, "a BoundarySpec or None")
         object.__setattr__(self, "source", Path(self.source))
         object.__setattr__(self, "inputs", tuple(Path(p) for p in self.inputs))
         if not self.axes or not all(isinstance(a, Axis) for a in self.axes):
@@ -328,7 +338,8 @@ class SweepSpec:
         # read-only mappings do not pickle: rebuild from plain ones
         system = dict(self.system) if isinstance(self.system, Mapping) else self.system
         return (SweepSpec, (self.name, self.description, system, self.axes, self.mode,
-                            dict(self.output), self.chunk_size, self.source, self.inputs))
+                            dict(self.output), self.chunk_size, self.source, self.inputs,
+                            self.boundary))
 
     def __repr__(self) -> str:
         return f"SweepSpec({self.name!r}, axes={[a.column for a in self.axes]}, mode={self.mode!r})"
@@ -410,6 +421,9 @@ def load_sweep(path: str | Path) -> SweepSpec:
         inputs.append(sys_path)
     # the outputs first: they need only the paths of the inputs, and are cheap to check
     output = _output(data.get("output", {}), path, src, axes, inputs)
+    if "boundary" in output and "boundary" not in data:
+        raise ConfigError(f"{src} [output].boundary: expected a [boundary] table to trace "
+                          "(path, bounds; see docs/boundaries.md)")
     if "system" in data:
         system: Any = load_system_or_preset(sys_path)
         where = f"{shown_path(sys_path)} [preset]"
@@ -425,9 +439,11 @@ def load_sweep(path: str | Path) -> SweepSpec:
             build_preset(system, "preset")
         except GyricstabError as err:
             raise type(err)(*_prefixed(err, where)) from None
+    bnd = (boundary_from_dict(data["boundary"], f"{src} [boundary]", axes, system)
+           if "boundary" in data else None)
     return SweepSpec(
         name=name, description=description, system=system, axes=axes, mode=mode,
-        output=output, chunk_size=chunk, source=path, inputs=tuple(inputs),
+        output=output, chunk_size=chunk, source=path, inputs=tuple(inputs), boundary=bnd,
     )
 
 
@@ -458,7 +474,7 @@ def _output(out_t: Any, path: Path, src: str, axes: list[Axis],
     check_keys(out_t, _OUTPUT_KEYS, where)
     output: dict[str, Any] = {}
     files: dict[str, Path] = {}
-    for key in ("csv", "chart", "modes"):
+    for key in ("csv", "chart", "modes", "boundary"):
         if key in out_t:
             files[key] = _relative_path(out_t[key], path.parent, f"{where}.{key}")
             output[key] = files[key]
@@ -620,3 +636,197 @@ def _stat(path: str | os.PathLike, at: str) -> os.stat_result | None:
 def _check_chart_kind(kind: Any, where: str) -> None:
     if not isinstance(kind, str) or kind not in CHART_KINDS:
         raise ConfigError(f"{where} = {shown(kind)}: expected one of {list(CHART_KINDS)}")
+
+
+# -- the [boundary] table -----------------------------------------------------------------
+_BOUNDARY_KEYS = {"path", "bounds", "relative", "along", "values", "linspace", "logspace",
+                  "samples", "rtol", "overlay"}
+_DERIVED_PREFIXES = ("P1-tethers.", "P2-tethers.")
+_DERIVED_NAMES = ("body.I1", "body.I2", "body.I3")
+
+
+@dataclass(frozen=True, slots=True, repr=False)
+class BoundarySpec:
+    """The ``[boundary]`` table of a sweep file: a stability boundary to trace.
+
+    Parameters
+    ----------
+    path : str
+        The parameter whose critical values are found (a parameter path, a derived name such
+        as ``P1-tethers.length`` or ``body.I3``, or ``preset.<name>``).
+    bounds : (float, float)
+        ``lo < hi``, where the critical values are sought.
+    relative : bool
+        ``bounds`` are factors on the design's value(s) of ``path``.
+    along : str or None
+        The second parameter through which the boundary is traced (None: the crossings of
+        ``path`` in the base system alone).
+    values : tuple of float
+        The values of ``along`` (empty without it).
+    log : bool
+        The ``along`` values are geometrically spaced.
+    samples : int
+        Values scanned at the first point (and at each re-search), at least 2.
+    rtol : float
+        Relative tolerance of the critical values, in [4 eps, 1).
+    overlay : bool
+        Draw the curve over the sweep's stability map(s).
+
+    Examples
+    --------
+    >>> b = BoundarySpec("tethers.length", (80.0, 150.0), along="orbit.rate",
+    ...                  values=(0.5, 1.0))
+    >>> b
+    BoundarySpec('tethers.length', (80.0, 150.0), along='orbit.rate', 2 values)
+    >>> BoundarySpec("tethers.length", (150.0, 80.0))
+    Traceback (most recent call last):
+    ...
+    gyricstab.errors.ParameterError: [boundary].bounds = (150.0, 80.0): expected ... lo < hi
+    """
+
+    path: str
+    bounds: tuple[float, float]
+    relative: bool = False
+    along: str | None = None
+    values: tuple[float, ...] = ()
+    log: bool = False
+    samples: int = 9
+    rtol: float = 1e-8
+    overlay: bool = True
+
+    def __post_init__(self) -> None:
+        where = "[boundary]"
+        if not isinstance(self.path, str) or not self.path:
+            raise ParameterError(f"{where}.path", self.path,
+                                 "a parameter path such as 'tethers.length'")
+        b = self.bounds
+        if not (is_vector(b) and len(b) == 2 and all(
+                isinstance(v, numbers.Real) and not isinstance(v, bool | np.bool_)
+                and _finite(v) for v in b) and float(b[0]) < float(b[1])):
+            raise ParameterError(f"{where}.bounds", b, "two finite numbers [lo, hi] with lo < hi")
+        object.__setattr__(self, "bounds", (float(b[0]), float(b[1])))
+        if self.along is not None:
+            if not isinstance(self.along, str) or not self.along:
+                raise ParameterError(f"{where}.along", self.along, "a parameter path")
+            if self.along == self.path:
+                raise ParameterError(f"{where}.along", self.along,
+                                     f"another parameter than path ({self.path!r})")
+            try:  # numbers, finite, at least one: as the values of an axis
+                vals = Axis(self.along, self.values).values
+            except ParameterError as err:
+                raise ParameterError(f"{where}.values", err.value, err.expected) from None
+            object.__setattr__(self, "values", vals)
+        elif not is_vector(self.values) or len(self.values):
+            raise ParameterError(f"{where}.values", self.values,
+                                 "no values without along (the parameter they are of)")
+        for key in ("relative", "log", "overlay"):
+            if not isinstance(getattr(self, key), bool):
+                raise ParameterError(f"{where}.{key}", getattr(self, key), "true or false")
+        n = self.samples
+        if not isinstance(n, int) or isinstance(n, bool) or not 2 <= n <= 10_000:
+            raise ParameterError(f"{where}.samples", n, "an integer from 2 to 10000")
+        r = self.rtol
+        if (not isinstance(r, int | float) or isinstance(r, bool)
+                or not 4 * np.finfo(float).eps <= r < 1):
+            raise ParameterError(f"{where}.rtol", r, "a relative tolerance in [4 eps, 1)")
+        object.__setattr__(self, "rtol", float(r))
+
+    def __repr__(self) -> str:
+        along = f", along={self.along!r}, {len(self.values)} values" if self.along else ""
+        return f"BoundarySpec({self.path!r}, {self.bounds}{along})"
+
+
+def boundary_from_dict(t: Any, where: str, axes=(), system: Any = None) -> BoundarySpec:
+    """A :class:`BoundarySpec` from its TOML table (schema: docs/boundaries.md).
+
+    The table has ``path`` and ``bounds = [lo, hi]``, and optionally ``relative``,
+    ``along`` (a second parameter; its values are those of the ``[[axes]]`` table with
+    that path unless given here by one of ``values``, ``linspace``, ``logspace``, as in
+    ``[[axes]]``), ``samples``, ``rtol`` and ``overlay``.  With ``system`` (the spec's base
+    system, or its preset parameters) the paths are checked to exist.  ``where`` names the
+    table in messages.
+
+    Raises
+    ------
+    ConfigError
+        Not a table, an unknown or missing key, a value of the wrong kind, several value
+        forms, ``along`` without values (no such axis, or a ``scale`` axis).
+    ParameterError
+        A path that does not exist, bounds that are not two finite numbers ``lo < hi``, a
+        bad ``samples`` or ``rtol`` (the field is named).
+
+    Examples
+    --------
+    >>> axes = [Axis("orbit.rate", [0.5, 1.0, 2.0], log=True)]
+    >>> b = boundary_from_dict({"path": "tethers.length", "bounds": [80.0, 150.0],
+    ...                         "along": "orbit.rate"}, "[boundary]", axes)
+    >>> b.values, b.log, b.samples
+    ((0.5, 1.0, 2.0), True, 9)
+    >>> boundary_from_dict({"path": "tethers.length", "bounds": [80.0, 150.0],
+    ...                     "along": "tethers.stiffness"}, "[boundary]", axes)
+    Traceback (most recent call last):
+    ...
+    gyricstab.errors.ConfigError: [boundary].along = 'tethers.stiffness': expected the path ...
+    """
+    check_keys(t, _BOUNDARY_KEYS, where, required={"path", "bounds"})
+    for key in ("path", "along"):
+        if key in t and (not isinstance(t[key], str) or not t[key]):
+            raise ConfigError(f"{where}.{key} = {shown(t[key])}: expected a parameter path "
+                              "such as 'tethers.length'")
+    bounds = t["bounds"]
+    if not (isinstance(bounds, list) and len(bounds) == 2):
+        raise ConfigError(f"{where}.bounds = {shown(bounds)}: expected [lo, hi]")
+    for key in ("relative", "overlay"):
+        if key in t and not isinstance(t[key], bool):
+            raise ConfigError(f"{where}.{key} = {shown(t[key])}: expected true or false")
+    along = t.get("along")
+    kinds = [k for k in ("values", "linspace", "logspace") if k in t]
+    values: tuple[float, ...] = ()
+    log = False
+    if kinds and along is None:
+        raise ConfigError(f"{where}.{kinds[0]}: expected along = '<path>' (the parameter "
+                          "these values are of)")
+    if along is not None:
+        if kinds:
+            ax = axis_from_dict({"path": along, **{k: t[k] for k in kinds}}, where)
+        else:
+            match = [a for a in axes if a.path == along and not a.scale]
+            if not match:
+                raise ConfigError(
+                    f"{where}.along = {shown(along)}: expected the path of an [[axes]] table "
+                    f"(not a scale axis; axes: {[a.column for a in axes]}), or its values "
+                    "here by values, linspace or logspace")
+            ax = match[0]
+        values, log = ax.values, ax.log
+    try:
+        spec = BoundarySpec(t["path"], tuple(bounds), t.get("relative", False), along, values,
+                            log, t.get("samples", 9), t.get("rtol", 1e-8),
+                            t.get("overlay", True))
+    except ParameterError as err:
+        raise ParameterError(err.field.replace("[boundary]", where, 1), err.value,
+                             err.expected) from None
+    if system is not None:
+        for key in ("path", "along"):
+            if getattr(spec, key) is not None:
+                _check_boundary_path(system, getattr(spec, key), f"{where}.{key}")
+    return spec
+
+
+def _check_boundary_path(system: Any, name: str, where: str) -> None:
+    """A path of the ``[boundary]`` table exists in the spec's system (or preset)."""
+    if name.startswith("preset."):
+        if not isinstance(system, Mapping):
+            raise ParameterError(where, name, "a path of the system (the spec has no [preset])")
+        family = system.get("family")
+        known = preset_parameters(family) if family else preset_parameters()
+        if name.split(".", 1)[1] not in known:
+            raise ParameterError(where, name, f"preset.<name> with a name among {list(known)}")
+        return
+    if name.startswith(_DERIVED_PREFIXES) or name in _DERIVED_NAMES:
+        return  # derived names: resolved (and checked) by the analysis at run time
+    base = build_preset(system, "preset") if isinstance(system, Mapping) else system
+    try:
+        parse_path(base, name)
+    except ParameterError as err:
+        raise ParameterError(where, name, f"a parameter path of the system ({err.expected})"
+                             ) from None
