@@ -44,7 +44,7 @@ import numpy as np
 
 from ..errors import ConfigError, GyricstabError, ParameterError, shown, shown_path
 from .io import load_system_or_preset
-from .paths import parse_path
+from .paths import get_value, parse_path
 from .presets import build_preset, check_exclusive, preset_parameters, preset_table
 from .status import STATUSES
 from .system import TetheredSystem
@@ -788,7 +788,11 @@ def boundary_from_dict(t: Any, where: str, axes=(), system: Any = None) -> Bound
                           "these values are of)")
     if along is not None:
         if kinds:
-            ax = axis_from_dict({"path": along, **{k: t[k] for k in kinds}}, where)
+            try:
+                ax = axis_from_dict({"path": along, **{k: t[k] for k in kinds}}, where)
+            except ParameterError as err:  # named as the table's own key
+                field = err.field if err.field.startswith(where) else f"{where}.{kinds[0]}"
+                raise ParameterError(field, err.value, err.expected) from None
         else:
             match = [a for a in axes if a.path == along and not a.scale]
             if not match:
@@ -827,6 +831,7 @@ def _check_boundary_path(system: Any, name: str, where: str) -> None:
     base = build_preset(system, "preset") if isinstance(system, Mapping) else system
     try:
         parse_path(base, name)
+        get_value(base, name)  # a selection's field is checked here
     except ParameterError as err:
         raise ParameterError(where, name, f"a parameter path of the system ({err.expected})"
                              ) from None
