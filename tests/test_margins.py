@@ -228,3 +228,104 @@ def test_margins_errors():
     with pytest.raises(gs.errors.SlackTetherError):
         gs.margins(gs.load_system("sweeps/systems/light-masses.toml").replace(
             "tethers.length", 90.0))
+
+
+# ---------------------------------------------------------------- about a tilted equilibrium
+def tilted():
+    """An asymmetric design whose equilibrium is tilted (tests/systems.py, seed 1: products of
+    inertia, unequal masses, scattered attachments; attitude -0.30, 1.53, -7.28 deg)."""
+    from systems import random_design
+
+    return random_design(1)
+
+
+def test_the_tilted_design_is_tilted_and_its_attitude_moves_with_the_parameters():
+    s = tilted()
+    eq = gs.equilibrium(s)
+    assert np.degrees(np.abs(eq.attitude)).max() > 5.0 and eq.method == "tilted"
+    assert gs.assess(gs.linearize(s)).verdict == "asymptotically_stable"
+    # the attitude's derivative is part of the equilibrium's: against differences
+    for name in ("P2-tethers.length", "masses.P1.mass", "orbit.rate"):
+        par = parameter(s, name, relative=True)
+        d = matrix_derivatives(s, par)
+        h = 1e-5
+        plus, minus = (gs.equilibrium(par.build(1.0 + sg * h)) for sg in (1.0, -1.0))
+        dth = (plus.attitude - minus.attitude) / (2 * h)
+        dp = (plus.positions - minus.positions) / (2 * h)
+        assert np.abs(dth).max() > 1e-4, name           # the tilt does move
+        np.testing.assert_allclose(d["attitude"], dth, rtol=0, atol=1e-6 * np.abs(dth).max())
+        np.testing.assert_allclose(d["positions"], dp, rtol=0, atol=1e-6 * np.abs(dp).max())
+
+
+@pytest.mark.slow
+def test_every_sensitivity_about_a_tilted_equilibrium_matches_central_differences():
+    """As on the principal designs, to 1e-6 relative; about the tilted state the lightest
+    mode (yaw, zeta ~ 2e-6) has its real part resolved by the dense eigenvalue solver only to
+    ~eps |A|, which steps of 1e-2 amplify past 1e-6 of d zeta, so the differences start from
+    4e-2 (Ridders' extrapolation, six levels, removes the truncation).  Without the
+    attitude's own derivative (the nadir-only implicit differentiation this replaced) the
+    errors were 10-90 %."""
+    s = tilted()
+    params = []
+    for par in margin_parameters(s):
+        try:  # the thin body's I1..I3 cannot move (triangle inequality): no differences
+            for f in (0.96, 1.04):
+                gs.equilibrium(par.build(f))
+        except (ParameterError, gs.errors.EquilibriumError):
+            continue
+        params.append(par)
+    assert len(params) == len(margin_parameters(s)) - 3 == 9
+    checked = 0
+    for par in params:
+        for sens in sensitivities(s, par, modes=4):
+            lam = sens.eigenvalue
+            d, dz = differences(par, lam, h=0.04, levels=6)
+            assert abs(d - sens.derivative) <= 1e-6 * abs(sens.derivative) + 1e-12 * abs(lam), (
+                par.name, sens.mode, sens.derivative, d)
+            assert abs(dz - sens.d_damping_ratio) <= 1e-6 * abs(sens.d_damping_ratio) + 1e-12, (
+                par.name, sens.mode, sens.d_damping_ratio, dz)
+            checked += 1
+    assert checked == 4 * len(params)
+
+
+def tilted_verdict(par, f):
+    try:
+        return gs.assess(gs.linearize(par.build(f))).verdict
+    except gs.errors.EquilibriumError:
+        return "no_equilibrium"
+
+
+@pytest.mark.slow
+def test_margins_about_a_tilted_equilibrium_agree_with_bisection():
+    s = tilted()
+    names = ["P2-tethers.length", "orbit.rate", "body.I1"]
+    rep = gs.margins(s, names, modes=0)
+    assert rep.verdict == "asymptotically_stable"
+    found = 0
+    for m in rep.margins:
+        par = parameter(s, m.parameter, relative=True)
+        for c in (m.below, m.above):
+            if c is None:
+                continue
+            # bisection on the verdict alone, to 1e-13 relative, from 1e-3 around the
+            # crossing (the design's verdict on its side, another beyond)
+            inside, outside = (c.value * (1 + 1e-3), c.value * (1 - 1e-3)) if c is m.below \
+                else (c.value * (1 - 1e-3), c.value * (1 + 1e-3))
+            assert tilted_verdict(par, inside) == rep.verdict
+            assert tilted_verdict(par, outside) != rep.verdict
+            good, bad = inside, outside
+            while abs(bad - good) > 1e-13 * abs(bad):
+                mid = 0.5 * (good + bad)
+                if tilted_verdict(par, mid) == rep.verdict:
+                    good = mid
+                else:
+                    bad = mid
+            lo, hi = sorted((good, bad))
+            x = 0.5 * (lo + hi)
+            if c.refined:
+                assert abs(c.value - x) <= 1e-8 * x, (m.parameter, c.value, x)
+                assert c.mechanism == "equilibrium_lost" and c.mode.startswith("tether ")
+                found += 1
+            else:  # the divergence where I1 meets I2: the equilibrium jumps (bracketed)
+                assert c.bracket[0] <= x <= c.bracket[1], (m.parameter, c.bracket, x)
+    assert found == 4

@@ -36,7 +36,7 @@ from collections.abc import Callable
 import numpy as np
 
 from ..core.arrays import SystemArrays
-from ..core.eq53 import balance, solve_positions
+from ..core.eq53 import solve_equilibrium
 from ..errors import ConvergenceError, EquilibriumError, MatrixError, SlackTetherError
 from ..model.system import TetheredSystem
 from ..theory.gyric import GyricSystem
@@ -121,14 +121,17 @@ class Point:
 
 
 def _slack_tensions(system: TetheredSystem):
-    """The tensions (system order) of the equilibrium by the two-sided tension law, or None."""
+    """The tensions (system order) of the equilibrium by the two-sided tension law, or None.
+
+    The relative equilibrium (:func:`~gyricstab.core.eq53.solve_equilibrium`): at the nadir
+    attitude for an aligned design, tilted for one without the symmetry, so that the
+    smallest tension is continuous across the slack point either way."""
     arrays = SystemArrays.from_system(system)
     guess = np.array([system.p1.position, system.p2.position])
-    p, _, _, ok = solve_positions(arrays, guess)
-    if not bool(ok):
+    sol = solve_equilibrium(arrays, guess)
+    if not bool(np.all(sol.converged)):
         return None
-    _, t = balance(arrays, p)
-    return arrays.in_system_order(t)
+    return arrays.in_system_order(np.asarray(sol.tensions))
 
 
 def evaluate(value: float, obj) -> Point:

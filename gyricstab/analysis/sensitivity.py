@@ -12,12 +12,15 @@ linear model with respect to one of its parameters.  A parameter moves Eq. 54 tw
    :meth:`~gyricstab.core.arrays.SystemArrays.from_system` over the parameter's ``build``
    (exact to rounding where the parameter enters the arrays linearly, as nearly all do;
    ``O(h^2)`` with ``h = 1e-6`` relative otherwise, e.g. ``orbit.altitude``);
-2. **the equilibrium's derivative**, by implicit differentiation of the end-mass partitions
-   of Eq. 53, ``r(p0, A) = 0``:  ``J dp0/dp = -(d r / d A) dA/dp`` with the analytic Jacobian
-   ``J`` of :func:`~gyricstab.core.eq53.balance_jacobian`; ``(d r / d A) dA/dp`` by a complex
-   step through :func:`~gyricstab.core.eq53.balance`;
+2. **the equilibrium's derivative**, by implicit differentiation of the nine equations of
+   the relative equilibrium (Eq. 53 at any attitude), ``r(theta0, p0, A) = 0``:
+   ``J d(theta0, p0)/dp = -(d r / d A) dA/dp`` with the analytic Jacobian ``J`` of
+   :func:`~gyricstab.core.eq53.relative_equilibrium_jacobian`; ``(d r / d A) dA/dp`` by a
+   complex step through :func:`~gyricstab.core.eq53.relative_equilibrium_residual`;
 3. **the matrices' derivatives** ``dM0/dp``, ``dG/dp``, ... by one complex step through
-   :func:`~gyricstab.core.eq54.eq54_matrices` at ``(A + i h dA/dp, p0 + i h dp0/dp)`` (the
+   :func:`~gyricstab.core.eq54.eq54_matrices` of the system turned to F_R'
+   (:func:`~gyricstab.core.eq54.rotated_arrays`, the identity at ``theta0 = 0``) at
+   ``(A + i h dA/dp, theta0 + i h dtheta0/dp, p0 + i h dp0/dp)`` (the
    core kernels pass complex arguments through; the complex step applies to the matrices,
    whose entries are real analytic in the parameter, not to the eigenvalues);
 4. **each eigenvalue's derivative** from its right and left eigenvectors ``x``, ``y`` of the
@@ -28,7 +31,9 @@ linear model with respect to one of its parameters.  A parameter moves Eq. 54 tw
    and ``zeta = -Re lambda / |lambda|`` gives
    ``d zeta / dp = -Re(d lambda) / |lambda| + Re(lambda) Re(conj(lambda) d lambda) / |lambda|^3``.
 
-The equilibrium is the nadir-pointing one (theta = 0); for a multiple eigenvalue the
+About a tilted equilibrium (a design without the symmetry, whose principal axes are turned
+by ``theta0`` from F_O) the attitude moves with the parameter, and both steps 2 and 3 follow
+it; at a nadir-pointing one ``dtheta0/dp`` is zero.  For a multiple eigenvalue the
 derivative is not defined (``separation`` tells how close the nearest other eigenvalue is).
 
 Examples
@@ -54,8 +59,8 @@ import numpy as np
 import scipy.linalg as sla
 
 from ..core.arrays import SystemArrays
-from ..core.eq53 import balance, balance_jacobian
-from ..core.eq54 import eq54_matrices
+from ..core.eq53 import relative_equilibrium_jacobian, relative_equilibrium_residual
+from ..core.eq54 import eq54_matrices, rotate_positions, rotated_arrays
 from ..core.tethers import tether_damping, tether_stiffness
 from ..errors import ParameterError
 from ..theory.modes import damping_ratio
@@ -119,8 +124,10 @@ def matrix_derivatives(system, param, lin: LinearizedSystem | None = None) -> di
     -------
     dict
         ``mass``, ``gyric``, ``damping``, ``elastic``, ``centrifugal``, ``gravity``: (9, 9)
-        derivatives per unit of the parameter; ``positions``: ``dp0/dp`` (2, 3) [m per unit];
-        ``linearized``: the LinearizedSystem.
+        derivatives per unit of the parameter, of the matrices in the coordinates relative to
+        the equilibrium (those of :func:`~gyricstab.linearize`); ``positions``: ``dp0/dp``
+        (2, 3) [m per unit, F_R]; ``attitude``: ``d theta0/dp`` (3,) [rad per unit] (zero for
+        a design that stays nadir-pointing); ``linearized``: the LinearizedSystem.
 
     Examples
     --------
@@ -138,27 +145,32 @@ def matrix_derivatives(system, param, lin: LinearizedSystem | None = None) -> di
         lin = linearize(system)
     arrays, dA = _tangent(param.build, float(param.value))
     p0 = lin.equilibrium.positions
+    th0 = np.asarray(getattr(lin.equilibrium, "attitude", np.zeros(3)), dtype=float)
     h = _CSTEP
     ac = _perturbed(arrays, dA, h)
-    dr = balance(ac, p0.astype(complex))[0].imag / h  # (2, 3): d r / d A . dA
-    J = balance_jacobian(arrays, p0)
-    try:
-        dp0 = -np.linalg.solve(J, dr.ravel())
-    except np.linalg.LinAlgError:
-        dp0 = -np.linalg.lstsq(J, dr.ravel(), rcond=None)[0]
-    dp0 = dp0.reshape(2, 3)
-    pc = p0 + 1j * h * dp0
+    # the nine equations of the relative equilibrium (attitude and end masses): a parameter
+    # that changes the products of inertia tilts the equilibrium, and that moves Eq. 54 too
+    ra, rf, _ = relative_equilibrium_residual(ac, th0.astype(complex), p0.astype(complex))
+    dr = np.concatenate([ra, rf.ravel()]).imag / h  # d r / d A . dA
+    J = relative_equilibrium_jacobian(arrays, th0, p0)
+    dx = -np.linalg.lstsq(J, dr, rcond=None)[0]  # least squares: a pinned (degenerate) yaw
+    dth, dp0 = dx[:3], dx[3:].reshape(2, 3)
+    thc, pc = th0 + 1j * h * dth, p0 + 1j * h * dp0
+    # Eq. 54 in the coordinates relative to the equilibrium: of the system turned to F_R'
+    # (eq54_relative, on the complex attitude, which it would make real)
+    ar, pr = rotated_arrays(ac, thc), rotate_positions(thc, pc)
     with warnings.catch_warnings():  # (the real tether blocks, replaced below)
         warnings.simplefilter("ignore", np.exceptions.ComplexWarning)
-        mats = eq54_matrices(ac, pc)
+        mats = eq54_matrices(ar, pr)
     # the tether blocks (the lower-right 6 x 6 of K and D) straight from their kernels:
     # eq54_matrices stores them in real arrays, which would drop the complex step
     mats["elastic"] = np.zeros((9, 9), dtype=complex)
-    mats["elastic"][3:, 3:] = tether_stiffness(ac, pc)
+    mats["elastic"][3:, 3:] = tether_stiffness(ar, pr)
     mats["damping"] = np.zeros((9, 9), dtype=complex)
-    mats["damping"][3:, 3:] = tether_damping(ac, pc)
+    mats["damping"][3:, 3:] = tether_damping(ar, pr)
     out = {k: mats[k].imag / h for k in MATRIX_NAMES}
     out["positions"] = dp0
+    out["attitude"] = dth
     out["linearized"] = lin
     return out
 
