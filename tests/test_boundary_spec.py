@@ -12,6 +12,7 @@
 from __future__ import annotations
 
 import pickle
+import re
 import shutil
 from pathlib import Path
 
@@ -182,8 +183,9 @@ def test_cli_boundary_of_the_shipped_spec_scales_with_the_rate_squared(tmp_path,
     c = isolated(plate, "tethers.stiffness", (100.0, 1e6), orbit__rate=10.0)
     last = ok["tethers.stiffness"].iloc[-1]
     assert ok["orbit.rate"].iloc[-1] == 10.0 and abs(last - c.value) <= 1e-8 * c.value
-    # the count of evaluations: well under a 31 x 33 grid's 1023
-    assert df["evaluations"].sum() <= 300
+    # the count of evaluations: every one charged to a row, well under a 31 x 33 grid's 1023
+    printed = int(re.search(r"(\d+) evaluations", capsys.readouterr().out).group(1))
+    assert df["evaluations"].sum() == printed <= 300
 
 
 def test_cli_boundary_spec_without_table_or_with_system_flags_is_an_error(tmp_path, capsys):

@@ -181,6 +181,7 @@ def trace(family2, name: str, lo: float, hi: float, name2: str, values, samples:
         ev = Evaluator(lambda v, _u=u: family2(v, _u))
         evaluators.append(ev)
         lost: list[_Branch] = []
+        failed = 0  # evaluations of the correctors that failed: charged to the re-search
         for br in branches:
             start = total()
             pred = _predict(br.history, u)
@@ -199,11 +200,12 @@ def trace(family2, name: str, lo: float, hi: float, name2: str, values, samples:
                     br.add(u, root, ind)
                     continue
             lost.append(br)
+            failed += total() - start
         if branches and not lost:
             continue
         # (re)start: a scan at this value; each refined crossing continues the lost branch
         # nearest to it, or starts a new one
-        start = total()
+        start = total() - failed
         search = Search(ev, rtol, atol)
         res_rows = []
         grid = scan_grid(lo, hi, samples, spacing)
