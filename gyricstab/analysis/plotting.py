@@ -476,7 +476,7 @@ def _chart_kind(kind: str) -> ChartKind:
 
 
 def save_chart(df, axes, kind: str, path, modes=None, x: str | None = None,
-               y: str | None = None, title: str | None = None) -> Path:
+               y: str | None = None, title: str | None = None, boundaries=()) -> Path:
     """Draw one chart of a sweep into a PNG (used by ``gyricstab sweep --chart`` and
     ``gyricstab plot``); returns the path.
 
@@ -495,6 +495,9 @@ def save_chart(df, axes, kind: str, path, modes=None, x: str | None = None,
     x, y : str, optional
         Axis columns (default: the first and second axes).
     title : str, optional
+    boundaries : sequence of pandas.DataFrame, optional
+        Traced boundary curves (:func:`~gyricstab.boundary` with ``along``) drawn over a map
+        whose axes are their two columns (:func:`~gyricstab.analysis.boundarydraw.draw_boundary`).
 
     Raises
     ------
@@ -538,6 +541,11 @@ def save_chart(df, axes, kind: str, path, modes=None, x: str | None = None,
                      logs=logs)
     fig = Figure(figsize=chart.figsize, layout="constrained")
     ax = chart.draw(fig, data)
+    for curve in boundaries if "y" in chart.options else ():
+        if {x, y} <= set(curve.columns):
+            from .boundarydraw import draw_boundary
+
+            draw_boundary(curve, ax, x=x, y=y, color="k")
     if title:
         ax.set_title(title, fontsize=9)
     path.parent.mkdir(parents=True, exist_ok=True)
