@@ -185,17 +185,16 @@ def test_the_shipped_systems_still_analyze(capsys):
     capsys.readouterr()
 
 
-@pytest.mark.xfail(strict=True, reason="core/eq53 (issue 14, planned): the equilibrium Newton "
-                   "iteration diverges to overflow on this in-range system (RuntimeWarnings, "
-                   "then LinAlgError, exit 1); it should be a ConvergenceError or a "
-                   "SlackTetherError. Remove this mark with that fix.")
 def test_a_diverging_equilibrium_is_one_line_exit_2(tmp_path, capsys):
+    """The equilibrium Newton iteration diverged to overflow on this in-range system
+    (RuntimeWarnings, then exit 1): the diverging iterate leaves the solve, and the answer
+    is the physics, tethers too soft to hold the end masses."""
     path = tmp_path / "diverging.toml"
     path.write_text('[preset]\nfamily = "plate_antenna"\nmass = 1.681825615195344e-25\n'
                     "end_mass = [20200304.535257615, 14024910.979946451]\n"
                     "stiffness = 1.0441716047497557e-06\nrate = 16708.639037859677\n")
     code, err = run_inprocess(capsys, path)
-    assert_one_line_exit_2(code, err, "")
+    assert_one_line_exit_2(code, err, "would be slack at equilibrium")
 
 
 @pytest.mark.parametrize("call, field", [

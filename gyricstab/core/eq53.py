@@ -185,6 +185,31 @@ def newton_step(J: np.ndarray, r: np.ndarray) -> np.ndarray:
     return -np.linalg.pinv(J, rcond=1e-12) @ r
 
 
+def _damped_step(a: SystemArrays, q: np.ndarray, r: np.ndarray, tidal: np.ndarray):
+    """One Newton step of :func:`solve_positions` with its backtracking line search: the
+    first step length that does not increase the force imbalance |r| (or 1e-9).
+
+    Returns the full step, the trial positions, their imbalance, its norm and the lengths.
+    """
+    rnorm = np.sqrt(np.sum(r**2, axis=(-2, -1)))
+    J = balance_jacobian(a, q, tidal)
+    step = newton_step(J, r.reshape(-1, 6, 1)).reshape(-1, 2, 3)
+    t = np.ones(len(q))
+    for _ in range(40):
+        trial = q + t[:, None, None] * step
+        r_trial, _ = balance(a, trial)
+        n_trial = np.sqrt(np.sum(r_trial**2, axis=(-2, -1)))
+        ok = ((n_trial <= rnorm) | (t < 1e-9)) & np.isfinite(n_trial)
+        if ok.all():
+            break
+        t = np.where(ok, t, 0.5 * t)
+    else:
+        trial = q + t[:, None, None] * step
+        r_trial, _ = balance(a, trial)
+        n_trial = np.sqrt(np.sum(r_trial**2, axis=(-2, -1)))
+    return step, trial, r_trial, n_trial, t
+
+
 def solve_positions(
     arrays: SystemArrays, guess: np.ndarray, max_iter: int = 100, rtol: float = 1e-13
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -234,40 +259,28 @@ def solve_positions(
     prev_step = np.full(n, np.inf)
     tidal = tidal_stiffness(af)
     live = np.arange(n)  # the members still iterating: converged ones drop out
-    for _ in range(max_iter):
-        if not len(live):
-            break
-        a, q, r = af.take(live), pf[live], rf[live]
-        rnorm = np.sqrt(np.sum(r**2, axis=(-2, -1)))
-        J = balance_jacobian(a, q, tidal[live])
-        step = newton_step(J, r.reshape(-1, 6, 1)).reshape(-1, 2, 3)
-        t = np.ones(len(live))
-        for _ in range(40):  # backtracking: the first step length that does not increase |r|
-            trial = q + t[:, None, None] * step
-            r_trial, _ = balance(a, trial)
-            n_trial = np.sqrt(np.sum(r_trial**2, axis=(-2, -1)))
-            ok = ((n_trial <= rnorm) | (t < 1e-9)) & np.isfinite(n_trial)
-            if ok.all():
+    with np.errstate(all="ignore"):  # a diverging member overflows: it is caught below
+        for _ in range(max_iter):
+            if not len(live):
                 break
-            t = np.where(ok, t, 0.5 * t)
-        else:
-            trial = q + t[:, None, None] * step
-            r_trial, _ = balance(a, trial)
-            n_trial = np.sqrt(np.sum(r_trial**2, axis=(-2, -1)))
-        pf[live], rf[live] = trial, r_trial
-        iterations[live] += 1
-        step_norm = np.sqrt(np.sum(step**2, axis=(-2, -1)))  # the full Newton step
-        tol = rtol * (np.sqrt(np.sum(trial**2, axis=(-2, -1))) + 1.0)
-        # Converged when this step, or the next one as quadratic convergence predicts it
-        # (step^3 / previous step^2, once the steps shrink fast), is below tolerance.
-        prev = prev_step[live]
-        quadratic = (t == 1.0) & np.isfinite(prev) & (step_norm < 1e-2 * prev)
-        predicted = np.where(quadratic, step_norm**3 / np.where(quadratic, prev, 1.0) ** 2,
-                             np.inf)
-        done = ((step_norm <= tol) | (predicted <= tol)) & np.isfinite(n_trial)
-        prev_step[live] = step_norm
-        converged[live[done]] = True
-        live = live[~done]
+            a, q, r = af.take(live), pf[live], rf[live]
+            step, trial, r_trial, n_trial, t = _damped_step(a, q, r, tidal[live])
+            pf[live], rf[live] = trial, r_trial
+            iterations[live] += 1
+            step_norm = np.sqrt(np.sum(step**2, axis=(-2, -1)))  # the full Newton step
+            tol = rtol * (np.sqrt(np.sum(trial**2, axis=(-2, -1))) + 1.0)
+            # Converged when this step, or the next one as quadratic convergence predicts it
+            # (step^3 / previous step^2, once the steps shrink fast), is below tolerance.
+            prev = prev_step[live]
+            quadratic = (t == 1.0) & np.isfinite(prev) & (step_norm < 1e-2 * prev)
+            predicted = np.where(quadratic, step_norm**3 / np.where(quadratic, prev, 1.0) ** 2,
+                                 np.inf)
+            done = ((step_norm <= tol) | (predicted <= tol)) & np.isfinite(n_trial)
+            prev_step[live] = step_norm
+            converged[live[done]] = True
+            # a member whose iterate overflowed has diverged: it leaves, not converged
+            diverged = ~np.isfinite(n_trial) | ~np.isfinite(step_norm)
+            live = live[~(done | diverged)]
     p = pf.reshape(p.shape)
     r = rf.reshape(p.shape)
     iterations = iterations.reshape(batch)
