@@ -210,6 +210,11 @@ class LinearizedSystem:
                                                "centrifugal", "gravity")}
 
 
+def _named(system) -> str:
+    name = getattr(system, "name", "")
+    return f"system {name!r}" if name else "an unnamed system"
+
+
 def linearize(system, eq: Equilibrium | None = None) -> LinearizedSystem:
     """Eq. 54 of ``system`` at its equilibrium (solved unless ``eq`` is given).
 
@@ -229,7 +234,7 @@ def linearize(system, eq: Equilibrium | None = None) -> LinearizedSystem:
     Raises
     ------
     ParameterError
-        ``orbit.eccentricity`` is not 0.
+        ``orbit.eccentricity`` is not 0; ``eq`` is not this system's equilibrium.
     EquilibriumError, ConvergenceError
         From :func:`~gyricstab.equilibrium`.
 
@@ -251,6 +256,14 @@ def linearize(system, eq: Equilibrium | None = None) -> LinearizedSystem:
                              "simulate for eccentric orbits)")
     if eq is None:
         eq = equilibrium(system)
+    elif not isinstance(eq, Equilibrium):
+        raise ParameterError("eq", type(eq).__name__, "an Equilibrium from gs.equilibrium(system)")
+    elif eq.system is not system and eq.system != system:
+        # another design's positions would give matrices of no system at all
+        raise ParameterError("eq", f"the equilibrium of a different design, "
+                             f"{_named(eq.system)}",
+                             f"the equilibrium of this system, {_named(system)} (from "
+                             "gs.equilibrium(system)), or None to solve it")
     arrays = SystemArrays.from_system(system)
     tensions = None
     if getattr(eq, "tensions_resolved", False):  # the stiff-tether case: T/s from T

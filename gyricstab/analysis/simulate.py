@@ -78,7 +78,18 @@ from .linearize import linearize
 from .linmodes import linear_modes, mode_initial_state
 from .simresult import SimulationResult
 
-__all__ = ["DeviationModel", "jacobi_integral", "simulate", "span_rates"]
+__all__ = ["MAX_MODE_ATTITUDE", "MAX_SAMPLES", "DeviationModel", "jacobi_integral",
+           "simulate", "span_rates"]
+
+#: The most output samples a run may hold (``len(t_eval)``, or the span times
+#: ``samples_per_orbit``): each is 47 numbers or more, so 10^6 samples are about 0.4 GB.
+MAX_SAMPLES = 1_000_000
+
+#: The largest ``amplitude`` [rad] along an attitude mode (for a drift, per radian of orbit):
+#: a mode's shape means nothing far beyond small motion, and a start spinning at 10^6 times
+#: the orbit rate integrated for ever.  An end-mass mode allows the largest end-mass
+#: distance at equilibrium [m].  A large motion is given by ``initial``.
+MAX_MODE_ATTITUDE = 1.0
 
 _METHODS = ("Radau", "BDF", "LSODA", "RK45", "DOP853", "RK23")
 _FORMULATIONS = ("absolute", "deviation")
@@ -239,7 +250,9 @@ def simulate(
     ------
     ParameterError
         A bad argument (unknown coordinate name, non-positive duration, a start beyond
-        the Euler-angle limit, ...).
+        the Euler-angle limit, ...); more than :data:`MAX_SAMPLES` output samples; times
+        in ``t_eval`` that are not finite and increasing; a mode ``amplitude`` beyond small
+        motion (:data:`MAX_MODE_ATTITUDE`).
 
     Examples
     --------
@@ -254,13 +267,14 @@ def simulate(
     """
     system = require_system(system)
     duration = _checked_span(system, duration, orbits, method, jacobian, rtol,
-                             samples_per_orbit)
+                             samples_per_orbit, t_eval)
     if formulation not in _FORMULATIONS:
         raise ParameterError("formulation", formulation, "'absolute' or 'deviation'")
     if progress is not None and not callable(progress):
         raise ParameterError("progress", progress, "a callable progress(t) or None")
     n = system.orbit.mean_motion
     period = 2.0 * math.pi / n
+    t_eval = _output_times(t_eval, duration, period, samples_per_orbit)  # before any work
     eq = solve_equilibrium(system)
     lin = linearize(system, eq) if mode is not None else None
     rhs = FastRHS(system, tension_only=tension_only)
@@ -279,7 +293,6 @@ def simulate(
     else:
         model, start = rhs, y0
     options = {"rtol": rtol, "atol": _checked_atol(atol, rtol, n, L)}
-    t_eval = _output_times(t_eval, duration, period, samples_per_orbit)
     if max_step is not None:
         if not max_step > 0:
             raise ParameterError("max_step", max_step, "a positive time [s]")
@@ -435,13 +448,15 @@ class DeviationModel:
 
 
 # -- the starting state -------------------------------------------------------------------
-def _checked_span(system, duration, orbits, method, jacobian, rtol, samples_per_orbit):
+def _checked_span(system, duration, orbits, method, jacobian, rtol, samples_per_orbit,
+                  t_eval):
     """The time span [s], after checking the arguments that do not need the equilibrium."""
     if method not in _METHODS:
         raise ParameterError("method", method, f"one of {', '.join(_METHODS)}")
     if jacobian not in ("analytic", "fd"):
         raise ParameterError("jacobian", jacobian, "'analytic' or 'fd'")
-    if not (isinstance(rtol, int | float) and rtol > 0):
+    if not (isinstance(rtol, int | float) and not isinstance(rtol, bool)
+            and math.isfinite(rtol) and rtol > 0):
         raise ParameterError("rtol", rtol, "a positive number")
     period = 2.0 * math.pi / system.orbit.mean_motion
     if (duration is None) == (orbits is None):
@@ -455,6 +470,13 @@ def _checked_span(system, duration, orbits, method, jacobian, rtol, samples_per_
         raise ParameterError("duration", duration, "a positive time span [s]")
     if not (isinstance(samples_per_orbit, int) and samples_per_orbit >= 1):
         raise ParameterError("samples_per_orbit", samples_per_orbit, "a positive integer")
+    count = duration / period * samples_per_orbit + 1
+    if t_eval is None and count > MAX_SAMPLES:  # refused before any work, not a MemoryError
+        name, value = ("orbits", orbits) if orbits is not None else ("duration", duration)
+        raise ParameterError(
+            name, value, f"a span of at most {MAX_SAMPLES} output samples (this one at "
+            f"samples_per_orbit = {samples_per_orbit} is {count:.4g}): a shorter span, "
+            "fewer samples_per_orbit, or explicit t_eval")
     return float(duration)
 
 
@@ -466,9 +488,12 @@ def _perturbation_from(initial, mode, amplitude, system, lin, rate) -> np.ndarra
         if not isinstance(mode, int | np.integer) or not 0 <= mode < len(modes):
             raise ParameterError("mode", mode, f"an index 0..{len(modes) - 1} into the "
                                  "linear eigenvalues")
-        if amplitude is None or not (math.isfinite(amplitude) and amplitude > 0):
+        if not (isinstance(amplitude, int | float | np.floating)
+                and not isinstance(amplitude, bool) and math.isfinite(amplitude)
+                and amplitude > 0):
             raise ParameterError("amplitude", amplitude, "a positive number [rad or m] with "
                                  "'mode'")
+        _check_small(modes[mode], mode, float(amplitude), lin)
         x0 += mode_initial_state(modes[mode], float(amplitude), rate)
     if initial:
         for name, value in dict(initial).items():
@@ -483,6 +508,21 @@ def _perturbation_from(initial, mode, amplitude, system, lin, rate) -> np.ndarra
                 raise ParameterError(f"initial[{name!r}]", value, "a finite number")
             x0[STATE_NAMES.index(name)] += val
     return x0
+
+
+def _check_small(m, index: int, amplitude: float, lin) -> None:
+    """Refuse an ``amplitude`` along mode ``m`` beyond small motion (:data:`MAX_MODE_ATTITUDE`,
+    or the largest end-mass distance at equilibrium for an end-mass mode)."""
+    per = " per radian of orbit (a drift)" if m.is_drift else ""
+    if m.is_attitude:
+        limit, unit = MAX_MODE_ATTITUDE, "rad"
+    else:
+        limit, unit = float(np.abs(lin.equilibrium.positions).max()), "m"
+    if amplitude > limit:
+        raise ParameterError("amplitude", amplitude,
+                             f"at most {limit:.6g} {unit}{per} along mode {index} "
+                             f"({m.label}): a linear mode's shape is a small motion; give a "
+                             "large start by 'initial'")
 
 
 def _initial_state(eq, x0: np.ndarray, nu_dot: float, euler_limit: float) -> np.ndarray:
@@ -515,12 +555,19 @@ def _output_times(t_eval, duration: float, period: float, samples_per_orbit: int
     if t_eval is None:
         count = max(2, math.ceil(duration / period * samples_per_orbit) + 1)
         return np.linspace(0.0, duration, count)
-    t_eval = np.asarray(t_eval, dtype=float)
-    if t_eval.ndim != 1 or t_eval.size == 0 or np.any(np.diff(t_eval) <= 0) \
-            or t_eval[0] < 0 or t_eval[-1] > duration:
+    try:
+        t_eval = np.asarray(t_eval, dtype=float)
+    except (TypeError, ValueError):
+        raise ParameterError("t_eval", t_eval, "an array of times [s]") from None
+    if t_eval.size > MAX_SAMPLES:
+        raise ParameterError("t_eval", f"{t_eval.size} times",
+                             f"at most {MAX_SAMPLES} output samples")
+    if t_eval.ndim != 1 or t_eval.size == 0 or not np.all(np.isfinite(t_eval)) \
+            or np.any(np.diff(t_eval) <= 0) or t_eval[0] < 0 or t_eval[-1] > duration:
         got = (t_eval.tolist() if t_eval.size <= 6 else
                f"{t_eval.size} times from {t_eval.flat[0]} to {t_eval.flat[-1]} s")
-        raise ParameterError("t_eval", got, f"increasing times within [0, {duration}] s")
+        raise ParameterError("t_eval", got, f"finite, increasing times within [0, {duration}] "
+                             "s")
     return t_eval
 
 

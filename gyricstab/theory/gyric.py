@@ -55,8 +55,16 @@ SYMMETRY_RTOL = 1e-10
 
 
 def _as_matrix(name: str, value, n: int | None) -> np.ndarray:
+    raw = value
+    if np.iscomplexobj(value):  # float() would drop the imaginary part, with a warning
+        raw = np.asarray(value)
+        if np.any(raw.imag != 0):
+            bad = tuple(int(i) for i in np.argwhere(raw.imag != 0)[0])
+            raise MatrixError(f"{name}: complex entry {complex(raw[bad])!r} at index {bad}: "
+                              "expected a real matrix")
+        raw = raw.real
     try:
-        a = np.array(value, dtype=float)
+        a = np.array(raw, dtype=float)
     except (TypeError, ValueError) as exc:
         raise MatrixError(f"{name}: not a real numeric array ({exc})") from None
     if a.ndim != 2 or a.shape[0] != a.shape[1]:

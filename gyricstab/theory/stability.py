@@ -335,6 +335,9 @@ def assess(model, *, rtol: float = ZERO_RTOL) -> StabilityReport:
     >>> round(r.modes[0].growth_rate, 20), round(r.modes[0].frequency, 6)
     (-1e-12, 10000.0)
     """
+    if isinstance(rtol, bool) or not (isinstance(rtol, int | float) and rtol > 0
+                                       and np.isfinite(rtol)):  # nan passed every test
+        raise ParameterError("rtol", rtol, "a positive, finite safety factor")
     sysg, orbit_rate, sys_inertia = _gyric_of(model)
     n = sysg.n
     nm = mass_normalize(sysg.mass, sysg.gyric, sysg.damping, sysg.stiffness)

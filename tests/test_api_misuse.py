@@ -1,0 +1,125 @@
+"""Python API misuse (issue 14): each a GyricstabError naming the argument, before any work."""
+
+from __future__ import annotations
+
+import math
+import warnings
+
+import numpy as np
+import pytest
+
+import gyricstab as gs
+from gyricstab.analysis import simulate as simulate_module
+from gyricstab.errors import GyricstabError, MatrixError, ParameterError
+
+
+@pytest.fixture(scope="module")
+def plate():
+    return gs.plate_antenna()
+
+
+def refused(call, field: str, words: str) -> ParameterError:
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        with pytest.raises(ParameterError) as err:
+            call()
+    assert err.value.field == field, str(err.value)
+    assert words in str(err.value), str(err.value)
+    return err.value
+
+
+def test_a_span_beyond_the_sample_limit_is_refused_before_any_work(plate, monkeypatch):
+    """orbits=1e9 was a numpy MemoryError ("1.46 TiB") after the equilibrium; now refused
+    first, saying the limit and the count."""
+    def no_work(*args, **kwargs):
+        raise AssertionError("the equilibrium was solved before the span was refused")
+
+    monkeypatch.setattr(simulate_module, "solve_equilibrium", no_work)
+    err = refused(lambda: gs.simulate(plate, orbits=1e9), "orbits",
+                  f"at most {simulate_module.MAX_SAMPLES} output samples")
+    assert "2e+11" in str(err)          # 1e9 orbits x 200 samples per orbit
+    refused(lambda: gs.simulate(plate, duration=1e12), "duration", "output samples")
+    refused(lambda: gs.simulate(plate, orbits=2.0, t_eval=np.linspace(0, 1, 10**6 + 1)),
+            "t_eval", "at most 1000000")
+    # at the limit: 5000 orbits at 200 samples is 10^6 + 1 samples (refused); 4999 orbits
+    # passes the check and goes on to the work (here the stand-in that stops it)
+    refused(lambda: gs.simulate(plate, orbits=5000), "orbits", "1e+06")
+    with pytest.raises(AssertionError, match="the equilibrium was solved"):
+        gs.simulate(plate, orbits=4999)
+
+
+@pytest.mark.parametrize("t_eval", [[0.0, math.nan, 1.0], [0.0, 1.0, 1.0], [1.0, 0.5],
+                                    [0.0, math.inf]])
+def test_t_eval_must_be_finite_and_increasing(plate, t_eval):
+    """A NaN was an IndexError from inside the integrator; a repeated time was accepted."""
+    refused(lambda: gs.simulate(plate, orbits=0.5, t_eval=t_eval), "t_eval",
+            "finite, increasing times")
+
+
+def test_a_mode_amplitude_beyond_small_motion_is_refused(plate):
+    """mode=0 (the yaw drift), amplitude=1e6 started a spin at 10^6 w_c that ran for ever;
+    the refusal names the mode and says to give a large start by `initial`."""
+    err = refused(lambda: gs.simulate(plate, orbits=0.1, mode=0, amplitude=1e6),
+                  "amplitude", "at most 1 rad per radian of orbit (a drift) along mode 0")
+    assert "initial" in str(err)
+    # an end-mass mode allows up to the largest end-mass distance at equilibrium
+    modes = gs.analysis.linmodes.linear_modes(plate)
+    k = next(i for i, m in enumerate(modes) if not m.is_attitude)
+    far = float(np.abs(gs.equilibrium(plate).positions).max())
+    refused(lambda: gs.simulate(plate, orbits=0.1, mode=k, amplitude=1.01 * far),
+            "amplitude", f"at most {far:.6g} m")
+    for bad in (math.nan, -1.0, True):
+        refused(lambda bad=bad: gs.simulate(plate, orbits=0.1, mode=2, amplitude=bad),
+                "amplitude", "a positive number")
+
+
+def test_a_small_mode_amplitude_still_runs(plate):
+    """The limit does not touch a genuine small motion: pitch at 1e-3 rad, the pitch angle
+    starts at the amplitude."""
+    pitch = next(i for i, m in enumerate(gs.analysis.linmodes.linear_modes(plate))
+                 if m.label == "pitch")
+    res = gs.simulate(plate, orbits=0.05, mode=pitch, amplitude=1e-3, samples_per_orbit=20)
+    assert res.success
+    assert abs(abs(res.state("theta2")[0]) - 1e-3) < 1e-12
+
+
+@pytest.mark.parametrize("rtol", [math.nan, -1e-3, 0.0, math.inf, True, "1e-3"])
+def test_assess_refuses_a_meaningless_rtol(plate, rtol):
+    """rtol=nan reported an inertia (0, 0, 0) and still said "K > 0, asymptotically
+    stable"; a negative rtol was accepted."""
+    lin = gs.linearize(plate)
+    refused(lambda: gs.assess(lin, rtol=rtol), "rtol", "a positive, finite safety factor")
+    refused(lambda: gs.simulate(plate, orbits=0.1, rtol=rtol), "rtol", "a positive number")
+
+
+def test_complex_matrices_are_refused_not_cut_to_their_real_part():
+    """The imaginary part was dropped (with a ComplexWarning)."""
+    eye = np.eye(2)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        with pytest.raises(MatrixError, match=r"stiffness: complex entry \(1\+0\.5j\) at "
+                           r"index \(1, 1\): expected a real matrix"):
+            gs.GyricSystem(eye, np.zeros((2, 2)), np.zeros((2, 2)),
+                           np.diag([1.0, 1.0 + 0.5j]))
+        # a complex dtype holding real numbers is those numbers
+        g = gs.GyricSystem(eye.astype(complex), np.zeros((2, 2)), np.zeros((2, 2)), 4 * eye)
+    assert g.mass.dtype == float
+    assert sorted(np.abs(g.eigenvalues().imag).round(12).tolist()) == [2.0, 2.0, 2.0, 2.0]
+
+
+def test_linearize_refuses_another_systems_equilibrium(plate):
+    """It built matrices of no system from another design's end-mass positions."""
+    other = gs.plate_antenna(altitude=500e3)
+    err = refused(lambda: gs.linearize(plate, gs.equilibrium(other)), "eq",
+                  "the equilibrium of this system")
+    assert "a different design" in str(err)
+    refused(lambda: gs.linearize(plate, eq="eq"), "eq", "an Equilibrium")
+    # an equal system (built twice) is the same design: its equilibrium is accepted
+    lin = gs.linearize(plate, gs.equilibrium(gs.plate_antenna()))
+    assert np.array_equal(lin.stiffness, gs.linearize(plate).stiffness)
+
+
+def test_every_refusal_is_a_gyricstab_error_and_a_value_error(plate):
+    with pytest.raises(GyricstabError) as err:
+        gs.simulate(plate, orbits=1e9)
+    assert isinstance(err.value, ValueError)
