@@ -123,3 +123,91 @@ def test_every_refusal_is_a_gyricstab_error_and_a_value_error(plate):
     with pytest.raises(GyricstabError) as err:
         gs.simulate(plate, orbits=1e9)
     assert isinstance(err.value, ValueError)
+
+
+# -- issue 15: what a user of the Python API meets --------------------------------------------
+def test_to_toml_returns_the_text_without_a_path(plate, tmp_path):
+    """It needed a path; the text reads back to the same system, and equals the file."""
+    text = plate.to_toml()
+    assert isinstance(text, str) and text.startswith('name = "plate antenna"')
+    path = tmp_path / "a.toml"
+    path.write_text(text)
+    assert gs.load_system(path) == plate
+    assert plate.to_toml(tmp_path / "b.toml") is None
+    assert (tmp_path / "b.toml").read_text() == text
+    assert plate.to_toml(header="mine").startswith("# mine\nname = ")
+
+
+def test_plate_antenna_refuses_both_rate_and_altitude():
+    """The altitude won silently; neither given is still the normalized w_c = 1."""
+    err = refused(lambda: gs.plate_antenna(rate=1e-3, altitude=500e3), "altitude",
+                  "give one of rate and altitude, not both")
+    assert "rate = 0.001" in str(err)
+    assert gs.plate_antenna().orbit.mean_motion == 1.0
+    assert gs.plate_antenna(rate=2.0).orbit.mean_motion == 2.0
+    assert abs(gs.plate_antenna(altitude=500e3).orbit.mean_motion - 1.1067e-3) < 1e-7
+
+
+SIGNAL = r"^(theta[123]|tau[123]|[pF][12]_[xyz])(_dot)?$"
+
+
+def test_signal_names_are_in_one_style(plate):
+    """tau_1 stood beside theta1 and p1_x; now tau1, and every signal of to_statespace,
+    to_control and simulate's table matches the one pattern."""
+    import re
+
+    lin = gs.linearize(plate)
+    model = gs.to_statespace(lin, outputs="states")
+    names = model.state_names + model.input_names + model.output_names
+    assert model.input_names[:4] == ("tau1", "tau2", "tau3", "F1_x")
+    sys = gs.to_control(lin)
+    names += tuple(sys.input_labels) + tuple(sys.output_labels) + tuple(sys.state_labels)
+    res = gs.simulate(plate, orbits=0.05, initial={"theta1": 1e-4}, samples_per_orbit=20)
+    cols = [c for c in res.to_pandas().columns
+            if c not in ("time_s", "orbits", "jacobi") and not c.startswith("tension_")]
+    names += tuple(cols)
+    assert len(cols) == 18
+    assert [n for n in names if not re.match(SIGNAL, n)] == []
+
+
+def test_to_control_defaults_to_the_coordinates_and_feedback_needs_the_states(plate):
+    """The default outputs are the 9 coordinates (documented); a state-feedback loop needs
+    outputs="states": with them, an LQR gain damps the undamped yaw drift."""
+    import control
+
+    lin = gs.linearize(plate)
+    sys = gs.to_control(lin, inputs="torque")
+    assert sys.output_labels == list(gs.analysis.statespace.STATE_NAMES[:9])
+    plant = gs.to_control(lin, inputs="torque", outputs="states")
+    K, _, _ = control.lqr(plant, np.eye(18), np.eye(3))
+    with pytest.raises(ValueError):
+        control.feedback(sys, K)
+    closed = control.feedback(plant, K)
+    assert max(plant.poles().real) > -1e-12 > -1e-6 > max(closed.poles().real)
+
+
+def test_a_mat_file_reads_back_with_plain_loadmat(plate, tmp_path):
+    """Names a cell array of strings, time_unit a string: loadmat with its defaults, with
+    simplify_cells, and StateSpaceModel.load all give the names and the matrices."""
+    import scipy.io
+
+    from gyricstab.analysis.statespace import StateSpaceModel
+
+    model = gs.to_statespace(gs.linearize(plate), inputs=("force_P2", "torque"),
+                             time_unit="orbit")
+    path = model.save(tmp_path / "m.mat")
+    raw = scipy.io.loadmat(path)
+    assert raw["input_names"].shape == (1, 6)
+    assert [str(c[0]) for c in raw["input_names"][0]] == list(model.input_names)
+    assert str(raw["time_unit"][0]) == "orbit"
+    simple = scipy.io.loadmat(path, simplify_cells=True)
+    assert simple["time_unit"] == "orbit" and simple["name"] == "plate antenna"
+    assert simple["state_names"].tolist() == list(model.state_names)
+    assert np.array_equal(simple["B"], model.B)
+    for suffix in (".mat", ".npz"):
+        back = StateSpaceModel.load(model.save(tmp_path / f"m{suffix}"))
+        assert back.input_names == ("F2_x", "F2_y", "F2_z", "tau1", "tau2", "tau3")
+        assert back.time_unit == "orbit" and back.orbit_rate == 1.0
+        assert all(np.array_equal(getattr(back, k), getattr(model, k)) for k in "ABCD")
+    (tmp_path / "bad.mat").write_bytes(b"not a mat file")
+    refused(lambda: StateSpaceModel.load(tmp_path / "bad.mat"), "path", "a model file")

@@ -132,7 +132,7 @@ def test_control_statespace_has_the_names_and_the_poles(asym):
     assert sys.state_labels[:3] == ["theta1", "theta2", "theta3"]
     assert sys.state_labels[9] == "theta1_dot" and sys.state_labels[-1] == "p2_z_dot"
     assert sys.input_labels == [n for g in INPUT_GROUPS.values() for n in g]
-    assert sys.input_labels[:4] == ["tau_1", "tau_2", "tau_3", "F1_x"]
+    assert sys.input_labels[:4] == ["tau1", "tau2", "tau3", "F1_x"]
     assert sys.output_labels == list(asym.coordinates)
     assert (sys.nstates, sys.ninputs, sys.noutputs) == (18, 9, 9)
     lam = asym.eigenvalues()
@@ -162,7 +162,7 @@ def test_orbit_time_poles_are_eigenvalues_over_wc(asym):
 def test_input_and_output_selection(asym):
     full = to_statespace(asym)
     part = to_statespace(asym, inputs=("force_P2", "torque"), outputs=["theta3", "p1_x_dot"])
-    assert part.input_names == ("F2_x", "F2_y", "F2_z", "tau_1", "tau_2", "tau_3")
+    assert part.input_names == ("F2_x", "F2_y", "F2_z", "tau1", "tau2", "tau3")
     np.testing.assert_array_equal(part.B, full.B[:, [6, 7, 8, 0, 1, 2]])
     assert part.output_names == ("theta3", "p1_x_dot")
     x = np.arange(18.0)
@@ -263,7 +263,7 @@ def test_linearized_system_methods_forward(asym, tmp_path):
     np.testing.assert_allclose(m.B, B_cs[:, 6:9] / wc, rtol=1e-9, atol=atol / wc)
     np.testing.assert_array_equal(m.C, np.eye(18))
     sys = asym.to_control(inputs="torque", outputs=["theta2"], name="x")
-    assert sys.name == "x" and sys.input_labels == ["tau_1", "tau_2", "tau_3"]
+    assert sys.name == "x" and sys.input_labels == ["tau1", "tau2", "tau3"]
     assert sys.output_labels == ["theta2"]
     assert_matches(sys.A, A_cs, 1e-10)
     np.testing.assert_allclose(sys.B, B_cs[:, 0:3], rtol=1e-9, atol=atol)

@@ -14,10 +14,21 @@ and ``theta1_dot .. p2_z_dot`` (their rates, [rad/s] and [m/s]).  The inputs are
 =============  =====================================  ===============================
 group          inputs                                 meaning
 =============  =====================================  ===============================
-``torque``     ``tau_1, tau_2, tau_3``                couple on the body R [N m, F_R]
+``torque``     ``tau1, tau2, tau3``                   couple on the body R [N m, F_R]
 ``force_P1``   ``F1_x, F1_y, F1_z``                   force on end mass P1 [N, F_R]
 ``force_P2``   ``F2_x, F2_y, F2_z``                   force on end mass P2 [N, F_R]
 =============  =====================================  ===============================
+
+**Signal names.**  One style everywhere (states, inputs, outputs, and the columns of
+:meth:`gyricstab.SimulationResult.to_pandas`): a symbol, then the body or axis index run
+together for a body's three components (``theta1``, ``tau1``), or the end mass and
+``_axis`` for a vector of an end mass (``p1_x``, ``F1_x``); a rate adds ``_dot``
+(``theta1_dot``, ``p1_x_dot``).  (Before version 0.3 the couple was ``tau_1 .. tau_3``.)
+
+**The default outputs** are the 9 coordinates ``theta1 .. p2_z`` (``C`` selects them, 9 x
+18): what sensors measure.  A state-feedback gain ``u = -K x`` (from ``control.lqr``, say)
+needs the 18 states as outputs: ``outputs="states"``, else ``control.feedback`` refuses the
+sizes (see :func:`to_control`).
 
 **The input matrix.**  ``B = [0; M0^-1 Bq]`` with ``Bq`` (9 x 9) the generalized force of
 the inputs at the equilibrium (:func:`input_matrix`).  A force ``F_i`` on end mass i does
@@ -62,7 +73,7 @@ Examples
 >>> model.A.shape, model.B.shape, model.C.shape, model.D.shape
 ((18, 18), (18, 3), (9, 18), (9, 3))
 >>> model.input_names
-('tau_1', 'tau_2', 'tau_3')
+('tau1', 'tau2', 'tau3')
 >>> model.state_names[9]
 'theta1_dot'
 """
@@ -102,7 +113,7 @@ __all__ = [
 
 #: Input groups and the names of their three inputs, in the order of ``u = (tau, F1, F2)``.
 INPUT_GROUPS: dict[str, tuple[str, str, str]] = {
-    "torque": ("tau_1", "tau_2", "tau_3"),
+    "torque": ("tau1", "tau2", "tau3"),
     "force_P1": ("F1_x", "F1_y", "F1_z"),
     "force_P2": ("F2_x", "F2_y", "F2_z"),
 }
@@ -148,7 +159,7 @@ class StateSpaceModel:
     >>> m.A.shape, m.B.shape, m.C.shape
     ((18, 18), (18, 3), (9, 18))
     >>> m.input_names, m.state_names[-1], m.time_unit
-    (('tau_1', 'tau_2', 'tau_3'), 'p2_z_dot', 's')
+    (('tau1', 'tau2', 'tau3'), 'p2_z_dot', 's')
     """
 
     A: np.ndarray
@@ -214,13 +225,36 @@ class StateSpaceModel:
         """Write the model to ``path``: ``.npz`` (NumPy) or ``.mat`` (MATLAB, scipy.io).
 
         Both hold ``A, B, C, D``, ``state_names, input_names, output_names`` (string arrays
-        in ``.npz``, cell arrays of char in ``.mat``), ``w_c`` [rad/s], ``time_unit`` and
-        ``name``.  Returns the path written.
+        in ``.npz``; in ``.mat`` cell arrays of strings, 1 x n), ``w_c`` [rad/s],
+        ``time_unit`` and ``name`` (strings).  Returns the path written.  :meth:`load`
+        reads either back.
+
+        In MATLAB, ``m = load("antenna.mat")`` gives ``m.input_names{4}`` = ``'F1_x'`` and
+        ``ss(m.A, m.B, m.C, m.D, 'InputName', m.input_names, 'StateName', m.state_names)``.
+        In Python, ``scipy.io.loadmat(path, simplify_cells=True)`` gives arrays of str and
+        plain strings (without it, MATLAB's cells and char arrays come back as nested
+        numpy arrays: ``f["input_names"][0, 3][0]``).
 
         Raises
         ------
         ParameterError
             The suffix is neither ``.npz`` nor ``.mat``, or the file cannot be written.
+
+        Examples
+        --------
+        >>> import pathlib, tempfile
+        >>> import numpy as np
+        >>> import scipy.io
+        >>> import gyricstab as gs
+        >>> model = gs.to_statespace(gs.linearize(gs.plate_antenna()), inputs="torque")
+        >>> with tempfile.TemporaryDirectory() as tmp:
+        ...     path = model.save(pathlib.Path(tmp) / "antenna.mat")
+        ...     f = scipy.io.loadmat(path, simplify_cells=True)
+        ...     back = StateSpaceModel.load(path)
+        >>> f["input_names"].tolist(), f["time_unit"], f["A"].shape
+        (['tau1', 'tau2', 'tau3'], 's', (18, 18))
+        >>> back.input_names, bool(np.array_equal(back.A, model.A)), back.time_unit
+        (('tau1', 'tau2', 'tau3'), True, 's')
         """
         path = Path(path)
         suffix = check_model_path(path)
@@ -240,6 +274,53 @@ class StateSpaceModel:
         except OSError as err:
             raise ParameterError("path", str(path), f"a writable file ({err.strerror})") from err
         return path
+
+
+    @classmethod
+    def load(cls, path: str | os.PathLike) -> StateSpaceModel:
+        """The model in a file written by :meth:`save` (``.npz`` or ``.mat``).
+
+        Raises
+        ------
+        ParameterError
+            The suffix is neither ``.npz`` nor ``.mat``, the file cannot be read, or it
+            lacks one of the arrays :meth:`save` writes.
+        """
+        path = Path(path)
+        suffix = check_model_path(path)
+        keys = ("A", "B", "C", "D", "state_names", "input_names", "output_names", "w_c",
+                "time_unit", "name")
+        from scipy.io import loadmat
+        from scipy.io.matlab import MatReadError
+
+        try:
+            if suffix == ".npz":
+                with np.load(path, allow_pickle=False) as f:
+                    data = {k: f[k] for k in keys if k in f}
+            else:
+                data = loadmat(path, simplify_cells=True)
+        except (OSError, ValueError, MatReadError) as err:
+            raise ParameterError("path", str(path), f"a model file written by save ({err})") \
+                from None
+        missing = [k for k in keys if k not in data]
+        if missing:
+            raise ParameterError("path", str(path), "a model file written by save (missing "
+                                 + ", ".join(missing) + ")")
+
+        def names(value) -> tuple[str, ...]:
+            return tuple(str(x) for x in np.atleast_1d(np.asarray(value, dtype=object)))
+
+        def matrix(key: str, rows: int, cols: int) -> np.ndarray:
+            # a .mat file loses the empty dimensions of an empty matrix
+            return _frozen(np.asarray(data[key], dtype=float).reshape(rows, cols))
+
+        states, inputs, outputs = (names(data[k]) for k in
+                                   ("state_names", "input_names", "output_names"))
+        n, m, p = len(states), len(inputs), len(outputs)
+        return cls(A=matrix("A", n, n), B=matrix("B", n, m), C=matrix("C", p, n),
+                   D=matrix("D", p, m), state_names=states, input_names=inputs,
+                   output_names=outputs, time_unit=str(data["time_unit"]),
+                   orbit_rate=float(np.asarray(data["w_c"]).reshape(())), name=str(data["name"]))
 
 
 def check_model_path(path: str | os.PathLike) -> str:
@@ -435,16 +516,30 @@ def to_control(
     (default: the system's name) is the python-control system name.  python-control is
     imported only when this is called.
 
+    The outputs are by default the **9 coordinates** ``theta1 .. p2_z`` (not the 18 states):
+    for a state-feedback loop ``control.feedback(sys, K)`` with an (m x 18) gain K, ask for
+    ``outputs="states"``.
+
     Examples
     --------
     >>> import numpy as np
     >>> import gyricstab as gs
     >>> lin = gs.linearize(gs.plate_antenna(length=120.0, width=80.0))
     >>> sys = to_control(lin, inputs="torque", name="plate")
-    >>> sys.name, sys.input_labels
-    ('plate', ['tau_1', 'tau_2', 'tau_3'])
+    >>> sys.name, sys.input_labels, sys.output_labels[-1]
+    ('plate', ['tau1', 'tau2', 'tau3'], 'p2_z')
     >>> bool(np.all(sys.poles().real < 0))
     True
+
+    State feedback: the plant's outputs must be the states.
+
+    >>> import control
+    >>> lin = gs.linearize(gs.plate_antenna())          # its yaw drift is undamped
+    >>> plant = to_control(lin, inputs="torque", outputs="states")
+    >>> K, _, _ = control.lqr(plant, np.eye(18), np.eye(3))
+    >>> closed = control.feedback(plant, K)
+    >>> bool(max(plant.poles().real) > -1e-12), bool(max(closed.poles().real) < -1e-6)
+    (True, True)
     """
     return to_statespace(lin, inputs, outputs, time_unit).to_control(name)
 

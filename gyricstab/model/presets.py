@@ -119,7 +119,7 @@ def plate_antenna(
     attach_fraction: float = 1.0,
     aspect_ratio: float | None = None,
     mass_tether: dict | None = None,
-    rate: float | None = 1.0,
+    rate: float | None = None,
     altitude: float | None = None,
     mu: float = MU_EARTH,
     name: str = "plate antenna",
@@ -154,7 +154,8 @@ def plate_antenna(
         A P1–P2 tether: keys ``stiffness`` or ``EA``, ``damping`` and (unless ``stand_off`` is
         given, when it is designed) ``length``.
     rate, altitude, mu : float
-        The orbit: rate w_c [rad/s], or altitude [m] over the Earth (``mu`` [m^3/s^2]).
+        The orbit: rate w_c [rad/s] (1 when neither is given: a normalized system), or
+        altitude [m] over the Earth (``mu`` [m^3/s^2]); not both.
     name : str
 
     Returns
@@ -235,8 +236,11 @@ def plate_antenna(
                                   EA=spec.get("EA"), damping=spec.get("damping", 0.0)))
         except ParameterError as err:
             raise ParameterError(f"mass_tether.{err.field}", err.value, err.expected) from None
+    if altitude is not None and rate is not None:  # one would be ignored silently
+        raise ParameterError("altitude", altitude, f"no altitude when rate = {rate!r} rad/s "
+                             "is given: give one of rate and altitude, not both")
     if altitude is None and rate is None:
-        raise ParameterError("rate", None, "an orbit rate [rad/s] or an altitude [m]")
+        rate = 1.0
     orbit = Orbit(rate=rate) if altitude is None else Orbit(altitude=altitude, mu=mu)
     try:
         body = RigidBody(mass, plate_inertia(mass, length, width))

@@ -41,7 +41,7 @@ import numpy as np
 
 from ..errors import ParameterError
 from . import paths
-from .tables import write_system
+from .tables import system_toml, write_system
 from .values import (
     MAX_MAGNITUDE,
     describe,
@@ -421,22 +421,33 @@ class TetheredSystem:
         """The P1–P2 tether, if any."""
         return next((t for t in self.tethers if not t.is_body_tether), None)
 
-    def to_toml(self, path, header: str | None = None) -> None:
-        """Write this system as a TOML file that :func:`gyricstab.load_system` reads back exactly.
+    def to_toml(self, path=None, header: str | None = None) -> str | None:
+        """This system as TOML that :func:`gyricstab.load_system` reads back exactly: the
+        text, or written to ``path``.
 
-        ``header`` is written as comment lines at the top; the file is replaced atomically
+        ``header`` is written as comment lines at the top; a file is replaced atomically
         (:func:`gyricstab.model.tables.write_system`).
+
+        Returns
+        -------
+        str or None
+            The text when no ``path`` is given; else None (the file is written).
 
         Examples
         --------
         >>> import tempfile, pathlib
         >>> from gyricstab.model.presets import plate_antenna
+        >>> plate_antenna().to_toml().splitlines()[:4]
+        ['name = "plate antenna"', '', '[orbit]', 'rate = 1']
         >>> path = pathlib.Path(tempfile.mkdtemp()) / "antenna.toml"
         >>> plate_antenna().to_toml(path)
-        >>> path.read_text().splitlines()[0]
-        'name = "plate antenna"'
+        >>> path.read_text() == plate_antenna().to_toml()
+        True
         """
+        if path is None:
+            return system_toml(self, header)
         write_system(self, path, header=header)
+        return None
 
     # -- parameter paths (the language is gyricstab.model.paths) --------------------------
     def get(self, path: str) -> Any:

@@ -27,7 +27,7 @@ from .toml import dumps_toml
 if TYPE_CHECKING:
     from .system import TetheredSystem
 
-__all__ = ["system_to_dict", "write_system"]
+__all__ = ["system_to_dict", "system_toml", "write_system"]
 
 
 def _num(x: float) -> float | int:
@@ -106,7 +106,19 @@ def write_system(
     >>> path.read_text().splitlines()[:5]
     ['# The reference antenna.', 'name = "plate antenna"', '', '[orbit]', 'rate = 1']
     """
+    atomic_write_text(path, system_toml(system, header))
+
+
+def system_toml(system: TetheredSystem, header: str | None = None) -> str:
+    """The TOML text :func:`write_system` writes (``header`` as comment lines at the top).
+
+    Examples
+    --------
+    >>> from gyricstab.model.presets import plate_antenna
+    >>> system_toml(plate_antenna(), header="A plate.").splitlines()[:2]
+    ['# A plate.', 'name = "plate antenna"']
+    """
     text = dumps_toml(system_to_dict(system))
     if header:
         text = "".join(f"# {line}\n" if line else "#\n" for line in header.splitlines()) + text
-    atomic_write_text(path, text)
+    return text
