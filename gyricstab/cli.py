@@ -19,16 +19,87 @@ from .errors import ConfigError, GyricstabError, ParameterError
 __all__ = ["build_parser", "main"]
 
 
+class _Help(argparse.ArgumentDefaultsHelpFormatter):
+    """Every option's default in its help, unless the help already says it, or there is
+    none to say (None, a flag's False)."""
+
+    def _get_help_string(self, action):
+        text = action.help or ""
+        if ("default" in text or action.default in (None, False, argparse.SUPPRESS)
+                or not action.option_strings):
+            return text
+        return text + " (default: %(default)s)"
+
+
+class _RawHelp(_Help, argparse.RawDescriptionHelpFormatter):
+    """:class:`_Help`, with the description and epilog kept as typed."""
+
+
+def _add_quiet(p, what: str = "elapsed-time indicator") -> None:
+    p.add_argument("-q", "--quiet", action="store_true",
+                   help=f"nothing on stderr but errors: no {what} (else shown on a terminal "
+                   "when the run takes over 2 s)")
+
+
+def _add_json(p) -> None:
+    p.add_argument("--json", action="store_true",
+                   help="print one JSON document on stdout instead of the report")
+
+
+def _print_json(doc) -> None:
+    from .theory.modes import to_jsonable
+
+    print(json.dumps(to_jsonable(doc), indent=2, allow_nan=False))
+
+
+class _Working:
+    """An elapsed-time indicator on stderr (tqdm, shown after 2 s on a terminal) for a
+    command whose computation reports no progress of its own; a no-op when ``show`` is
+    false."""
+
+    def __init__(self, show: bool, what: str):
+        self.show, self.what, self.bar, self.thread = show, what, None, None
+
+    def __enter__(self):
+        if self.show:
+            import threading
+
+            from tqdm.auto import tqdm
+
+            self.bar = tqdm(desc=self.what, total=None, delay=2.0, file=sys.stderr,
+                            leave=False, bar_format="{desc}: {elapsed} elapsed")
+            self.stop = threading.Event()
+
+            def tick():
+                while not self.stop.wait(0.5):
+                    self.bar.refresh()
+
+            self.thread = threading.Thread(target=tick, daemon=True)
+            self.thread.start()
+        return self
+
+    def __exit__(self, *exc):
+        if self.bar is not None:
+            self.stop.set()
+            self.thread.join()
+            self.bar.close()
+        return False
+
+
+def _show_progress(args) -> bool:
+    return not getattr(args, "quiet", False) and sys.stderr.isatty()
+
+
 # -- analyze --------------------------------------------------------------------------------
 def _add_analyze(sub) -> None:
     p = sub.add_parser(
-        "analyze",
+        "analyze", formatter_class=_Help,
         help="equilibrium, Eq. 54, stability verdict and modes of one system",
         description="Solve the equilibrium of SYSTEM.toml, build its linear model (Eq. 54), "
         "and print the tensions, the stability verdict with its reasons, and the modes.",
     )
     p.add_argument("system", metavar="SYSTEM.toml", help="system file (docs/configuration.md)")
-    p.add_argument("--json", action="store_true", help="print one JSON document instead")
+    _add_json(p)
     p.set_defaults(func=_run_analyze)
 
 
@@ -52,7 +123,7 @@ def _run_analyze(args) -> int:
             "eigenvalues_rad_s": [[float(z.real), float(z.imag)] for z in lin.eigenvalues()],
             "stability": report.to_dict(),
         }
-        print(json.dumps(doc, indent=2))
+        _print_json(doc)
         return 0
     out = [f"system: {system.name}   (orbit rate w_c = {wc:.6g} rad/s, "
            f"period {system.orbit.period:.6g} s)", "", "equilibrium (Eq. 53):"]
@@ -91,6 +162,7 @@ def _vec(v, fmt: str = ".6f") -> str:
 # -- simulate, confirm ----------------------------------------------------------------------
 def _add_simulate_and_confirm(sub) -> None:
     p = sub.add_parser("simulate", help="nonlinear simulation from a perturbed equilibrium",
+                       formatter_class=_Help,
                        description="Integrate the nonlinear equations of motion (Eq. 39) of "
                        "SYSTEM.toml from its equilibrium plus a perturbation.")
     p.add_argument("system", metavar="SYSTEM.toml")
@@ -105,12 +177,12 @@ def _add_simulate_and_confirm(sub) -> None:
                    help="output samples per orbit (default 200)")
     p.add_argument("-o", "--output", metavar="sim.csv", help="write the time history as CSV")
     p.add_argument("--chart", metavar="sim.png", help="save the chart")
-    p.add_argument("-q", "--quiet", action="store_true",
-                   help="no progress bar (shown on a terminal when a run takes over 2 s)")
+    _add_quiet(p, "progress bar")
+    _add_json(p)
     p.set_defaults(func=_run_simulate)
     c = sub.add_parser(
         "confirm", help="linear eigenvalues against the nonlinear simulation",
-        formatter_class=argparse.RawDescriptionHelpFormatter,
+        formatter_class=_RawHelp,
         description="Start the nonlinear simulation along each attitude mode of SYSTEM.toml "
         "and compare the measured frequency and growth rate with the linear eigenvalue.\n"
         "A real part is compared relative to its own size where the simulated span resolves "
@@ -132,8 +204,8 @@ def _add_simulate_and_confirm(sub) -> None:
                    help="real-part tolerance, relative to its own size (default 0.02)")
     c.add_argument("--rtol", type=float, default=1e-9,
                    help="integration tolerance (default 1e-9)")
-    c.add_argument("-q", "--quiet", action="store_true",
-                   help="no progress bar (shown on a terminal when a run takes over 2 s)")
+    _add_quiet(c, "progress bar")
+    _add_json(c)
     c.set_defaults(func=_run_confirm)
 
 
@@ -166,6 +238,12 @@ def _run_simulate(args) -> int:
                        rtol=args.rtol, samples_per_orbit=args.samples,
                        progress=None if bar is None else
                        (lambda t: bar.update(round(t / period, 3) - bar.n)))
+    written = _write_simulation(res, args)
+    if args.json:
+        _print_json({**res.summary(), "wrote": written})
+        if not res.success:
+            print(f"gyricstab {args.command}: stopped: {res.message}", file=sys.stderr)
+        return 0 if res.success else 2
     if len(res.t):
         print(f"{system.name}: {res.orbits[-1]:.4g} orbits in {res.wall_time:.3g} s "
               f"({res.nfev} f evals, {res.method})")
@@ -177,9 +255,20 @@ def _run_simulate(args) -> int:
                          f"{'end' if b is None else f'{b / system.orbit.period:.4g}'}"
                          for a, b in spans)
         print(f"  {name} slack (orbits): {text}")
+    for path in written:
+        print(f"  wrote {path}")
+    if not res.success:
+        print(f"gyricstab {args.command}: stopped: {res.message}", file=sys.stderr)
+        return 2
+    return 0
+
+
+def _write_simulation(res, args) -> list[str]:
+    """Write the CSV and the chart asked for; the paths written."""
+    written = []
     if args.output:
         res.to_csv(args.output)
-        print(f"  wrote {args.output}")
+        written.append(args.output)
     if args.chart and len(res.t):
         import matplotlib
 
@@ -190,11 +279,8 @@ def _run_simulate(args) -> int:
         res.plot(fig=fig)
         fig.savefig(args.chart, dpi=120)
         plt.close(fig)
-        print(f"  wrote {args.chart}")
-    if not res.success:
-        print(f"gyricstab {args.command}: stopped: {res.message}", file=sys.stderr)
-        return 2
-    return 0
+        written.append(args.chart)
+    return written
 
 
 class _OrbitBar:
@@ -230,7 +316,10 @@ def _run_confirm(args) -> int:
     rep = confirm(system, amplitude=args.amplitude, orbits=args.orbits, modes=args.modes,
                   freq_tol=args.freq_tol, rate_tol=args.rate_tol, rtol=args.rtol,
                   progress=False if args.quiet else None)
-    print(rep)
+    if args.json:
+        _print_json(rep.to_dict())
+    else:
+        print(rep)
     return CONFIRM_EXIT[rep.outcome]
 
 
@@ -240,7 +329,7 @@ def _add_export(sub) -> None:
     from .analysis.statespace import TIME_UNITS
 
     p = sub.add_parser(
-        "export",
+        "export", formatter_class=_Help,
         help="write the state-space model (A, B, C, D with names) to .npz or .mat",
         description="Solve the equilibrium of SYSTEM.toml, linearize it (Eq. 54) and write "
         "the state-space model x' = A x + B u, y = C x (18 states, inputs: body torque and "
@@ -251,8 +340,8 @@ def _add_export(sub) -> None:
     p.add_argument("-o", "--output", required=True, metavar="MODEL.npz|MODEL.mat",
                    help="file to write (.npz or .mat)")
     p.add_argument("--time-unit", choices=TIME_UNITS, default="s",
-                   help="'s' (default): time in seconds; 'orbit': time w_c t (A, B divided by "
-                   "w_c; states and inputs stay SI)")
+                   help="'s': time in seconds; 'orbit': time w_c t (A, B divided by "
+                   "w_c; states and inputs stay SI) (default: s)")
     p.set_defaults(func=_run_export)
 
 
@@ -275,7 +364,8 @@ def _add_sweep(sub) -> None:
     from .analysis.plotting import CHARTS
 
     p = sub.add_parser(
-        "sweep", help="run a sweep file into a CSV (and a chart, and a modes table)",
+        "sweep", formatter_class=_Help,
+        help="run a sweep file into a CSV (and a chart, and a modes table)",
         description="Evaluate every point of SPEC.toml (docs/sweeps.md): one CSV row per point "
         "with the verdict, the theorem, the largest real part, the inertia of K + C + g, the "
         "tensions and k1, k3. An interrupted run resumes when run again. Several specs run "
@@ -293,11 +383,15 @@ def _add_sweep(sub) -> None:
     p.add_argument("--workers", type=int, default=None,
                    help="local processes (default: every core)")
     p.add_argument("--scheduler", help="address of a Dask scheduler to run on")
-    p.add_argument("--chunk-size", type=int, default=None, help="points per chunk")
-    p.add_argument("--quiet", action="store_true", help="no progress bar, no summary")
+    p.add_argument("--chunk-size", type=int, default=None,
+                   help="points per chunk (default: the spec's chunk_size, else "
+                   f"{_default_chunk_size()})")
+    p.add_argument("-q", "--quiet", action="store_true",
+                   help="no progress bar, no summary (the bar is shown on a terminal when "
+                   "the run takes over 2 s)")
     p.set_defaults(func=_run_sweep)
 
-    q = sub.add_parser("plot", help="draw a chart from a sweep CSV",
+    q = sub.add_parser("plot", help="draw a chart from a sweep CSV", formatter_class=_Help,
                        description="Redraw a chart from the CSV of `gyricstab sweep`.")
     q.add_argument("csv", metavar="out.csv")
     q.add_argument("--x", required=True, help="axis column for the horizontal axis")
@@ -309,6 +403,12 @@ def _add_sweep(sub) -> None:
     q.add_argument("--logx", action="store_true")
     q.add_argument("--logy", action="store_true")
     q.set_defaults(func=_run_plot)
+
+
+def _default_chunk_size() -> int:
+    from .analysis.sweep import DEFAULT_CHUNK_SIZE
+
+    return DEFAULT_CHUNK_SIZE
 
 
 def _run_sweep(args) -> int:
@@ -409,7 +509,8 @@ def _run_plot(args) -> int:
 
 # -- bench ----------------------------------------------------------------------------------
 def _add_bench(sub) -> None:
-    p = sub.add_parser("bench", help="benchmarks: sweep cost vs bare eigenvalues, speed-ups",
+    p = sub.add_parser("bench", formatter_class=_Help,
+                       help="benchmarks: sweep cost vs bare eigenvalues, speed-ups",
                        description="Run the benchmarks and print timings and ratios.")
     p.set_defaults(func=_run_bench)
 
@@ -425,7 +526,7 @@ def _run_bench(args) -> int:
 def _add_margins_and_boundary(sub) -> None:
     """Register ``gyricstab margins`` and ``gyricstab boundary``."""
     p = sub.add_parser(
-        "margins",
+        "margins", formatter_class=_Help,
         help="nearest critical values of each parameter, and eigenvalue sensitivities",
         description="For the design SYSTEM.toml: per parameter (each tether group's stiffness, "
         "length and damping, the end masses, the body's principal moments, the orbit) the "
@@ -441,11 +542,12 @@ def _add_margins_and_boundary(sub) -> None:
                    help="search each side to 1/SPAN and SPAN times the design (default 10)")
     p.add_argument("--modes", type=int, default=3,
                    help="least damped modes with sensitivities (default 3)")
-    p.add_argument("--json", action="store_true", help="print one JSON document instead")
+    _add_json(p)
+    _add_quiet(p)
     p.add_argument("--chart", metavar="margins.png", help="save the tornado chart")
     p.set_defaults(func=_run_margins)
     b = sub.add_parser(
-        "boundary",
+        "boundary", formatter_class=_Help,
         help="critical values of one parameter, or the boundary curve through a second",
         description="The values of parameter P of SYSTEM.toml between LO and HI where the "
         "stability verdict changes, each refined to 1e-8 relative, with the verdicts on both "
@@ -465,7 +567,8 @@ def _add_margins_and_boundary(sub) -> None:
     b.add_argument("--rtol", type=float, default=1e-8, help="relative tolerance (default 1e-8)")
     b.add_argument("-o", "--output", metavar="out.csv",
                    help="write the crossings (or the traced curve) as CSV")
-    b.add_argument("--json", action="store_true", help="print one JSON document instead")
+    _add_json(b)
+    _add_quiet(b)
     b.set_defaults(func=_run_boundary)
 
 
@@ -473,9 +576,11 @@ def _run_margins(args) -> int:
     from .analysis.margins import margins
     from .model.io import load_system
 
-    rep = margins(load_system(args.system), args.paths, span=args.span, modes=args.modes)
+    system = load_system(args.system)
+    with _Working(_show_progress(args), "margins"):
+        rep = margins(system, args.paths, span=args.span, modes=args.modes)
     if args.json:
-        print(json.dumps(rep.to_dict(), indent=2))
+        _print_json(rep.to_dict())
     else:
         print(rep)
     if args.chart:
@@ -508,12 +613,13 @@ def _run_boundary(args) -> int:
 
     system = load_system(args.system)
     along = None if args.along is None else _along_values(args.along, args.log)
-    res = boundary(system, args.path, tuple(args.bounds), along=along, relative=args.relative,
-                   samples=args.samples, rtol=args.rtol)
+    with _Working(_show_progress(args), "boundary"):
+        res = boundary(system, args.path, tuple(args.bounds), along=along,
+                       relative=args.relative, samples=args.samples, rtol=args.rtol)
     if along is None:
         table = res.to_pandas()
         if args.json:
-            print(json.dumps(res.to_dict(), indent=2))
+            _print_json(res.to_dict())
         else:
             print(res)
     else:
@@ -523,7 +629,7 @@ def _run_boundary(args) -> int:
 
             doc = {"attrs": to_jsonable(dict(res.attrs)),
                    "rows": to_jsonable(res.to_dict(orient="records"))}
-            print(json.dumps(doc, indent=2))
+            _print_json(doc)
         else:
             ok = res[res["status"] == "refined"]
             print(f"{args.path} traced through {len(along[1])} values of {along[0]}: "
@@ -553,7 +659,7 @@ def _save_figure(draw, path) -> None:
 def _add_floquet(sub) -> None:
     """Register ``gyricstab floquet SYSTEM.toml [--eccentricity E] [--json]``."""
     p = sub.add_parser(
-        "floquet",
+        "floquet", formatter_class=_Help,
         help="periodic motion on an eccentric orbit and its Floquet stability",
         description="Find the one-orbit-periodic relative motion of SYSTEM.toml on its "
         "eccentric orbit (or on one of eccentricity E) by shooting, continued from the "
@@ -565,7 +671,8 @@ def _add_floquet(sub) -> None:
     p.add_argument("--eccentricity", type=float, default=None, metavar="E",
                    help="orbit eccentricity, 0 <= E < 1 (default: the file's "
                    "orbit.eccentricity)")
-    p.add_argument("--json", action="store_true", help="print one JSON document instead")
+    _add_json(p)
+    _add_quiet(p)
     p.set_defaults(func=_run_floquet)
 
 
@@ -575,7 +682,8 @@ def _run_floquet(args) -> int:
     from .model.io import load_system
 
     system = load_system(args.system)
-    report = floquet(system, args.eccentricity)
+    with _Working(_show_progress(args), "floquet"):
+        report = floquet(system, args.eccentricity)
     motion = report.motion
     if args.json:
         doc = report.to_dict()
@@ -585,7 +693,7 @@ def _run_floquet(args) -> int:
             "residual": motion.residual, "iterations": motion.iterations,
             "drift": dict(zip(STATE_NAMES, motion.drift.tolist(), strict=True)),
         }
-        print(json.dumps(doc, indent=2))
+        _print_json(doc)
         return 0
     print(f"{motion}\n\n{report}")
     return 0
@@ -595,7 +703,7 @@ def _run_floquet(args) -> int:
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``gyricstab`` (also used to generate the CLI reference)."""
     parser = argparse.ArgumentParser(
-        prog="gyricstab",
+        prog="gyricstab", formatter_class=_RawHelp,
         description="Attitude-stability analysis of tether-stabilized orbiting antennas "
         "(stationary damped gyric systems, Eq. 54).",
     )

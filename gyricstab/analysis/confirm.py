@@ -77,6 +77,7 @@ from ..core.dynamics import EquationsOfMotion
 from ..core.eq54 import STATE_NAMES
 from ..errors import ParameterError, SimulationError
 from ..model.system import require_system
+from ..theory.modes import to_jsonable
 from ..theory.stability import assess
 from .linearize import linearize
 from .linmodes import linear_modes, refined_eigenvalue
@@ -282,6 +283,27 @@ class ConfirmReport:
             return f"NOT CONFIRMED: mode(s) {bad} differ ({detail}); {tail}"
         return (f"NOT RESOLVED: no mode contradicts the linear model, but {len(open_)} "
                 f"of {len(self.rows)} could not be resolved ({detail}); {tail}")
+
+    def to_dict(self) -> dict:
+        """The report, JSON-ready: ``outcome`` (:data:`CONFIRMED`, ...), ``agree``, the
+        one-line ``verdict``, the linear verdict, w_c, the amplitude and one dict a mode
+        (the :attr:`rows`; NaN as None).
+
+        Examples
+        --------
+        >>> import json
+        >>> rep = ConfirmReport(rows=[], orbit_rate=1.0, amplitude=1e-4,
+        ...                     linear_verdict="stable", system_name="x")
+        >>> doc = json.loads(json.dumps(rep.to_dict()))
+        >>> doc["outcome"], doc["agree"], doc["modes"]
+        ('not_resolved', False, [])
+        """
+        return {
+            "system": self.system_name, "outcome": self.outcome, "agree": self.agree,
+            "verdict": self.verdict, "linear_verdict": self.linear_verdict,
+            "orbit_rate_rad_s": float(self.orbit_rate), "amplitude": float(self.amplitude),
+            "modes": to_jsonable([dict(r) for r in self.rows]),
+        }
 
     def to_pandas(self):
         """The table as a DataFrame (rates in rad/s and in units of w_c)."""

@@ -183,6 +183,44 @@ class SimulationResult:
         data["jacobi"] = self.jacobi
         return pd.DataFrame(data)
 
+    def summary(self) -> dict:
+        """What ``gyricstab simulate`` reports, JSON-ready: span, cost, how it ended, the
+        peak attitude angles, the smallest tension and the slack intervals (in orbits).
+
+        Examples
+        --------
+        >>> import gyricstab as gs
+        >>> res = gs.simulate(gs.plate_antenna(), orbits=0.25, initial={"theta1": 1e-3},
+        ...                   samples_per_orbit=20)
+        >>> s = res.summary()
+        >>> s["success"], s["orbits"], round(s["peak_deg"]["theta1"], 4), s["slack_orbits"]
+        (True, 0.25, 0.0573, {})
+        """
+        n = len(self.t)
+        peak = np.degrees(np.abs(self.euler).max(0)) if n else np.full(3, math.nan)
+        period = 2.0 * math.pi / self.orbit_rate
+
+        def finite(x) -> float | None:
+            x = float(x)
+            return x if math.isfinite(x) else None
+
+        return {
+            "system": self.system.name,
+            "orbits": finite(self.orbits[-1]) if n else 0.0,
+            "samples": n,
+            "method": self.method,
+            "nfev": int(self.nfev),
+            "wall_time_s": float(self.wall_time),
+            "success": bool(self.success),
+            "status": int(self.status),
+            "message": self.message,
+            "peak_deg": {f"theta{k + 1}": finite(peak[k]) for k in range(3)},
+            "min_tension_N": finite(self.tensions.min()) if self.tensions.size else None,
+            "slack_orbits": {name: [[a / period, None if b is None else b / period]
+                                    for a, b in spans]
+                             for name, spans in self.slack_intervals.items()},
+        }
+
     def to_csv(self, path) -> None:
         """Write :meth:`to_pandas` to a CSV file."""
         self.to_pandas().to_csv(path, index=False)
