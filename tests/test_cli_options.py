@@ -194,7 +194,8 @@ def test_a_long_command_shows_progress_on_a_terminal_unless_quiet(command, termi
     assert main([*argv, "-q"]) == code
     out, err = capsys.readouterr()
     assert [b for b in terminal.made if not b.disable] == [] and err == ""
-    assert out  # the report is still printed (on stdout)
+    # the report is still printed on stdout (sweep --quiet drops its summary too, by design)
+    assert out if command != "sweep" else (out == "" and (tmp_path / "s.csv").exists())
 
 
 def test_floquet_has_quiet_and_the_indicator(terminal, capsys, monkeypatch):
