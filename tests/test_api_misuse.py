@@ -211,3 +211,22 @@ def test_a_mat_file_reads_back_with_plain_loadmat(plate, tmp_path):
         assert all(np.array_equal(getattr(back, k), getattr(model, k)) for k in "ABCD")
     (tmp_path / "bad.mat").write_bytes(b"not a mat file")
     refused(lambda: StateSpaceModel.load(tmp_path / "bad.mat"), "path", "a model file")
+
+
+def test_a_scaled_preset_rate_keeps_its_base_of_1(tmp_path, capsys):
+    """rate's signature default is None now (to refuse it with altitude); a sweep that scales
+    preset.rate still scales w_c = 1: each point is plate_antenna(rate=factor)."""
+    import pandas as pd
+
+    from gyricstab.cli import main
+
+    spec = tmp_path / "s.toml"
+    spec.write_text('name = "s"\nmode = "grid"\n[preset]\nfamily = "plate_antenna"\n'
+                    '[[axes]]\npath = "preset.rate"\nscale = true\nvalues = [0.5, 2.0]\n'
+                    '[output]\ncsv = "s.csv"\n')
+    assert main(["sweep", str(spec), "-q"]) == 0
+    df = pd.read_csv(tmp_path / "s.csv")
+    for factor, tension in zip(df["scale:preset.rate"], df["min_tension_N"], strict=True):
+        expected = gs.equilibrium(gs.plate_antenna(rate=factor)).tensions.min()
+        assert tension == pytest.approx(expected, rel=1e-9)
+    capsys.readouterr()

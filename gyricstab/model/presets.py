@@ -386,11 +386,14 @@ def preset_parameters(family: str = DEFAULT_FAMILY) -> dict[str, Any]:
     Examples
     --------
     >>> params = preset_parameters()
-    >>> list(params)[:3], params["tether_length"]
-    (['length', 'width', 'mass'], 300.0)
+    >>> list(params)[:3], params["tether_length"], params["rate"]
+    (['length', 'width', 'mass'], 300.0, 1.0)
     """
     builder = preset_family(family, "preset")
-    return {k: p.default for k, p in inspect.signature(builder).parameters.items()}
+    params = {k: p.default for k, p in inspect.signature(builder).parameters.items()}
+    if builder is plate_antenna:  # rate is None in the signature (to refuse it with altitude)
+        params["rate"] = 1.0      # and 1 rad/s when neither is given: the base to scale
+    return params
 
 
 def preset_table(table: Any, where: str) -> dict[str, Any]:
