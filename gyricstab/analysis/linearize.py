@@ -192,7 +192,12 @@ class LinearizedSystem:
 
     def to_control(self, inputs=("torque", "force_P1", "force_P2"), outputs="coordinates",
                    time_unit="s", name=None):
-        """A ``control.StateSpace``, see :func:`gyricstab.analysis.statespace.to_control`."""
+        """A ``control.StateSpace``, see :func:`gyricstab.analysis.statespace.to_control`.
+
+        Its outputs are the 9 coordinates ``theta1 .. p2_z`` by default; a state-feedback
+        loop (``control.feedback(plant, K)``, K of m x 18) needs ``outputs="states"``.
+        Inputs ``tau1 .. tau3`` [N m], ``F1_x .. F2_z`` [N], in F_R.
+        """
         from .statespace import to_control
 
         return to_control(self, inputs, outputs, time_unit, name)
