@@ -230,3 +230,22 @@ def test_a_scaled_preset_rate_keeps_its_base_of_1(tmp_path, capsys):
         expected = gs.equilibrium(gs.plate_antenna(rate=factor)).tensions.min()
         assert tension == pytest.approx(expected, rel=1e-9)
     capsys.readouterr()
+
+
+def test_a_runaway_start_stops_with_a_status_within_its_evaluation_budget(plate):
+    """A start far beyond small motion given by `initial` (a spin at 1e6 w_c, which ran for
+    hours) stops with status 3 once max_evaluations are spent: bounded by evaluations, not
+    by a clock.  The motion up to the last completed segment is kept."""
+    res = gs.simulate(plate, orbits=1.0, initial={"theta3_dot": 1e6}, max_evaluations=500)
+    assert (res.success, res.status) == (False, 3)
+    assert 500 <= res.nfev < 500 + 50      # a few more: the Jacobian and the result's own
+    assert "stopped after 500 right-hand-side evaluations (max_evaluations)" in res.message
+    assert len(res.t) >= 1 and res.t[0] == 0.0
+    assert res.initial_perturbation[11] == 1e6       # theta3_dot, as given
+    # an ordinary run is far inside the default budget (10^6 + 10^5 an orbit), and reaches
+    # its end: 3,000 evaluations an orbit here
+    ok = gs.simulate(plate, orbits=0.5, initial={"theta1": 1e-3}, samples_per_orbit=20)
+    assert ok.success and ok.nfev < 0.05 * simulate_module.MAX_EVALUATIONS_PER_ORBIT
+    for bad in (0, -5, 2.5, True):
+        refused(lambda bad=bad: gs.simulate(plate, orbits=0.1, max_evaluations=bad),
+                "max_evaluations", "a positive integer")

@@ -62,9 +62,12 @@ class SimulationResult:
         * ``1``: a stop event: ``|theta2|`` reached the Euler-angle limit (the 1-2-3
           angles are singular at 90 deg);
         * ``2``: more slack/taut transitions than allowed (the tethers chatter);
+        * ``3``: more right-hand-side evaluations than allowed (``max_evaluations``: a
+          start far beyond small motion);
         * ``-1``: the integrator failed (e.g. its step size fell below its limit).
 
-        On a stop (status != 0) the arrays hold the motion up to the stop.
+        On a stop (status != 0) the arrays hold the motion up to the stop (for status 3,
+        up to the last tether switch, or the start).
     message : str
         What happened, with the time of a stop.
 

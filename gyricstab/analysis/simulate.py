@@ -24,9 +24,10 @@ Tension-only tethers
 Expected stops
     The 1-2-3 Euler angles are singular at ``theta2 = +-90 deg``: the integration stops when
     ``|theta2|`` reaches ``euler_limit`` (default 89 deg).  It also stops after
-    ``max_switches`` slack/taut transitions (chattering tethers), or when the integrator
+    ``max_switches`` slack/taut transitions (chattering tethers), after ``max_evaluations``
+    right-hand-side evaluations (a start far beyond small motion), or when the integrator
     fails.  A stop is not an exception: the result says so, as scipy's ``OdeResult`` does
-    (``success`` False, ``status`` 1, 2 or -1, a ``message`` naming the time), and holds the
+    (``success`` False, ``status`` 1, 2, 3 or -1, a ``message`` naming the time), and holds the
     motion up to the stop.  Bad input raises :class:`~gyricstab.errors.ParameterError`.
 Default absolute tolerance
     ``atol = rtol * scale`` per component, with scale ``w_c`` [rad/s] for w_R, ``w_c L``
@@ -78,12 +79,20 @@ from .linearize import linearize
 from .linmodes import linear_modes, mode_initial_state
 from .simresult import SimulationResult
 
-__all__ = ["MAX_MODE_ATTITUDE", "MAX_SAMPLES", "DeviationModel", "jacobi_integral",
-           "simulate", "span_rates"]
+__all__ = ["MAX_EVALUATIONS", "MAX_EVALUATIONS_PER_ORBIT", "MAX_MODE_ATTITUDE", "MAX_SAMPLES",
+           "DeviationModel", "jacobi_integral", "simulate", "span_rates"]
 
 #: The most output samples a run may hold (``len(t_eval)``, or the span times
 #: ``samples_per_orbit``): each is 47 numbers or more, so 10^6 samples are about 0.4 GB.
 MAX_SAMPLES = 1_000_000
+
+#: The default budget of right-hand-side evaluations (``max_evaluations``) is
+#: ``MAX_EVALUATIONS + MAX_EVALUATIONS_PER_ORBIT * orbits``.  A small motion of the shipped
+#: systems needs 3,000 to 5,000 an orbit (up to 30,000 with ``formulation="deviation"`` in
+#: LEO), so an honest run stays far inside it, while a start far beyond small motion (a spin
+#: at 10^6 w_c) stops with ``status`` 3 in minutes instead of running for hours.
+MAX_EVALUATIONS = 1_000_000
+MAX_EVALUATIONS_PER_ORBIT = 100_000
 
 #: The largest ``amplitude`` [rad] along an attitude mode (for a drift, per radian of orbit):
 #: a mode's shape means nothing far beyond small motion, and a start spinning at 10^6 times
@@ -97,6 +106,15 @@ _IMPLICIT = ("Radau", "BDF")
 
 # SimulationResult.status codes (as in scipy's OdeResult, plus the chattering stop)
 _REACHED_END, _STOP_EVENT, _TOO_MANY_SWITCHES, _SOLVER_FAILED = 0, 1, 2, -1
+_OVER_BUDGET = 3
+
+
+class _OverBudget(Exception):
+    """Raised inside the right-hand side when the evaluation budget is spent."""
+
+    def __init__(self, t: float):
+        super().__init__(t)
+        self.t = t
 
 
 def jacobi_integral(system, Y: np.ndarray, tension_only: bool = True) -> np.ndarray:
@@ -179,6 +197,7 @@ def simulate(
     jacobian: str = "analytic",
     euler_limit: float = math.radians(89.0),
     max_switches: int = 10000,
+    max_evaluations: int | None = None,
     formulation: str = "absolute",
     progress=None,
 ) -> SimulationResult:
@@ -227,6 +246,10 @@ def simulate(
     max_switches : int
         Most slack/taut transitions allowed (guards against chattering; more stop the
         integration with ``status`` 2).
+    max_evaluations : int, optional
+        Most right-hand-side evaluations (default :data:`MAX_EVALUATIONS` plus
+        :data:`MAX_EVALUATIONS_PER_ORBIT` per orbit of the span); more stop the integration
+        with ``status`` 3, so that a start far beyond small motion cannot run for hours.
     formulation : {"absolute", "deviation"}
         What the integrator carries: the state Y itself (default), or its departure
         ``x = Y - Y_eq`` from the equilibrium, with each tether's stretch computed from the
@@ -243,7 +266,8 @@ def simulate(
     SimulationResult
         With ``success``, ``status`` and ``message``: status 0 when it reached the end of
         the span; 1 when ``|theta2|`` reached ``euler_limit``; 2 after more than
-        ``max_switches`` slack/taut transitions; -1 when the integrator failed.  On a stop
+        ``max_switches`` slack/taut transitions; 3 after ``max_evaluations`` evaluations;
+        -1 when the integrator failed.  On a stop
         the result holds the motion up to it and the message says when.
 
     Raises
@@ -270,6 +294,9 @@ def simulate(
                              samples_per_orbit, t_eval)
     if formulation not in _FORMULATIONS:
         raise ParameterError("formulation", formulation, "'absolute' or 'deviation'")
+    if max_evaluations is not None and (isinstance(max_evaluations, bool) or not (
+            isinstance(max_evaluations, int | np.integer) and max_evaluations > 0)):
+        raise ParameterError("max_evaluations", max_evaluations, "a positive integer")
     if progress is not None and not callable(progress):
         raise ParameterError("progress", progress, "a callable progress(t) or None")
     n = system.orbit.mean_motion
@@ -298,8 +325,12 @@ def simulate(
             raise ParameterError("max_step", max_step, "a positive time [s]")
         options["max_step"] = max_step
     tension_scale = float(np.max(np.abs(eq.tensions))) if eq.tensions.size else 0.0
+    if max_evaluations is None:
+        max_evaluations = MAX_EVALUATIONS + math.ceil(MAX_EVALUATIONS_PER_ORBIT * duration
+                                                      / period)
     run = _integrate(model, start, duration, t_eval, method, jacobian, options, euler_limit,
-                     max_switches, tension_scale, period, progress)
+                     max_switches, tension_scale, period, progress,
+                     budget=rhs.nfev + int(max_evaluations))
     if formulation == "deviation":
         run.Y = run.Y + reference
     return _make_result(system, rhs, eq, x0, run, method)
@@ -635,20 +666,20 @@ def _events(rhs: FastRHS, euler_limit: float) -> list:
 
 
 def _integrate_segment(rhs, flags: tuple, t0: float, t1: float, y0, t_eval, events,
-                       method: str, jacobian: str, options: dict, progress=None):
-    """solve_ivp from t0 to t1 with the tether pattern ``flags`` held."""
-    if progress is None:
-        def fun(t, y):
-            return rhs.f(t, y, flags)
-    else:
-        step = (t1 - t0) / 200.0
-        mark = [t0 + step]
+                       method: str, jacobian: str, options: dict, progress=None,
+                       budget: float = math.inf):
+    """solve_ivp from t0 to t1 with the tether pattern ``flags`` held; raises
+    :class:`_OverBudget` once ``rhs.nfev`` reaches ``budget``."""
+    step = (t1 - t0) / 200.0
+    mark = [t0 + step]
 
-        def fun(t, y):
-            if t >= mark[0]:
-                mark[0] = t + step
-                progress(t)
-            return rhs.f(t, y, flags)
+    def fun(t, y):
+        if rhs.nfev >= budget:
+            raise _OverBudget(t)
+        if progress is not None and t >= mark[0]:
+            mark[0] = t + step
+            progress(t)
+        return rhs.f(t, y, flags)
 
     kwargs = dict(options)
     if jacobian == "analytic" and (method in _IMPLICIT or method == "LSODA"):
@@ -706,7 +737,7 @@ def _switching(rhs: FastRHS, t_ev: float, y_ev, hits: list, active: list, flags:
 
 def _integrate(rhs, y0, duration: float, t_eval, method: str, jacobian: str,
                options: dict, euler_limit: float, max_switches: int, tension_scale: float,
-               period: float, progress=None) -> _Run:
+               period: float, progress=None, budget: float = math.inf) -> _Run:
     """Integrate segment by segment, switching tethers at their events, until the end of
     the span or a stop (Euler guard, chattering, solver failure)."""
     n_t = rhs.n_tethers
@@ -720,14 +751,26 @@ def _integrate(rhs, y0, duration: float, t_eval, method: str, jacobian: str,
     t_out, y_out = [], []
     t_now, y_now = 0.0, y0
     last_recorded = -math.inf
+    rhs0 = rhs.nfev
     start = time.perf_counter()
     while True:
         for j in range(n_t if rhs.tension_only else 0):
             # a taut tether goes slack when its tension falls through zero, and back
             events[j].direction = -1.0 if tethers.active[j] else 1.0
         flags = tuple(tethers.active)
-        sol = _integrate_segment(rhs, flags, t_now, duration, y_now, t_eval, events, method,
-                                 jacobian, options, progress)
+        try:
+            sol = _integrate_segment(rhs, flags, t_now, duration, y_now, t_eval, events,
+                                     method, jacobian, options, progress, budget)
+        except _OverBudget as stop:  # the motion is kept up to the last completed segment
+            status = _OVER_BUDGET
+            message = (f"stopped after {int(budget - rhs0)} right-hand-side evaluations "
+                       f"(max_evaluations) at t = {stop.t:.6g} s ({stop.t / period:.4g} "
+                       f"orbits), the motion kept up to t = {t_now:.6g} s: is the start far "
+                       "beyond small motion?")
+            if last_recorded < t_now:  # at least the state the aborted segment started from
+                t_out.append(np.array([t_now]))
+                y_out.append(np.asarray(y_now, dtype=float)[None])
+            break
         sol_t = np.asarray(sol.t, dtype=float).reshape(-1)
         sol_y = np.asarray(sol.y, dtype=float).reshape(18, -1)
         keep = sol_t > last_recorded
