@@ -192,7 +192,12 @@ class LinearizedSystem:
 
     def to_control(self, inputs=("torque", "force_P1", "force_P2"), outputs="coordinates",
                    time_unit="s", name=None):
-        """A ``control.StateSpace``, see :func:`gyricstab.analysis.statespace.to_control`."""
+        """A ``control.StateSpace``, see :func:`gyricstab.analysis.statespace.to_control`.
+
+        Its outputs are the 9 coordinates ``theta1 .. p2_z`` by default; a state-feedback
+        loop (``control.feedback(plant, K)``, K of m x 18) needs ``outputs="states"``.
+        Inputs ``tau1 .. tau3`` [N m], ``F1_x .. F2_z`` [N], in F_R.
+        """
         from .statespace import to_control
 
         return to_control(self, inputs, outputs, time_unit, name)
@@ -208,6 +213,11 @@ class LinearizedSystem:
         """The six matrices by their names."""
         return {k: getattr(self, k) for k in ("mass", "gyric", "damping", "elastic",
                                                "centrifugal", "gravity")}
+
+
+def _named(system) -> str:
+    name = getattr(system, "name", "")
+    return f"system {name!r}" if name else "an unnamed system"
 
 
 def linearize(system, eq: Equilibrium | None = None) -> LinearizedSystem:
@@ -229,7 +239,7 @@ def linearize(system, eq: Equilibrium | None = None) -> LinearizedSystem:
     Raises
     ------
     ParameterError
-        ``orbit.eccentricity`` is not 0.
+        ``orbit.eccentricity`` is not 0; ``eq`` is not this system's equilibrium.
     EquilibriumError, ConvergenceError
         From :func:`~gyricstab.equilibrium`.
 
@@ -251,6 +261,14 @@ def linearize(system, eq: Equilibrium | None = None) -> LinearizedSystem:
                              "simulate for eccentric orbits)")
     if eq is None:
         eq = equilibrium(system)
+    elif not isinstance(eq, Equilibrium):
+        raise ParameterError("eq", type(eq).__name__, "an Equilibrium from gs.equilibrium(system)")
+    elif eq.system is not system and eq.system != system:
+        # another design's positions would give matrices of no system at all
+        raise ParameterError("eq", f"the equilibrium of a different design, "
+                             f"{_named(eq.system)}",
+                             f"the equilibrium of this system, {_named(system)} (from "
+                             "gs.equilibrium(system)), or None to solve it")
     arrays = SystemArrays.from_system(system)
     tensions = None
     if getattr(eq, "tensions_resolved", False):  # the stiff-tether case: T/s from T

@@ -24,9 +24,10 @@ Tension-only tethers
 Expected stops
     The 1-2-3 Euler angles are singular at ``theta2 = +-90 deg``: the integration stops when
     ``|theta2|`` reaches ``euler_limit`` (default 89 deg).  It also stops after
-    ``max_switches`` slack/taut transitions (chattering tethers), or when the integrator
+    ``max_switches`` slack/taut transitions (chattering tethers), after ``max_evaluations``
+    right-hand-side evaluations (a start far beyond small motion), or when the integrator
     fails.  A stop is not an exception: the result says so, as scipy's ``OdeResult`` does
-    (``success`` False, ``status`` 1, 2 or -1, a ``message`` naming the time), and holds the
+    (``success`` False, ``status`` 1, 2, 3 or -1, a ``message`` naming the time), and holds the
     motion up to the stop.  Bad input raises :class:`~gyricstab.errors.ParameterError`.
 Default absolute tolerance
     ``atol = rtol * scale`` per component, with scale ``w_c`` [rad/s] for w_R, ``w_c L``
@@ -78,7 +79,26 @@ from .linearize import linearize
 from .linmodes import linear_modes, mode_initial_state
 from .simresult import SimulationResult
 
-__all__ = ["DeviationModel", "jacobi_integral", "simulate", "span_rates"]
+__all__ = ["MAX_EVALUATIONS", "MAX_EVALUATIONS_PER_ORBIT", "MAX_MODE_ATTITUDE", "MAX_SAMPLES",
+           "DeviationModel", "jacobi_integral", "simulate", "span_rates"]
+
+#: The most output samples a run may hold (``len(t_eval)``, or the span times
+#: ``samples_per_orbit``): each is 47 numbers or more, so 10^6 samples are about 0.4 GB.
+MAX_SAMPLES = 1_000_000
+
+#: The default budget of right-hand-side evaluations (``max_evaluations``) is
+#: ``MAX_EVALUATIONS + MAX_EVALUATIONS_PER_ORBIT * orbits``.  A small motion of the shipped
+#: systems needs 3,000 to 5,000 an orbit (up to 30,000 with ``formulation="deviation"`` in
+#: LEO), so an honest run stays far inside it, while a start far beyond small motion (a spin
+#: at 10^6 w_c) stops with ``status`` 3 in minutes instead of running for hours.
+MAX_EVALUATIONS = 1_000_000
+MAX_EVALUATIONS_PER_ORBIT = 100_000
+
+#: The largest ``amplitude`` [rad] along an attitude mode (for a drift, per radian of orbit):
+#: a mode's shape means nothing far beyond small motion, and a start spinning at 10^6 times
+#: the orbit rate integrated for ever.  An end-mass mode allows the largest end-mass
+#: distance at equilibrium [m].  A large motion is given by ``initial``.
+MAX_MODE_ATTITUDE = 1.0
 
 _METHODS = ("Radau", "BDF", "LSODA", "RK45", "DOP853", "RK23")
 _FORMULATIONS = ("absolute", "deviation")
@@ -86,6 +106,15 @@ _IMPLICIT = ("Radau", "BDF")
 
 # SimulationResult.status codes (as in scipy's OdeResult, plus the chattering stop)
 _REACHED_END, _STOP_EVENT, _TOO_MANY_SWITCHES, _SOLVER_FAILED = 0, 1, 2, -1
+_OVER_BUDGET = 3
+
+
+class _OverBudget(Exception):
+    """Raised inside the right-hand side when the evaluation budget is spent."""
+
+    def __init__(self, t: float):
+        super().__init__(t)
+        self.t = t
 
 
 def jacobi_integral(system, Y: np.ndarray, tension_only: bool = True) -> np.ndarray:
@@ -168,6 +197,7 @@ def simulate(
     jacobian: str = "analytic",
     euler_limit: float = math.radians(89.0),
     max_switches: int = 10000,
+    max_evaluations: int | None = None,
     formulation: str = "absolute",
     progress=None,
 ) -> SimulationResult:
@@ -216,6 +246,10 @@ def simulate(
     max_switches : int
         Most slack/taut transitions allowed (guards against chattering; more stop the
         integration with ``status`` 2).
+    max_evaluations : int, optional
+        Most right-hand-side evaluations (default :data:`MAX_EVALUATIONS` plus
+        :data:`MAX_EVALUATIONS_PER_ORBIT` per orbit of the span); more stop the integration
+        with ``status`` 3, so that a start far beyond small motion cannot run for hours.
     formulation : {"absolute", "deviation"}
         What the integrator carries: the state Y itself (default), or its departure
         ``x = Y - Y_eq`` from the equilibrium, with each tether's stretch computed from the
@@ -232,14 +266,17 @@ def simulate(
     SimulationResult
         With ``success``, ``status`` and ``message``: status 0 when it reached the end of
         the span; 1 when ``|theta2|`` reached ``euler_limit``; 2 after more than
-        ``max_switches`` slack/taut transitions; -1 when the integrator failed.  On a stop
+        ``max_switches`` slack/taut transitions; 3 after ``max_evaluations`` evaluations;
+        -1 when the integrator failed.  On a stop
         the result holds the motion up to it and the message says when.
 
     Raises
     ------
     ParameterError
         A bad argument (unknown coordinate name, non-positive duration, a start beyond
-        the Euler-angle limit, ...).
+        the Euler-angle limit, ...); more than :data:`MAX_SAMPLES` output samples; times
+        in ``t_eval`` that are not finite and increasing; a mode ``amplitude`` beyond small
+        motion (:data:`MAX_MODE_ATTITUDE`).
 
     Examples
     --------
@@ -254,13 +291,17 @@ def simulate(
     """
     system = require_system(system)
     duration = _checked_span(system, duration, orbits, method, jacobian, rtol,
-                             samples_per_orbit)
+                             samples_per_orbit, t_eval)
     if formulation not in _FORMULATIONS:
         raise ParameterError("formulation", formulation, "'absolute' or 'deviation'")
+    if max_evaluations is not None and (isinstance(max_evaluations, bool) or not (
+            isinstance(max_evaluations, int | np.integer) and max_evaluations > 0)):
+        raise ParameterError("max_evaluations", max_evaluations, "a positive integer")
     if progress is not None and not callable(progress):
         raise ParameterError("progress", progress, "a callable progress(t) or None")
     n = system.orbit.mean_motion
     period = 2.0 * math.pi / n
+    t_eval = _output_times(t_eval, duration, period, samples_per_orbit)  # before any work
     eq = solve_equilibrium(system)
     lin = linearize(system, eq) if mode is not None else None
     rhs = FastRHS(system, tension_only=tension_only)
@@ -279,14 +320,17 @@ def simulate(
     else:
         model, start = rhs, y0
     options = {"rtol": rtol, "atol": _checked_atol(atol, rtol, n, L)}
-    t_eval = _output_times(t_eval, duration, period, samples_per_orbit)
     if max_step is not None:
         if not max_step > 0:
             raise ParameterError("max_step", max_step, "a positive time [s]")
         options["max_step"] = max_step
     tension_scale = float(np.max(np.abs(eq.tensions))) if eq.tensions.size else 0.0
+    if max_evaluations is None:
+        max_evaluations = MAX_EVALUATIONS + math.ceil(MAX_EVALUATIONS_PER_ORBIT * duration
+                                                      / period)
     run = _integrate(model, start, duration, t_eval, method, jacobian, options, euler_limit,
-                     max_switches, tension_scale, period, progress)
+                     max_switches, tension_scale, period, progress,
+                     budget=rhs.nfev + int(max_evaluations))
     if formulation == "deviation":
         run.Y = run.Y + reference
     return _make_result(system, rhs, eq, x0, run, method)
@@ -435,13 +479,15 @@ class DeviationModel:
 
 
 # -- the starting state -------------------------------------------------------------------
-def _checked_span(system, duration, orbits, method, jacobian, rtol, samples_per_orbit):
+def _checked_span(system, duration, orbits, method, jacobian, rtol, samples_per_orbit,
+                  t_eval):
     """The time span [s], after checking the arguments that do not need the equilibrium."""
     if method not in _METHODS:
         raise ParameterError("method", method, f"one of {', '.join(_METHODS)}")
     if jacobian not in ("analytic", "fd"):
         raise ParameterError("jacobian", jacobian, "'analytic' or 'fd'")
-    if not (isinstance(rtol, int | float) and rtol > 0):
+    if not (isinstance(rtol, int | float) and not isinstance(rtol, bool)
+            and math.isfinite(rtol) and rtol > 0):
         raise ParameterError("rtol", rtol, "a positive number")
     period = 2.0 * math.pi / system.orbit.mean_motion
     if (duration is None) == (orbits is None):
@@ -455,6 +501,13 @@ def _checked_span(system, duration, orbits, method, jacobian, rtol, samples_per_
         raise ParameterError("duration", duration, "a positive time span [s]")
     if not (isinstance(samples_per_orbit, int) and samples_per_orbit >= 1):
         raise ParameterError("samples_per_orbit", samples_per_orbit, "a positive integer")
+    count = duration / period * samples_per_orbit + 1
+    if t_eval is None and count > MAX_SAMPLES:  # refused before any work, not a MemoryError
+        name, value = ("orbits", orbits) if orbits is not None else ("duration", duration)
+        raise ParameterError(
+            name, value, f"a span of at most {MAX_SAMPLES} output samples (this one at "
+            f"samples_per_orbit = {samples_per_orbit} is {count:.4g}): a shorter span, "
+            "fewer samples_per_orbit, or explicit t_eval")
     return float(duration)
 
 
@@ -466,9 +519,12 @@ def _perturbation_from(initial, mode, amplitude, system, lin, rate) -> np.ndarra
         if not isinstance(mode, int | np.integer) or not 0 <= mode < len(modes):
             raise ParameterError("mode", mode, f"an index 0..{len(modes) - 1} into the "
                                  "linear eigenvalues")
-        if amplitude is None or not (math.isfinite(amplitude) and amplitude > 0):
+        if not (isinstance(amplitude, int | float | np.floating)
+                and not isinstance(amplitude, bool) and math.isfinite(amplitude)
+                and amplitude > 0):
             raise ParameterError("amplitude", amplitude, "a positive number [rad or m] with "
                                  "'mode'")
+        _check_small(modes[mode], mode, float(amplitude), lin)
         x0 += mode_initial_state(modes[mode], float(amplitude), rate)
     if initial:
         for name, value in dict(initial).items():
@@ -483,6 +539,21 @@ def _perturbation_from(initial, mode, amplitude, system, lin, rate) -> np.ndarra
                 raise ParameterError(f"initial[{name!r}]", value, "a finite number")
             x0[STATE_NAMES.index(name)] += val
     return x0
+
+
+def _check_small(m, index: int, amplitude: float, lin) -> None:
+    """Refuse an ``amplitude`` along mode ``m`` beyond small motion (:data:`MAX_MODE_ATTITUDE`,
+    or the largest end-mass distance at equilibrium for an end-mass mode)."""
+    per = " per radian of orbit (a drift)" if m.is_drift else ""
+    if m.is_attitude:
+        limit, unit = MAX_MODE_ATTITUDE, "rad"
+    else:
+        limit, unit = float(np.abs(lin.equilibrium.positions).max()), "m"
+    if amplitude > limit:
+        raise ParameterError("amplitude", amplitude,
+                             f"at most {limit:.6g} {unit}{per} along mode {index} "
+                             f"({m.label}): a linear mode's shape is a small motion; give a "
+                             "large start by 'initial'")
 
 
 def _initial_state(eq, x0: np.ndarray, nu_dot: float, euler_limit: float) -> np.ndarray:
@@ -515,12 +586,19 @@ def _output_times(t_eval, duration: float, period: float, samples_per_orbit: int
     if t_eval is None:
         count = max(2, math.ceil(duration / period * samples_per_orbit) + 1)
         return np.linspace(0.0, duration, count)
-    t_eval = np.asarray(t_eval, dtype=float)
-    if t_eval.ndim != 1 or t_eval.size == 0 or np.any(np.diff(t_eval) <= 0) \
-            or t_eval[0] < 0 or t_eval[-1] > duration:
+    try:
+        t_eval = np.asarray(t_eval, dtype=float)
+    except (TypeError, ValueError):
+        raise ParameterError("t_eval", t_eval, "an array of times [s]") from None
+    if t_eval.size > MAX_SAMPLES:
+        raise ParameterError("t_eval", f"{t_eval.size} times",
+                             f"at most {MAX_SAMPLES} output samples")
+    if t_eval.ndim != 1 or t_eval.size == 0 or not np.all(np.isfinite(t_eval)) \
+            or np.any(np.diff(t_eval) <= 0) or t_eval[0] < 0 or t_eval[-1] > duration:
         got = (t_eval.tolist() if t_eval.size <= 6 else
                f"{t_eval.size} times from {t_eval.flat[0]} to {t_eval.flat[-1]} s")
-        raise ParameterError("t_eval", got, f"increasing times within [0, {duration}] s")
+        raise ParameterError("t_eval", got, f"finite, increasing times within [0, {duration}] "
+                             "s")
     return t_eval
 
 
@@ -588,20 +666,20 @@ def _events(rhs: FastRHS, euler_limit: float) -> list:
 
 
 def _integrate_segment(rhs, flags: tuple, t0: float, t1: float, y0, t_eval, events,
-                       method: str, jacobian: str, options: dict, progress=None):
-    """solve_ivp from t0 to t1 with the tether pattern ``flags`` held."""
-    if progress is None:
-        def fun(t, y):
-            return rhs.f(t, y, flags)
-    else:
-        step = (t1 - t0) / 200.0
-        mark = [t0 + step]
+                       method: str, jacobian: str, options: dict, progress=None,
+                       budget: float = math.inf):
+    """solve_ivp from t0 to t1 with the tether pattern ``flags`` held; raises
+    :class:`_OverBudget` once ``rhs.nfev`` reaches ``budget``."""
+    step = (t1 - t0) / 200.0
+    mark = [t0 + step]
 
-        def fun(t, y):
-            if t >= mark[0]:
-                mark[0] = t + step
-                progress(t)
-            return rhs.f(t, y, flags)
+    def fun(t, y):
+        if rhs.nfev >= budget:
+            raise _OverBudget(t)
+        if progress is not None and t >= mark[0]:
+            mark[0] = t + step
+            progress(t)
+        return rhs.f(t, y, flags)
 
     kwargs = dict(options)
     if jacobian == "analytic" and (method in _IMPLICIT or method == "LSODA"):
@@ -659,7 +737,7 @@ def _switching(rhs: FastRHS, t_ev: float, y_ev, hits: list, active: list, flags:
 
 def _integrate(rhs, y0, duration: float, t_eval, method: str, jacobian: str,
                options: dict, euler_limit: float, max_switches: int, tension_scale: float,
-               period: float, progress=None) -> _Run:
+               period: float, progress=None, budget: float = math.inf) -> _Run:
     """Integrate segment by segment, switching tethers at their events, until the end of
     the span or a stop (Euler guard, chattering, solver failure)."""
     n_t = rhs.n_tethers
@@ -673,14 +751,26 @@ def _integrate(rhs, y0, duration: float, t_eval, method: str, jacobian: str,
     t_out, y_out = [], []
     t_now, y_now = 0.0, y0
     last_recorded = -math.inf
+    rhs0 = rhs.nfev
     start = time.perf_counter()
     while True:
         for j in range(n_t if rhs.tension_only else 0):
             # a taut tether goes slack when its tension falls through zero, and back
             events[j].direction = -1.0 if tethers.active[j] else 1.0
         flags = tuple(tethers.active)
-        sol = _integrate_segment(rhs, flags, t_now, duration, y_now, t_eval, events, method,
-                                 jacobian, options, progress)
+        try:
+            sol = _integrate_segment(rhs, flags, t_now, duration, y_now, t_eval, events,
+                                     method, jacobian, options, progress, budget)
+        except _OverBudget as stop:  # the motion is kept up to the last completed segment
+            status = _OVER_BUDGET
+            message = (f"stopped after {int(budget - rhs0)} right-hand-side evaluations "
+                       f"(max_evaluations) at t = {stop.t:.6g} s ({stop.t / period:.4g} "
+                       f"orbits), the motion kept up to t = {t_now:.6g} s: is the start far "
+                       "beyond small motion?")
+            if last_recorded < t_now:  # at least the state the aborted segment started from
+                t_out.append(np.array([t_now]))
+                y_out.append(np.asarray(y_now, dtype=float)[None])
+            break
         sol_t = np.asarray(sol.t, dtype=float).reshape(-1)
         sol_y = np.asarray(sol.y, dtype=float).reshape(18, -1)
         keep = sol_t > last_recorded

@@ -120,7 +120,7 @@ def plate_antenna(
     attach_fraction: float = 1.0,
     aspect_ratio: float | None = None,
     mass_tether: dict | None = None,
-    rate: float | None = 1.0,
+    rate: float | None = None,
     altitude: float | None = None,
     mu: float = MU_EARTH,
     name: str = "plate antenna",
@@ -156,7 +156,8 @@ def plate_antenna(
         A P1–P2 tether: keys ``stiffness`` or ``EA``, ``damping`` and (unless ``stand_off`` is
         given, when it is designed) ``length``.
     rate, altitude, mu : float
-        The orbit: rate w_c [rad/s], or altitude [m] over the Earth (``mu`` [m^3/s^2]).
+        The orbit: rate w_c [rad/s] (1 when neither is given: a normalized system), or
+        altitude [m] over the Earth (``mu`` [m^3/s^2]); not both.
     name : str
     pitch_ratio : float, optional
         The pitch inertia ratio ``k_p = (I1 - I3) / I2`` of the *system* inertia at
@@ -257,8 +258,11 @@ def plate_antenna(
                                   EA=spec.get("EA"), damping=spec.get("damping", 0.0)))
         except ParameterError as err:
             raise ParameterError(f"mass_tether.{err.field}", err.value, err.expected) from None
+    if altitude is not None and rate is not None:  # one would be ignored silently
+        raise ParameterError("altitude", altitude, f"no altitude when rate = {rate!r} rad/s "
+                             "is given: give one of rate and altitude, not both")
     if altitude is None and rate is None:
-        raise ParameterError("rate", None, "an orbit rate [rad/s] or an altitude [m]")
+        rate = 1.0
     orbit = Orbit(rate=rate) if altitude is None else Orbit(altitude=altitude, mu=mu)
     try:
         body = RigidBody(mass, plate_inertia(mass, length, width))
@@ -437,11 +441,14 @@ def preset_parameters(family: str = DEFAULT_FAMILY) -> dict[str, Any]:
     Examples
     --------
     >>> params = preset_parameters()
-    >>> list(params)[:3], params["tether_length"]
-    (['length', 'width', 'mass'], 300.0)
+    >>> list(params)[:3], params["tether_length"], params["rate"]
+    (['length', 'width', 'mass'], 300.0, 1.0)
     """
     builder = preset_family(family, "preset")
-    return {k: p.default for k, p in inspect.signature(builder).parameters.items()}
+    params = {k: p.default for k, p in inspect.signature(builder).parameters.items()}
+    if builder is plate_antenna:  # rate is None in the signature (to refuse it with altitude)
+        params["rate"] = 1.0      # and 1 rad/s when neither is given: the base to scale
+    return params
 
 
 def preset_table(table: Any, where: str) -> dict[str, Any]:
