@@ -1069,8 +1069,9 @@ def sweep(system, axes, mode: str = "grid", *, workers: int | None = None, clien
         Before any work starts: a bad sweep (unknown path, empty axis, bad value, an
         eccentricity outside [0, 1)); ``path`` or ``modes_path`` a directory, or one file
         for both; a frame of more than :data:`MAX_FRAME_POINTS` points to return; another
-        sweep writing the same output; a Dask scheduler that does not answer.  During the sweep: an output
-        that cannot be written (a full disk): the chunks written are kept for a resume.
+        sweep writing the same output; a Dask scheduler that does not answer.  During the
+        sweep: an output that cannot be written (a full disk): the chunks written are kept
+        for a resume.
 
     Examples
     --------
