@@ -342,6 +342,7 @@ def _add_export(sub) -> None:
     p.add_argument("--time-unit", choices=TIME_UNITS, default="s",
                    help="'s': time in seconds; 'orbit': time w_c t (A, B divided by "
                    "w_c; states and inputs stay SI) (default: s)")
+    _add_json(p)
     p.set_defaults(func=_run_export)
 
 
@@ -354,6 +355,12 @@ def _run_export(args) -> int:
     lin = linearize(load_system(args.system))
     model = to_statespace(lin, time_unit=args.time_unit)
     path = model.save(args.output)
+    if args.json:
+        _print_json({"wrote": str(path), "states": list(model.state_names),
+                     "inputs": list(model.input_names), "outputs": list(model.output_names),
+                     "time_unit": model.time_unit, "orbit_rate_rad_s": model.orbit_rate,
+                     "state_frame": model.state_frame})
+        return 0
     unit = "s" if model.time_unit == "s" else "orbit (nu = w_c t)"
     print(f"wrote {path}: {model.nstates} states, {model.ninputs} inputs "
           f"({', '.join(model.input_names)}), {model.noutputs} outputs "

@@ -65,6 +65,17 @@ def test_analyze_json(capsys):
     assert len(doc["eigenvalues_rad_s"]) == 18
 
 
+def test_export_json_lists_the_signals(capsys, tmp_path):
+    from gyricstab.analysis.statespace import StateSpaceModel
+
+    out = tmp_path / "m.npz"
+    code, doc, err = run_json(capsys, ["export", SYSTEM, "-o", str(out), "--json"])
+    assert code == 0 and err == ""
+    assert doc["wrote"] == str(out) and doc["inputs"][:4] == ["tau1", "tau2", "tau3", "F1_x"]
+    assert len(doc["states"]) == 18 and len(doc["outputs"]) == 9
+    assert StateSpaceModel.load(out).output_names == tuple(doc["outputs"])
+
+
 def test_simulate_json_is_the_summary(capsys, tmp_path):
     """The summary as JSON (nothing else on stdout: the CSV written is listed in it)."""
     csv = tmp_path / "sim.csv"
