@@ -23,7 +23,7 @@ group          inputs                                 meaning
 :meth:`gyricstab.SimulationResult.to_pandas`): a symbol, then the body or axis index run
 together for a body's three components (``theta1``, ``tau1``), or the end mass and
 ``_axis`` for a vector of an end mass (``p1_x``, ``F1_x``); a rate adds ``_dot``
-(``theta1_dot``, ``p1_x_dot``).  (Before version 0.3 the couple was ``tau_1 .. tau_3``.)
+(``theta1_dot``, ``p1_x_dot``).  (Before version 0.2 the couple was ``tau_1 .. tau_3``.)
 
 **The default outputs** are the 9 coordinates ``theta1 .. p2_z`` (``C`` selects them, 9 x
 18): what sensors measure.  A state-feedback gain ``u = -K x`` (from ``control.lqr``, say)
