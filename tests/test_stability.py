@@ -628,3 +628,17 @@ def test_gyroscopic_stabilization_exactly_on_the_boundary_drifts():
     assert r.verdict == "drift"
     assert all(m.defective for m in r.modes)
     np.testing.assert_allclose([m.frequency for m in r.modes], 2.0**0.25, rtol=1e-6)
+
+
+def test_report_gives_the_slowest_e_folding_time_in_orbits():
+    # issue 15: a damping ratio of 1e-12 is "asymptotically stable" and decays in ~1e11
+    # orbits; the report says so, from the largest real part and the orbit period.
+
+    leo = gs.assess(gs.linearize(gs.load_system("sweeps/systems/leo-plate-120x80.toml")))
+    period = 2 * np.pi / leo.orbit_rate
+    assert leo.efold_orbits == pytest.approx(1.0 / (-leo.max_real * period), rel=1e-12)
+    assert leo.efold_orbits > 1e10
+    assert f"e-folding time {leo.efold_orbits:.3g} orbits" in str(leo)
+    assert leo.to_dict()["efold_orbits"] == pytest.approx(leo.efold_orbits, rel=1e-12)
+    drift = gs.assess(gs.linearize(gs.plate_antenna()))  # the square plate: yaw drift
+    assert drift.efold_orbits == float("inf") and "e-folding" not in str(drift)

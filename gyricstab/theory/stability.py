@@ -220,9 +220,33 @@ class StabilityReport:
     precision_limited: bool = False
     precision_note: str = ""
 
+    @property
+    def efold_orbits(self) -> float | None:
+        """The slowest e-folding time in orbit periods, ``1 / (-max Re) / (2 pi / w_c)``.
+
+        How long the least damped motion takes to fall by a factor e: a verdict
+        "asymptotically stable" with an e-folding time of 1e12 orbits holds mathematically
+        and means nothing physically (docs/limits.md).  ``inf`` where the largest real part
+        is not negative; None without an orbit rate.
+
+        Examples
+        --------
+        >>> import gyricstab as gs
+        >>> r = gs.assess(gs.linearize(gs.plate_antenna(length=120.0, width=80.0)))
+        >>> bool(abs(r.efold_orbits * (2 * 3.141592653589793 / r.orbit_rate) * -r.max_real
+        ...          - 1) < 1e-12)
+        True
+        """
+        if not self.orbit_rate:
+            return None
+        if not self.max_real < 0:
+            return float("inf")
+        return float(self.orbit_rate / (2 * np.pi * -self.max_real))
+
     def to_dict(self) -> dict:
         """JSON-safe dict: plain floats, str, lists; complex numbers as ``[re, im]``."""
         out = {k: getattr(self, k) for k in self.__dataclass_fields__ if k != "modes"}
+        out["efold_orbits"] = self.efold_orbits
         out["inertia"] = {k: list(v) for k, v in self.inertia.items()}
         out = to_jsonable(out)
         out["modes"] = [m.to_dict() for m in self.modes]
@@ -294,6 +318,8 @@ class StabilityReport:
             f"damping pervasive: {self.damping_pervasive}   max Re: {self.max_real:.6g} rad/s"
             + (f" = {self.max_real / self.orbit_rate:.6g} w_c" if self.orbit_rate else ""),
         ]
+        if self.efold_orbits is not None and self.max_real < 0:
+            lines.append(f"slowest decay: e-folding time {self.efold_orbits:.3g} orbits")
         if not self.consistent:
             lines.append(f"WARNING: theorem says {self.theorem_verdict!r}, eigenvalues say "
                          f"{self.eigenvalue_verdict!r}")
