@@ -17,7 +17,7 @@ Examples
 ...            progress=False)
 >>> ax = stability_map(df, "orbit.rate", "tethers.stiffness")
 >>> ax.get_xlabel(), ax.get_ylabel()
-('orbit rate $w_c$ [rad/s]', 'tether stiffness $k$ [N/m] (every tether)')
+('orbit rate $w_c$ [rad/s]', 'tether stiffness $k$ [N/m] (body tethers)')
 """
 
 from __future__ import annotations
@@ -47,24 +47,43 @@ __all__ = [
     "stability_map",
 ]
 
-#: Colour of each verdict in the charts.
+#: The Okabe-Ito colour-blind-safe palette (Okabe and Ito, "Color Universal Design", 2002).
+OKABE_ITO = ("#E69F00", "#56B4E9", "#009E73", "#F0E442", "#0072B2", "#D55E00", "#CC79A7",
+             "#000000")
+
+#: Colour of each region of a stability map (Okabe-Ito, plus greys for no verdict):
+#: the verdicts, ``slow`` (asymptotically stable but damped slower than the chart's number of
+#: orbits), and the statuses without a verdict.
 VERDICT_COLORS = {
-    "asymptotically_stable": "#4daf4a",
-    "stable": "#a6d96a",
-    "drift": "#fdae61",
-    "unstable": "#d7191c",
-    "error": "#bdbdbd",
+    "asymptotically_stable": "#009E73",
+    "slow": "#56B4E9",
+    "stable": "#F0E442",
+    "drift": "#E69F00",
+    "unstable": "#D55E00",
+    "no_equilibrium": "#BBBBBB",
+    "folded": "#CC79A7",
+    "error": "#555555",
 }
 _VERDICT_TEXT = {
     "asymptotically_stable": "asymptotically stable",
-    "stable": "stable (undamped mode)",
+    "slow": "asymptotically stable,\ndamped slower than {n:g} orbits",
+    "stable": "stable (an undamped mode)",
     "drift": "drift (Jordan block)",
     "unstable": "unstable",
-    "error": "no equilibrium / error",
+    "no_equilibrium": "no equilibrium",
+    "folded": "folded (no periodic motion)",
+    "error": "error (evaluation failed)",
 }
+#: Verdicts that, on a map, may exist only on a line (a degenerate design such as a square
+#: plate): drawn as a line, not as a band one grid cell wide.
+_LINE_VERDICTS = ("drift", "stable")
+#: Default of the slow-damping shade: asymptotically stable points whose slowest mode needs
+#: more than this many orbits to decay by a factor e.
+SLOW_ORBITS = 100.0
+_FONT = 9  # legend and label size [pt] at the charts' 120 dpi
 _LABELS = {
     "orbit.rate": "orbit rate $w_c$ [rad/s]",
-    "orbit.altitude": "orbit altitude [m]",
+    "orbit.altitude": "orbit altitude [km]",
     "orbit.eccentricity": "eccentricity",
     "body.mass": "body mass [kg]",
     "masses.P1.mass": "end mass P1 [kg]",
@@ -86,19 +105,28 @@ _LABELS = {
     "preset.damping": "tether damping $d$ [N s/m]",
     "preset.attach_fraction": "attachment radius (fraction of the half-diagonal)",
     "preset.rate": "orbit rate $w_c$ [rad/s]",
-    "preset.altitude": "orbit altitude [m]",
+    "preset.altitude": "orbit altitude [km]",
 }
+#: Columns stored in SI but read in other units on a chart: (factor to the shown unit).  The
+#: data stay in SI (so that boundary curves drawn on the same Axes line up); only the tick
+#: labels are scaled.
+_SHOWN_SCALE = {"orbit.altitude": 1e-3, "preset.altitude": 1e-3}
 
 
 def axis_label(column: str) -> str:
     """Axis label with units for a sweep column (a parameter path, or ``scale:<path>``).
+
+    ``tethers.*`` are the body tethers (the P1-P2 tether is ``tether_P1P2.*``); an altitude
+    is labelled in km (:func:`stability_map` scales its tick labels to match).
 
     Examples
     --------
     >>> axis_label("tethers[3].length")
     'tether unstrained length [m] (tethers[3])'
     >>> axis_label("scale:tethers.stiffness")
-    'tether stiffness $k$ (x base value) (every tether)'
+    'tether stiffness $k$ (x base value) (body tethers)'
+    >>> axis_label("tether_P1P2.damping"), axis_label("orbit.altitude")
+    ('tether damping $d$ [N s/m] (P1-P2 tether)', 'orbit altitude [km]')
     """
     scale = column.startswith("scale:")
     path = column.removeprefix("scale:")
@@ -108,7 +136,7 @@ def axis_label(column: str) -> str:
     else:
         head, _, attr = path.rpartition(".")
         text = _LABELS.get(attr, path)
-        where = "" if text == path else (" (every tether)" if head == "tethers" else
+        where = "" if text == path else (" (body tethers)" if head == "tethers" else
                                          " (P1-P2 tether)" if head == "tether_P1P2" else
                                          f" ({head})")
     if scale:
@@ -135,6 +163,22 @@ def _edges(v: np.ndarray, log: bool) -> np.ndarray:
     return np.exp(mid) if log else mid
 
 
+def _index_to_data(v: np.ndarray, log: bool):
+    """Map fractional grid indices (-0.5 .. n-0.5) to data values, linear in log for a log
+    axis, the end cells half a spacing wide."""
+    edges = _edges(v, log)
+    t_edges = np.log(edges) if log else edges
+    t = np.log(v) if log else v
+    nodes = np.concatenate([[-0.5], np.arange(len(v), dtype=float), [len(v) - 0.5]])
+    vals = np.concatenate([[t_edges[0]], t, [t_edges[-1]]])
+
+    def f(u):
+        out = np.interp(u, nodes, vals)
+        return np.exp(out) if log else out
+
+    return f
+
+
 def _new_ax(ax):
     if ax is None:
         import matplotlib.pyplot as plt
@@ -143,30 +187,201 @@ def _new_ax(ax):
     return ax
 
 
+def _no_equilibrium(df) -> np.ndarray:
+    """Rows without an equilibrium: status ``no_equilibrium``, or (a CSV written before that
+    status existed) an error row whose message is a slack tether or a failed equilibrium."""
+    n = len(df)
+    status = df["status"].astype(str).to_numpy() if "status" in df else np.full(n, "ok")
+    verdict = df["verdict"].astype(str).to_numpy()
+    hit = (status == "no_equilibrium") | (verdict == "no_equilibrium")
+    if "message" in df:
+        msg = df["message"].fillna("").astype(str)
+        old = msg.str.startswith(("SlackTetherError", "EquilibriumError")).to_numpy()
+        hit |= (status == "error") & old
+    return hit
+
+
+def efold_orbits(df) -> np.ndarray:
+    """The slowest e-folding time of each point, in orbits.
+
+    The sweep's ``efold_orbits`` column where there is one; else (a CSV from before it)
+    ``1 / (2 pi |max Re| / w_c)`` from ``max_real_per_wc``, which is the same number: an
+    orbit lasts ``2 pi / w_c``.  NaN where there is no verdict, inf where the largest real
+    part is zero.
+
+    Examples
+    --------
+    >>> import pandas as pd
+    >>> efold_orbits(pd.DataFrame({"max_real_per_wc": [-1e-3, -0.5, 0.0]})).round(3)
+    array([159.155,   0.318,     inf])
+    """
+    if "efold_orbits" in df:
+        return df["efold_orbits"].to_numpy(float)
+    re = np.abs(df["max_real_per_wc"].to_numpy(float))
+    with np.errstate(divide="ignore"):
+        return 1.0 / (2.0 * np.pi * re)
+
+
+def map_categories(df, slow_orbits: float | None = SLOW_ORBITS) -> np.ndarray:
+    """The region of each point of a stability map: a key of :data:`VERDICT_COLORS`.
+
+    The verdict, except ``slow`` for an asymptotically stable point damped slower than
+    ``slow_orbits`` orbits (None: never), and the status for the points without a verdict
+    (``no_equilibrium``, ``folded``, ``error``).  Works on sweep tables with or without the
+    ``status`` and ``efold_orbits`` columns (older CSVs).
+
+    Examples
+    --------
+    >>> import pandas as pd
+    >>> df = pd.DataFrame({"verdict": ["asymptotically_stable"] * 2 + ["error", "unstable"],
+    ...                    "max_real_per_wc": [-1e-5, -0.1, np.nan, 0.2],
+    ...                    "status": ["ok", "ok", "no_equilibrium", "ok"]})
+    >>> map_categories(df).tolist()
+    ['slow', 'asymptotically_stable', 'no_equilibrium', 'unstable']
+    """
+    verdict = df["verdict"].astype(str).to_numpy()
+    status = df["status"].astype(str).to_numpy() if "status" in df else np.full(len(df), "ok")
+    cat = np.where(np.isin(verdict, list(VERDICT_COLORS)), verdict, "error").astype(object)
+    if slow_orbits is not None:
+        with np.errstate(invalid="ignore"):
+            slow = (cat == "asymptotically_stable") & (efold_orbits(df) > slow_orbits)
+        cat[slow] = "slow"
+    cat[status == "folded"] = "folded"
+    cat[(status == "error") | (verdict == "error")] = "error"
+    cat[_no_equilibrium(df)] = "no_equilibrium"
+    return cat.astype(str)
+
+
+def _line_cells(code: np.ndarray, k: int, axis: int) -> np.ndarray:
+    """Cells of category ``k`` whose both neighbours along ``axis`` are of another one."""
+    m = code == k
+    if m.shape[axis] < 3:
+        return np.zeros_like(m)
+    pad = np.zeros_like(m).take([0], axis=axis)
+    before = np.concatenate([pad, m.take(range(m.shape[axis] - 1), axis=axis)], axis=axis)
+    after = np.concatenate([m.take(range(1, m.shape[axis]), axis=axis), pad], axis=axis)
+    return m & ~before & ~after
+
+
+def _runs(mask_1d: np.ndarray):
+    idx = np.flatnonzero(mask_1d)
+    if not len(idx):
+        return []
+    breaks = np.flatnonzero(np.diff(idx) > 1)
+    starts = np.concatenate([[idx[0]], idx[breaks + 1]])
+    stops = np.concatenate([idx[breaks], [idx[-1]]])
+    return list(zip(starts, stops, strict=True))
+
+
+def _plain_log_ticks(axis, values) -> None:
+    """Plain numbers (20, 50, 100, not 2 x 10^1) on a log axis spanning few decades."""
+    from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter
+
+    v = np.asarray(values, dtype=float)
+    if np.log10(v.max() / v.min()) > 3.0:
+        return
+    axis.set_major_locator(LogLocator(subs=(1.0, 2.0, 5.0)))
+    axis.set_major_formatter(FuncFormatter(lambda t, _: f"{t:g}"))
+    axis.set_minor_formatter(NullFormatter())
+
+
+def _scaled_ticks(axis, factor: float) -> None:
+    from matplotlib.ticker import FuncFormatter
+
+    axis.set_major_formatter(FuncFormatter(lambda t, _: f"{t * factor:g}"))
+
+
+def _label_contour(ax, segs, text: str, placed: list) -> bool:
+    """Put ``text`` beside (not on) the longest of a level's lines, 85 % along it; not on a
+    line shorter than 60 px, nor within 40 px of a label already ``placed`` (display
+    coordinates, appended to)."""
+    segs = [s for s in segs if len(s) > 1]
+    if not segs:
+        return False
+    disp = [ax.transData.transform(s) for s in segs]
+    lengths = [np.sum(np.hypot(*np.diff(d, axis=0).T)) for d in disp]
+    if max(lengths) < 60.0:
+        return False
+    d = disp[int(np.argmax(lengths))]
+    cum = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(d, axis=0).T))])
+    j = int(np.clip(np.searchsorted(cum, 0.85 * cum[-1]), 1, len(d) - 1))
+    tangent = d[j] - d[j - 1]
+    tangent = tangent / (np.hypot(*tangent) or 1.0)
+    normal = np.array([-tangent[1], tangent[0]])
+    if normal[1] < 0:  # above the line
+        normal = -normal
+    at = d[j] + 12.0 * normal
+    if any(np.hypot(*(at - p)) < 40.0 for p in placed):
+        return False
+    placed.append(at)
+    xy = ax.transData.inverted().transform(d[j])
+    ax.annotate(text, xy=xy, xytext=tuple(9.0 * normal), textcoords="offset points",
+                ha="center", va="center", fontsize=_FONT - 1, rotation=0,
+                bbox=dict(boxstyle="round,pad=0.15", fc="white", ec="none", alpha=0.85),
+                zorder=4)
+    return True
+
+
+def _decade_text(v: float) -> str:
+    e = round(float(np.log10(abs(v))))
+    return f"{'-' if v < 0 else ''}1e{e}"
+
+
 def stability_map(df, x: str, y: str, ax=None, logx: bool | None = None,
-                  logy: bool | None = None, contours: bool = True):
-    """Regions coloured by verdict over two axes, with contours of ``max_real_per_wc``.
+                  logy: bool | None = None, contours: bool = True,
+                  slow_orbits: float | None = SLOW_ORBITS, boundaries=None):
+    """Regions by verdict over two axes, with contours of ``max_real_per_wc``.
+
+    The regions are drawn from a smooth indicator, not as grid cells: each category's
+    indicator (1 at its points, 0 elsewhere) is interpolated bilinearly onto a grid a few
+    times finer, and every fine cell takes the category with the largest value, so a
+    boundary runs between the sweep points instead of along cell edges.  A drift or an
+    undamped ("stable") verdict found only on one grid line, with other verdicts on both
+    sides (a square plate on an aspect-ratio axis), exists only on that line: it is drawn as
+    a line, and the regions beside it are continued up to it.
 
     Parameters
     ----------
     df : pandas.DataFrame
-        A grid sweep (:func:`gyricstab.analysis.sweep.sweep`).
+        A grid sweep (:func:`gyricstab.analysis.sweep.sweep`), or its CSV read back; the
+        ``status`` and ``efold_orbits`` columns are used where present.
     x, y : str
         Axis columns.
     ax : matplotlib Axes, optional
     logx, logy : bool, optional
         Logarithmic axes (default: when the values are geometrically spaced).
     contours : bool
-        Draw contours of the largest real part / w_c: solid where > 0 (growth), dashed
-        where < 0 (decay).
+        Draw contours of the largest real part / w_c at whole decades: solid where > 0
+        (growth), dashed where < 0 (decay), each labelled beside its line.
+    slow_orbits : float or None
+        Shade asymptotically stable points whose slowest mode needs more than this many
+        orbits to decay by a factor e apart ("damped slower than N orbits"); None: do not.
+    boundaries : sequence of pandas.DataFrame, optional
+        Traced boundary curves (:func:`gyricstab.boundary` with ``along``) drawn over the map
+        with :func:`gyricstab.analysis.boundary.draw_boundary`, on this map's axes.
 
     Returns
     -------
     matplotlib.axes.Axes
+
+    Examples
+    --------
+    >>> import matplotlib
+    >>> matplotlib.use("Agg")
+    >>> import pandas as pd
+    >>> g = pd.DataFrame([(a, b) for a in (0.8, 0.9, 1.0, 1.1, 1.2) for b in (1.0, 2.0, 3.0)],
+    ...                  columns=["a", "b"])
+    >>> g["verdict"] = np.where(g["a"] < 1.0, "unstable",
+    ...                         np.where(g["a"] == 1.0, "drift", "asymptotically_stable"))
+    >>> g["max_real_per_wc"] = np.where(g["a"] < 1.0, 0.1, -0.1)
+    >>> ax = stability_map(g, "a", "b")
+    >>> [t.get_text() for t in ax.get_legend().get_texts()][:3]
+    ['asymptotically stable', 'drift (Jordan block)\\non a line only', 'unstable']
     """
     from matplotlib.colors import ListedColormap
     from matplotlib.lines import Line2D
     from matplotlib.patches import Patch
+    from scipy.ndimage import gaussian_filter, map_coordinates
 
     ax = _new_ax(ax)
     xs = np.unique(df[x].to_numpy(float))
@@ -174,48 +389,130 @@ def stability_map(df, x: str, y: str, ax=None, logx: bool | None = None,
     logx = _is_log(xs) if logx is None else logx
     logy = _is_log(ys) if logy is None else logy
     names = list(VERDICT_COLORS)
-    code = np.full((len(ys), len(xs)), np.nan)
-    zre = np.full((len(ys), len(xs)), np.nan)
+    cats = map_categories(df, slow_orbits)
     ix = np.searchsorted(xs, df[x].to_numpy(float))
     iy = np.searchsorted(ys, df[y].to_numpy(float))
-    code[iy, ix] = [names.index(v) if v in names else names.index("error") for v in df["verdict"]]
+    code = np.full((len(ys), len(xs)), -1)
+    code[iy, ix] = [names.index(c) for c in cats]
+    zre = np.full((len(ys), len(xs)), np.nan)
     zre[iy, ix] = df["max_real_per_wc"].to_numpy(float)
+    fx, fy = _index_to_data(xs, logx), _index_to_data(ys, logy)
+
+    # drift / undamped verdicts on one grid line only: lines, not bands
+    line_v = {k: _line_cells(code, names.index(k), 1) for k in _LINE_VERDICTS}
+    line_h = {k: _line_cells(code, names.index(k), 0) & ~line_v[k] for k in _LINE_VERDICTS}
+    weight = (code >= 0).astype(float)
+    for k in _LINE_VERDICTS:
+        weight[line_v[k] | line_h[k]] = 0.0
+
+    # the smooth-indicator fill, on a grid `f` times finer (fine cells never sit on a node)
+    f = int(np.clip(480 // max(len(xs), len(ys)), 1, 16))
+    ux = -0.5 + (np.arange(len(xs) * f) + 0.5) / f
+    uy = -0.5 + (np.arange(len(ys) * f) + 0.5) / f
+    UY, UX = np.meshgrid(uy, ux, indexing="ij")
+    coords = np.array([UY, UX])
+    # a Gaussian of 0.6 grid spacings smooths the staircase of a diagonal boundary into a
+    # line, and keeps a band two points wide
+    sigma = 0.6 * f
+
+    def smooth(z):
+        return gaussian_filter(map_coordinates(z, coords, order=1, mode="nearest"), sigma,
+                               mode="nearest")
+
+    wfine = smooth(weight)
+    present = [k for k in range(len(names)) if np.any((code == k) & (weight > 0))]
+    fill = np.full(UX.shape, np.nan)
+    if present:
+        score = np.array([smooth((code == k) * weight) for k in present])
+        fill = np.asarray(present, dtype=float)[np.argmax(score, axis=0)]
+        fill[wfine <= 1e-12] = np.nan
+    ex = fx(-0.5 + np.arange(len(xs) * f + 1) / f)
+    ey = fy(-0.5 + np.arange(len(ys) * f + 1) / f)
     cmap = ListedColormap([VERDICT_COLORS[n] for n in names])
-    ax.pcolormesh(_edges(xs, logx), _edges(ys, logy), code, cmap=cmap, vmin=-0.5,
-                  vmax=len(names) - 0.5, shading="flat")
+    ax.pcolormesh(ex, ey, fill, cmap=cmap, vmin=-0.5, vmax=len(names) - 0.5,
+                  shading="flat", rasterized=True)
+    ax.set_xlim(ex[0], ex[-1])
+    ax.set_ylim(ey[0], ey[-1])
     if logx:
         ax.set_xscale("log")
+        _plain_log_ticks(ax.xaxis, ex)
     if logy:
         ax.set_yscale("log")
-    handles = [Patch(facecolor=VERDICT_COLORS[n], label=_VERDICT_TEXT[n])
-               for n in names if n in set(df["verdict"])]
+        _plain_log_ticks(ax.yaxis, ey)
+    if x in _SHOWN_SCALE:
+        _scaled_ticks(ax.xaxis, _SHOWN_SCALE[x])
+    if y in _SHOWN_SCALE:
+        _scaled_ticks(ax.yaxis, _SHOWN_SCALE[y])
+
+    text = {k: v.format(n=slow_orbits) if k == "slow" else v for k, v in _VERDICT_TEXT.items()}
+    shown = set(cats)
+    handles = []
+    for k in names:
+        if k not in shown:
+            continue
+        kk = names.index(k)
+        if k in _LINE_VERDICTS and not np.any((code == kk) & (weight > 0)):
+            handles.append(Line2D([], [], color=VERDICT_COLORS[k], lw=3.0,
+                                  label=text[k] + "\non a line only"))
+        else:
+            handles.append(Patch(facecolor=VERDICT_COLORS[k], label=text[k]))
+    for k in _LINE_VERDICTS:
+        c = VERDICT_COLORS[k]
+        for i in range(len(xs)):
+            for a, b in _runs(line_v[k][:, i]):
+                ax.plot([xs[i]] * 2, [fy(a - 0.5), fy(b + 0.5)], color=c, lw=3.0,
+                        solid_capstyle="butt", zorder=3)
+        for j in range(len(ys)):
+            for a, b in _runs(line_h[k][j, :]):
+                ax.plot([fx(a - 0.5), fx(b + 0.5)], [ys[j]] * 2, color=c, lw=3.0,
+                        solid_capstyle="butt", zorder=3)
+
+    if "status" in df:
+        lim = (df["status"].astype(str) == "precision_limited").to_numpy()
+        if lim.any():
+            ax.scatter(df[x].to_numpy(float)[lim], df[y].to_numpy(float)[lim], marker="x",
+                       s=12, color="k", lw=0.8, zorder=4)
+            handles.append(Line2D([], [], color="k", marker="x", ls="none", ms=5,
+                                  label="precision limited\n(the message says why)"))
+
     if contours and len(xs) > 1 and len(ys) > 1 and np.isfinite(zre).sum() > 3:
         X, Y = np.meshgrid(xs, ys)
-        finite = zre[np.isfinite(zre)]
-        pos, neg = finite[finite > 0], -finite[finite < 0]
         drawn = False
-        for vals, sign, style in ((pos, 1.0, "solid"), (neg, -1.0, "dashed")):
-            if not len(vals):
+        placed: list = []
+        for sign, style in ((1.0, "solid"), (-1.0, "dashed")):
+            with np.errstate(divide="ignore", invalid="ignore"):
+                lg = np.where(np.isfinite(zre) & (sign * zre > 0), np.log10(sign * zre),
+                              np.nan)
+            good = lg[np.isfinite(lg)]
+            if len(good) < 2 or good.max() - good.min() < 1e-9:
                 continue
-            lo, hi = np.floor(np.log10(vals.min())), np.ceil(np.log10(vals.max()))
-            dec = 10.0 ** np.arange(lo, hi + 1)
+            dec = np.arange(np.ceil(good.min()), np.floor(good.max()) + 1)
             if len(dec) > 4:
                 dec = dec[:: int(np.ceil(len(dec) / 4))]
-            levels = np.sort(sign * dec)
-            field = np.ma.masked_where(~np.isfinite(zre) | (sign * zre <= 0), zre)
-            cs = ax.contour(X, Y, field, levels=levels, colors="k",
-                            linestyles=style, linewidths=0.8)
-            if len(cs.allsegs) and any(len(s) for s in cs.allsegs):
-                ax.clabel(cs, fmt=lambda v: f"{v:+.0e}", fontsize=7)
-                drawn = True
+            if not len(dec):
+                continue
+            cs = ax.contour(X, Y, np.ma.masked_invalid(lg), levels=dec, colors="k",
+                            linestyles=style, linewidths=0.9, zorder=3)
+            for level, segs in zip(cs.levels, cs.allsegs, strict=True):
+                if any(len(s) > 1 for s in segs):
+                    _label_contour(ax, segs, _decade_text(sign * 10.0 ** level), placed)
+                    drawn = True
         if drawn:
-            handles += [Line2D([], [], color="k", lw=0.8, label="max Re $\\lambda$ / $w_c$ > 0"),
-                        Line2D([], [], color="k", lw=0.8, ls="--",
-                               label="max Re $\\lambda$ / $w_c$ < 0")]
-    ax.set_xlabel(axis_label(x))
-    ax.set_ylabel(axis_label(y))
-    ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8,
-              title="verdict", title_fontsize=8, frameon=False)
+            handles += [Line2D([], [], color="k", lw=0.9,
+                               label="max Re $\\lambda$ / $w_c$ > 0\n(contours at decades)"),
+                        Line2D([], [], color="k", lw=0.9, ls="--",
+                               label="max Re $\\lambda$ / $w_c$ < 0\n(contours at decades)")]
+    if boundaries:
+        from .boundary import draw_boundary
+
+        for i, curve in enumerate(boundaries):
+            draw_boundary(curve, ax=ax, x=x, y=y, color="k",
+                          label="boundary (traced)" if i == 0 else None)
+        handles.append(Line2D([], [], color="k", lw=1.5, label="boundary (traced)"))
+    ax.set_xlabel(axis_label(x), fontsize=_FONT + 1)
+    ax.set_ylabel(axis_label(y), fontsize=_FONT + 1)
+    ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=_FONT,
+              title="verdict", title_fontsize=_FONT, frameon=False)
     return ax
 
 
