@@ -35,13 +35,18 @@ from .sweepio import read_sweep
 
 __all__ = [
     "CHARTS",
+    "OKABE_ITO",
+    "SLOW_ORBITS",
     "VERDICT_COLORS",
     "ChartData",
     "ChartKind",
     "axis_label",
+    "branch_labels",
+    "efold_orbits",
     "eigenvalue_plane",
     "k1k3_plane",
     "loci",
+    "map_categories",
     "needs_modes",
     "save_chart",
     "stability_map",
@@ -516,13 +521,45 @@ def stability_map(df, x: str, y: str, ax=None, logx: bool | None = None,
     return ax
 
 
-def _branch_labels(modes):
-    return modes.groupby("branch")["label"].agg(lambda s: s.value_counts().index[0])
+def branch_labels(modes) -> dict:
+    """One distinct legend label per tracked branch of a modes table.
+
+    A branch is called by its most frequent mode label; where two branches share one, the
+    branch present at most points keeps it and the others get a number after it (``P1
+    axial``, ``P1 axial (2)``; equal counts: by mean frequency), so that the legend has one
+    entry per branch and no two alike.
+
+    Examples
+    --------
+    >>> import pandas as pd
+    >>> m = pd.DataFrame({"branch": [0, 1, 2, 0, 1, 2, 1],
+    ...                   "label": ["yaw", "P1 axial", "P1 axial"] * 2 + ["P1 axial"],
+    ...                   "frequency_per_wc": [0.6, 20, 23, 0.6, 20, 23, 20]})
+    >>> branch_labels(m)
+    {0: 'yaw', 1: 'P1 axial', 2: 'P1 axial (2)'}
+    """
+    top = modes.groupby("branch")["label"].agg(lambda s: s.value_counts().index[0])
+    freq = modes.groupby("branch")["frequency_per_wc"].mean()
+    count = modes.groupby("branch").size()
+    out = {}
+    for label, grp in top.groupby(top):
+        bs = sorted(grp.index, key=lambda b: (-count[b], freq[b], b))
+        for r, b in enumerate(bs):
+            out[b] = label if r == 0 else f"{label} ({r + 1})"
+    return {b: out[b] for b in sorted(out)}
+
+
+def _branch_styles(n: int) -> list:
+    """``n`` distinct (colour, line style) pairs: the Okabe-Ito colours (black last),
+    solid, then dashed, then dotted."""
+    styles = ("-", "--", ":", "-.")
+    return [(OKABE_ITO[i % len(OKABE_ITO)], styles[(i // len(OKABE_ITO)) % len(styles)])
+            for i in range(n)]
 
 
 def loci(modes, x: str, ax=None, quantity: str = "frequency_per_wc", logx: bool | None = None,
-         logy: bool | None = None, min_points: int = 2):
-    """Mode loci over one axis: one line per tracked branch, coloured by mode label.
+         logy: bool | None = None, min_points: int = 2, legend: bool = True):
+    """Mode loci over one axis: one line per tracked branch, each its own colour and style.
 
     Parameters
     ----------
@@ -534,42 +571,44 @@ def loci(modes, x: str, ax=None, quantity: str = "frequency_per_wc", logx: bool 
         ``frequency_per_wc``, ``frequency_rad_s``, ``damping_ratio`` or ``growth_rate_rad_s``.
     min_points : int
         Branches present at fewer points are drawn as markers only.
+    legend : bool
+        One legend entry per branch (:func:`branch_labels`).
 
     Returns
     -------
     matplotlib.axes.Axes
     """
     ax = _new_ax(ax)
-    labels = _branch_labels(modes)
-    kinds = sorted(set(labels))
-    import matplotlib
-
-    cmap = matplotlib.colormaps["tab10"]
-    color = {k: cmap(i % 10) for i, k in enumerate(kinds)}
+    labels = branch_labels(modes)
+    style = dict(zip(labels, _branch_styles(len(labels)), strict=True))
     yv = modes[quantity].to_numpy(float)
     logy = (quantity == "damping_ratio" and np.all(yv[np.isfinite(yv)] > 0)) \
         if logy is None else logy
+    from matplotlib.lines import Line2D
+
+    handles = []
     for b, grp in modes.groupby("branch"):
         g = grp.sort_values(x)
-        style = "-" if len(g) >= min_points else "none"
-        ax.plot(g[x], g[quantity], linestyle=style, marker=".", ms=3, lw=1.2,
-                color=color[labels[b]])
+        color, ls = style[b]
+        line = ls if len(g) >= min_points else "none"
+        ax.plot(g[x], g[quantity], linestyle=line, marker=".", ms=2.5, lw=1.4, color=color)
+        handles.append(Line2D([], [], color=color, ls=ls, lw=1.8, label=labels[b]))
     logx = _is_log(modes[x]) if logx is None else logx
     if logx:
         ax.set_xscale("log")
     if logy:
         ax.set_yscale("log")
-    from matplotlib.lines import Line2D
-
-    ax.legend(handles=[Line2D([], [], color=color[k], lw=1.5, label=k) for k in kinds],
-              loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8, frameon=False,
-              title="mode (dominant coordinate)", title_fontsize=8)
-    ax.set_xlabel(axis_label(x))
+    if legend:
+        ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.01, 1.0),
+                  fontsize=_FONT, frameon=False, title="mode (dominant coordinate)",
+                  title_fontsize=_FONT)
+    ax.set_xlabel(axis_label(x), fontsize=_FONT + 1)
     ax.set_ylabel({"frequency_per_wc": "frequency / $w_c$",
                    "frequency_rad_s": "frequency [rad/s]",
                    "damping_ratio": "damping ratio $\\zeta$",
                    "growth_rate_rad_s": "growth rate Re $\\lambda$ [rad/s]"}.get(quantity,
-                                                                                  quantity))
+                                                                                  quantity),
+                  fontsize=_FONT + 1)
     return ax
 
 
@@ -581,42 +620,83 @@ def _lagrange_debra_delp(k1, k3):
     return pitch & (k3 > 0), pitch & rollyaw & (k1 < 0)
 
 
-def k1k3_plane(df, ax=None):
+_MARKERS = {"asymptotically_stable": "o", "slow": "o", "stable": "s", "drift": "D",
+            "unstable": "^"}
+
+
+def k1k3_plane(df, ax=None, slow_orbits: float | None = SLOW_ORBITS):
     """The (k1, k3) plane of the rigid gravity-gradient body, with the sweep's points.
 
     ``k1 = (I2 - I3)/I1``, ``k3 = (I2 - I1)/I3`` of the system inertia at each point; the
     Lagrange region (``k1 > k3 > 0``: I2 > I1 > I3) and the DeBra–Delp region (k1, k3 < 0
     with the roll–yaw conditions) are where a rigid body with the same inertia is stable.
+    They are hatched in greys, so that the points, coloured and shaped by verdict (the map's
+    colours), stand out.  Where points of different verdicts fall on the same (k1, k3), the
+    verdict groups are drawn a few points apart vertically so that each stays visible.
 
     Returns
     -------
     matplotlib.axes.Axes
+
+    Examples
+    --------
+    >>> import matplotlib
+    >>> matplotlib.use("Agg")
+    >>> import pandas as pd
+    >>> df = pd.DataFrame({"k1": [0.5, 0.5], "k3": [0.2, 0.2], "status": ["ok", "ok"],
+    ...                    "verdict": ["asymptotically_stable", "unstable"],
+    ...                    "max_real_per_wc": [-0.1, 0.1]})
+    >>> ax = k1k3_plane(df)
+    >>> [t.get_text() for t in ax.get_legend().get_texts()]
+    ['Lagrange region', 'DeBra–Delp region', 'asymptotically stable', 'unstable']
+    >>> ax.get_legend().get_title().get_text()
+    'sweep points (verdicts offset 5 pt\\nwhere they coincide)'
     """
     from matplotlib.patches import Patch
+    from matplotlib.transforms import offset_copy
 
     ax = _new_ax(ax)
     g = np.linspace(-1.0, 1.0, 801)
     K1, K3 = np.meshgrid(g, g)
     lag, ddl = _lagrange_debra_delp(K1, K3)
-    ax.contourf(K1, K3, lag.astype(float), levels=[0.5, 1.5], colors=["#c7e9c0"])
-    ax.contourf(K1, K3, ddl.astype(float), levels=[0.5, 1.5], colors=["#9ecae1"])
+    regions = (("Lagrange region", lag, "#E4E4E4", "////"),
+               ("DeBra–Delp region", ddl, "#F2F2F2", "\\\\"))
+    handles = []
+    for label, mask, face, hatch in regions:
+        cs = ax.contourf(K1, K3, mask.astype(float), levels=[0.5, 1.5], colors=[face],
+                         hatches=[hatch])
+        cs.set_edgecolor("#9A9A9A")
+        handles.append(Patch(facecolor=face, edgecolor="#9A9A9A", hatch=hatch, label=label))
     ax.plot([-1, 1], [-1, 1], color="0.5", lw=0.8)
     ax.axhline(0, color="0.5", lw=0.8)
     ax.axvline(0, color="0.5", lw=0.8)
-    handles = [Patch(facecolor="#c7e9c0", label="Lagrange region"),
-               Patch(facecolor="#9ecae1", label="DeBra–Delp region")]
-    ok = df[df["status"] == "ok"]
-    for v, grp in ok.groupby("verdict"):
-        h = ax.scatter(grp["k1"], grp["k3"], s=14, color=VERDICT_COLORS.get(v, "k"),
-                       edgecolors="k", linewidths=0.3, label=_VERDICT_TEXT.get(v, v), zorder=3)
+    has = df["verdict"].astype(str).isin(list(_MARKERS)).to_numpy().copy()
+    if "status" in df:
+        has &= df["status"].astype(str).isin(["ok", "precision_limited"]).to_numpy()
+    pts = df[has]
+    cats = map_categories(pts, slow_orbits)
+    present = [k for k in _MARKERS if k in set(cats)]
+    key = np.round(pts[["k1", "k3"]].to_numpy(float), 3)
+    sets = [{tuple(r) for r in key[cats == k]} for k in present]
+    coincide = any(a & b for i, a in enumerate(sets) for b in sets[i + 1:])
+    text = {k: v.format(n=slow_orbits) if k == "slow" else v for k, v in _VERDICT_TEXT.items()}
+    for i, k in enumerate(present):
+        dy = 5.0 * (i - (len(present) - 1) / 2.0) if coincide else 0.0
+        tr = offset_copy(ax.transData, fig=ax.figure, x=0.0, y=dy, units="points")
+        sel = cats == k
+        h = ax.scatter(pts["k1"].to_numpy(float)[sel], pts["k3"].to_numpy(float)[sel],
+                       s=30, marker=_MARKERS[k], color=VERDICT_COLORS[k], edgecolors="k",
+                       linewidths=0.6, label=text[k], zorder=3, transform=tr)
         handles.append(h)
     ax.set_xlim(-1, 1)
     ax.set_ylim(-1, 1)
     ax.set_aspect("equal")
-    ax.set_xlabel("$k_1 = (I_2 - I_3)/I_1$")
-    ax.set_ylabel("$k_3 = (I_2 - I_1)/I_3$")
-    ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8,
-              frameon=False, title="sweep points: verdict", title_fontsize=8)
+    ax.set_xlabel("$k_1 = (I_2 - I_3)/I_1$", fontsize=_FONT + 1)
+    ax.set_ylabel("$k_3 = (I_2 - I_1)/I_3$", fontsize=_FONT + 1)
+    title = "sweep points (verdicts offset 5 pt\nwhere they coincide)" if coincide \
+        else "sweep points: verdict"
+    ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=_FONT,
+              frameon=False, title=title, title_fontsize=_FONT)
     return ax
 
 
@@ -661,7 +741,9 @@ class ChartData:
 
     ``points`` is the points table, ``modes`` the modes table (each None when the kind does
     not draw it), ``x`` and ``y`` the axis columns (``y`` None when not given), ``logs`` the
-    log flag of each axis column (None: decide from the values).
+    log flag of each axis column (None: decide from the values), ``boundaries`` traced
+    boundary curves to draw over a map, ``slow_orbits`` the slow-damping shade's number of
+    orbits (None: no shade).
     """
 
     points: Any
@@ -669,6 +751,8 @@ class ChartData:
     x: str
     y: str | None
     logs: Mapping[str, bool | None]
+    boundaries: Any = None
+    slow_orbits: float | None = SLOW_ORBITS
 
 
 @dataclass(frozen=True)
@@ -691,6 +775,9 @@ class ChartKind:
         Figure size [inch].
     summary : str
         One line saying what it shows.
+    title : str
+        The chart's title made from the one given (``{title}``), so that two kinds drawn from
+        the same sweep are told apart.
 
     Examples
     --------
@@ -706,27 +793,29 @@ class ChartKind:
     options: tuple[str, ...]
     figsize: tuple[float, float]
     summary: str
+    title: str = "{title}"
 
 
 def _draw_map(fig, data: ChartData):
     ax = fig.subplots()
     stability_map(data.points, data.x, data.y, ax=ax, logx=data.logs.get(data.x),
-                  logy=data.logs.get(data.y))
+                  logy=data.logs.get(data.y), slow_orbits=data.slow_orbits,
+                  boundaries=data.boundaries)
     return ax
 
 
 def _draw_loci(fig, data: ChartData):
     a1, a2 = fig.subplots(2, 1, sharex=True)
     loci(data.modes, data.x, ax=a1, quantity="frequency_per_wc", logx=data.logs.get(data.x))
-    loci(data.modes, data.x, ax=a2, quantity="damping_ratio", logx=data.logs.get(data.x))
+    loci(data.modes, data.x, ax=a2, quantity="damping_ratio", logx=data.logs.get(data.x),
+         legend=False)
     a1.set_xlabel("")
-    a2.get_legend().remove()
     return a1
 
 
 def _draw_k1k3(fig, data: ChartData):
     ax = fig.subplots()
-    k1k3_plane(data.points, ax=ax)
+    k1k3_plane(data.points, ax=ax, slow_orbits=data.slow_orbits)
     return ax
 
 
@@ -743,12 +832,15 @@ def _draw_eigenvalues(fig, data: ChartData):
 CHARTS: Mapping[str, ChartKind] = MappingProxyType({k.name: k for k in (
     ChartKind("map", _draw_map, ("points",), ("y",), (8.0, 5.5),
               "stability map over two axes: regions by verdict, contours of max Re / w_c"),
-    ChartKind("loci", _draw_loci, ("modes",), (), (8.0, 7.0),
-              "mode loci over one axis: frequency / w_c and damping ratio per branch"),
+    ChartKind("loci", _draw_loci, ("modes",), (), (8.5, 7.0),
+              "mode loci over one axis: frequency / w_c and damping ratio per branch",
+              "mode loci: {title}"),
     ChartKind("k1k3", _draw_k1k3, ("points",), (), (8.0, 5.5),
-              "the points in the rigid body's (k1, k3) plane"),
+              "the points in the rigid body's (k1, k3) plane",
+              "the points in the rigid body's (k1, k3) plane\n{title}"),
     ChartKind("eigenvalues", _draw_eigenvalues, ("modes",), (), (8.0, 5.5),
-              "eigenvalues in the complex plane, coloured by the first axis"),
+              "eigenvalues in the complex plane, coloured by the first axis",
+              "eigenvalues: {title}"),
 )})
 
 
@@ -773,7 +865,8 @@ def _chart_kind(kind: str) -> ChartKind:
 
 
 def save_chart(df, axes, kind: str, path, modes=None, x: str | None = None,
-               y: str | None = None, title: str | None = None) -> Path:
+               y: str | None = None, title: str | None = None, boundaries=None,
+               slow_orbits: float | None = SLOW_ORBITS) -> Path:
     """Draw one chart of a sweep into a PNG (used by ``gyricstab sweep --chart`` and
     ``gyricstab plot``); returns the path.
 
@@ -792,6 +885,11 @@ def save_chart(df, axes, kind: str, path, modes=None, x: str | None = None,
     x, y : str, optional
         Axis columns (default: the first and second axes).
     title : str, optional
+        Made into the kind's own title (:attr:`ChartKind.title`).
+    boundaries : sequence of pandas.DataFrame, optional
+        Traced boundary curves drawn over a map (:func:`stability_map`).
+    slow_orbits : float or None
+        The slow-damping shade of maps and (k1, k3) charts (:func:`stability_map`).
 
     Raises
     ------
@@ -832,11 +930,11 @@ def save_chart(df, axes, kind: str, path, modes=None, x: str | None = None,
                               "(a modes CSV of the sweep, or its DataFrame)")
         mdf = modes if hasattr(modes, "columns") else read_sweep(modes)
     data = ChartData(points=df if "points" in chart.tables else None, modes=mdf, x=x, y=y,
-                     logs=logs)
+                     logs=logs, boundaries=boundaries, slow_orbits=slow_orbits)
     fig = Figure(figsize=chart.figsize, layout="constrained")
     ax = chart.draw(fig, data)
     if title:
-        ax.set_title(title, fontsize=9)
+        ax.set_title(chart.title.format(title=title), fontsize=_FONT + 1)
     path.parent.mkdir(parents=True, exist_ok=True)
     with atomic_path(path) as tmp:
         fig.savefig(tmp, dpi=120)
