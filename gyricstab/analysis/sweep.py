@@ -77,7 +77,7 @@ from ..model.presets import preset_parameters
 from ..model.spec import Axis
 from ..model.system import TetheredSystem
 from ..theory.classify import classify_batch
-from ..theory.modes import coordinate_label
+from ..theory.modes import mode_labels
 from ..theory.spectral import krein_energy, mass_normalize, normalized_state_matrix
 from ..theory.stability import StabilityWarning, assess
 from .linearize import linearize
@@ -725,7 +725,7 @@ def _mode_data(w, X, Li, Gm, rate) -> list:
         Mu = Y @ L[j].T  # M u = L y
         ke = np.real(np.sum(np.conj(U) * Mu, -1))
         part = np.real(np.conj(U) * Mu) / np.where(ke > 0, ke, 1.0)[:, None]
-        labels = [coordinate_label(COORDINATES[int(k)]) for k in np.argmax(part, -1)]
+        labels = mode_labels(part, COORDINATES, lam.imag > 0)  # distinct (issue 15)
         om = lam.imag
         energy = krein_energy(Y, Gm[j], om)
         krein = np.where(om > 0, np.sign(energy), 0).astype(int)

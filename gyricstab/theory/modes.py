@@ -16,6 +16,8 @@ expressed with the same type.
 * **Label** (:func:`coordinate_label`): the dominant coordinate's name, ``theta1`` -> roll,
   ``theta2`` -> pitch, ``theta3`` -> yaw, ``p1_x`` -> ``P1 along-track``, ``p1_y`` ->
   ``P1 cross-track``, ``p1_z`` -> ``P1 axial``, the same for ``p2``; other names unchanged.
+  The oscillating modes of one spectrum get distinct labels (:func:`mode_labels`): each
+  coordinate names at most one of them, chosen to maximize the total participation.
 
 Examples
 --------
@@ -43,6 +45,7 @@ __all__ = [
     "coordinate_label",
     "damping_ratio",
     "log_decrement",
+    "mode_labels",
     "participation",
     "to_jsonable",
 ]
@@ -65,6 +68,54 @@ def coordinate_label(name: str) -> str:
             and name[3] in _AXES:
         return f"P{name[1]} {_AXES[name[3]]}"
     return name
+
+
+def mode_labels(participation, coordinates: Sequence[str], oscillating=None) -> list[str]:
+    """Labels of a spectrum's modes, no two oscillating modes alike.
+
+    Each mode is named by its dominant coordinate (:func:`coordinate_label`), except that
+    among the oscillating modes each coordinate names at most one: the labels are the
+    assignment of coordinates to modes with the largest total participation
+    (:func:`scipy.optimize.linear_sum_assignment`).  Two end masses moving together share
+    a mode's energy almost equally, and the largest share alone would call both modes of the
+    pair "P2 cross-track" and none "P1 cross-track".  Non-oscillating modes (real
+    eigenvalues: an overdamped pair, a drift's Jordan chain) keep their dominant coordinate,
+    since a coordinate can have several of them.
+
+    Parameters
+    ----------
+    participation : array (k, n)
+        Each mode's participation of each coordinate (:func:`participation`).
+    coordinates : sequence of str
+        The ``n`` coordinate names.
+    oscillating : array (k,) of bool, optional
+        Which modes oscillate (default: all).
+
+    Returns
+    -------
+    list of str
+
+    Examples
+    --------
+    >>> P = np.array([[0.1, 0.45, 0.45], [0.0, 0.49, 0.51], [0.9, 0.05, 0.05]])
+    >>> mode_labels(P, ("theta2", "p1_y", "p2_y"))
+    ['P1 cross-track', 'P2 cross-track', 'pitch']
+    >>> mode_labels(P, ("theta2", "p1_y", "p2_y"), oscillating=[False, True, True])
+    ['P1 cross-track', 'P2 cross-track', 'pitch']
+    >>> mode_labels(P[:2], ("theta2", "p1_y", "p2_y"), oscillating=[False, False])
+    ['P1 cross-track', 'P2 cross-track']
+    """
+    from scipy.optimize import linear_sum_assignment
+
+    P = np.asarray(participation, dtype=float).reshape(-1, len(coordinates))
+    best = np.argmax(P, axis=1) if len(P) else np.zeros(0, int)
+    chosen = best.copy()
+    osc = np.ones(len(P), bool) if oscillating is None else np.asarray(oscillating, bool)
+    rows = np.flatnonzero(osc)
+    if len(rows):
+        r, c = linear_sum_assignment(-np.nan_to_num(P[rows]))
+        chosen[rows[r]] = c  # more oscillating modes than coordinates: the rest keep theirs
+    return [coordinate_label(coordinates[int(k)]) for k in chosen]
 
 
 def to_jsonable(x):
@@ -327,6 +378,10 @@ def build_modes(eigenvalues, vectors, mass, coordinates: Sequence[str], *, growt
     def pick(seq, j, default):
         return default if seq is None else seq[j]
 
+    keep = [j for j in range(N) if w[j].imag >= 0]
+    parts = np.array([participation(U[:, j], M) for j in keep]).reshape(len(keep), -1)
+    names = dict(zip(keep, mode_labels(parts, coordinates, [w[j].imag > 0 for j in keep]),
+                     strict=True))
     modes = []
     for j in range(N):
         if w[j].imag < 0:
@@ -345,7 +400,7 @@ def build_modes(eigenvalues, vectors, mass, coordinates: Sequence[str], *, growt
             perturbation_agrees=pick(agrees, j, None),
             on_axis=bool(pick(on_axis, j, False)), defective=bool(pick(defective, j, False)),
             krein=pick(krein, j, None),
-            label=coordinate_label(coordinates[int(np.argmax(part))]),
+            label=names[j],
             participation={c: float(p) for c, p in zip(coordinates, part, strict=True)},
             frequency_wc=float(w[j].imag) / orbit_rate if orbit_rate else None,
             growth_rate_wc=float(growth[j]) / orbit_rate if orbit_rate else None,
