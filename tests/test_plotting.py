@@ -34,20 +34,26 @@ def test_stability_map(runs):
     df = runs[0]
     ax = plotting.stability_map(df, "orbit.rate", "tethers.stiffness")
     assert ax.get_xlabel() == "orbit rate $w_c$ [rad/s]"
-    assert ax.get_ylabel() == "tether stiffness $k$ [N/m] (every tether)"
+    assert ax.get_ylabel() == "tether stiffness $k$ [N/m] (body tethers)"
     assert ax.get_xscale() == "log" and ax.get_yscale() == "log"
     texts = [t.get_text() for t in ax.get_legend().get_texts()]
-    assert "asymptotically stable" in texts and "unstable" in texts
-    assert "no equilibrium / error" in texts  # this grid has slack-tether points
+    assert "unstable" in texts
+    # this grid has slack-tether points: named for what they are, not "error"
+    assert "no equilibrium" in texts and not any(t.startswith("error") for t in texts)
 
 
 def test_loci(runs):
     ax = plotting.loci(runs[2], "tethers.damping", quantity="damping_ratio")
-    assert ax.get_xlabel() == "tether damping $d$ [N s/m] (every tether)"
+    assert ax.get_xlabel() == "tether damping $d$ [N s/m] (body tethers)"
     assert ax.get_ylabel() == "damping ratio $\\zeta$"
-    assert len(ax.lines) == runs[2]["branch"].nunique()
-    labels = {t.get_text() for t in ax.get_legend().get_texts()}
-    assert {"yaw", "pitch", "roll"} <= labels
+    nb = runs[2]["branch"].nunique()
+    assert len(ax.lines) == nb
+    # one legend entry per branch, no two alike, and no two lines of the same colour and style
+    labels = [t.get_text() for t in ax.get_legend().get_texts()]
+    assert len(labels) == nb and len(set(labels)) == nb
+    assert {"yaw", "pitch", "roll"} <= set(labels)
+    looks = {(ln.get_color(), ln.get_linestyle()) for ln in ax.lines}
+    assert len(looks) == nb
 
 
 def test_k1k3_plane(runs):
@@ -107,3 +113,141 @@ def test_save_chart_refuses_what_a_kind_cannot_draw(runs, tmp_path):
     with pytest.raises(ConfigError, match=r"chart_kind = 'pie': expected one of \['map'"):
         plotting.save_chart(runs[0], one, "pie", tmp_path / "p.png")
     assert list(tmp_path.iterdir()) == []
+
+
+def _grid(verdict, xs=(0.8, 0.9, 1.0, 1.1, 1.2), ys=(1.0, 2.0, 3.0, 4.0), **cols):
+    g = pd.DataFrame([(a, b) for a in xs for b in ys], columns=["a", "b"])
+    g["verdict"] = [verdict(a, b) for a, b in zip(g["a"], g["b"], strict=True)]
+    for k, f in cols.items():
+        g[k] = [f(a, b) for a, b in zip(g["a"], g["b"], strict=True)]
+    return g
+
+
+def _fill(ax):
+    """The categories (indices into VERDICT_COLORS) of the map's fine fill, as an array."""
+    mesh = ax.collections[0]
+    return np.asarray(mesh.get_array()).reshape(mesh._coordinates.shape[0] - 1, -1)
+
+
+def test_a_drift_on_one_line_is_drawn_as_a_line_not_a_band():
+    """A square plate's drift exists only at aspect ratio 1: the map draws a line at
+    x = 1.0 and continues the regions either side up to it (it was a band 0.1 wide)."""
+    g = _grid(lambda a, b: "unstable" if a < 1.0 else "drift" if a == 1.0
+              else "asymptotically_stable",
+              max_real_per_wc=lambda a, b: 0.1 if a < 1.0 else 0.0 if a == 1.0 else -0.1)
+    ax = plotting.stability_map(g, "a", "b", slow_orbits=None)
+    names = list(plotting.VERDICT_COLORS)
+    fill = _fill(ax)
+    assert names.index("drift") not in set(fill.ravel())  # no drift area at all
+    mesh = ax.collections[0]
+    xe = np.unique(mesh._coordinates[..., 0])
+    xc = 0.5 * (xe[1:] + xe[:-1])
+    row = fill[0]
+    # the unstable / stable edge is at the drift line, x = 1.0, to one fine cell
+    edge = xc[np.flatnonzero(row == names.index("asymptotically_stable"))[0]]
+    assert abs(edge - 1.0) < 0.1 / 8
+    lines = [ln for ln in ax.lines if ln.get_color() == plotting.VERDICT_COLORS["drift"]]
+    assert len(lines) == 1 and set(lines[0].get_xdata()) == {1.0}
+    assert sorted(lines[0].get_ydata()) == [0.5, 4.5]  # over the whole column
+    texts = [t.get_text() for t in ax.get_legend().get_texts()]
+    assert "drift (Jordan block)\non a line only" in texts
+
+
+def test_map_boundaries_run_between_the_points_not_along_cells():
+    """A diagonal stable/unstable edge: the fill's boundary follows the diagonal (it lies
+    within 0.35 grid spacings of the line half-way between the points), where cells would
+    make a staircase up to half a spacing off."""
+    xs = ys = np.arange(12.0)
+    g = _grid(lambda a, b: "unstable" if b > a + 0.5 else "asymptotically_stable", xs, ys,
+              max_real_per_wc=lambda a, b: 0.1 if b > a + 0.5 else -0.1)
+    ax = plotting.stability_map(g, "a", "b", contours=False, slow_orbits=None)
+    fill = _fill(ax)
+    coords = ax.collections[0]._coordinates
+    xc = 0.5 * (coords[0, 1:, 0] + coords[0, :-1, 0])
+    yc = 0.5 * (coords[1:, 0, 1] + coords[:-1, 0, 1])
+    unstable = fill == list(plotting.VERDICT_COLORS).index("unstable")
+    # along each column away from the ends, the first unstable fine cell
+    off = []
+    for i in range(len(xc)):
+        if 2.0 < xc[i] < 9.0:
+            off.append(yc[np.argmax(unstable[:, i])] - (xc[i] + 0.5))
+    assert np.max(np.abs(off)) < 0.35
+
+
+def test_map_names_no_equilibrium_and_shades_slow_damping_with_or_without_columns():
+    """no equilibrium is a category of its own (its status, or the message of an older CSV);
+    an asymptotically stable point damped slower than N orbits is shaded apart, from the
+    efold_orbits column where there is one, else from max_real_per_wc."""
+    old = pd.DataFrame({"verdict": ["asymptotically_stable", "asymptotically_stable",
+                                    "error", "error"],
+                        "max_real_per_wc": [-1e-4, -0.01, np.nan, np.nan],
+                        "status": ["ok", "ok", "error", "error"],
+                        "message": ["", "", "SlackTetherError: tether(s) body-P1#0 ...",
+                                    "LinAlgError: singular"]})
+    # 1 / (2 pi 1e-4) = 1592 orbits > 100; 1 / (2 pi 0.01) = 15.9 orbits < 100
+    assert plotting.map_categories(old).tolist() == [
+        "slow", "asymptotically_stable", "no_equilibrium", "error"]
+    assert plotting.map_categories(old, slow_orbits=None)[0] == "asymptotically_stable"
+    assert plotting.map_categories(old, slow_orbits=2000.0)[0] == "asymptotically_stable"
+    new = old.assign(status=["ok", "ok", "no_equilibrium", "error"],
+                     efold_orbits=[50.0, 500.0, np.nan, np.nan], message="")
+    assert plotting.map_categories(new).tolist() == [
+        "asymptotically_stable", "slow", "no_equilibrium", "error"]
+    g = _grid(lambda a, b: "asymptotically_stable" if a < 1.0 else "error",
+              max_real_per_wc=lambda a, b: -1e-5 if a < 0.9 else -0.1 if a < 1.0 else np.nan,
+              status=lambda a, b: "ok" if a < 1.0 else "no_equilibrium")
+    ax = plotting.stability_map(g, "a", "b", slow_orbits=100.0)
+    texts = [t.get_text() for t in ax.get_legend().get_texts()]
+    assert texts[:3] == ["asymptotically stable",
+                         "asymptotically stable,\ndamped slower than 100 orbits",
+                         "no equilibrium"]
+
+
+def test_map_axes_in_km_and_plain_log_ticks():
+    g = _grid(lambda a, b: "asymptotically_stable", xs=(300e3, 800e3, 2000e3),
+              ys=(20.0, 60.0, 180.0, 540.0), max_real_per_wc=lambda a, b: -0.1)
+    g = g.rename(columns={"a": "orbit.altitude", "b": "preset.tether_length"})
+    ax = plotting.stability_map(g, "orbit.altitude", "preset.tether_length")
+    assert ax.get_xlabel() == "orbit altitude [km]"
+    assert ax.xaxis.get_major_formatter()(1.0e6, 0) == "1000"  # data in m, ticks in km
+    assert ax.get_yscale() == "log"
+    assert ax.yaxis.get_major_formatter()(200.0, 0) == "200"  # not 2 x 10^2
+
+
+def test_map_contour_labels_sit_beside_their_lines(runs):
+    ax = plotting.stability_map(runs[0], "orbit.rate", "tethers.stiffness")
+    labels = [t for t in ax.texts if t.get_text().startswith(("-1e", "1e"))]
+    assert labels
+    for t in labels:  # offset from the point on the line by 9 pt
+        assert np.hypot(*t.xyann) == pytest.approx(9.0)
+
+
+def test_map_draws_boundaries_given():
+    """boundaries= draws each traced curve (DataFrames of gs.boundary with along) on the
+    map's axes, named in the legend."""
+    g = _grid(lambda a, b: "unstable" if a < 1.0 else "asymptotically_stable",
+              max_real_per_wc=lambda a, b: 0.1 if a < 1.0 else -0.1)
+    curve = pd.DataFrame({"b": [1.0, 2.0, 3.0], "a": [0.95, 1.0, 1.05], "branch": 0,
+                          "status": "refined", "lo": np.nan, "hi": np.nan})
+    curve.attrs.update(path="a", along="b")
+    ax = plotting.stability_map(g, "a", "b", boundaries=[curve])
+    drawn = [ln for ln in ax.lines if list(ln.get_xdata()) == [0.95, 1.0, 1.05]]
+    assert len(drawn) == 1 and list(drawn[0].get_ydata()) == [1.0, 2.0, 3.0]
+    assert "boundary (traced)" in [t.get_text() for t in ax.get_legend().get_texts()]
+
+
+def test_k1k3_separates_coincident_verdicts_and_has_its_own_title():
+    df = pd.DataFrame({"k1": [0.5, 0.5, 0.2], "k3": [0.2, 0.2, 0.1], "status": "ok",
+                       "verdict": ["asymptotically_stable", "unstable", "unstable"],
+                       "max_real_per_wc": [-0.1, 0.1, 0.1]})
+    ax = plotting.k1k3_plane(df)
+    pts = [c for c in ax.collections if c.get_offsets().shape[0] and c.get_zorder() == 3]
+    assert len(pts) == 2
+    # the same (k1, k3) lands 5 pt apart on the figure, vertically
+    a, b = (c.get_offset_transform().transform(c.get_offsets()[0]) for c in pts)
+    dpi = ax.figure.dpi
+    assert a[0] == pytest.approx(b[0]) and abs(a[1] - b[1]) == pytest.approx(5.0 * dpi / 72)
+    # drawn from the same sweep as its map, it says what it is
+    assert plotting.CHARTS["k1k3"].title.format(title="T") == (
+        "the points in the rigid body's (k1, k3) plane\nT")
+    assert plotting.CHARTS["map"].title.format(title="T") == "T"

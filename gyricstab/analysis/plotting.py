@@ -449,7 +449,8 @@ def stability_map(df, x: str, y: str, ax=None, logx: bool | None = None,
     if y in _SHOWN_SCALE:
         _scaled_ticks(ax.yaxis, _SHOWN_SCALE[y])
 
-    text = {k: v.format(n=slow_orbits) if k == "slow" else v for k, v in _VERDICT_TEXT.items()}
+    text = {k: v.format(n=slow_orbits or 0) if k == "slow" else v
+            for k, v in _VERDICT_TEXT.items()}
     shown = set(cats)
     handles = []
     for k in names:
@@ -679,7 +680,8 @@ def k1k3_plane(df, ax=None, slow_orbits: float | None = SLOW_ORBITS):
     key = np.round(pts[["k1", "k3"]].to_numpy(float), 3)
     sets = [{tuple(r) for r in key[cats == k]} for k in present]
     coincide = any(a & b for i, a in enumerate(sets) for b in sets[i + 1:])
-    text = {k: v.format(n=slow_orbits) if k == "slow" else v for k, v in _VERDICT_TEXT.items()}
+    text = {k: v.format(n=slow_orbits or 0) if k == "slow" else v
+            for k, v in _VERDICT_TEXT.items()}
     for i, k in enumerate(present):
         dy = 5.0 * (i - (len(present) - 1) / 2.0) if coincide else 0.0
         tr = offset_copy(ax.transData, fig=ax.figure, x=0.0, y=dy, units="points")
