@@ -24,6 +24,7 @@ extensions = [
     "cliref",
     "measured",
     "offline",
+    "liveoutput",  # outputs shown in the pages, printed by the code at build time
 ]
 source_suffix = {".rst": "restructuredtext", ".md": "markdown"}
 exclude_patterns = ["_build", "_ext", "_templates"]
@@ -42,5 +43,6 @@ intersphinx_mapping = {}
 
 html_theme = "furo"
 html_title = f"gyricstab {release}"
-html_static_path = []
+html_static_path = ["_static"]
+html_css_files = ["wrap.css"]  # code and output blocks wrap (no sideways scrolling)
 suppress_warnings = ["myst.header"]
