@@ -186,7 +186,7 @@ def _run_simulate(args) -> int:
         matplotlib.use("Agg")
         import matplotlib.pyplot as plt
 
-        fig = plt.figure(figsize=(10.0, 8.0), layout="constrained")
+        fig = plt.figure(figsize=(10.0, 10.0), layout="constrained")
         res.plot(fig=fig)
         fig.savefig(args.chart, dpi=120)
         plt.close(fig)

@@ -154,3 +154,80 @@ def test_offline_check_finds_remote_assets():
     assert offline.remote_assets(page) == [
         "https://cdn.jsdelivr.net/npm/mathjax@3/es5/tex-mml-chtml.js", "//fonts.googleapis.com/css"]
 
+
+
+_OUTPUT = re.compile(r"^```\{(gyricstab-output|tutorial-output)\} (.+)$", re.M)
+_PASTED = re.compile(r"^```python[^\n]*\n(?:(?!^```).*\n)*^```[ \t]*\n\n*^```text$", re.M)
+
+
+def _liveoutput():
+    sys.path.insert(0, str(ROOT / "docs" / "_ext"))
+    try:
+        import liveoutput
+    finally:
+        sys.path.pop(0)
+    return liveoutput
+
+
+def test_shown_outputs_come_from_the_code():
+    """getting-started and the tutorial show no pasted output: a tutorial block's output is
+    a ``tutorial-output N`` directive naming a block that prints, never a ```text block
+    right after the code (which went stale: "4 Newton iterations, 1.19e-09 N" when the run
+    printed 3 and 3.17e-09)."""
+    text = TUTORIAL.read_text(encoding="utf-8")
+    assert not _PASTED.search(text), "a ```text block pasted after a ```python block"
+    blocks = python_blocks()
+    shown = [int(n) for kind, n in _OUTPUT.findall(text) if kind == "tutorial-output"]
+    assert len(shown) >= 9
+    for n in shown:
+        assert 1 <= n <= len(blocks) and "print(" in blocks[n - 1], n
+    start = (ROOT / "docs" / "getting-started.md").read_text(encoding="utf-8")
+    commands = [c for kind, c in _OUTPUT.findall(start) if kind == "gyricstab-output"]
+    assert "gyricstab analyze sweeps/systems/reference-antenna.toml" in commands
+    assert "system: reference antenna" not in start  # the analyze output is not pasted
+
+
+def test_command_output_is_what_the_command_prints(capsys):
+    """The directive shows the command's stdout, run from the repository root whatever the
+    working folder; a failing command fails the build instead of showing nothing."""
+    import pytest
+
+    from gyricstab import cli
+
+    live = _liveoutput()
+    line = "gyricstab analyze sweeps/systems/reference-antenna.toml"
+    shown = live.run_command(line)
+    cwd = os.getcwd()
+    os.chdir(ROOT)
+    try:
+        assert cli.main(line.split()[1:]) == 0
+    finally:
+        os.chdir(cwd)
+    assert shown == capsys.readouterr().out.rstrip("\n")
+    assert "Newton iterations" in shown and shown.count("45340.1 N") == 8
+    with pytest.raises(RuntimeError, match="exit status 2"):
+        live.run_command("gyricstab analyze sweeps/systems/no-such-file.toml")
+    with pytest.raises(ValueError, match="expected a 'gyricstab ...' command"):
+        live.run_command("rm -rf /")
+
+
+def test_code_blocks_wrap_instead_of_scrolling():
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("docs_conf", ROOT / "docs" / "conf.py")
+    conf = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(conf)
+    assert "wrap.css" in conf.html_css_files and "liveoutput" in conf.extensions
+    css = (ROOT / "docs" / "_static" / "wrap.css").read_text(encoding="utf-8")
+    assert re.search(r"\.highlight pre[^{]*\{[^}]*white-space:\s*pre-wrap", css)
+
+
+def test_limits_page_is_in_the_toctree_and_names_each_omission():
+    index = (ROOT / "docs" / "index.md").read_text(encoding="utf-8")
+    toctree = index[index.index("{toctree}"):]
+    assert "\nlimits\n" in toctree
+    page = (ROOT / "docs" / "limits.md").read_text(encoding="utf-8").lower()
+    for what in ("massless tethers", "first-order gravity", "rigid antenna", "drag",
+                 "solar radiation pressure", "j_2", "9,600 m²", "300 km",
+                 "asymptotically stable\" stops meaning"):
+        assert what in page, what

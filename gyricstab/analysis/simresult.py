@@ -190,6 +190,12 @@ class SimulationResult:
     def plot(self, fig=None, ax=None):
         """Attitude angles, end-mass offsets and tensions against time in orbits.
 
+        The six end-mass offsets and the tether tensions are drawn as stacked traces, each
+        about its own baseline and named at it, so that traces which coincide (the
+        symmetric motions of two end masses, the equal tensions of a symmetric design) stay
+        apart: one scale per panel, the spacing in its axis label.  Tensions are drawn as
+        their change from the first sample; the baseline label gives that first value.
+
         Parameters
         ----------
         fig : matplotlib Figure, optional
@@ -199,35 +205,47 @@ class SimulationResult:
         Returns
         -------
         ndarray of Axes (3,)
+
+        Examples
+        --------
+        >>> import matplotlib
+        >>> matplotlib.use("Agg")
+        >>> import gyricstab as gs
+        >>> sim = gs.simulate(gs.plate_antenna(length=120.0, width=80.0), orbits=0.2,
+        ...                   initial={"theta1": 1e-3})
+        >>> ax = sim.plot()
+        >>> [t.get_text() for t in ax[1].get_yticklabels()]
+        ['p1_x', 'p1_y', 'p1_z', 'p2_x', 'p2_y', 'p2_z']
+        >>> ticks = [t.get_text() for t in ax[2].get_yticklabels()]
+        >>> len(ticks) == len(sim.tether_names), ticks[0].startswith("body-P1#0 (")
+        (True, True)
         """
         if ax is None:
             if fig is None:
                 import matplotlib.pyplot as plt
 
-                fig = plt.figure(figsize=(10.0, 8.0), layout="constrained")
-            ax = fig.subplots(3, 1, sharex=True)
+                fig = plt.figure(figsize=(10.0, 10.0), layout="constrained")
+            ax = fig.subplots(3, 1, sharex=True, height_ratios=(1.0, 1.4, 1.6))
         ax = np.asarray(ax).ravel()
         x = self.orbits
         for k, name in enumerate(("theta1 (roll)", "theta2 (pitch)", "theta3 (yaw)")):
-            ax[0].plot(x, np.degrees(self.q[:, k]), label=name)
+            ax[0].plot(x, np.degrees(self.q[:, k]), label=name, lw=1.4)
         ax[0].set_ylabel("attitude [deg]")
-        d = self.perturbation()
-        for k, name in enumerate(COORDINATES[3:]):
-            ax[1].plot(x, d[:, 3 + k], label=name)
-        ax[1].set_ylabel("end-mass offset [m]\n(from equilibrium)")
-        for k, name in enumerate(self.tether_names):
-            ax[2].plot(x, self.tensions[:, k], label=name, lw=0.8)
-        ax[2].set_ylabel("tension [N]")
+        d = self.perturbation()[:, 3:9]
+        step = _stack(ax[1], x, d, list(COORDINATES[3:]))
+        ax[1].set_ylabel(f"end-mass offset from equilibrium\n(traces {step:.3g} m apart)")
+        T = np.asarray(self.tensions, dtype=float)
+        if T.size:
+            names = [f"{n} ({T[0, k]:.6g} N)" for k, n in enumerate(self.tether_names)]
+            step = _stack(ax[2], x, T - T[:1], names)
+            ax[2].set_ylabel(f"tension change from t = 0 [N]\n(traces {step:.3g} N apart)")
+        else:
+            ax[2].set_ylabel("tension [N]")
         ax[2].set_xlabel("time [orbits]")
         for a in ax:
             a.grid(True, alpha=0.3)
-        # legends beside the axes, never over the curves
-        out = dict(fontsize="small", loc="upper left", bbox_to_anchor=(1.01, 1.0),
-                   borderaxespad=0.0)
-        ax[0].legend(**out)
-        ax[1].legend(ncol=2, **out)
-        if len(self.tether_names) <= 12:
-            ax[2].legend(ncol=2 if len(self.tether_names) > 6 else 1, **out)
+        ax[0].legend(fontsize="medium", loc="upper left", bbox_to_anchor=(1.01, 1.0),
+                     borderaxespad=0.0, frameon=False)
         return ax
 
     def __repr__(self) -> str:
@@ -236,3 +254,24 @@ class SimulationResult:
         stop = "" if self.success else f", stopped: status {self.status}"
         return (f"SimulationResult({self.system.name!r}, {span} orbits, "
                 f"{len(self.t)} samples, {nslack} slack interval(s), method={self.method}{stop})")
+
+
+def _stack(ax, x, Y, names) -> float:
+    """Draw the columns of ``Y`` as traces stacked bottom-up, the first at the top, each
+    about its own baseline named on the y axis; returns the spacing of the baselines."""
+    import matplotlib
+
+    Y = np.asarray(Y, dtype=float)
+    spread = np.nanmax(np.abs(Y)) if Y.size and np.isfinite(Y).any() else 0.0
+    step = 2.4 * spread if spread > 0 else 1.0
+    colors = matplotlib.rcParams["axes.prop_cycle"].by_key()["color"]
+    n = Y.shape[1]
+    base = step * (n - 1 - np.arange(n))
+    for k in range(n):
+        ax.axhline(base[k], color="0.8", lw=0.6, zorder=0)
+        ax.plot(x, base[k] + Y[:, k], lw=1.0, color=colors[k % len(colors)])
+    ax.set_yticks(base, names)
+    for k, t in enumerate(ax.get_yticklabels()):
+        t.set_color(colors[k % len(colors)])
+    ax.set_ylim(base[-1] - 0.6 * step, base[0] + 0.6 * step)
+    return step
