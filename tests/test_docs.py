@@ -207,7 +207,7 @@ def test_command_output_is_what_the_command_prints(capsys):
     assert "Newton iterations" in shown and shown.count("45340.1 N") == 8
     with pytest.raises(RuntimeError, match="exit status 2"):
         live.run_command("gyricstab analyze sweeps/systems/no-such-file.toml")
-    with pytest.raises(ValueError, match="expected a 'gyricstab ...' command"):
+    with pytest.raises(ValueError, match=r"expected a 'gyricstab \.\.\.' command"):
         live.run_command("rm -rf /")
 
 
