@@ -251,3 +251,25 @@ def test_k1k3_separates_coincident_verdicts_and_has_its_own_title():
     assert plotting.CHARTS["k1k3"].title.format(title="T") == (
         "the points in the rigid body's (k1, k3) plane\nT")
     assert plotting.CHARTS["map"].title.format(title="T") == "T"
+
+
+def test_mode_labels_are_distinct_on_an_asymmetric_design(tmp_path):
+    """The labels of a spectrum's oscillating modes name each coordinate once: on this
+    design the largest participation alone called two modes "P1 cross-track" and none
+    "P2 cross-track" (the modes table, and so the loci legend, showed the same)."""
+    from systems import asymmetric_system
+
+    from gyricstab.theory.modes import mode_labels
+
+    system = asymmetric_system()
+    labels = [m.label for m in gs.assess(gs.linearize(system)).modes]
+    assert len(labels) == 9 and len(set(labels)) == 9
+    assert {"P1 cross-track", "P2 cross-track"} <= set(labels)
+    sweep(system, {"body.mass": [1.0 * system.body.mass]}, path=tmp_path / "p.csv",
+          modes_path=tmp_path / "m.csv", progress=False)
+    table = pd.read_csv(tmp_path / "m.csv")
+    assert sorted(table["label"]) == sorted(labels)
+    # the rule: the assignment with the largest total participation, not each mode's largest
+    P = np.array([[0.5, 0.4, 0.1], [0.6, 0.1, 0.3], [0.2, 0.3, 0.5]])
+    assert mode_labels(P, ("p1_y", "p2_y", "theta2")) == [
+        "P2 cross-track", "P1 cross-track", "pitch"]

@@ -702,6 +702,38 @@ def k1k3_plane(df, ax=None, slow_orbits: float | None = SLOW_ORBITS):
     return ax
 
 
+def _thin_symlog_ticks(ax, values, most: int = 7) -> None:
+    """At most ``most`` decades labelled on a symmetric-log axis (0 always), so that the
+    labels do not run into each other."""
+    from matplotlib.ticker import FixedLocator, FuncFormatter, NullLocator
+
+    v = np.asarray(values, dtype=float)
+    v = v[np.isfinite(v)]
+    if not len(v):
+        return
+    lo, hi = float(np.min(v)), float(np.max(v))
+    lin = ax.xaxis.get_transform().linthresh
+    ticks = [0.0]
+    for sign, end in ((-1.0, -lo), (1.0, hi)):
+        if end > lin:
+            dec = np.arange(np.ceil(np.log10(lin)), np.floor(np.log10(end)) + 1)
+            ticks += [sign * 10.0 ** d for d in dec]
+    ticks = sorted(ticks)
+    step = int(np.ceil(len(ticks) / most))
+    keep = ticks[::-1][::step][::-1] if hi <= lin else ticks[::step]
+    if 0.0 not in keep:
+        keep = sorted([*keep, 0.0])
+    ax.xaxis.set_major_locator(FixedLocator(keep))
+    ax.xaxis.set_minor_locator(NullLocator())
+
+    def fmt(t, _):
+        if t == 0:
+            return "0"
+        return f"{'-' if t < 0 else ''}$10^{{{round(float(np.log10(abs(t))))}}}$"
+
+    ax.xaxis.set_major_formatter(FuncFormatter(fmt))
+
+
 def eigenvalue_plane(modes, color_by: str, ax=None, log_color: bool | None = None):
     """Eigenvalues (Re / w_c, Im / w_c) of every point, coloured by a swept parameter.
 
@@ -727,6 +759,7 @@ def eigenvalue_plane(modes, color_by: str, ax=None, log_color: bool | None = Non
     finite = np.abs(re[np.isfinite(re) & (re != 0)])
     lin = max(float(np.min(finite)), 1e-12) if len(finite) else 1e-6
     ax.set_xscale("symlog", linthresh=lin)
+    _thin_symlog_ticks(ax, re)
     ax.axvline(0, color="0.5", lw=0.8)
     ax.set_xlabel("Re $\\lambda$ / $w_c$ (symmetric log)")
     ax.set_ylabel("Im $\\lambda$ / $w_c$")
