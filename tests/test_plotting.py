@@ -273,3 +273,22 @@ def test_mode_labels_are_distinct_on_an_asymmetric_design(tmp_path):
     P = np.array([[0.5, 0.4, 0.1], [0.6, 0.1, 0.3], [0.2, 0.3, 0.5]])
     assert mode_labels(P, ("p1_y", "p2_y", "theta2")) == [
         "P2 cross-track", "P1 cross-track", "pitch"]
+
+
+def test_map_marks_precision_limited_points_and_names_folded_ones():
+    """precision_limited points keep their verdict's colour and get a marker; folded points
+    (no periodic motion) are a category of their own; an undamped verdict alone at one
+    point is a point, not a line."""
+    g = _grid(lambda a, b: "asymptotically_stable", max_real_per_wc=lambda a, b: -0.1,
+              status=lambda a, b: "precision_limited" if (a, b) == (0.9, 2.0)
+              else "folded" if a == 1.2 else "ok")
+    g.loc[(g["a"] == 1.0) & (g["b"] == 3.0), "verdict"] = "stable"
+    ax = plotting.stability_map(g, "a", "b")
+    texts = [t.get_text() for t in ax.get_legend().get_texts()]
+    assert texts == ["asymptotically stable", "stable (an undamped mode)\nat single points",
+                     "folded (no periodic motion)", "precision limited\n(the message says why)"]
+    marks = [c for c in ax.collections[1:] if c.get_offsets().shape[0]]
+    assert len(marks) == 1 and marks[0].get_offsets().tolist() == [[0.9, 2.0]]
+    stable = [ln for ln in ax.lines if ln.get_color() == plotting.VERDICT_COLORS["stable"]]
+    assert len(stable) == 1 and stable[0].get_marker() == "D"
+    assert list(stable[0].get_xdata()) == [1.0] and list(stable[0].get_ydata()) == [3.0]

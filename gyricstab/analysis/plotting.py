@@ -458,14 +458,24 @@ def stability_map(df, x: str, y: str, ax=None, logx: bool | None = None,
             continue
         kk = names.index(k)
         if k in _LINE_VERDICTS and not np.any((code == kk) & (weight > 0)):
-            handles.append(Line2D([], [], color=VERDICT_COLORS[k], lw=3.0,
-                                  label=text[k] + "\non a line only"))
+            runs = [(a, b) for i in range(len(xs)) for a, b in _runs(line_v[k][:, i])]
+            if np.any(line_h[k]) or any(b > a or len(ys) == 1 for a, b in runs):
+                handles.append(Line2D([], [], color=VERDICT_COLORS[k], lw=3.0,
+                                      label=text[k] + "\non a line only"))
+            if len(ys) > 1 and any(a == b for a, b in runs):
+                handles.append(Line2D([], [], color=VERDICT_COLORS[k], marker="D", mec="k",
+                                      mew=0.6, ms=6, ls="none",
+                                      label=text[k] + "\nat single points"))
         else:
             handles.append(Patch(facecolor=VERDICT_COLORS[k], label=text[k]))
     for k in _LINE_VERDICTS:
         c = VERDICT_COLORS[k]
         for i in range(len(xs)):
             for a, b in _runs(line_v[k][:, i]):
+                if a == b and len(ys) > 1:  # alone on both lines: a point
+                    ax.plot([xs[i]], [ys[a]], "D", color=c, mec="k", mew=0.6, ms=6,
+                            zorder=3)
+                    continue
                 ax.plot([xs[i]] * 2, [fy(a - 0.5), fy(b + 0.5)], color=c, lw=3.0,
                         solid_capstyle="butt", zorder=3)
         for j in range(len(ys)):
