@@ -1059,7 +1059,8 @@ class BoundaryResult:
         for c in self.crossings:
             ax.axvline(c.value, color="k", lw=1.0, ls="-" if c.refined else ":")
             ax.annotate(f"{c.value:.6g}\n{c.mechanism or '?'}", (c.value, 0.5),
-                        xycoords=("data", "axes fraction"), fontsize=7, ha="center")
+                        xycoords=("data", "axes fraction"), fontsize=8, ha="center",
+                        bbox=dict(boxstyle="round,pad=0.2", fc="white", ec="none", alpha=0.85))
         xs = [v for v, _ in self.samples]
         ax.plot(xs, [0.1] * len(xs), "k|", ms=8)
         ax.set_xlim(*self.bounds)
@@ -1067,7 +1068,7 @@ class BoundaryResult:
         ax.set_xlabel(self.parameter)
         handles, labels = ax.get_legend_handles_labels()
         uniq = dict(zip(labels, handles, strict=True))
-        ax.legend(uniq.values(), uniq.keys(), fontsize=7, loc="upper left",
+        ax.legend(uniq.values(), uniq.keys(), fontsize=9, loc="upper left",
                   bbox_to_anchor=(1.01, 1.0), frameon=False)
         return ax
 

@@ -253,8 +253,8 @@ class MarginsReport:
         if ax is None:
             _, ax = plt.subplots(figsize=(7.5, 0.45 * len(self.margins) + 1.5),
                                  layout="constrained")
-        colors = {"divergence": "#d7191c", "flutter": "#fdae61", "krein_collision": "#2c7bb6",
-                  "equilibrium_lost": "#7b3294", None: "#636363"}
+        colors = {"divergence": "#D55E00", "flutter": "#E69F00", "krein_collision": "#0072B2",
+                  "equilibrium_lost": "#CC79A7", None: "#636363"}  # Okabe-Ito
         order = sorted(self.margins, key=lambda m: -(m.nearest if m.nearest is not None
                                                     else np.inf))
         used = set()
@@ -270,7 +270,7 @@ class MarginsReport:
                 ax.barh(y, width, left=left, height=0.6, color=color, hatch=hatch,
                         edgecolor="k" if c is not None else "none", linewidth=0.5)
                 if c is not None:
-                    ax.annotate(f"x{c.value:.4g}", (x, y), fontsize=7, va="center",
+                    ax.annotate(f"x{c.value:.4g}", (x, y), fontsize=8, va="center",
                                 ha="right" if x < 1 else "left",
                                 xytext=(-3 if x < 1 else 3, 0), textcoords="offset points")
         ax.set_xscale("log")
@@ -281,7 +281,7 @@ class MarginsReport:
         handles = [Patch(facecolor=colors.get(k, colors[None]), edgecolor="k", label=str(k))
                    for k in colors if k in used]
         handles.append(Patch(facecolor="#e0e0e0", label="none in the range searched"))
-        ax.legend(handles=handles, fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0),
+        ax.legend(handles=handles, fontsize=9, loc="upper left", bbox_to_anchor=(1.01, 1.0),
                   frameon=False)
         return ax
 
