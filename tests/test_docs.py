@@ -231,3 +231,22 @@ def test_limits_page_is_in_the_toctree_and_names_each_omission():
                  "solar radiation pressure", "j_2", "9,600 m²", "300 km",
                  "asymptotically stable\" stops meaning"):
         assert what in page, what
+
+
+def _latex(x: float, digits: int = 2) -> str:
+    m, e = f"{x:.{digits - 1}e}".split("e")
+    return f"{m}\\times10^{{{int(e)}}}"
+
+
+def test_limits_page_numbers_are_those_its_code_prints():
+    """The comparison table of docs/limits.md quotes the numbers its own code block prints
+    (run at build time): pitch stiffness, damping ratio and e-folding time at 300 km."""
+    live = _liveoutput()
+    (out,) = live.page_outputs(ROOT / "docs" / "limits.md")
+    page = (ROOT / "docs" / "limits.md").read_text(encoding="utf-8")
+    stiff = float(re.search(r"\(K \+ C \+ g\)\[1, 1\] = ([\d.]+) N m/rad", out).group(1))
+    zeta = float(re.search(r"pitch ([\d.e+-]+)(?:,|$)", out, re.M).group(1))
+    efold = float(re.search(r"e-folding time ([\d.e+-]+) s", out).group(1))
+    assert f"| {stiff:.3g} N m/rad |" in page
+    assert _latex(zeta) in page and _latex(efold) in page
+    assert "asymptotically_stable" in out

@@ -7,7 +7,9 @@ Two directives, so that no page shows pasted output that the code no longer prin
   on stdout, as a literal block;
 * ``tutorial-output`` with a number ``N``: shows what the tutorial's ``N``-th ```python block
   (1-based) printed.  The tutorial's blocks are run once per build, in order, in one namespace
-  (as ``tests/test_docs.py`` runs them), with its figures written to a temporary folder.
+  (as ``tests/test_docs.py`` runs them), with its figures written to a temporary folder;
+* ``page-output`` with a number ``N``: the same for the ``N``-th ```python block of the page
+  the directive is on (a page without figures).
 
 Both are offline and deterministic (the package's computations are; timings printed by a
 block are the one exception, and the tutorial prints none that a page shows).
@@ -56,6 +58,35 @@ def run_command(line: str) -> str:
 
     _in_root(run)
     return out.getvalue().rstrip("\n")
+
+
+_PAGES: dict[str, list[str]] = {}
+
+
+def page_outputs(path) -> list[str]:
+    """The stdout of each ```python block of a Markdown page, run in order in one namespace
+    from the repository root (once per process and page)."""
+    key = str(pathlib.Path(path).resolve())
+    if key not in _PAGES:
+        sys.path.insert(0, str(ROOT / "tests"))
+        try:
+            from test_docs import python_blocks
+        finally:
+            sys.path.pop(0)
+        namespace: dict = {"__name__": "__page__"}
+        outs = []
+
+        def run():
+            for i, code in enumerate(python_blocks(pathlib.Path(key))):
+                buf = io.StringIO()
+                with contextlib.redirect_stdout(buf):
+                    exec(compile(code, f"{pathlib.Path(key).name}:block{i + 1}", "exec"),
+                         namespace)
+                outs.append(buf.getvalue().rstrip("\n"))
+
+        _in_root(run)
+        _PAGES[key] = outs
+    return _PAGES[key]
 
 
 def tutorial_outputs() -> list[str]:
@@ -117,7 +148,22 @@ class TutorialOutput(SphinxDirective):
         return [nodes.literal_block(text=outs[n - 1], language="text")]
 
 
+class PageOutput(SphinxDirective):
+    """``page-output N``: the stdout of this page's N-th python block."""
+
+    required_arguments = 1
+    has_content = False
+
+    def run(self):
+        n = int(self.arguments[0])
+        outs = page_outputs(self.env.doc2path(self.env.docname))
+        if not 1 <= n <= len(outs):
+            raise self.error(f"page-output {n}: the page has {len(outs)} python blocks")
+        return [nodes.literal_block(text=outs[n - 1], language="text")]
+
+
 def setup(app):
     app.add_directive("gyricstab-output", CommandOutput)
     app.add_directive("tutorial-output", TutorialOutput)
+    app.add_directive("page-output", PageOutput)
     return {"parallel_read_safe": True, "version": "1"}
