@@ -1044,7 +1044,7 @@ class BoundaryResult:
         >>> res.plot().get_xlabel()
         'tethers.length'
         """
-        from .plotting import VERDICT_COLORS
+        from .palette import VERDICT_COLORS
 
         if ax is None:
             import matplotlib.pyplot as plt

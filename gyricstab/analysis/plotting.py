@@ -31,6 +31,7 @@ from typing import Any
 import numpy as np
 
 from ..model.files import atomic_path
+from .palette import OKABE_ITO, VERDICT_COLORS, VERDICT_TEXT
 from .sweepio import read_sweep
 
 __all__ = [
@@ -52,33 +53,6 @@ __all__ = [
     "stability_map",
 ]
 
-#: The Okabe-Ito colour-blind-safe palette (Okabe and Ito, "Color Universal Design", 2002).
-OKABE_ITO = ("#E69F00", "#56B4E9", "#009E73", "#F0E442", "#0072B2", "#D55E00", "#CC79A7",
-             "#000000")
-
-#: Colour of each region of a stability map (Okabe-Ito, plus greys for no verdict):
-#: the verdicts, ``slow`` (asymptotically stable but damped slower than the chart's number of
-#: orbits), and the statuses without a verdict.
-VERDICT_COLORS = {
-    "asymptotically_stable": "#009E73",
-    "slow": "#56B4E9",
-    "stable": "#F0E442",
-    "drift": "#E69F00",
-    "unstable": "#D55E00",
-    "no_equilibrium": "#BBBBBB",
-    "folded": "#CC79A7",
-    "error": "#555555",
-}
-_VERDICT_TEXT = {
-    "asymptotically_stable": "asymptotically stable",
-    "slow": "asymptotically stable,\ndamped slower than {n:g} orbits",
-    "stable": "stable (an undamped mode)",
-    "drift": "drift (Jordan block)",
-    "unstable": "unstable",
-    "no_equilibrium": "no equilibrium",
-    "folded": "folded (no periodic motion)",
-    "error": "error (evaluation failed)",
-}
 #: Verdicts that, on a map, may exist only on a line (a degenerate design such as a square
 #: plate): drawn as a line, not as a band one grid cell wide.
 _LINE_VERDICTS = ("drift", "stable")
@@ -450,7 +424,7 @@ def stability_map(df, x: str, y: str, ax=None, logx: bool | None = None,
         _scaled_ticks(ax.yaxis, _SHOWN_SCALE[y])
 
     text = {k: v.format(n=slow_orbits or 0) if k == "slow" else v
-            for k, v in _VERDICT_TEXT.items()}
+            for k, v in VERDICT_TEXT.items()}
     shown = set(cats)
     handles = []
     for k in names:
@@ -691,7 +665,7 @@ def k1k3_plane(df, ax=None, slow_orbits: float | None = SLOW_ORBITS):
     sets = [{tuple(r) for r in key[cats == k]} for k in present]
     coincide = any(a & b for i, a in enumerate(sets) for b in sets[i + 1:])
     text = {k: v.format(n=slow_orbits or 0) if k == "slow" else v
-            for k, v in _VERDICT_TEXT.items()}
+            for k, v in VERDICT_TEXT.items()}
     for i, k in enumerate(present):
         dy = 5.0 * (i - (len(present) - 1) / 2.0) if coincide else 0.0
         tr = offset_copy(ax.transData, fig=ax.figure, x=0.0, y=dy, units="points")
