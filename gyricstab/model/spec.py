@@ -600,7 +600,8 @@ def check_outputs(outputs: Mapping[str, str | os.PathLike], inputs=(),
                     raise ConfigError(f"{at} a path whose folders are folders "
                                       f"({shown_path(parent)} is a file)")
                 break
-        if "chart" in what and target.suffix.lower() not in CHART_SUFFIXES:
+        # the field's name, not the spec's path before it (a folder may be called "charts")
+        if "chart" in what.rsplit(" ", 1)[-1] and target.suffix.lower() not in CHART_SUFFIXES:
             raise ConfigError(f"{at} a chart file ending in one of {', '.join(CHART_SUFFIXES)}")
         if real in seen:
             raise ConfigError(f"{at} another file than {seen[real]} (two outputs in one file)")
