@@ -18,6 +18,15 @@ from gyricstab.errors import ConfigError
 from gyricstab.model.spec import CHART_KINDS, Axis
 
 
+@pytest.fixture(autouse=True)
+def _close_figures():
+    """The drawing functions make pyplot figures when given no Axes: close them."""
+    yield
+    import matplotlib.pyplot as plt
+
+    plt.close("all")
+
+
 @pytest.fixture(scope="module")
 def runs(tmp_path_factory):
     d = tmp_path_factory.mktemp("charts")

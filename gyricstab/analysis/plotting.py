@@ -15,7 +15,8 @@ Examples
 >>> df = sweep(gs.plate_antenna(length=120.0, width=80.0),
 ...            {"orbit.rate": [0.5, 1.0, 2.0], "tethers.stiffness": [5e3, 2e4, 8e4]},
 ...            progress=False)
->>> ax = stability_map(df, "orbit.rate", "tethers.stiffness")
+>>> from matplotlib.figure import Figure  # not pyplot: nothing left open
+>>> ax = stability_map(df, "orbit.rate", "tethers.stiffness", ax=Figure().subplots())
 >>> ax.get_xlabel(), ax.get_ylabel()
 ('orbit rate $w_c$ [rad/s]', 'tether stiffness $k$ [N/m] (body tethers)')
 """
@@ -353,7 +354,8 @@ def stability_map(df, x: str, y: str, ax=None, logx: bool | None = None,
     >>> g["verdict"] = np.where(g["a"] < 1.0, "unstable",
     ...                         np.where(g["a"] == 1.0, "drift", "asymptotically_stable"))
     >>> g["max_real_per_wc"] = np.where(g["a"] < 1.0, 0.1, -0.1)
-    >>> ax = stability_map(g, "a", "b")
+    >>> from matplotlib.figure import Figure
+    >>> ax = stability_map(g, "a", "b", ax=Figure().subplots())
     >>> [t.get_text() for t in ax.get_legend().get_texts()][:3]
     ['asymptotically stable', 'drift (Jordan block)\\non a line only', 'unstable']
     """
@@ -631,7 +633,8 @@ def k1k3_plane(df, ax=None, slow_orbits: float | None = SLOW_ORBITS):
     >>> df = pd.DataFrame({"k1": [0.5, 0.5], "k3": [0.2, 0.2], "status": ["ok", "ok"],
     ...                    "verdict": ["asymptotically_stable", "unstable"],
     ...                    "max_real_per_wc": [-0.1, 0.1]})
-    >>> ax = k1k3_plane(df)
+    >>> from matplotlib.figure import Figure
+    >>> ax = k1k3_plane(df, ax=Figure().subplots())
     >>> [t.get_text() for t in ax.get_legend().get_texts()]
     ['Lagrange region', 'DeBra–Delp region', 'asymptotically stable', 'unstable']
     >>> ax.get_legend().get_title().get_text()

@@ -213,7 +213,8 @@ class SimulationResult:
         >>> import gyricstab as gs
         >>> sim = gs.simulate(gs.plate_antenna(length=120.0, width=80.0), orbits=0.2,
         ...                   initial={"theta1": 1e-3})
-        >>> ax = sim.plot()
+        >>> from matplotlib.figure import Figure  # not pyplot: nothing left open
+        >>> ax = sim.plot(fig=Figure(figsize=(10.0, 10.0), layout="constrained"))
         >>> [t.get_text() for t in ax[1].get_yticklabels()]
         ['p1_x', 'p1_y', 'p1_z', 'p2_x', 'p2_y', 'p2_z']
         >>> ticks = [t.get_text() for t in ax[2].get_yticklabels()]
