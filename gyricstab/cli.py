@@ -295,6 +295,7 @@ def _add_sweep(sub) -> None:
     p.add_argument("--scheduler", help="address of a Dask scheduler to run on")
     p.add_argument("--chunk-size", type=int, default=None, help="points per chunk")
     p.add_argument("--quiet", action="store_true", help="no progress bar, no summary")
+    _add_slow_orbits(p)
     p.set_defaults(func=_run_sweep)
 
     q = sub.add_parser("plot", help="draw a chart from a sweep CSV",
@@ -308,7 +309,16 @@ def _add_sweep(sub) -> None:
     q.add_argument("-o", "--output", required=True, help="PNG to write")
     q.add_argument("--logx", action="store_true")
     q.add_argument("--logy", action="store_true")
+    _add_slow_orbits(q)
     q.set_defaults(func=_run_plot)
+
+
+def _add_slow_orbits(p) -> None:
+    from .analysis.plotting import SLOW_ORBITS
+
+    p.add_argument("--slow-orbits", type=float, default=SLOW_ORBITS, metavar="N",
+                   help="maps shade apart the asymptotically stable points damped slower "
+                   f"than N orbits (e-folding time; 0: no shade; default: {SLOW_ORBITS:g})")
 
 
 def _run_sweep(args) -> int:
@@ -363,7 +373,8 @@ def _run_one_sweep(args, spec_path) -> None:
     if chart is not None:
         for k, target in [(kind, chart), *more]:
             save_chart(df, spec.axes, k, target, modes=modes, x=spec.output.get("x"),
-                       y=spec.output.get("y"), title=spec.description or spec.name)
+                       y=spec.output.get("y"), title=spec.description or spec.name,
+                       slow_orbits=args.slow_orbits or None)
     if not args.quiet:
         counts = df["verdict"].value_counts()
         summary = ", ".join(f"{v} {int(counts[v])}" for v in
@@ -402,7 +413,8 @@ def _run_plot(args) -> int:
                               f"(gyricstab sweep writes one with --modes, or beside the CSV "
                               f"for 1-D sweeps), or --y COLUMN for a map")
         args.modes = str(beside)
-    save_chart(df, axes, kind, Path(args.output), modes=args.modes, x=args.x, y=args.y)
+    save_chart(df, axes, kind, Path(args.output), modes=args.modes, x=args.x, y=args.y,
+               slow_orbits=args.slow_orbits or None)
     print(f"wrote {args.output}")
     return 0
 

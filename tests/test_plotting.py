@@ -301,3 +301,20 @@ def test_map_marks_precision_limited_points_and_names_folded_ones():
     stable = [ln for ln in ax.lines if ln.get_color() == plotting.VERDICT_COLORS["stable"]]
     assert len(stable) == 1 and stable[0].get_marker() == "D"
     assert list(stable[0].get_xdata()) == [1.0] and list(stable[0].get_ydata()) == [3.0]
+
+
+def test_the_command_line_passes_the_slow_damping_orbits(runs, tmp_path, monkeypatch):
+    """`gyricstab plot --slow-orbits N` reaches the chart (0: no shade); the default is
+    SLOW_ORBITS, shown in --help."""
+    seen = []
+    monkeypatch.setattr(plotting, "save_chart",
+                        lambda *a, **k: seen.append(k["slow_orbits"]) or tmp_path / "x.png")
+    csv = tmp_path / "g.csv"
+    runs[0].to_csv(csv, index=False)
+    base = ["plot", str(csv), "--x", "orbit.rate", "--y", "tethers.stiffness", "-o",
+            str(tmp_path / "m.png")]
+    for extra in ([], ["--slow-orbits", "0"], ["--slow-orbits", "2500"]):
+        assert cli.main(base + extra) == 0
+    assert seen == [plotting.SLOW_ORBITS, None, 2500.0]
+    help_text = cli.build_parser()._subparsers._group_actions[0].choices["plot"].format_help()
+    assert "default: 100)" in " ".join(help_text.split())
