@@ -276,7 +276,7 @@ def _write_simulation(res, args) -> list[str]:
         matplotlib.use("Agg")
         import matplotlib.pyplot as plt
 
-        fig = plt.figure(figsize=(10.0, 8.0), layout="constrained")
+        fig = plt.figure(figsize=(10.0, 10.0), layout="constrained")
         res.plot(fig=fig)
         fig.savefig(args.chart, dpi=120)
         plt.close(fig)
@@ -397,6 +397,7 @@ def _add_sweep(sub) -> None:
     p.add_argument("-q", "--quiet", action="store_true",
                    help="no progress bar, no summary (the bar is shown on a terminal when "
                    "the run takes over 2 s)")
+    _add_slow_orbits(p)
     p.set_defaults(func=_run_sweep)
 
     q = sub.add_parser("plot", help="draw a chart from a sweep CSV", formatter_class=_Help,
@@ -410,6 +411,7 @@ def _add_sweep(sub) -> None:
     q.add_argument("-o", "--output", required=True, help="PNG to write")
     q.add_argument("--logx", action="store_true")
     q.add_argument("--logy", action="store_true")
+    _add_slow_orbits(q)
     q.set_defaults(func=_run_plot)
 
 
@@ -417,6 +419,14 @@ def _default_chunk_size() -> int:
     from .analysis.sweep import DEFAULT_CHUNK_SIZE
 
     return DEFAULT_CHUNK_SIZE
+
+
+def _add_slow_orbits(p) -> None:
+    from .analysis.plotting import SLOW_ORBITS
+
+    p.add_argument("--slow-orbits", type=float, default=SLOW_ORBITS, metavar="N",
+                   help="maps shade apart the asymptotically stable points damped slower "
+                   f"than N orbits (e-folding time; 0: no shade; default: {SLOW_ORBITS:g})")
 
 
 def _run_sweep(args) -> int:
@@ -477,6 +487,7 @@ def _run_one_sweep(args, spec_path) -> None:
         for k, target in [(kind, chart), *more]:
             save_chart(df, spec.axes, k, target, modes=modes, x=spec.output.get("x"),
                        y=spec.output.get("y"), title=spec.description or spec.name,
+                       slow_orbits=args.slow_orbits or None,
                        **(overlay if k == "map" else {}))
     if not args.quiet:
         counts = summary_line(summary.verdicts, summary.statuses)
@@ -517,7 +528,8 @@ def _run_plot(args) -> int:
                               f"(gyricstab sweep writes one with --modes, or beside the CSV "
                               f"for 1-D sweeps), or --y COLUMN for a map")
         args.modes = str(beside)
-    save_chart(df, axes, kind, Path(args.output), modes=args.modes, x=args.x, y=args.y)
+    save_chart(df, axes, kind, Path(args.output), modes=args.modes, x=args.x, y=args.y,
+               slow_orbits=args.slow_orbits or None)
     print(f"wrote {args.output}")
     return 0
 

@@ -15,9 +15,10 @@ Examples
 >>> df = sweep(gs.plate_antenna(length=120.0, width=80.0),
 ...            {"orbit.rate": [0.5, 1.0, 2.0], "tethers.stiffness": [5e3, 2e4, 8e4]},
 ...            progress=False)
->>> ax = stability_map(df, "orbit.rate", "tethers.stiffness")
+>>> from matplotlib.figure import Figure  # not pyplot: nothing left open
+>>> ax = stability_map(df, "orbit.rate", "tethers.stiffness", ax=Figure().subplots())
 >>> ax.get_xlabel(), ax.get_ylabel()
-('orbit rate $w_c$ [rad/s]', 'tether stiffness $k$ [N/m] (every tether)')
+('orbit rate $w_c$ [rad/s]', 'tether stiffness $k$ [N/m] (body tethers)')
 """
 
 from __future__ import annotations
@@ -31,40 +32,38 @@ from typing import Any
 import numpy as np
 
 from ..model.files import atomic_path
+from .palette import OKABE_ITO, VERDICT_COLORS, VERDICT_TEXT
 from .sweepio import read_sweep
 
 __all__ = [
     "CHARTS",
+    "OKABE_ITO",
+    "SLOW_ORBITS",
     "VERDICT_COLORS",
     "ChartData",
     "ChartKind",
     "axis_label",
+    "branch_labels",
+    "efold_orbits",
     "eigenvalue_plane",
     "k1k3_plane",
     "loci",
+    "map_categories",
     "needs_modes",
     "save_chart",
     "stability_map",
 ]
 
-#: Colour of each verdict in the charts.
-VERDICT_COLORS = {
-    "asymptotically_stable": "#4daf4a",
-    "stable": "#a6d96a",
-    "drift": "#fdae61",
-    "unstable": "#d7191c",
-    "error": "#bdbdbd",
-}
-_VERDICT_TEXT = {
-    "asymptotically_stable": "asymptotically stable",
-    "stable": "stable (undamped mode)",
-    "drift": "drift (Jordan block)",
-    "unstable": "unstable",
-    "error": "no equilibrium / error",
-}
+#: Verdicts that, on a map, may exist only on a line (a degenerate design such as a square
+#: plate): drawn as a line, not as a band one grid cell wide.
+_LINE_VERDICTS = ("drift", "stable")
+#: Default of the slow-damping shade: asymptotically stable points whose slowest mode needs
+#: more than this many orbits to decay by a factor e.
+SLOW_ORBITS = 100.0
+_FONT = 9  # legend and label size [pt] at the charts' 120 dpi
 _LABELS = {
     "orbit.rate": "orbit rate $w_c$ [rad/s]",
-    "orbit.altitude": "orbit altitude [m]",
+    "orbit.altitude": "orbit altitude [km]",
     "orbit.eccentricity": "eccentricity",
     "body.mass": "body mass [kg]",
     "masses.P1.mass": "end mass P1 [kg]",
@@ -86,19 +85,28 @@ _LABELS = {
     "preset.damping": "tether damping $d$ [N s/m]",
     "preset.attach_fraction": "attachment radius (fraction of the half-diagonal)",
     "preset.rate": "orbit rate $w_c$ [rad/s]",
-    "preset.altitude": "orbit altitude [m]",
+    "preset.altitude": "orbit altitude [km]",
 }
+#: Columns stored in SI but read in other units on a chart: (factor to the shown unit).  The
+#: data stay in SI (so that boundary curves drawn on the same Axes line up); only the tick
+#: labels are scaled.
+_SHOWN_SCALE = {"orbit.altitude": 1e-3, "preset.altitude": 1e-3}
 
 
 def axis_label(column: str) -> str:
     """Axis label with units for a sweep column (a parameter path, or ``scale:<path>``).
+
+    ``tethers.*`` are the body tethers (the P1-P2 tether is ``tether_P1P2.*``); an altitude
+    is labelled in km (:func:`stability_map` scales its tick labels to match).
 
     Examples
     --------
     >>> axis_label("tethers[3].length")
     'tether unstrained length [m] (tethers[3])'
     >>> axis_label("scale:tethers.stiffness")
-    'tether stiffness $k$ (x base value) (every tether)'
+    'tether stiffness $k$ (x base value) (body tethers)'
+    >>> axis_label("tether_P1P2.damping"), axis_label("orbit.altitude")
+    ('tether damping $d$ [N s/m] (P1-P2 tether)', 'orbit altitude [km]')
     """
     scale = column.startswith("scale:")
     path = column.removeprefix("scale:")
@@ -108,7 +116,7 @@ def axis_label(column: str) -> str:
     else:
         head, _, attr = path.rpartition(".")
         text = _LABELS.get(attr, path)
-        where = "" if text == path else (" (every tether)" if head == "tethers" else
+        where = "" if text == path else (" (body tethers)" if head == "tethers" else
                                          " (P1-P2 tether)" if head == "tether_P1P2" else
                                          f" ({head})")
     if scale:
@@ -135,6 +143,22 @@ def _edges(v: np.ndarray, log: bool) -> np.ndarray:
     return np.exp(mid) if log else mid
 
 
+def _index_to_data(v: np.ndarray, log: bool):
+    """Map fractional grid indices (-0.5 .. n-0.5) to data values, linear in log for a log
+    axis, the end cells half a spacing wide."""
+    edges = _edges(v, log)
+    t_edges = np.log(edges) if log else edges
+    t = np.log(v) if log else v
+    nodes = np.concatenate([[-0.5], np.arange(len(v), dtype=float), [len(v) - 0.5]])
+    vals = np.concatenate([[t_edges[0]], t, [t_edges[-1]]])
+
+    def f(u):
+        out = np.interp(u, nodes, vals)
+        return np.exp(out) if log else out
+
+    return f
+
+
 def _new_ax(ax):
     if ax is None:
         import matplotlib.pyplot as plt
@@ -143,30 +167,202 @@ def _new_ax(ax):
     return ax
 
 
+def _no_equilibrium(df) -> np.ndarray:
+    """Rows without an equilibrium: status ``no_equilibrium``, or (a CSV written before that
+    status existed) an error row whose message is a slack tether or a failed equilibrium."""
+    n = len(df)
+    status = df["status"].astype(str).to_numpy() if "status" in df else np.full(n, "ok")
+    verdict = df["verdict"].astype(str).to_numpy()
+    hit = (status == "no_equilibrium") | (verdict == "no_equilibrium")
+    if "message" in df:
+        msg = df["message"].fillna("").astype(str)
+        old = msg.str.startswith(("SlackTetherError", "EquilibriumError")).to_numpy()
+        hit |= (status == "error") & old
+    return hit
+
+
+def efold_orbits(df) -> np.ndarray:
+    """The slowest e-folding time of each point, in orbits.
+
+    The sweep's ``efold_orbits`` column where there is one; else (a CSV from before it)
+    ``1 / (2 pi |max Re| / w_c)`` from ``max_real_per_wc``, which is the same number: an
+    orbit lasts ``2 pi / w_c``.  NaN where there is no verdict, inf where the largest real
+    part is zero.
+
+    Examples
+    --------
+    >>> import pandas as pd
+    >>> efold_orbits(pd.DataFrame({"max_real_per_wc": [-1e-3, -0.5, 0.0]})).round(3)
+    array([159.155,   0.318,     inf])
+    """
+    if "efold_orbits" in df:
+        return df["efold_orbits"].to_numpy(float)
+    re = np.abs(df["max_real_per_wc"].to_numpy(float))
+    with np.errstate(divide="ignore"):
+        return 1.0 / (2.0 * np.pi * re)
+
+
+def map_categories(df, slow_orbits: float | None = SLOW_ORBITS) -> np.ndarray:
+    """The region of each point of a stability map: a key of :data:`VERDICT_COLORS`.
+
+    The verdict, except ``slow`` for an asymptotically stable point damped slower than
+    ``slow_orbits`` orbits (None: never), and the status for the points without a verdict
+    (``no_equilibrium``, ``folded``, ``error``).  Works on sweep tables with or without the
+    ``status`` and ``efold_orbits`` columns (older CSVs).
+
+    Examples
+    --------
+    >>> import pandas as pd
+    >>> df = pd.DataFrame({"verdict": ["asymptotically_stable"] * 2 + ["error", "unstable"],
+    ...                    "max_real_per_wc": [-1e-5, -0.1, np.nan, 0.2],
+    ...                    "status": ["ok", "ok", "no_equilibrium", "ok"]})
+    >>> map_categories(df).tolist()
+    ['slow', 'asymptotically_stable', 'no_equilibrium', 'unstable']
+    """
+    verdict = df["verdict"].astype(str).to_numpy()
+    status = df["status"].astype(str).to_numpy() if "status" in df else np.full(len(df), "ok")
+    cat = np.where(np.isin(verdict, list(VERDICT_COLORS)), verdict, "error").astype(object)
+    if slow_orbits is not None:
+        with np.errstate(invalid="ignore"):
+            slow = (cat == "asymptotically_stable") & (efold_orbits(df) > slow_orbits)
+        cat[slow] = "slow"
+    cat[status == "folded"] = "folded"
+    cat[(status == "error") | (verdict == "error")] = "error"
+    cat[_no_equilibrium(df)] = "no_equilibrium"
+    return cat.astype(str)
+
+
+def _line_cells(code: np.ndarray, k: int, axis: int) -> np.ndarray:
+    """Cells of category ``k`` whose both neighbours along ``axis`` are of another one."""
+    m = code == k
+    if m.shape[axis] < 3:
+        return np.zeros_like(m)
+    pad = np.zeros_like(m).take([0], axis=axis)
+    before = np.concatenate([pad, m.take(range(m.shape[axis] - 1), axis=axis)], axis=axis)
+    after = np.concatenate([m.take(range(1, m.shape[axis]), axis=axis), pad], axis=axis)
+    return m & ~before & ~after
+
+
+def _runs(mask_1d: np.ndarray):
+    idx = np.flatnonzero(mask_1d)
+    if not len(idx):
+        return []
+    breaks = np.flatnonzero(np.diff(idx) > 1)
+    starts = np.concatenate([[idx[0]], idx[breaks + 1]])
+    stops = np.concatenate([idx[breaks], [idx[-1]]])
+    return list(zip(starts, stops, strict=True))
+
+
+def _plain_log_ticks(axis, values) -> None:
+    """Plain numbers (20, 50, 100, not 2 x 10^1) on a log axis spanning few decades."""
+    from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter
+
+    v = np.asarray(values, dtype=float)
+    if np.log10(v.max() / v.min()) > 3.0:
+        return
+    axis.set_major_locator(LogLocator(subs=(1.0, 2.0, 5.0)))
+    axis.set_major_formatter(FuncFormatter(lambda t, _: f"{t:g}"))
+    axis.set_minor_formatter(NullFormatter())
+
+
+def _scaled_ticks(axis, factor: float) -> None:
+    from matplotlib.ticker import FuncFormatter
+
+    axis.set_major_formatter(FuncFormatter(lambda t, _: f"{t * factor:g}"))
+
+
+def _label_contour(ax, segs, text: str, placed: list) -> bool:
+    """Put ``text`` beside (not on) the longest of a level's lines, 85 % along it; not on a
+    line shorter than 60 px, nor within 40 px of a label already ``placed`` (display
+    coordinates, appended to)."""
+    segs = [s for s in segs if len(s) > 1]
+    if not segs:
+        return False
+    disp = [ax.transData.transform(s) for s in segs]
+    lengths = [np.sum(np.hypot(*np.diff(d, axis=0).T)) for d in disp]
+    if max(lengths) < 60.0:
+        return False
+    d = disp[int(np.argmax(lengths))]
+    cum = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(d, axis=0).T))])
+    j = int(np.clip(np.searchsorted(cum, 0.85 * cum[-1]), 1, len(d) - 1))
+    tangent = d[j] - d[j - 1]
+    tangent = tangent / (np.hypot(*tangent) or 1.0)
+    normal = np.array([-tangent[1], tangent[0]])
+    if normal[1] < 0:  # above the line
+        normal = -normal
+    at = d[j] + 12.0 * normal
+    if any(np.hypot(*(at - p)) < 40.0 for p in placed):
+        return False
+    placed.append(at)
+    xy = ax.transData.inverted().transform(d[j])
+    ax.annotate(text, xy=xy, xytext=tuple(9.0 * normal), textcoords="offset points",
+                ha="center", va="center", fontsize=_FONT - 1, rotation=0,
+                bbox=dict(boxstyle="round,pad=0.15", fc="white", ec="none", alpha=0.85),
+                zorder=4)
+    return True
+
+
+def _decade_text(v: float) -> str:
+    e = round(float(np.log10(abs(v))))
+    return f"{'-' if v < 0 else ''}1e{e}"
+
+
 def stability_map(df, x: str, y: str, ax=None, logx: bool | None = None,
-                  logy: bool | None = None, contours: bool = True):
-    """Regions coloured by verdict over two axes, with contours of ``max_real_per_wc``.
+                  logy: bool | None = None, contours: bool = True,
+                  slow_orbits: float | None = SLOW_ORBITS, boundaries=None):
+    """Regions by verdict over two axes, with contours of ``max_real_per_wc``.
+
+    The regions are drawn from a smooth indicator, not as grid cells: each category's
+    indicator (1 at its points, 0 elsewhere) is interpolated bilinearly onto a grid a few
+    times finer, and every fine cell takes the category with the largest value, so a
+    boundary runs between the sweep points instead of along cell edges.  A drift or an
+    undamped ("stable") verdict found only on one grid line, with other verdicts on both
+    sides (a square plate on an aspect-ratio axis), exists only on that line: it is drawn as
+    a line, and the regions beside it are continued up to it.
 
     Parameters
     ----------
     df : pandas.DataFrame
-        A grid sweep (:func:`gyricstab.analysis.sweep.sweep`).
+        A grid sweep (:func:`gyricstab.analysis.sweep.sweep`), or its CSV read back; the
+        ``status`` and ``efold_orbits`` columns are used where present.
     x, y : str
         Axis columns.
     ax : matplotlib Axes, optional
     logx, logy : bool, optional
         Logarithmic axes (default: when the values are geometrically spaced).
     contours : bool
-        Draw contours of the largest real part / w_c: solid where > 0 (growth), dashed
-        where < 0 (decay).
+        Draw contours of the largest real part / w_c at whole decades: solid where > 0
+        (growth), dashed where < 0 (decay), each labelled beside its line.
+    slow_orbits : float or None
+        Shade asymptotically stable points whose slowest mode needs more than this many
+        orbits to decay by a factor e apart ("damped slower than N orbits"); None: do not.
+    boundaries : sequence of pandas.DataFrame, optional
+        Traced boundary curves (:func:`gyricstab.boundary` with ``along``) drawn over the map
+        with :func:`gyricstab.analysis.boundary.draw_boundary`, on this map's axes.
 
     Returns
     -------
     matplotlib.axes.Axes
+
+    Examples
+    --------
+    >>> import matplotlib
+    >>> matplotlib.use("Agg")
+    >>> import pandas as pd
+    >>> g = pd.DataFrame([(a, b) for a in (0.8, 0.9, 1.0, 1.1, 1.2) for b in (1.0, 2.0, 3.0)],
+    ...                  columns=["a", "b"])
+    >>> g["verdict"] = np.where(g["a"] < 1.0, "unstable",
+    ...                         np.where(g["a"] == 1.0, "drift", "asymptotically_stable"))
+    >>> g["max_real_per_wc"] = np.where(g["a"] < 1.0, 0.1, -0.1)
+    >>> from matplotlib.figure import Figure
+    >>> ax = stability_map(g, "a", "b", ax=Figure().subplots())
+    >>> [t.get_text() for t in ax.get_legend().get_texts()][:3]
+    ['asymptotically stable', 'drift (Jordan block)\\non a line only', 'unstable']
     """
     from matplotlib.colors import ListedColormap
     from matplotlib.lines import Line2D
     from matplotlib.patches import Patch
+    from scipy.ndimage import gaussian_filter, map_coordinates
 
     ax = _new_ax(ax)
     xs = np.unique(df[x].to_numpy(float))
@@ -174,59 +370,183 @@ def stability_map(df, x: str, y: str, ax=None, logx: bool | None = None,
     logx = _is_log(xs) if logx is None else logx
     logy = _is_log(ys) if logy is None else logy
     names = list(VERDICT_COLORS)
-    code = np.full((len(ys), len(xs)), np.nan)
-    zre = np.full((len(ys), len(xs)), np.nan)
+    cats = map_categories(df, slow_orbits)
     ix = np.searchsorted(xs, df[x].to_numpy(float))
     iy = np.searchsorted(ys, df[y].to_numpy(float))
-    code[iy, ix] = [names.index(v) if v in names else names.index("error") for v in df["verdict"]]
+    code = np.full((len(ys), len(xs)), -1)
+    code[iy, ix] = [names.index(c) for c in cats]
+    zre = np.full((len(ys), len(xs)), np.nan)
     zre[iy, ix] = df["max_real_per_wc"].to_numpy(float)
+    fx, fy = _index_to_data(xs, logx), _index_to_data(ys, logy)
+
+    # drift / undamped verdicts on one grid line only: lines, not bands
+    line_v = {k: _line_cells(code, names.index(k), 1) for k in _LINE_VERDICTS}
+    line_h = {k: _line_cells(code, names.index(k), 0) & ~line_v[k] for k in _LINE_VERDICTS}
+    weight = (code >= 0).astype(float)
+    for k in _LINE_VERDICTS:
+        weight[line_v[k] | line_h[k]] = 0.0
+
+    # the smooth-indicator fill, on a grid `f` times finer (fine cells never sit on a node)
+    f = int(np.clip(480 // max(len(xs), len(ys)), 1, 16))
+    ux = -0.5 + (np.arange(len(xs) * f) + 0.5) / f
+    uy = -0.5 + (np.arange(len(ys) * f) + 0.5) / f
+    UY, UX = np.meshgrid(uy, ux, indexing="ij")
+    coords = np.array([UY, UX])
+    # a Gaussian of 0.6 grid spacings smooths the staircase of a diagonal boundary into a
+    # line, and keeps a band two points wide
+    sigma = 0.6 * f
+
+    def smooth(z):
+        return gaussian_filter(map_coordinates(z, coords, order=1, mode="nearest"), sigma,
+                               mode="nearest")
+
+    wfine = smooth(weight)
+    present = [k for k in range(len(names)) if np.any((code == k) & (weight > 0))]
+    fill = np.full(UX.shape, np.nan)
+    if present:
+        score = np.array([smooth((code == k) * weight) for k in present])
+        fill = np.asarray(present, dtype=float)[np.argmax(score, axis=0)]
+        fill[wfine <= 1e-12] = np.nan
+    ex = fx(-0.5 + np.arange(len(xs) * f + 1) / f)
+    ey = fy(-0.5 + np.arange(len(ys) * f + 1) / f)
     cmap = ListedColormap([VERDICT_COLORS[n] for n in names])
-    ax.pcolormesh(_edges(xs, logx), _edges(ys, logy), code, cmap=cmap, vmin=-0.5,
-                  vmax=len(names) - 0.5, shading="flat")
+    ax.pcolormesh(ex, ey, fill, cmap=cmap, vmin=-0.5, vmax=len(names) - 0.5,
+                  shading="flat", rasterized=True)
+    ax.set_xlim(ex[0], ex[-1])
+    ax.set_ylim(ey[0], ey[-1])
     if logx:
         ax.set_xscale("log")
+        _plain_log_ticks(ax.xaxis, ex)
     if logy:
         ax.set_yscale("log")
-    present = {v if v in names else "error" for v in df["verdict"]}  # no_equilibrium too
-    handles = [Patch(facecolor=VERDICT_COLORS[n], label=_VERDICT_TEXT[n])
-               for n in names if n in present]
+        _plain_log_ticks(ax.yaxis, ey)
+    if x in _SHOWN_SCALE:
+        _scaled_ticks(ax.xaxis, _SHOWN_SCALE[x])
+    if y in _SHOWN_SCALE:
+        _scaled_ticks(ax.yaxis, _SHOWN_SCALE[y])
+
+    text = {k: v.format(n=slow_orbits or 0) if k == "slow" else v
+            for k, v in VERDICT_TEXT.items()}
+    shown = set(cats)
+    handles = []
+    for k in names:
+        if k not in shown:
+            continue
+        kk = names.index(k)
+        if k in _LINE_VERDICTS and not np.any((code == kk) & (weight > 0)):
+            runs = [(a, b) for i in range(len(xs)) for a, b in _runs(line_v[k][:, i])]
+            if np.any(line_h[k]) or any(b > a or len(ys) == 1 for a, b in runs):
+                handles.append(Line2D([], [], color=VERDICT_COLORS[k], lw=3.0,
+                                      label=text[k] + "\non a line only"))
+            if len(ys) > 1 and any(a == b for a, b in runs):
+                handles.append(Line2D([], [], color=VERDICT_COLORS[k], marker="D", mec="k",
+                                      mew=0.6, ms=6, ls="none",
+                                      label=text[k] + "\nat single points"))
+        else:
+            handles.append(Patch(facecolor=VERDICT_COLORS[k], label=text[k]))
+    for k in _LINE_VERDICTS:
+        c = VERDICT_COLORS[k]
+        for i in range(len(xs)):
+            for a, b in _runs(line_v[k][:, i]):
+                if a == b and len(ys) > 1:  # alone on both lines: a point
+                    ax.plot([xs[i]], [ys[a]], "D", color=c, mec="k", mew=0.6, ms=6,
+                            zorder=3)
+                    continue
+                ax.plot([xs[i]] * 2, [fy(a - 0.5), fy(b + 0.5)], color=c, lw=3.0,
+                        solid_capstyle="butt", zorder=3)
+        for j in range(len(ys)):
+            for a, b in _runs(line_h[k][j, :]):
+                ax.plot([fx(a - 0.5), fx(b + 0.5)], [ys[j]] * 2, color=c, lw=3.0,
+                        solid_capstyle="butt", zorder=3)
+
+    if "status" in df:
+        lim = (df["status"].astype(str) == "precision_limited").to_numpy()
+        if lim.any():
+            ax.scatter(df[x].to_numpy(float)[lim], df[y].to_numpy(float)[lim], marker="x",
+                       s=12, color="k", lw=0.8, zorder=4)
+            handles.append(Line2D([], [], color="k", marker="x", ls="none", ms=5,
+                                  label="precision limited\n(the message says why)"))
+
     if contours and len(xs) > 1 and len(ys) > 1 and np.isfinite(zre).sum() > 3:
         X, Y = np.meshgrid(xs, ys)
-        finite = zre[np.isfinite(zre)]
-        pos, neg = finite[finite > 0], -finite[finite < 0]
         drawn = False
-        for vals, sign, style in ((pos, 1.0, "solid"), (neg, -1.0, "dashed")):
-            if not len(vals):
+        placed: list = []
+        for sign, style in ((1.0, "solid"), (-1.0, "dashed")):
+            with np.errstate(divide="ignore", invalid="ignore"):
+                lg = np.where(np.isfinite(zre) & (sign * zre > 0), np.log10(sign * zre),
+                              np.nan)
+            good = lg[np.isfinite(lg)]
+            if len(good) < 2 or good.max() - good.min() < 1e-9:
                 continue
-            lo, hi = np.floor(np.log10(vals.min())), np.ceil(np.log10(vals.max()))
-            dec = 10.0 ** np.arange(lo, hi + 1)
+            dec = np.arange(np.ceil(good.min()), np.floor(good.max()) + 1)
             if len(dec) > 4:
                 dec = dec[:: int(np.ceil(len(dec) / 4))]
-            levels = np.sort(sign * dec)
-            field = np.ma.masked_where(~np.isfinite(zre) | (sign * zre <= 0), zre)
-            cs = ax.contour(X, Y, field, levels=levels, colors="k",
-                            linestyles=style, linewidths=0.8)
-            if len(cs.allsegs) and any(len(s) for s in cs.allsegs):
-                ax.clabel(cs, fmt=lambda v: f"{v:+.0e}", fontsize=7)
-                drawn = True
+            if not len(dec):
+                continue
+            cs = ax.contour(X, Y, np.ma.masked_invalid(lg), levels=dec, colors="k",
+                            linestyles=style, linewidths=0.9, zorder=3)
+            for level, segs in zip(cs.levels, cs.allsegs, strict=True):
+                if any(len(s) > 1 for s in segs):
+                    _label_contour(ax, segs, _decade_text(sign * 10.0 ** level), placed)
+                    drawn = True
         if drawn:
-            handles += [Line2D([], [], color="k", lw=0.8, label="max Re $\\lambda$ / $w_c$ > 0"),
-                        Line2D([], [], color="k", lw=0.8, ls="--",
-                               label="max Re $\\lambda$ / $w_c$ < 0")]
-    ax.set_xlabel(axis_label(x))
-    ax.set_ylabel(axis_label(y))
-    ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8,
-              title="verdict", title_fontsize=8, frameon=False)
+            handles += [Line2D([], [], color="k", lw=0.9,
+                               label="max Re $\\lambda$ / $w_c$ > 0\n(contours at decades)"),
+                        Line2D([], [], color="k", lw=0.9, ls="--",
+                               label="max Re $\\lambda$ / $w_c$ < 0\n(contours at decades)")]
+    if boundaries:
+        from .boundary import draw_boundary
+
+        for i, curve in enumerate(boundaries):
+            draw_boundary(curve, ax=ax, x=x, y=y, color="k",
+                          label="boundary (traced)" if i == 0 else None)
+        handles.append(Line2D([], [], color="k", lw=1.5, label="boundary (traced)"))
+    ax.set_xlabel(axis_label(x), fontsize=_FONT + 1)
+    ax.set_ylabel(axis_label(y), fontsize=_FONT + 1)
+    ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=_FONT,
+              title="verdict", title_fontsize=_FONT, frameon=False)
     return ax
 
 
-def _branch_labels(modes):
-    return modes.groupby("branch")["label"].agg(lambda s: s.value_counts().index[0])
+def branch_labels(modes) -> dict:
+    """One distinct legend label per tracked branch of a modes table.
+
+    A branch is called by its most frequent mode label; where two branches share one, the
+    branch present at most points keeps it and the others get a number after it (``P1
+    axial``, ``P1 axial (2)``; equal counts: by mean frequency), so that the legend has one
+    entry per branch and no two alike.
+
+    Examples
+    --------
+    >>> import pandas as pd
+    >>> m = pd.DataFrame({"branch": [0, 1, 2, 0, 1, 2, 1],
+    ...                   "label": ["yaw", "P1 axial", "P1 axial"] * 2 + ["P1 axial"],
+    ...                   "frequency_per_wc": [0.6, 20, 23, 0.6, 20, 23, 20]})
+    >>> branch_labels(m)
+    {0: 'yaw', 1: 'P1 axial', 2: 'P1 axial (2)'}
+    """
+    top = modes.groupby("branch")["label"].agg(lambda s: s.value_counts().index[0])
+    freq = modes.groupby("branch")["frequency_per_wc"].mean()
+    count = modes.groupby("branch").size()
+    out = {}
+    for label, grp in top.groupby(top):
+        bs = sorted(grp.index, key=lambda b: (-count[b], freq[b], b))
+        for r, b in enumerate(bs):
+            out[b] = label if r == 0 else f"{label} ({r + 1})"
+    return {b: out[b] for b in sorted(out)}
+
+
+def _branch_styles(n: int) -> list:
+    """``n`` distinct (colour, line style) pairs: the Okabe-Ito colours (black last),
+    solid, then dashed, then dotted."""
+    styles = ("-", "--", ":", "-.")
+    return [(OKABE_ITO[i % len(OKABE_ITO)], styles[(i // len(OKABE_ITO)) % len(styles)])
+            for i in range(n)]
 
 
 def loci(modes, x: str, ax=None, quantity: str = "frequency_per_wc", logx: bool | None = None,
-         logy: bool | None = None, min_points: int = 2):
-    """Mode loci over one axis: one line per tracked branch, coloured by mode label.
+         logy: bool | None = None, min_points: int = 2, legend: bool = True):
+    """Mode loci over one axis: one line per tracked branch, each its own colour and style.
 
     Parameters
     ----------
@@ -238,42 +558,44 @@ def loci(modes, x: str, ax=None, quantity: str = "frequency_per_wc", logx: bool 
         ``frequency_per_wc``, ``frequency_rad_s``, ``damping_ratio`` or ``growth_rate_rad_s``.
     min_points : int
         Branches present at fewer points are drawn as markers only.
+    legend : bool
+        One legend entry per branch (:func:`branch_labels`).
 
     Returns
     -------
     matplotlib.axes.Axes
     """
     ax = _new_ax(ax)
-    labels = _branch_labels(modes)
-    kinds = sorted(set(labels))
-    import matplotlib
-
-    cmap = matplotlib.colormaps["tab10"]
-    color = {k: cmap(i % 10) for i, k in enumerate(kinds)}
+    labels = branch_labels(modes)
+    style = dict(zip(labels, _branch_styles(len(labels)), strict=True))
     yv = modes[quantity].to_numpy(float)
     logy = (quantity == "damping_ratio" and np.all(yv[np.isfinite(yv)] > 0)) \
         if logy is None else logy
+    from matplotlib.lines import Line2D
+
+    handles = []
     for b, grp in modes.groupby("branch"):
         g = grp.sort_values(x)
-        style = "-" if len(g) >= min_points else "none"
-        ax.plot(g[x], g[quantity], linestyle=style, marker=".", ms=3, lw=1.2,
-                color=color[labels[b]])
+        color, ls = style[b]
+        line = ls if len(g) >= min_points else "none"
+        ax.plot(g[x], g[quantity], linestyle=line, marker=".", ms=2.5, lw=1.4, color=color)
+        handles.append(Line2D([], [], color=color, ls=ls, lw=1.8, label=labels[b]))
     logx = _is_log(modes[x]) if logx is None else logx
     if logx:
         ax.set_xscale("log")
     if logy:
         ax.set_yscale("log")
-    from matplotlib.lines import Line2D
-
-    ax.legend(handles=[Line2D([], [], color=color[k], lw=1.5, label=k) for k in kinds],
-              loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8, frameon=False,
-              title="mode (dominant coordinate)", title_fontsize=8)
-    ax.set_xlabel(axis_label(x))
+    if legend:
+        ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.01, 1.0),
+                  fontsize=_FONT, frameon=False, title="mode (dominant coordinate)",
+                  title_fontsize=_FONT)
+    ax.set_xlabel(axis_label(x), fontsize=_FONT + 1)
     ax.set_ylabel({"frequency_per_wc": "frequency / $w_c$",
                    "frequency_rad_s": "frequency [rad/s]",
                    "damping_ratio": "damping ratio $\\zeta$",
                    "growth_rate_rad_s": "growth rate Re $\\lambda$ [rad/s]"}.get(quantity,
-                                                                                  quantity))
+                                                                                  quantity),
+                  fontsize=_FONT + 1)
     return ax
 
 
@@ -285,43 +607,118 @@ def _lagrange_debra_delp(k1, k3):
     return pitch & (k3 > 0), pitch & rollyaw & (k1 < 0)
 
 
-def k1k3_plane(df, ax=None):
+_MARKERS = {"asymptotically_stable": "o", "slow": "o", "stable": "s", "drift": "D",
+            "unstable": "^"}
+
+
+def k1k3_plane(df, ax=None, slow_orbits: float | None = SLOW_ORBITS):
     """The (k1, k3) plane of the rigid gravity-gradient body, with the sweep's points.
 
     ``k1 = (I2 - I3)/I1``, ``k3 = (I2 - I1)/I3`` of the system inertia at each point; the
     Lagrange region (``k1 > k3 > 0``: I2 > I1 > I3) and the DeBra–Delp region (k1, k3 < 0
     with the roll–yaw conditions) are where a rigid body with the same inertia is stable.
+    They are hatched in greys, so that the points, coloured and shaped by verdict (the map's
+    colours), stand out.  Where points of different verdicts fall on the same (k1, k3), the
+    verdict groups are drawn a few points apart vertically so that each stays visible.
 
     Returns
     -------
     matplotlib.axes.Axes
+
+    Examples
+    --------
+    >>> import matplotlib
+    >>> matplotlib.use("Agg")
+    >>> import pandas as pd
+    >>> df = pd.DataFrame({"k1": [0.5, 0.5], "k3": [0.2, 0.2], "status": ["ok", "ok"],
+    ...                    "verdict": ["asymptotically_stable", "unstable"],
+    ...                    "max_real_per_wc": [-0.1, 0.1]})
+    >>> from matplotlib.figure import Figure
+    >>> ax = k1k3_plane(df, ax=Figure().subplots())
+    >>> [t.get_text() for t in ax.get_legend().get_texts()]
+    ['Lagrange region', 'DeBra–Delp region', 'asymptotically stable', 'unstable']
+    >>> ax.get_legend().get_title().get_text()
+    'sweep points (verdicts offset 5 pt\\nwhere they coincide)'
     """
     from matplotlib.patches import Patch
+    from matplotlib.transforms import offset_copy
 
     ax = _new_ax(ax)
     g = np.linspace(-1.0, 1.0, 801)
     K1, K3 = np.meshgrid(g, g)
     lag, ddl = _lagrange_debra_delp(K1, K3)
-    ax.contourf(K1, K3, lag.astype(float), levels=[0.5, 1.5], colors=["#c7e9c0"])
-    ax.contourf(K1, K3, ddl.astype(float), levels=[0.5, 1.5], colors=["#9ecae1"])
+    regions = (("Lagrange region", lag, "#E4E4E4", "////"),
+               ("DeBra–Delp region", ddl, "#F2F2F2", "\\\\"))
+    handles = []
+    for label, mask, face, hatch in regions:
+        cs = ax.contourf(K1, K3, mask.astype(float), levels=[0.5, 1.5], colors=[face],
+                         hatches=[hatch])
+        cs.set_edgecolor("#9A9A9A")
+        handles.append(Patch(facecolor=face, edgecolor="#9A9A9A", hatch=hatch, label=label))
     ax.plot([-1, 1], [-1, 1], color="0.5", lw=0.8)
     ax.axhline(0, color="0.5", lw=0.8)
     ax.axvline(0, color="0.5", lw=0.8)
-    handles = [Patch(facecolor="#c7e9c0", label="Lagrange region"),
-               Patch(facecolor="#9ecae1", label="DeBra–Delp region")]
-    ok = df[df["status"] == "ok"]
-    for v, grp in ok.groupby("verdict"):
-        h = ax.scatter(grp["k1"], grp["k3"], s=14, color=VERDICT_COLORS.get(v, "k"),
-                       edgecolors="k", linewidths=0.3, label=_VERDICT_TEXT.get(v, v), zorder=3)
+    has = df["verdict"].astype(str).isin(list(_MARKERS)).to_numpy().copy()
+    if "status" in df:
+        has &= df["status"].astype(str).isin(["ok", "precision_limited"]).to_numpy()
+    pts = df[has]
+    cats = map_categories(pts, slow_orbits)
+    present = [k for k in _MARKERS if k in set(cats)]
+    key = np.round(pts[["k1", "k3"]].to_numpy(float), 3)
+    sets = [{tuple(r) for r in key[cats == k]} for k in present]
+    coincide = any(a & b for i, a in enumerate(sets) for b in sets[i + 1:])
+    text = {k: v.format(n=slow_orbits or 0) if k == "slow" else v
+            for k, v in VERDICT_TEXT.items()}
+    for i, k in enumerate(present):
+        dy = 5.0 * (i - (len(present) - 1) / 2.0) if coincide else 0.0
+        tr = offset_copy(ax.transData, fig=ax.figure, x=0.0, y=dy, units="points")
+        sel = cats == k
+        h = ax.scatter(pts["k1"].to_numpy(float)[sel], pts["k3"].to_numpy(float)[sel],
+                       s=30, marker=_MARKERS[k], color=VERDICT_COLORS[k], edgecolors="k",
+                       linewidths=0.6, label=text[k], zorder=3, transform=tr)
         handles.append(h)
     ax.set_xlim(-1, 1)
     ax.set_ylim(-1, 1)
     ax.set_aspect("equal")
-    ax.set_xlabel("$k_1 = (I_2 - I_3)/I_1$")
-    ax.set_ylabel("$k_3 = (I_2 - I_1)/I_3$")
-    ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8,
-              frameon=False, title="sweep points: verdict", title_fontsize=8)
+    ax.set_xlabel("$k_1 = (I_2 - I_3)/I_1$", fontsize=_FONT + 1)
+    ax.set_ylabel("$k_3 = (I_2 - I_1)/I_3$", fontsize=_FONT + 1)
+    title = "sweep points (verdicts offset 5 pt\nwhere they coincide)" if coincide \
+        else "sweep points: verdict"
+    ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=_FONT,
+              frameon=False, title=title, title_fontsize=_FONT)
     return ax
+
+
+def _thin_symlog_ticks(ax, values, most: int = 7) -> None:
+    """At most ``most`` decades labelled on a symmetric-log axis (0 always), so that the
+    labels do not run into each other."""
+    from matplotlib.ticker import FixedLocator, FuncFormatter, NullLocator
+
+    v = np.asarray(values, dtype=float)
+    v = v[np.isfinite(v)]
+    if not len(v):
+        return
+    lo, hi = float(np.min(v)), float(np.max(v))
+    lin = ax.xaxis.get_transform().linthresh
+    ticks = [0.0]
+    for sign, end in ((-1.0, -lo), (1.0, hi)):
+        if end > lin:
+            dec = np.arange(np.ceil(np.log10(lin)), np.floor(np.log10(end)) + 1)
+            ticks += [sign * 10.0 ** d for d in dec]
+    ticks = sorted(ticks)
+    step = int(np.ceil(len(ticks) / most))
+    keep = ticks[::-1][::step][::-1] if hi <= lin else ticks[::step]
+    if 0.0 not in keep:
+        keep = sorted([*keep, 0.0])
+    ax.xaxis.set_major_locator(FixedLocator(keep))
+    ax.xaxis.set_minor_locator(NullLocator())
+
+    def fmt(t, _):
+        if t == 0:
+            return "0"
+        return f"{'-' if t < 0 else ''}$10^{{{round(float(np.log10(abs(t))))}}}$"
+
+    ax.xaxis.set_major_formatter(FuncFormatter(fmt))
 
 
 def eigenvalue_plane(modes, color_by: str, ax=None, log_color: bool | None = None):
@@ -349,6 +746,7 @@ def eigenvalue_plane(modes, color_by: str, ax=None, log_color: bool | None = Non
     finite = np.abs(re[np.isfinite(re) & (re != 0)])
     lin = max(float(np.min(finite)), 1e-12) if len(finite) else 1e-6
     ax.set_xscale("symlog", linthresh=lin)
+    _thin_symlog_ticks(ax, re)
     ax.axvline(0, color="0.5", lw=0.8)
     ax.set_xlabel("Re $\\lambda$ / $w_c$ (symmetric log)")
     ax.set_ylabel("Im $\\lambda$ / $w_c$")
@@ -365,7 +763,9 @@ class ChartData:
 
     ``points`` is the points table, ``modes`` the modes table (each None when the kind does
     not draw it), ``x`` and ``y`` the axis columns (``y`` None when not given), ``logs`` the
-    log flag of each axis column (None: decide from the values).
+    log flag of each axis column (None: decide from the values), ``boundaries`` traced
+    boundary curves to draw over a map, ``slow_orbits`` the slow-damping shade's number of
+    orbits (None: no shade).
     """
 
     points: Any
@@ -373,6 +773,8 @@ class ChartData:
     x: str
     y: str | None
     logs: Mapping[str, bool | None]
+    boundaries: Any = None
+    slow_orbits: float | None = SLOW_ORBITS
 
 
 @dataclass(frozen=True)
@@ -395,6 +797,9 @@ class ChartKind:
         Figure size [inch].
     summary : str
         One line saying what it shows.
+    title : str
+        The chart's title made from the one given (``{title}``), so that two kinds drawn from
+        the same sweep are told apart.
 
     Examples
     --------
@@ -410,27 +815,29 @@ class ChartKind:
     options: tuple[str, ...]
     figsize: tuple[float, float]
     summary: str
+    title: str = "{title}"
 
 
 def _draw_map(fig, data: ChartData):
     ax = fig.subplots()
     stability_map(data.points, data.x, data.y, ax=ax, logx=data.logs.get(data.x),
-                  logy=data.logs.get(data.y))
+                  logy=data.logs.get(data.y), slow_orbits=data.slow_orbits,
+                  boundaries=data.boundaries)
     return ax
 
 
 def _draw_loci(fig, data: ChartData):
     a1, a2 = fig.subplots(2, 1, sharex=True)
     loci(data.modes, data.x, ax=a1, quantity="frequency_per_wc", logx=data.logs.get(data.x))
-    loci(data.modes, data.x, ax=a2, quantity="damping_ratio", logx=data.logs.get(data.x))
+    loci(data.modes, data.x, ax=a2, quantity="damping_ratio", logx=data.logs.get(data.x),
+         legend=False)
     a1.set_xlabel("")
-    a2.get_legend().remove()
     return a1
 
 
 def _draw_k1k3(fig, data: ChartData):
     ax = fig.subplots()
-    k1k3_plane(data.points, ax=ax)
+    k1k3_plane(data.points, ax=ax, slow_orbits=data.slow_orbits)
     return ax
 
 
@@ -447,12 +854,15 @@ def _draw_eigenvalues(fig, data: ChartData):
 CHARTS: Mapping[str, ChartKind] = MappingProxyType({k.name: k for k in (
     ChartKind("map", _draw_map, ("points",), ("y",), (8.0, 5.5),
               "stability map over two axes: regions by verdict, contours of max Re / w_c"),
-    ChartKind("loci", _draw_loci, ("modes",), (), (8.0, 7.0),
-              "mode loci over one axis: frequency / w_c and damping ratio per branch"),
+    ChartKind("loci", _draw_loci, ("modes",), (), (8.5, 7.0),
+              "mode loci over one axis: frequency / w_c and damping ratio per branch",
+              "mode loci: {title}"),
     ChartKind("k1k3", _draw_k1k3, ("points",), (), (8.0, 5.5),
-              "the points in the rigid body's (k1, k3) plane"),
+              "the points in the rigid body's (k1, k3) plane",
+              "the points in the rigid body's (k1, k3) plane\n{title}"),
     ChartKind("eigenvalues", _draw_eigenvalues, ("modes",), (), (8.0, 5.5),
-              "eigenvalues in the complex plane, coloured by the first axis"),
+              "eigenvalues in the complex plane, coloured by the first axis",
+              "eigenvalues: {title}"),
 )})
 
 
@@ -477,7 +887,8 @@ def _chart_kind(kind: str) -> ChartKind:
 
 
 def save_chart(df, axes, kind: str, path, modes=None, x: str | None = None,
-               y: str | None = None, title: str | None = None, boundaries=()) -> Path:
+               y: str | None = None, title: str | None = None, boundaries=None,
+               slow_orbits: float | None = SLOW_ORBITS) -> Path:
     """Draw one chart of a sweep into a PNG (used by ``gyricstab sweep --chart`` and
     ``gyricstab plot``); returns the path.
 
@@ -496,9 +907,11 @@ def save_chart(df, axes, kind: str, path, modes=None, x: str | None = None,
     x, y : str, optional
         Axis columns (default: the first and second axes).
     title : str, optional
+        Made into the kind's own title (:attr:`ChartKind.title`).
     boundaries : sequence of pandas.DataFrame, optional
-        Traced boundary curves (:func:`~gyricstab.boundary` with ``along``) drawn over a map
-        whose axes are their two columns (:func:`~gyricstab.analysis.boundarydraw.draw_boundary`).
+        Traced boundary curves drawn over a map (:func:`stability_map`).
+    slow_orbits : float or None
+        The slow-damping shade of maps and (k1, k3) charts (:func:`stability_map`).
 
     Raises
     ------
@@ -539,16 +952,11 @@ def save_chart(df, axes, kind: str, path, modes=None, x: str | None = None,
                               "(a modes CSV of the sweep, or its DataFrame)")
         mdf = modes if hasattr(modes, "columns") else read_sweep(modes)
     data = ChartData(points=df if "points" in chart.tables else None, modes=mdf, x=x, y=y,
-                     logs=logs)
+                     logs=logs, boundaries=boundaries, slow_orbits=slow_orbits)
     fig = Figure(figsize=chart.figsize, layout="constrained")
     ax = chart.draw(fig, data)
-    for curve in boundaries if "y" in chart.options else ():
-        if {x, y} <= set(curve.columns):
-            from .boundarydraw import draw_boundary
-
-            draw_boundary(curve, ax, x=x, y=y, color="k")
     if title:
-        ax.set_title(title, fontsize=9)
+        ax.set_title(chart.title.format(title=title), fontsize=_FONT + 1)
     path.parent.mkdir(parents=True, exist_ok=True)
     with atomic_path(path) as tmp:
         fig.savefig(tmp, dpi=120)
