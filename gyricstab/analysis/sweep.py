@@ -96,7 +96,7 @@ from ..model.status import (
 )
 from ..model.system import TetheredSystem
 from ..theory.classify import classify_batch
-from ..theory.modes import coordinate_label, mode_labels
+from ..theory.modes import mode_labels
 from ..theory.spectral import (
     ZERO_RTOL,
     krein_energy,
