@@ -204,7 +204,7 @@ def test_sweep_with_a_boundary_table_writes_it_and_hands_it_to_the_chart(tmp_pat
     seen = []
 
     def save_chart(df, axes, kind, path, modes=None, x=None, y=None, title=None,
-                   boundaries=None):
+                   boundaries=None, slow_orbits=None):
         seen.append((kind, boundaries))
         return Path(path)
 
