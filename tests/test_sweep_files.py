@@ -252,6 +252,8 @@ def test_a_tail_beyond_the_last_recorded_chunk_is_cut_and_the_run_resumes(
     assert "resuming" in err and "6 of 9 points already done" in err
     assert out.read_bytes() == reference[1] and modes.read_bytes() == reference[2]
     assert df.attrs["fallback_rows"] == reference[0].attrs["fallback_rows"]
+    # a frame read back after a resume has the attrs of one kept in memory
+    assert df.attrs == reference[0].attrs and df.attrs["system"] is not None
 
 
 def test_a_changed_spec_restarts_and_says_so(tmp_path, interrupted, capsys):

@@ -1306,5 +1306,7 @@ def _result(plan: SweepPlan, stream, done: int, frames: list, fallback_rows: lis
         df = typed_points(empty_frame(plan.columns, COLUMNS), plan.columns)
     else:
         df = pd.concat(frames, ignore_index=True)
+    # the same attrs whether the frame was kept, read back after a resume, or empty
+    df.attrs.update(table_attrs(plan.columns, plan.system.name, plan.system.orbit.mean_motion))
     df.attrs["fallback_rows"] = tuple(sorted(fallback_rows))
     return df
