@@ -25,7 +25,7 @@ from gyricstab.analysis.sweep import (
     sweep_summary,
 )
 from gyricstab.analysis.sweepschema import DTYPES, FORMAT_VERSION, UNITS
-from gyricstab.errors import EquilibriumError, SlackTetherError
+from gyricstab.errors import EquilibriumError, ParameterError, SlackTetherError
 from gyricstab.model.spec import Axis, load_sweep
 from gyricstab.model.status import STATUSES
 from gyricstab.theory.stability import StabilityWarning
@@ -376,3 +376,16 @@ def test_no_row_status_outside_the_vocabulary():
                workers=1, progress=False)
     assert set(df["status"]) == {"no_equilibrium", "ok", "precision_limited"}
     assert set(df["status"]) <= set(STATUSES)
+
+
+def test_the_modes_table_in_memory_equals_the_one_written(tmp_path):
+    # issue 15: the modes table without a file, the same as the file's
+    axes = {"orbit.rate": [0.5, 1.0, 2.0], "tethers.damping": [50.0, 400.0]}
+    df, modes = sweep(PLATE, axes, workers=1, progress=False, modes=True, chunk_size=4)
+    sweep(PLATE, axes, workers=1, progress=False, path=tmp_path / "p.csv",
+          modes_path=tmp_path / "m.csv", chunk_size=4)
+    written = gs.read_sweep(tmp_path / "m.csv")
+    pd.testing.assert_frame_equal(modes.reset_index(drop=True), written, check_dtype=False)
+    assert len(modes) == 9 * len(df) and set(modes["point"]) == set(range(len(df)))
+    with pytest.raises(ParameterError, match="modes_path"):
+        sweep(PLATE, axes, progress=False, modes=True, path=tmp_path / "q.csv")

@@ -1006,7 +1006,7 @@ def _mode_frame(plan: SweepPlan, start: int, stop: int, mdata: list, tracker: _T
 def sweep(system, axes, mode: str = "grid", *, workers: int | None = None, client=None,
           scheduler: str | None = None, path=None, modes_path=None,
           chunk_size: int = DEFAULT_CHUNK_SIZE, progress: bool | None = None,
-          return_frame: bool = True):
+          return_frame: bool = True, modes: bool = False):
     """Sweep parameters of a system: one row per point (:data:`COLUMNS`).
 
     Parameters
@@ -1049,10 +1049,14 @@ def sweep(system, axes, mode: str = "grid", *, workers: int | None = None, clien
         counts of each verdict and status, the fallback rows); read the table back with
         :func:`gyricstab.read_sweep`.  The way to run a grid of more than
         :data:`MAX_FRAME_POINTS` points.
+    modes : bool
+        True: also return the modes table (:data:`MODE_COLUMNS`) in memory, as
+        ``(points, modes)``.  With ``path``, give ``modes_path`` too (a resumed sweep reads
+        the modes of its earlier chunks back from there).
 
     Returns
     -------
-    pandas.DataFrame or SweepSummary
+    pandas.DataFrame, (pandas.DataFrame, pandas.DataFrame) or SweepSummary
         Axis columns then :data:`COLUMNS`, one row per point, in point order.
         ``df.attrs["fallback_rows"]`` (a tuple of int, ascending) gives the row positions
         (0-based, in point order; ``df.iloc`` positions of the returned frame) of the points
@@ -1095,8 +1099,17 @@ def sweep(system, axes, mode: str = "grid", *, workers: int | None = None, clien
     plan = sweep_plan(system, axes, mode, check_values=False)
     inputs = [system] if isinstance(system, str | os.PathLike) else []
     workers = _check_run(plan, chunk_size, path, modes_path, workers, return_frame, inputs)
+    if not isinstance(modes, bool):
+        raise ParameterError("modes", modes, "True or False")
+    if modes and not return_frame:
+        raise ParameterError("modes", modes, "False with return_frame=False (the modes table "
+                             "is then streamed to modes_path)")
+    if modes and path is not None and modes_path is None:
+        raise ParameterError("modes_path", None, "a path for the modes table beside path, "
+                             "with modes=True")
     _check_values(plan)  # after the size: a huge grid is refused without a look at its values
-    want_modes = modes_path is not None
+    want_modes = modes_path is not None or modes
+    mframes: list = []
     own_client = None
     if scheduler is not None and client is None:
         own_client = client = dask_client(scheduler)  # before any file: a dead one fails here
@@ -1130,6 +1143,8 @@ def sweep(system, axes, mode: str = "grid", *, workers: int | None = None, clien
                                   fallback=fallback)
                 if keep:
                     frames.append(frame)
+                    if modes:
+                        mframes.append(mframe)
                 elif not return_frame:
                     for c in counts:
                         for v, m in frame[c].value_counts(sort=False).items():
@@ -1137,12 +1152,27 @@ def sweep(system, axes, mode: str = "grid", *, workers: int | None = None, clien
                 bar.update(b - a)
         finally:
             bar.close()
-        return _result(plan, stream, done, frames, fallback_rows, return_frame, counts)
+        df = _result(plan, stream, done, frames, fallback_rows, return_frame, counts)
+        if not modes:
+            return df
+        return df, _modes_result(stream, done, mframes)
     finally:
         if stream is not None:
             stream.close()
         if own_client is not None:
             own_client.close()
+
+
+def _modes_result(stream, done: int, mframes: list):
+    """The modes table returned with ``modes=True``: the chunks' tables, or (after a
+    resume) the modes file read back."""
+    import pandas as pd
+
+    if stream is not None and done:
+        return read_sweep(stream.files.modes_path)
+    if not mframes:
+        return pd.DataFrame(columns=list(MODE_COLUMNS))
+    return pd.concat(mframes, ignore_index=True)
 
 
 def sweep_summary(df) -> str:
