@@ -197,3 +197,18 @@ def test_the_shipped_kp_eccentricity_spec_is_a_floquet_sweep():
     assert is_eccentric(plan) and plan.shape == (19, 10)
     assert spec.chunk_size % plan.shape[-1] == 0      # whole lines of e per chunk
     assert plan.columns == ["preset.pitch_ratio", "orbit.eccentricity"]
+
+
+def test_a_pitch_ratio_line_across_the_first_tongue_is_the_planar_reference():
+    """At e = 0.1 the planar reference's tongue is 0.0760 < k_p < 0.1049 (first order:
+    1/12 -+ e/8 = 0.0708, 0.0958): the sweep through preset.pitch_ratio is stable outside,
+    unstable inside with the reference's largest pitch multiplier."""
+    from floquet_systems import pitch_multipliers, pitch_periodic
+
+    df = sweep({"family": "plate_antenna", **RIGID}, {"orbit.eccentricity": [0.1],
+               "preset.pitch_ratio": [0.07, 0.09, 0.11]}, workers=1, progress=False)
+    assert df["verdict"].tolist() == ["stable", "unstable", "stable"]
+    assert df["message"][1].startswith("the pitch multiplier")
+    ref = np.abs(pitch_multipliers(0.09, 0.1, pitch_periodic(0.09, 0.1))).max()
+    assert abs(df["max_multiplier_modulus"][1] / ref - 1.0) < 1e-3
+    assert (abs(df["max_multiplier_modulus"][[0, 2]] - 1.0) < 1e-9).all()
