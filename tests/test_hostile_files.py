@@ -133,7 +133,7 @@ WRONG = {"length": '"100"', "width": "true", "mass": "[1000.0]", "end_mass": '"2
          "tether_length": '[300.0, "x"]', "stand_off": "true", "stiffness": '"2e4"',
          "EA": "false", "damping": '"200"', "attach_fraction": "[1.0]", "aspect_ratio": '"2"',
          "mass_tether": '"x"', "rate": "true", "altitude": '"500e3"', "mu": "[1.0]",
-         "name": "5"}
+         "name": "5", "pitch_ratio": '"0.2"'}
 
 
 def test_every_preset_parameter_of_the_wrong_type_is_exit_2(tmp_path, capsys):

@@ -371,7 +371,7 @@ def coordinates_from_states(Y: np.ndarray, nu_dot: np.ndarray) -> tuple[np.ndarr
 
 def _kepler_scalar(M: float, e: float) -> float:
     """:func:`kepler_true_anomaly` of one float, in plain floats (the same iteration and
-    stopping rule; ~10x faster than numpy on a scalar)."""
+    stopping rule; ~20x faster than numpy on a scalar)."""
     E = M + e * math.sin(M)
     for _ in range(50):
         dE = (E - e * math.sin(E) - M) / (1.0 - e * math.cos(E))
