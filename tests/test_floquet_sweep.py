@@ -212,3 +212,27 @@ def test_a_pitch_ratio_line_across_the_first_tongue_is_the_planar_reference():
     ref = np.abs(pitch_multipliers(0.09, 0.1, pitch_periodic(0.09, 0.1))).max()
     assert abs(df["max_multiplier_modulus"][1] / ref - 1.0) < 1e-3
     assert (abs(df["max_multiplier_modulus"][[0, 2]] - 1.0) < 1e-9).all()
+
+
+def test_the_modes_table_of_a_floquet_sweep(tmp_path):
+    """One row per exponent with Im >= 0: at e = 0 the circular sweep's modes (attitude
+    labels, frequencies, growth rates), and the branches followed by MAC into e = 0.05."""
+    plate = gs.plate_antenna(**PLATE)
+    sweep(plate, {"orbit.eccentricity": [0.0, 0.05]}, workers=1, progress=False,
+          path=tmp_path / "p.csv", modes_path=tmp_path / "m.csv")
+    sweep(plate, {"orbit.rate": [1.0]}, workers=1, progress=False,
+          path=tmp_path / "c.csv", modes_path=tmp_path / "cm.csv")
+    m, c = pd.read_csv(tmp_path / "m.csv"), pd.read_csv(tmp_path / "cm.csv")
+    m0 = m[m["point"] == 0].sort_values("frequency_rad_s")
+    c = c.sort_values("frequency_rad_s")
+    assert len(m0) == len(c) == 9
+    # the attitude labels agree; a tether mode's is the Floquet report's (gs.linear_modes'
+    # labelling, continued), which may name the other end mass of a mixed pair
+    assert m0["label"].tolist()[:3] == c["label"].tolist()[:3] == ["yaw", "pitch", "roll"]
+    assert all(lab[:2] in ("P1", "P2") for lab in m0["label"].tolist()[3:])
+    assert np.allclose(m0["frequency_rad_s"], c["frequency_rad_s"], rtol=1e-9, atol=0)
+    assert np.allclose(m0["growth_rate_rad_s"], c["growth_rate_rad_s"], rtol=0, atol=1e-10)
+    m1 = m[m["point"] == 1]
+    assert sorted(m1["branch"]) == sorted(m0["branch"])       # every mode continued
+    assert dict(zip(m1["branch"], m1["label"], strict=True)) == \
+        dict(zip(m0["branch"], m0["label"], strict=True))

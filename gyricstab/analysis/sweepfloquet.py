@@ -62,6 +62,7 @@ import numpy as np
 from ..core.arrays import inertia_ratios
 from ..errors import GyricstabError
 from ..model.status import ERROR, FOLDED, NO_EQUILIBRIUM, OK, PRECISION_LIMITED
+from ..theory.modes import coordinate_label
 from .equilibrium import equilibrium
 from .floquet import floquet_point
 from .periodic import circular_counterpart
@@ -224,5 +225,6 @@ def _mode_data(r) -> tuple:
     with np.errstate(all="ignore"):
         zeta = np.where(absl > 0, -rho.real / absl, np.nan)
     shapes = np.array([r.modes[k].vector for k in keep])
-    return (rho.imag.copy(), rho.real.copy(), zeta, [r.labels[k] for k in keep],
+    labels = [coordinate_label(r.labels[k]) for k in keep]  # as the circular sweep's
+    return (rho.imag.copy(), rho.real.copy(), zeta, labels,
             np.zeros(len(keep), dtype=int), shapes, float(r.orbit_rate))
