@@ -498,7 +498,8 @@ def test_every_preset_parameter_has_its_type_checked():
     bad = {"length": "100", "width": True, "mass": [1000.0], "end_mass": "200",
            "tether_length": [300.0, "x"], "stand_off": True, "stiffness": "2e4", "EA": False,
            "damping": "200", "attach_fraction": [1.0], "aspect_ratio": "2",
-           "mass_tether": "x", "rate": True, "altitude": "500e3", "mu": [1.0], "name": 5}
+           "mass_tether": "x", "rate": True, "altitude": "500e3", "mu": [1.0], "name": 5,
+           "pitch_ratio": "0.2"}
     assert set(bad) == set(preset_parameters())  # every parameter, including new ones
     for key, value in bad.items():
         with pytest.raises(ParameterError) as info:
