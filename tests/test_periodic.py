@@ -232,3 +232,20 @@ def test_state_scale_and_views():
     text = str(m)
     assert "branch: from the circular equilibrium, e = 0, 0.02" in text
     assert "tension range [N]:" in text
+
+
+def test_the_scalar_kepler_path_is_the_array_path():
+    """The right-hand sides solve Kepler's equation one time at a time in plain floats:
+    the same true anomaly as the array iteration, to rounding."""
+    from gyricstab.core.kinematics import kepler_true_anomaly
+
+    rng = np.random.default_rng(12)
+    M = rng.uniform(-10.0, 40.0, 500)
+    e = rng.uniform(0.0, 0.95, 500)
+    one = np.array([kepler_true_anomaly(float(m), float(x)) for m, x in zip(M, e, strict=True)])
+    arr = np.array([kepler_true_anomaly(np.array(m), float(x)) for m, x in zip(M, e,
+                                                                                strict=True)])
+    assert np.abs(one - arr).max() <= 4 * np.finfo(float).eps * np.pi
+    # and it solves Kepler's equation: E from nu, then E - e sin E = M (mod 2 pi)
+    E = 2.0 * np.arctan(np.sqrt((1 - e) / (1 + e)) * np.tan(one / 2))
+    assert np.abs(np.angle(np.exp(1j * (E - e * np.sin(E) - M)))).max() < 1e-13
