@@ -87,6 +87,7 @@ _LABELS = {
     "preset.attach_fraction": "attachment radius (fraction of the half-diagonal)",
     "preset.rate": "orbit rate $w_c$ [rad/s]",
     "preset.altitude": "orbit altitude [m]",
+    "preset.pitch_ratio": "pitch inertia ratio $k_p = (I_1 - I_3) / I_2$",
 }
 
 
