@@ -199,8 +199,8 @@ def sweep_plan(system, axes, mode: str = "grid") -> SweepPlan:
     Raises
     ------
     ConfigError, ParameterError
-        Unknown path, empty axis, a value outside its domain (an eccentric orbit whose
-        periapsis is inside the primary), zipped axes of unequal length.
+        Unknown path, empty axis, a value outside its domain (an eccentricity outside
+        [0, 1)), zipped axes of unequal length.
 
     Examples
     --------
