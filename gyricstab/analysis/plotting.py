@@ -86,6 +86,7 @@ _LABELS = {
     "preset.attach_fraction": "attachment radius (fraction of the half-diagonal)",
     "preset.rate": "orbit rate $w_c$ [rad/s]",
     "preset.altitude": "orbit altitude [km]",
+    "preset.pitch_ratio": "pitch inertia ratio $k_p = (I_1 - I_3) / I_2$",
 }
 #: Columns stored in SI but read in other units on a chart: (factor to the shown unit).  The
 #: data stay in SI (so that boundary curves drawn on the same Axes line up); only the tick

@@ -245,8 +245,8 @@ def sweep_plan(system, axes, mode: str = "grid", *, check_values: bool = True) -
     Raises
     ------
     ConfigError, ParameterError
-        Unknown path, empty axis, a value outside its domain (an eccentric orbit whose
-        periapsis is inside the primary), zipped axes of unequal length.
+        Unknown path, empty axis, a value outside its domain (an eccentricity outside
+        [0, 1)), zipped axes of unequal length.
 
     Examples
     --------
