@@ -25,6 +25,7 @@ extensions = [
     "measured",
     "offline",
     "liveoutput",  # outputs shown in the pages, printed by the code at build time
+    "doclinks",  # docstrings that cite docs/<page>.md link to the page
 ]
 source_suffix = {".rst": "restructuredtext", ".md": "markdown"}
 exclude_patterns = ["_build", "_ext", "_templates"]

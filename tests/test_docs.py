@@ -250,3 +250,22 @@ def test_limits_page_numbers_are_those_its_code_prints():
     assert f"| {stiff:.3g} N m/rad |" in page
     assert _latex(zeta) in page and _latex(efold) in page
     assert "asymptotically_stable" in out
+
+
+def test_a_docstring_citing_a_page_links_to_it():
+    """docs/_ext/doclinks.py: ``docs/<page>.md`` in a docstring becomes a link to the page
+    in the API reference (an existing page only; doctest lines and literals untouched)."""
+    sys.path.insert(0, str(ROOT / "docs" / "_ext"))
+    import doclinks
+
+    lines = ["Schema: docs/sweeps.md#output and docs/limits.md.", ">>> 'docs/sweeps.md'",
+             "``docs/sweeps.md``", "docs/not-a-page.md"]
+    doclinks._process(None, "function", "f", None, {}, lines)
+    assert lines[0] == ("Schema: :doc:`docs/sweeps.md#output </sweeps>` and "
+                        ":doc:`docs/limits.md </limits>`.")
+    assert lines[1:] == [">>> 'docs/sweeps.md'", "``docs/sweeps.md``", "docs/not-a-page.md"]
+    # every page a docstring of the package cites exists (a typo would stay plain text)
+    cited = set()
+    for path in (ROOT / "gyricstab").rglob("*.py"):
+        cited |= {m.group("page") for m in doclinks.PAGE.finditer(path.read_text())}
+    assert cited and all((ROOT / "docs" / f"{p}.md").exists() for p in cited), cited
