@@ -231,7 +231,7 @@ class FloquetReport:
         ax.set_ylabel("Im mu")
         ax.set_title(f"Floquet multipliers, e = {self.eccentricity:g}: {self.verdict}\n"
                      f"max |mu| = {self.max_multiplier_modulus:.8f}", fontsize="medium")
-        ax.legend(fontsize="small", loc="upper left", bbox_to_anchor=(1.01, 1.0))
+        ax.legend(fontsize=9, loc="upper left", bbox_to_anchor=(1.01, 1.0))
         ax.grid(True, alpha=0.3)
         return ax
 

@@ -369,7 +369,7 @@ class PeriodicMotion:
         ax.set_xlabel("true anomaly [deg]")
         ax.set_ylabel("angle [deg]")
         ax.set_title(f"periodic motion, e = {self.eccentricity:g}", fontsize="medium")
-        ax.legend(fontsize="small")
+        ax.legend(fontsize=9)
         ax.grid(True, alpha=0.3)
         return ax
 

@@ -295,7 +295,7 @@ class StabilityReport:
             title += "\nnot shown: " + ", ".join(sorted(set(other)))
         ax.set_title(title, fontsize="medium")
         if colors:
-            ax.legend(fontsize="small", loc="upper left", bbox_to_anchor=(1.01, 1.0))
+            ax.legend(fontsize=9, loc="upper left", bbox_to_anchor=(1.01, 1.0))
         ax.grid(True, which="both", alpha=0.3)
         return ax
 
