@@ -163,7 +163,7 @@ _PASTED = re.compile(r"^```python[^\n]*\n(?:(?!^```).*\n)*^```[ \t]*\n\n*^```tex
 def _liveoutput():
     sys.path.insert(0, str(ROOT / "docs" / "_ext"))
     try:
-        import liveoutput
+        import liverun as liveoutput
     finally:
         sys.path.pop(0)
     return liveoutput
