@@ -318,3 +318,20 @@ def test_the_command_line_passes_the_slow_damping_orbits(runs, tmp_path, monkeyp
     assert seen == [plotting.SLOW_ORBITS, None, 2500.0]
     help_text = cli.build_parser()._subparsers._group_actions[0].choices["plot"].format_help()
     assert "default: 100)" in " ".join(help_text.split())
+
+
+def test_map_draws_no_contours_of_rounding_on_undamped_points():
+    """A 'stable' (undamped) or 'drift' point's largest real part is zero by its verdict: the
+    column's rounding (+-1e-15, as on the Floquet (k_p, e) map) must not be contoured, while
+    the unstable points' real growth rates still are."""
+    rng = np.random.default_rng(3)
+    g = _grid(lambda a, b: "unstable" if a >= 1.1 else "stable",
+              max_real_per_wc=lambda a, b: 10 ** (a - 2.0) if a >= 1.1
+              else rng.choice([-1.0, 1.0]) * 10 ** rng.uniform(-16, -14))
+    ax = plotting.stability_map(g, "a", "b", slow_orbits=None)
+    labels = [t.get_text() for t in ax.texts]
+    assert not any("e-1" in t for t in labels), labels  # no 1e-15 / -1e-16 contours
+    only_stable = _grid(lambda a, b: "stable",
+                        max_real_per_wc=lambda a, b: rng.choice([-1.0, 1.0]) * 1e-15)
+    ax = plotting.stability_map(only_stable, "a", "b", slow_orbits=None)
+    assert not ax.texts

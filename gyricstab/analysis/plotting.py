@@ -378,6 +378,10 @@ def stability_map(df, x: str, y: str, ax=None, logx: bool | None = None,
     code[iy, ix] = [names.index(c) for c in cats]
     zre = np.full((len(ys), len(xs)), np.nan)
     zre[iy, ix] = df["max_real_per_wc"].to_numpy(float)
+    # a stable (undamped) or drifting point's largest real part is zero by its verdict: what
+    # the column holds there is rounding, and its contours would draw noise
+    zero = df["verdict"].astype(str).isin(["stable", "drift"]).to_numpy()
+    zre[iy[zero], ix[zero]] = np.nan
     fx, fy = _index_to_data(xs, logx), _index_to_data(ys, logy)
 
     # drift / undamped verdicts on one grid line only: lines, not bands
