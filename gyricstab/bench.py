@@ -175,7 +175,7 @@ def bench_sweep_case(case: SweepCase, runs: int = 3, chunk_size: int = 1024) -> 
         ``classify_ratio`` (the batched classifier alone / eigvals), ``fallback`` (points
         with an equilibrium that went through gs.assess one by one), ``fallback_fraction``
         (of the points with an equilibrium) and ``no_equilibrium`` (points without a batched
-        equilibrium: tried one by one, error rows where none exists).
+        equilibrium: no_equilibrium or error rows, decided by the batched solve itself).
         CPU times after a warm-up, the three timed in alternation: the best of ``runs``
         sweeps and of ``3 runs`` eigenvalue and classifier runs.
 
@@ -226,14 +226,13 @@ def bench_sweep_case(case: SweepCase, runs: int = 3, chunk_size: int = 1024) -> 
                 f()
                 acc.append(time.process_time() - t0)
     t_sw, t_eig, t_cls = min(ts), min(te), min(tc)
-    # every point whose batched equilibrium failed goes one by one (fallback_rows), and so
-    # does every point with one that the batch leaves undecided; a point whose system
-    # cannot be built is an error row at once (not a fallback row)
-    rows = np.zeros(plan.n_points, dtype=bool)
-    rows[list(df.attrs["fallback_rows"])] = True
-    built_not = int(np.sum((df["status"].to_numpy() == "error") & ~rows))
+    # the fallback rows with a verdict: points with an equilibrium that left the batch (the
+    # batched equilibrium decides the points without one itself, as gs.equilibrium would)
+    from .model.status import VERDICT_STATUSES
+
+    rows = list(df.attrs["fallback_rows"])
+    fallback = int(np.isin(df["status"].to_numpy()[rows], list(VERDICT_STATUSES)).sum())
     no_eq = plan.n_points - m
-    fallback = int(rows.sum()) - (no_eq - built_not)
     return {"system": case.system, "sweep": case.sweep, "points": plan.n_points,
             "with_equilibrium": m, "sweep_us": t_sw / plan.n_points * 1e6,
             "eigvals_us": t_eig / max(m, 1) * 1e6,
@@ -588,7 +587,8 @@ def format_table(out: dict, markdown: bool = False) -> str:
                   "matrices, `classify` that of the batched classifier alone; `fallback`: "
                   "points with an equilibrium that went through `gs.assess` one by one, and "
                   "their fraction of the points with an equilibrium; `no equilibrium`: "
-                  "points whose batched equilibrium failed (tried one by one: error rows).",
+                  "points whose batched equilibrium failed (slack tethers, no convergence: "
+                  "rows without a verdict, decided in the batch).",
                   "",
                   "| system | sweep | points | sweep µs/pt | eigvals µs | ratio | classify "
                   "| fallback | fraction | no equilibrium |",

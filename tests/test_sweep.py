@@ -28,7 +28,7 @@ from gyricstab.analysis.sweep import (
     sweep,
     sweep_plan,
 )
-from gyricstab.errors import GyricstabError
+from gyricstab.errors import GyricstabError, SlackTetherError
 from gyricstab.model.spec import Axis
 from gyricstab.theory.spectral import sorted_eigenvalues
 from gyricstab.theory.stability import StabilityWarning, assess
@@ -190,11 +190,30 @@ def test_batched_rows_equal_assess_in_every_column(system, axes):
             assert bool(row["damping_pervasive"]) is ref["damping_pervasive"], where
 
 
+def _first_point_undecided(monkeypatch):
+    """The batched classifier leaves the first point it gets in each chunk undecided."""
+    real = sweep_mod.classify_batch
+
+    def first_undecided(*args, **kwargs):
+        out = dict(real(*args, **kwargs))
+        out["decided"] = np.array(out["decided"], dtype=bool)
+        out["decided"][0] = False
+        return out
+
+    monkeypatch.setattr(sweep_mod, "classify_batch", first_undecided)
+
+
 def test_fallback_rows_are_the_points_evaluated_one_by_one(monkeypatch):
     """df.attrs["fallback_rows"] names exactly the points _fallback evaluated (recorded here
-    by the systems it was given), across chunks: the soft tethers (slack: their batched
-    equilibrium fails).  The batch now decides every point with an equilibrium, the weakly
-    damped 1e6 N/m at w_c = 0.3 included (it fell back before): its row equals assess's."""
+    by the systems it was given), across chunks: here the first point the classifier gets in
+    each chunk, which it is made to leave undecided; their rows equal the clean run's.  The
+    soft tethers (3, 6: slack) are decided by the batched equilibrium itself, as
+    no_equilibrium rows with gs.equilibrium's message; the weakly damped 1e6 N/m at
+    w_c = 0.3 (it fell back once) is decided in the batch and equals assess."""
+    plate = gs.plate_antenna(length=120.0, width=80.0)
+    axes = {"orbit.rate": [0.3, 1.0, 3.0], "tethers.stiffness": [100.0, 3e3, 1e6]}
+    clean = sweep(plate, axes, workers=1, chunk_size=4, progress=False)
+    assert clean.attrs["fallback_rows"] == ()
     seen = []
     real = sweep_mod._fallback
 
@@ -204,29 +223,33 @@ def test_fallback_rows_are_the_points_evaluated_one_by_one(monkeypatch):
         return real(cols, i, system_at)
 
     monkeypatch.setattr(sweep_mod, "_fallback", recording)
-    axes = {"orbit.rate": [0.3, 1.0, 3.0], "tethers.stiffness": [100.0, 3e3, 1e6]}
-    df = sweep(gs.plate_antenna(length=120.0, width=80.0), axes, workers=1, chunk_size=4,
-               progress=False)
+    _first_point_undecided(monkeypatch)
+    df = sweep(plate, axes, workers=1, chunk_size=4, progress=False)
     rows = df.attrs["fallback_rows"]
     assert isinstance(rows, tuple) and all(isinstance(i, int) for i in rows)
-    assert rows == (3, 6)
+    assert rows == (0, 4, 8)  # chunks (0-3), (4-7), (8); 3 and 6 have no equilibrium
     assert sorted(seen) == sorted(zip(df["orbit.rate"].iloc[list(rows)],
                                       df["tethers.stiffness"].iloc[list(rows)], strict=True))
-    assert df["status"].iloc[[3, 6]].tolist() == ["no_equilibrium", "no_equilibrium"]
-    assert df["message"][3].startswith("SlackTetherError")
-    assert df["verdict"][2] == _one_by_one(point_system(sweep_plan(
-        gs.plate_antenna(length=120.0, width=80.0), axes), [0.3, 1e6]))["verdict"]
+    pd.testing.assert_frame_equal(df, clean, check_exact=False, rtol=1e-9)
+    plan = sweep_plan(plate, axes)
+    for i in (3, 6):
+        assert df["status"][i] == "no_equilibrium"
+        with pytest.raises(SlackTetherError) as err:
+            gs.equilibrium(point_system(plan, plan.values(i, i + 1)[0]))
+        assert df["message"][i] == f"SlackTetherError: {' '.join(str(err.value).split())}"
+    assert df["verdict"][2] == _one_by_one(point_system(plan, [0.3, 1e6]))["verdict"]
     # the CSV schema does not change
     assert list(df.columns) == ["orbit.rate", "tethers.stiffness", *COLUMNS]
 
 
 def test_fallback_rows_survive_an_interrupted_and_resumed_sweep(tmp_path, monkeypatch,
-                                                                 capsys):
+                                                                capsys):
     system = gs.plate_antenna(length=120.0, width=80.0)
     axes = {"orbit.rate": [0.3, 1.0, 3.0], "tethers.stiffness": [100.0, 3e3, 1e6]}
+    _first_point_undecided(monkeypatch)
     fresh = sweep(system, axes, workers=1, chunk_size=2, progress=False,
                   path=tmp_path / "fresh.csv")
-    assert fresh.attrs["fallback_rows"] == (3, 6)
+    assert fresh.attrs["fallback_rows"] == (0, 2, 4, 7, 8)  # 3 and 6: no equilibrium
     real = sweep_mod.evaluate_chunk
     calls = {"n": 0}
 
@@ -244,7 +267,7 @@ def test_fallback_rows_survive_an_interrupted_and_resumed_sweep(tmp_path, monkey
     monkeypatch.setattr(sweep_mod, "evaluate_chunk", real)
     resumed = sweep(system, axes, workers=1, chunk_size=2, progress=False, path=out)
     assert "resuming" in capsys.readouterr().err
-    assert resumed.attrs["fallback_rows"] == (3, 6)
+    assert resumed.attrs["fallback_rows"] == (0, 2, 4, 7, 8)
     assert out.read_text() == (tmp_path / "fresh.csv").read_text()
     # the resumed frame is read back from the file: the same frame, dtypes and all
     pd.testing.assert_frame_equal(resumed, fresh, check_exact=True)

@@ -25,7 +25,7 @@ from gyricstab.analysis.sweep import (
     sweep_summary,
 )
 from gyricstab.analysis.sweepschema import DTYPES, FORMAT_VERSION, UNITS
-from gyricstab.errors import EquilibriumError, SlackTetherError
+from gyricstab.errors import ConvergenceError, EquilibriumError, SlackTetherError
 from gyricstab.model.spec import Axis, load_sweep
 from gyricstab.model.status import STATUSES
 from gyricstab.theory.stability import StabilityWarning
@@ -102,6 +102,27 @@ def test_a_real_failure_is_an_error_row_and_the_sweep_goes_on():
     assert df["status"][[0, 2]].tolist() == ["no_equilibrium"] * 2
     assert df["status"][1] in ("error", "no_equilibrium")  # error until the core says why
     assert df["verdict"][1] == df["status"][1] and df["message"][1]
+
+
+def test_batched_equilibrium_failures_are_gs_equilibriums_errors(monkeypatch):
+    """The batched solve is gs.equilibrium's own, its iteration limit included, so a point it
+    does not solve is decided there, with no second solve one by one: a ConvergenceError
+    (an error row) where it does not converge, here with the limit lowered to 2 iterations
+    on both sides, a SlackTetherError (no_equilibrium) where it converges to slack
+    tethers; each with gs.equilibrium's message for that point."""
+    axes = {"orbit.rate": [0.5, 2.0], "tethers.stiffness": [100.0, 3e3, 3e4]}
+    plan = sweep_plan(PLATE, axes)
+    for limit, status in ((2, "error"), (sweep_mod._BATCH_ITER, "no_equilibrium")):
+        monkeypatch.setattr(sweep_mod, "_BATCH_ITER", limit)
+        df = sweep(PLATE, axes, workers=1, progress=False)
+        assert df.attrs["fallback_rows"] == ()
+        assert df["status"].tolist() == ["ok"] * 3 + [status] + ["ok"] * 2
+        with pytest.raises(EquilibriumError if status == "no_equilibrium"
+                           else ConvergenceError) as err:
+            gs.equilibrium(point_system(plan, [2.0, 100.0]), max_iter=limit)
+        assert df["message"][3] == f"{type(err.value).__name__}: " \
+                                   f"{' '.join(str(err.value).split())}"
+        assert df["verdict"][3] == status
 
 
 def test_an_injected_failure_in_the_batch_is_one_error_row(monkeypatch):

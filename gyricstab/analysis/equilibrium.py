@@ -29,12 +29,15 @@ from ..core.arrays import SystemArrays
 from ..core.eq53 import (
     ANGLE_NAMES,
     AXIS_NAMES,
+    EQUILIBRIUM_ITER,
     LAGRANGE,
     assignment_stability,
     attitude_conditioning,
+    convergence_error,
+    slack_tether_error,
     solve_equilibrium,
 )
-from ..errors import ConvergenceError, ParameterError, SlackTetherError
+from ..errors import ParameterError
 from ..model.system import require_system
 
 __all__ = ["Equilibrium", "assignment_report", "design_lengths", "equilibrium"]
@@ -257,7 +260,7 @@ nadir) is the stable one, reached by a quarter-turn about nadir'
             "other_is_stable": region not in ("lagrange", "marginal"), "message": message}
 
 
-def equilibrium(system, max_iter: int = 100) -> Equilibrium:
+def equilibrium(system, max_iter: int = EQUILIBRIUM_ITER) -> Equilibrium:
     """Solve for the relative equilibrium of ``system``: end-mass positions and attitude.
 
     Where the system's centroidal inertia is diagonal in F_R the equilibrium is the
@@ -309,25 +312,12 @@ def equilibrium(system, max_iter: int = 100) -> Equilibrium:
     sol = solve_equilibrium(arrays, guess, max_iter=max_iter)
     p = sol.p
     if not bool(sol.converged):
-        raise ConvergenceError(
-            f"equilibrium search did not converge in {int(sol.iterations)} Newton iterations: "
-            f"force imbalance {float(sol.residual_force):.3g} N at p1 = "
-            f"{np.round(p[0], 6).tolist()} m, p2 = {np.round(p[1], 6).tolist()} m, attitude "
-            f"{np.round(np.degrees(sol.attitude), 6).tolist()} deg; try a starting position "
-            "nearer the expected one (masses.P1.position, masses.P2.position)"
-        )
+        raise convergence_error(sol.iterations, sol.residual_force, p, sol.attitude)
     tensions = arrays.in_system_order(sol.tensions)
     names = tuple(t.name for t in system.tethers)
-    slack = [(n, float(x)) for n, x in zip(names, tensions, strict=True) if x <= 0.0]
-    if slack:
-        which = ", ".join(f"{n} (T = {x:.4g} N)" for n, x in slack)
-        if len(slack) == len(names):
-            hint = ("every tether would have to push: they are too soft to hold the end "
-                    "masses against the tidal force (3 w_c^2 per unit reduced mass along "
-                    "nadir); stiffen them or lower the orbit rate")
-        else:
-            hint = "lengthen the other tethers, shorten these, or remove them"
-        raise SlackTetherError(f"tether(s) {which} would be slack at equilibrium: {hint}")
+    slack = slack_tether_error(names, tensions)
+    if slack is not None:
+        raise slack
     pinned, neutral = None, None
     if int(sol.pinned) >= 0:
         pinned = ANGLE_NAMES[int(sol.pinned)]

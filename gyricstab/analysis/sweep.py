@@ -73,7 +73,12 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from ..core.arrays import SystemArrays, inertia_ratios
-from ..core.eq53 import solve_equilibrium
+from ..core.eq53 import (
+    EQUILIBRIUM_ITER,
+    convergence_error,
+    slack_tether_error,
+    solve_equilibrium,
+)
 from ..core.eq54 import COORDINATES, eq54_matrices, eq54_relative
 from ..errors import (
     ConfigError,
@@ -157,7 +162,9 @@ PRECISION_RTOL = 1e-3
 
 _EPS = np.finfo(float).eps
 
-_BATCH_ITER = 30
+#: the batched solve is gs.equilibrium's own (its iteration limit too): a point it does not
+#: solve, or solves to slack tethers, gets gs.equilibrium's error without a second solve
+_BATCH_ITER = EQUILIBRIUM_ITER
 _TETHER_ATTRS = {"length": "length", "stiffness": "stiffness", "k": "stiffness", "EA": "EA",
                  "damping": "damping"}
 _FAST_SIMPLE = {"orbit.rate", "orbit.altitude", "orbit.eccentricity", "body.mass",
@@ -557,21 +564,26 @@ class _Equilibria(NamedTuple):
     attitude: np.ndarray  # (m, 3) the attitude offsets [rad]
     tensions: np.ndarray  # (m, n_tethers) internal order
     resolved: np.ndarray  # (m,) tensions from the resolved stretch (not the plain solve)
+    slack: np.ndarray  # (m,) converged to finite positions with a tension <= 0
+    stalled: np.ndarray  # (m,) not converged
+    solution: Any  # the RelativeEquilibrium (for the messages)
 
 
 def _equilibria(batch: _Batch) -> _Equilibria:
     """The batch's equilibria and the checks that keep a point on the batched path."""
     arrays = batch.arrays
     with np.errstate(all="ignore"):
-        # points slower than _BATCH_ITER go to equilibrium() one by one (same answer, and
-        # the batch does not wait for them)
         sol = solve_equilibrium(arrays, batch.guess, max_iter=_BATCH_ITER)
     tens = sol.tensions
     min_t = tens.min(-1) if tens.shape[-1] else np.full(len(batch.ok), np.nan)
-    fine = (sol.converged & (min_t > 0) & np.all(np.isfinite(sol.p), (-2, -1))
-            & np.all(np.isfinite(sol.attitude), -1))
+    finite = (np.all(np.isfinite(sol.p), (-2, -1)) & np.all(np.isfinite(sol.attitude), -1)
+              & np.all(np.isfinite(tens), -1))
+    fine = sol.converged & (min_t > 0) & finite
+    # the solve is the one gs.equilibrium makes: a converged slack point is its
+    # SlackTetherError, one that did not converge its ConvergenceError, without a re-solve
+    slack = sol.converged & finite & ~(min_t > 0) & (tens.shape[-1] > 0)
     return _Equilibria(sol.p, min_t, sol.inertia_O, fine, sol.attitude, tens,
-                       sol.method != "nadir")
+                       sol.method != "nadir", slack, ~sol.converged, sol)
 
 
 class _Normalized(NamedTuple):
@@ -655,8 +667,8 @@ def evaluate_chunk(plan: SweepPlan, start: int, stop: int, modes: bool = False) 
     >>> plan = sweep_plan(gs.plate_antenna(length=120.0, width=80.0),
     ...                   {"tethers.stiffness": [2e4, 100.0]})
     >>> res = evaluate_chunk(plan, 0, 2)
-    >>> res["columns"]["status"].tolist(), res["fallback"]
-    (['ok', 'no_equilibrium'], [1])
+    >>> res["columns"]["status"].tolist(), res["fallback"]     # the slack one: in the batch
+    (['ok', 'no_equilibrium'], [])
     """
     if is_eccentric(plan):  # no Eq. 54: the Floquet analysis, point by point
         return evaluate_floquet_chunk(plan, start, stop, modes, point_system)
@@ -687,7 +699,9 @@ def _batched_chunk(plan: SweepPlan, vals: np.ndarray, system_at, modes: bool):
     found = _batched_points(plan, vals, cols, system_at)
     if found is not None:
         batch, eq, sub, arrays, nm = found
-        todo[batch.ok[~eq.fine]] = True  # equilibrium() gives the core's own message
+        _equilibrium_errors(cols, batch, eq)
+        # the others (converged to non-finite numbers) through equilibrium() one by one
+        todo[batch.ok[~eq.fine & ~eq.slack & ~eq.stalled]] = True
         if nm is not None:
             idx = batch.ok[sub]
             rate = arrays.rate
@@ -700,6 +714,22 @@ def _batched_chunk(plan: SweepPlan, vals: np.ndarray, system_at, modes: bool):
                 for i, d in zip(idx, _mode_data(w, X, nm.Li, nm.Gm, rate), strict=True):
                     mode_data[i] = d
     return cols, todo, mode_data
+
+
+def _equilibrium_errors(cols: dict, batch: _Batch, eq: _Equilibria) -> None:
+    """The rows of the batch's points without an equilibrium: the error that
+    :func:`gyricstab.equilibrium` raises for the point (the same solve, its numbers): a
+    SlackTetherError (``no_equilibrium``) where it converged to slack tethers, a
+    ConvergenceError (``error``) where it did not converge."""
+    arrays, sol = batch.arrays, eq.solution
+    at = np.flatnonzero(eq.slack)
+    if len(at):
+        names = arrays.in_system_order(np.array(arrays.names, dtype=object)).tolist()
+        for j, t in zip(at, arrays.in_system_order(eq.tensions[at]), strict=True):
+            _error(cols, int(batch.ok[j]), slack_tether_error(names, t))
+    for j in np.flatnonzero(eq.stalled):
+        _error(cols, int(batch.ok[j]), convergence_error(
+            sol.iterations[j], sol.residual_force[j], sol.p[j], sol.attitude[j]))
 
 
 def _classify(cols: dict, idx: np.ndarray, nm: _Normalized, rate: np.ndarray,

@@ -39,7 +39,7 @@ import itertools
 
 import numpy as np
 
-from ..errors import EquilibriumError, ParameterError, SlackTetherError
+from ..errors import ConvergenceError, EquilibriumError, ParameterError, SlackTetherError
 from .arrays import SystemArrays, system_inertia
 from .exact import dd_add
 from .kinematics import cross, dcm_123, dot, euler_123_from_dcm, euler_rate_matrix
@@ -51,6 +51,7 @@ __all__ = [
     "ATTITUDE_ROWS",
     "AXIS_NAMES",
     "DEGENERATE_RTOL",
+    "EQUILIBRIUM_ITER",
     "FAST_ITER",
     "LAGRANGE",
     "PRINCIPAL_RTOL",
@@ -62,6 +63,7 @@ __all__ = [
     "attitude_conditioning",
     "balance",
     "balance_jacobian",
+    "convergence_error",
     "design_lengths",
     "design_tensions",
     "half_turns",
@@ -71,6 +73,7 @@ __all__ = [
     "relative_equilibrium_jacobian",
     "relative_equilibrium_residual",
     "residual_torque",
+    "slack_tether_error",
     "solve_equilibrium",
     "solve_positions",
     "solve_relative_equilibrium",
@@ -518,6 +521,10 @@ ALIGNED_ATOL = 1e-12
 
 #: Newton iterations the fast (nadir, double) solve of :func:`solve_equilibrium` gets.
 FAST_ITER = 30
+
+#: Newton iterations per stage that :func:`gyricstab.equilibrium` (and a sweep's batched
+#: solve, the same solve) allows by default.
+EQUILIBRIUM_ITER = 100
 
 #: The names of the Euler angles and of the orbital axes they turn about (index 0, 1, 2).
 ANGLE_NAMES = ("roll theta1", "pitch theta2", "yaw theta3")
@@ -1286,7 +1293,7 @@ def _tensions_resolved(arrays, p, r, tensions, rtol: float) -> np.ndarray:
     return ok
 
 
-def solve_equilibrium(arrays: SystemArrays, guess, max_iter: int = 100,
+def solve_equilibrium(arrays: SystemArrays, guess, max_iter: int = EQUILIBRIUM_ITER,
                       rtol: float = 1e-13) -> RelativeEquilibrium:
     """The relative equilibrium of every member of a batch: the fast solve where it suffices.
 
@@ -1370,6 +1377,84 @@ def solve_equilibrium(arrays: SystemArrays, guess, max_iter: int = 100,
             fields[name][members] = value + iterations[members] if name == "iterations" \
                 else value
     return _reshape(RelativeEquilibrium(**fields), batch)
+
+
+def convergence_error(iterations, residual_force, p, attitude) -> ConvergenceError:
+    """The error of an equilibrium solve that did not converge: how far it got.
+
+    :func:`gyricstab.equilibrium` raises it; a sweep gives the same message for a point
+    whose batched solve (the same solve) did not converge.
+
+    Parameters
+    ----------
+    iterations : int
+        Newton iterations made.
+    residual_force : float
+        The force imbalance reached [N].
+    p : array_like (2, 3)
+        The end-mass positions reached [m, F_R].
+    attitude : array_like (3,)
+        The attitude offsets reached [rad].
+
+    Returns
+    -------
+    ConvergenceError
+
+    Examples
+    --------
+    >>> print(convergence_error(100, 2.5, [[0, 0, 1.0], [0, 0, -1.0]], [0, 0, 0]))
+    ... # doctest: +NORMALIZE_WHITESPACE
+    equilibrium search did not converge in 100 Newton iterations: force imbalance 2.5 N at
+    p1 = [0.0, 0.0, 1.0] m, p2 = [0.0, 0.0, -1.0] m, attitude [0.0, 0.0, 0.0] deg; try a
+    starting position nearer the expected one (masses.P1.position, masses.P2.position)
+    """
+    p = np.asarray(p, dtype=float)
+    return ConvergenceError(
+        f"equilibrium search did not converge in {int(iterations)} Newton iterations: "
+        f"force imbalance {float(residual_force):.3g} N at p1 = "
+        f"{np.round(p[0], 6).tolist()} m, p2 = {np.round(p[1], 6).tolist()} m, attitude "
+        f"{np.round(np.degrees(attitude), 6).tolist()} deg; try a starting position "
+        "nearer the expected one (masses.P1.position, masses.P2.position)"
+    )
+
+
+def slack_tether_error(names, tensions) -> SlackTetherError | None:
+    """The error of an equilibrium at which tethers would be slack (tension <= 0), naming
+    them; None where every tether is taut.
+
+    :func:`gyricstab.equilibrium` raises it; a sweep gives the same message for a point
+    whose batched solve converged to slack tensions, without solving it again.
+
+    Parameters
+    ----------
+    names : sequence of str
+        The tether names, in the system's order.
+    tensions : array_like (n_tethers,)
+        Their tensions at the converged equilibrium [N], in the same order.
+
+    Returns
+    -------
+    SlackTetherError or None
+
+    Examples
+    --------
+    >>> print(slack_tether_error(["a", "b"], [3.0, -2.5]))
+    tether(s) b (T = -2.5 N) would be slack at equilibrium: lengthen the other tethers, \
+shorten these, or remove them
+    >>> slack_tether_error(["a"], [1.0]) is None
+    True
+    """
+    slack = [(n, float(x)) for n, x in zip(names, tensions, strict=True) if x <= 0.0]
+    if not slack:
+        return None
+    which = ", ".join(f"{n} (T = {x:.4g} N)" for n, x in slack)
+    if len(slack) == len(names):
+        hint = ("every tether would have to push: they are too soft to hold the end "
+                "masses against the tidal force (3 w_c^2 per unit reduced mass along "
+                "nadir); stiffen them or lower the orbit rate")
+    else:
+        hint = "lengthen the other tethers, shorten these, or remove them"
+    return SlackTetherError(f"tether(s) {which} would be slack at equilibrium: {hint}")
 
 
 def attitude_conditioning(arrays: SystemArrays, attitude, p) -> tuple[np.ndarray, np.ndarray]:
