@@ -568,3 +568,49 @@ def test_chunk_state_matrices_are_those_of_the_points():
         ref = lin.eigenvalues()
         np.testing.assert_allclose(lam, ref, rtol=0,
                                    atol=1e-9 * np.abs(ref).max())
+
+
+@pytest.mark.parametrize(("base", "axes"), [
+    pytest.param({"length": 120.0, "width": 80.0, "end_mass": [100.0, 300.0],
+                  "tether_length": [50.0, 200.0],
+                  "mass_tether": {"stiffness": 1e3, "length": 250.0}},
+                 {"preset.aspect_ratio": [0.3, 1.0, 2.5], "preset.end_mass": [1.0, 500.0],
+                  "preset.attach_fraction": [0.05, 1.0], "preset.damping": [0.0, 300.0]},
+                 id="rate-P1P2"),
+    pytest.param({"length": 120.0, "width": 80.0, "altitude": 5e5, "EA": 1e5},
+                 {"preset.altitude": [3e5, 2e6], "preset.EA": [1e3, 1e7],
+                  "preset.tether_length": [20.0, 600.0], "preset.mass": [10.0, 1e4]},
+                 id="leo-EA"),
+    pytest.param({"EA": 1e5},  # extremes: k = EA / l beyond range, slack, tiny stand-offs
+                 {"preset.EA": [1e3, 1e29, 1e30], "preset.tether_length": [1e-3, 1.0, 300.0],
+                  "preset.attach_fraction": [0.01, 1.0, 1e3]},
+                 id="extremes"),
+])
+def test_preset_sweep_arrays_equal_the_systems_built_per_point(monkeypatch, base, axes):
+    """A preset sweep's arrays come from plate_antenna's formulas over the chunk, not from a
+    system built per point: every array and starting guess of each point is bitwise that of
+    the system point_system builds, and the frame is exactly the one built point by point
+    (the points outside the formulas' safe range, here k = EA / l beyond 1e30, are built and
+    give their error row)."""
+    from gyricstab.core.arrays import SystemArrays
+
+    plan = sweep_plan(base, axes)
+    vals = plan.values(0, plan.n_points)
+    assert sweep_mod._preset_batched(plan)
+    arrays, guess, good = sweep_mod._preset_arrays(plan, vals)
+    assert good.sum() >= plan.n_points * 2 // 3
+    for i in np.flatnonzero(good):
+        s = point_system(plan, vals[i])
+        ref = SystemArrays.from_system(s)
+        for f in sweep_mod._ARRAY_FIELDS:
+            assert np.array_equal(np.asarray(getattr(arrays, f))[i], getattr(ref, f)), (i, f)
+        assert np.array_equal(guess[i], [s.p1.position, s.p2.position])
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        batched = sweep(base, axes, workers=1, progress=False)
+        monkeypatch.setattr(sweep_mod, "_preset_batched", lambda plan: False)
+        built = sweep(base, axes, workers=1, progress=False)
+    pd.testing.assert_frame_equal(batched, built, check_exact=True)
+    assert batched.attrs["fallback_rows"] == built.attrs["fallback_rows"]
+    if not good.all():  # the extremes: the 6 points of k = EA / l > 1e30 are error rows
+        assert (~good).sum() == 6 and set(batched["status"][~good]) == {"error"}

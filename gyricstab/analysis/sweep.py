@@ -15,8 +15,10 @@ this process, local processes or Dask) and streams their rows to CSV.
 How a chunk of points is evaluated (no per-point Python work on the common path):
 
 1. the arrays of the chunk (:class:`~gyricstab.core.dynamics.SystemArrays` with a batch dimension)
-   are set by array operations from the base system (preset parameters need one
-   ``plate_antenna`` call per point);
+   are set by array operations from the base system, or for the ``plate_antenna`` preset's
+   parameters by its own formulas over the chunk (bitwise the systems it builds; only a
+   ``stand_off`` or ``pitch_ratio`` preset, a point outside the formulas' safe range and a
+   preset axis beside other axes build one system per point);
 2. :func:`~gyricstab.core.eq53.solve_equilibrium` solves every equilibrium at once: the
    fast nadir solve where the point is aligned and its tensions resolved, the relative
    (tilted, stretch-resolved) solve for the others (asymmetric designs, stiff tethers);
@@ -59,6 +61,7 @@ Examples
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 import math
 import os
@@ -99,7 +102,8 @@ from ..model.status import (
     STATUSES,
     VERDICT_STATUSES,
 )
-from ..model.system import TetheredSystem
+from ..model.system import R_EARTH, TetheredSystem
+from ..model.values import MAX_MAGNITUDE
 from ..theory.classify import classify_batch
 from ..theory.modes import coordinate_label
 from ..theory.spectral import (
@@ -478,8 +482,11 @@ def _batch(plan: SweepPlan, vals: np.ndarray, cols: dict, system_at: _PointSyste
     if plan.fast:
         arrays, guess = _fast_arrays(plan, vals)
         return _Batch(arrays, guess, np.arange(vals.shape[0]))
+    preset = _preset_arrays(plan, vals) if _preset_batched(plan) else None
+    if preset is not None and preset[2].all():
+        return _Batch(preset[0], preset[1], np.arange(vals.shape[0]))
     good, items, guesses = [], [], []
-    for i in range(vals.shape[0]):
+    for i in (range(vals.shape[0]) if preset is None else np.flatnonzero(~preset[2])):
         try:
             s = system_at(i)
         except GyricstabError as err:
@@ -488,10 +495,144 @@ def _batch(plan: SweepPlan, vals: np.ndarray, cols: dict, system_at: _PointSyste
         good.append(i)
         items.append(SystemArrays.from_system(s))
         guesses.append([s.p1.position, s.p2.position])
+    if preset is not None:  # the points the array formulas took, then the ones built
+        done = np.flatnonzero(preset[2])
+        arrays = preset[0].take(done)
+        if good:
+            arrays = _concat(arrays, SystemArrays.stack(items))
+            guesses = np.concatenate([preset[1][done], np.array(guesses, dtype=float)])
+        else:
+            guesses = preset[1][done]
+        return _Batch(arrays, guesses, np.concatenate([done, np.array(good, dtype=int)]))
     if not good:
         return None
     return _Batch(SystemArrays.stack(items), np.array(guesses, dtype=float),
                   np.array(good, dtype=int))
+
+
+#: the per-point fields of SystemArrays (its batch dimension first)
+_ARRAY_FIELDS = ("body_mass", "body_inertia", "masses", "attach", "length", "k", "d",
+                 "pp_length", "pp_k", "pp_d", "rate", "eccentricity")
+
+
+def _concat(a: SystemArrays, b: SystemArrays) -> SystemArrays:
+    """Two batches of one tether structure, one after the other."""
+    return dataclasses.replace(a, **{f: np.concatenate([getattr(a, f), getattr(b, f)])
+                                     for f in _ARRAY_FIELDS})
+
+
+#: plate_antenna parameters that the preset's array formulas (:func:`_preset_arrays`) take;
+#: stand_off and pitch_ratio need a solve per point (the system is built instead)
+_PRESET_ARRAYS = frozenset({"length", "width", "mass", "end_mass", "tether_length",
+                            "stiffness", "EA", "damping", "attach_fraction", "aspect_ratio",
+                            "rate", "altitude", "mu", "name", "mass_tether"})
+
+
+def _preset_batched(plan: SweepPlan) -> bool:
+    """Whether a preset sweep's arrays are made by :func:`_preset_arrays` (every axis a
+    preset parameter it takes, the base preset too, and no combination plate_antenna
+    refuses outright)."""
+    if plan.preset is None:
+        return False
+    params = {k: v for k, v in plan.preset if v is not None}
+    defaults = preset_parameters()
+    names = set(params)
+    for a in plan.axes:
+        name = a.path.split(".", 1)[1] if a.path.startswith("preset.") else None
+        if name is None or name not in _PRESET_ARRAYS:
+            return False
+        base = params.get(name, defaults[name])
+        if a.scale and (not isinstance(base, int | float) or isinstance(base, bool)):
+            return False  # the per-point build says why
+        names.add(name)
+    if not names <= _PRESET_ARRAYS or {"rate", "altitude"} <= names:
+        return False
+    struct = SystemArrays.from_system(plan.system)
+    return (params.get("tether_length", defaults["tether_length"]) is not None
+            and struct.tether_mass.tolist() == [0, 0, 0, 0, 1, 1, 1, 1])
+
+
+def _preset_arrays(plan: SweepPlan, vals: np.ndarray):
+    """A preset sweep's arrays by plate_antenna's own formulas, as arrays over the chunk:
+    ``(arrays, guess, good)``.  ``good`` marks the points whose every derived number is
+    safely inside what plate_antenna and the model accept (finite, positive, at most
+    MAX_MAGNITUDE, apart); the others are built one by one (their system, or their error).
+    The numbers are those of the system built per point, to the bit (the same IEEE
+    operations in the same order; tests/test_sweep.py)."""
+    n = vals.shape[0]
+    params = {k: v for k, v in plan.preset if v is not None}
+    defaults = preset_parameters()
+    given = {}
+    for j, a in enumerate(plan.axes):
+        name = a.path.split(".", 1)[1]
+        v = vals[:, j].astype(float)
+        given[name] = float(params.get(name, defaults[name])) * v if a.scale else v
+
+    def value(name):
+        if name in given:
+            return given[name]
+        return params.get(name, None if name in ("rate", "aspect_ratio", "EA") else
+                          defaults[name])
+
+    def scalar(name):
+        x = value(name)
+        return None if x is None else np.array(np.broadcast_to(np.asarray(x, float), (n,)))
+
+    def pair(name):
+        x = value(name)
+        if isinstance(x, np.ndarray | int | float):
+            x = scalar(name)
+            return x, x
+        return np.full(n, float(x[0])), np.full(n, float(x[1]))
+
+    length, width, mass = scalar("length"), scalar("width"), scalar("mass")
+    m1, m2 = pair("end_mass")
+    l1, l2 = pair("tether_length")
+    EA, damping = scalar("EA"), scalar("damping")
+    stiffness = None if EA is not None else scalar("stiffness")
+    f, ar = scalar("attach_fraction"), scalar("aspect_ratio")
+    with np.errstate(all="ignore"):
+        if ar is not None:
+            area = length * width
+            length, width = np.sqrt(area * ar), np.sqrt(area / ar)
+        ax, ay = f * length / 2.0, f * width / 2.0
+        r2 = ax * ax + ay * ay
+        h1 = np.where(l1 * l1 > r2, np.sqrt(l1 * l1 - r2), l1)
+        h2 = np.where(l2 * l2 > r2, np.sqrt(l2 * l2 - r2), l2)
+        k1, k2 = (stiffness, stiffness) if EA is None else (EA / l1, EA / l2)
+        L2, W2 = length * length, width * width
+        inertia = np.stack([mass * W2 / 12.0, mass * L2 / 12.0, mass * (L2 + W2) / 12.0], -1)
+        altitude = scalar("altitude")
+        if altitude is None:
+            rate = scalar("rate") if value("rate") is not None else np.ones(n)
+        else:  # Orbit.mean_motion, point by point (pow as the model computes it)
+            mu = scalar("mu")
+            rate = np.array([math.sqrt(m / ((R_EARTH + h) / (1.0 - 0.0)) ** 3)
+                             for m, h in zip(mu.tolist(), altitude.tolist(), strict=True)])
+
+        def inside(x):
+            return np.isfinite(x) & (x > 0.0) & (x <= MAX_MAGNITUDE)
+
+        good = (inside(length) & inside(width) & inside(ax) & inside(ay) & inside(h1)
+                & inside(h2) & inside(k1) & inside(k2) & np.all(inside(inertia), -1)
+                & inside(rate) & inside(2.0 * np.pi / rate)
+                & (h1 > 1e-6 * (1.0 + h1)) & (h2 > 1e-6 * (1.0 + h2))
+                & (inertia[:, 2] - inertia[:, 0] - inertia[:, 1] <= 1e-7 * inertia[:, 2]))
+    base = SystemArrays.from_system(plan.system)
+    corners = np.stack([np.stack([sx * ax, sy * ay, np.zeros(n)], -1)
+                        for sx in (1.0, -1.0) for sy in (1.0, -1.0)], 1)  # (n, 4, 3)
+    two = np.ones((n, 4))
+    arrays = dataclasses.replace(
+        base, body_mass=mass, body_inertia=inertia[:, :, None] * np.eye(3),
+        masses=np.stack([m1, m2], -1), attach=np.concatenate([corners, corners], 1),
+        length=np.concatenate([two * l1[:, None], two * l2[:, None]], 1),
+        k=np.concatenate([two * k1[:, None], two * k2[:, None]], 1),
+        d=two.repeat(2, 1) * damping[:, None],
+        pp_length=np.full(n, float(base.pp_length)), pp_k=np.full(n, float(base.pp_k)),
+        pp_d=np.full(n, float(base.pp_d)), rate=rate, eccentricity=np.zeros(n))
+    guess = np.zeros((n, 2, 3))
+    guess[:, 0, 2], guess[:, 1, 2] = h1, -h2
+    return arrays, guess, good
 
 
 def _fast_arrays(plan: SweepPlan, vals: np.ndarray) -> tuple[SystemArrays, np.ndarray]:
