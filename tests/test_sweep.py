@@ -28,7 +28,7 @@ from gyricstab.analysis.sweep import (
     sweep,
     sweep_plan,
 )
-from gyricstab.errors import GyricstabError, SlackTetherError
+from gyricstab.errors import GyricstabError, ParameterError, SlackTetherError
 from gyricstab.model.spec import Axis
 from gyricstab.theory.spectral import sorted_eigenvalues
 from gyricstab.theory.stability import StabilityWarning, assess
@@ -614,3 +614,23 @@ def test_preset_sweep_arrays_equal_the_systems_built_per_point(monkeypatch, base
     assert batched.attrs["fallback_rows"] == built.attrs["fallback_rows"]
     if not good.all():  # the extremes: the 6 points of k = EA / l > 1e30 are error rows
         assert (~good).sum() == 6 and set(batched["status"][~good]) == {"error"}
+
+
+@pytest.mark.parametrize(("base", "axes"), [
+    ({"length": 120.0}, {"preset.damping": [1.0, -1.0]}),
+    ({}, {"preset.mass": [1.0, 0.0]}),
+    ({}, {"preset.aspect_ratio": [1.0, 1e40]}),
+    ({"EA": 1e29}, {"preset.tether_length": [300.0, 1e-3]}),  # k = EA / l > 1e30
+    ({}, {"preset.tether_length": [300.0, 1e31]}),
+])
+def test_preset_values_are_checked_as_before_without_a_build_each(monkeypatch, base, axes):
+    """The preset values the array formulas surely accept are checked without building
+    their system; a bad one still gives the very error the build gives."""
+    with pytest.raises(ParameterError) as fast:
+        sweep_plan(base, axes)
+    safe = sweep_mod._preset_safe_values(sweep_plan(base, axes, check_values=False))
+    assert safe is not None and safe[0].tolist()[0] and not safe[0].tolist()[-1]
+    monkeypatch.setattr(sweep_mod, "_preset_safe_values", lambda plan: None)
+    with pytest.raises(ParameterError) as built:
+        sweep_plan(base, axes)
+    assert str(fast.value) == str(built.value)

@@ -361,8 +361,11 @@ def _check_axes(axes: tuple[Axis, ...], mode: str, preset) -> None:
 def _check_values(plan: SweepPlan) -> None:
     """Every axis value on the base system: a bad value is a spec error, before any work."""
     n = len(plan.axes)
+    safe = _preset_safe_values(plan)
     for i, a in enumerate(plan.axes):
-        for v in a.values:
+        for k, v in enumerate(a.values):
+            if safe is not None and safe[i][k]:
+                continue  # plate_antenna surely builds it (and its orbit is circular)
             try:
                 s = point_system(plan, [v if j == i else None for j in range(n)])
             except ParameterError as err:
@@ -550,6 +553,33 @@ def _preset_batched(plan: SweepPlan) -> bool:
     struct = SystemArrays.from_system(plan.system)
     return (params.get("tether_length", defaults["tether_length"]) is not None
             and struct.tether_mass.tolist() == [0, 0, 0, 0, 1, 1, 1, 1])
+
+
+#: preset parameters that may be 0 (plate_antenna's non-negative ones); the others are > 0
+_PRESET_NONNEGATIVE = frozenset({"damping", "altitude"})
+
+
+def _preset_safe_values(plan: SweepPlan) -> list | None:
+    """Per axis of a preset sweep that :func:`_preset_arrays` takes, which of its values
+    plate_antenna surely accepts with the other axes at their base values (the value a
+    finite number in its domain, every derived number in the formulas' safe range): those
+    need no system built to be checked.  None for other plans."""
+    if not _preset_batched(plan):
+        return None
+    params = {k: v for k, v in plan.preset if v is not None}
+    defaults = preset_parameters()
+    out = []
+    for a in plan.axes:
+        one = dataclasses.replace(plan, axes=(a,), shape=(len(a),), n_points=len(a),
+                                  mode="grid", tether_sel=(None,))
+        v = np.asarray(a.values, dtype=float)
+        name = a.path.split(".", 1)[1]
+        x = float(params.get(name, defaults[name])) * v if a.scale else v
+        with np.errstate(all="ignore"):
+            low = (x >= 0.0) if name in _PRESET_NONNEGATIVE else (x > 0.0)
+            sane = np.isfinite(x) & low & (np.abs(x) <= MAX_MAGNITUDE)
+        out.append(sane & _preset_arrays(one, v[:, None])[2])
+    return out
 
 
 def _preset_arrays(plan: SweepPlan, vals: np.ndarray):
