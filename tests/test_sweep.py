@@ -634,3 +634,25 @@ def test_preset_values_are_checked_as_before_without_a_build_each(monkeypatch, b
     with pytest.raises(ParameterError) as built:
         sweep_plan(base, axes)
     assert str(fast.value) == str(built.value)
+
+
+@pytest.mark.parametrize(("base", "axes"), [
+    (gs.plate_antenna(length=120.0, width=80.0), {"tethers.damping": [1.0, -1.0]}),
+    (gs.plate_antenna(EA=1e5), {"tethers.length": [300.0, 1e-30]}),  # k = EA / l > 1e30
+    (gs.plate_antenna(), {"orbit.rate": [1.0, 1e-320]}),  # an infinite period
+    (gs.plate_antenna(), [Axis("tethers.stiffness", [2.0, -1.0], scale=True)]),
+    (gs.plate_antenna(), {"masses.P1.mass": [3.0, 0.0]}),
+])
+def test_fast_plan_values_are_checked_as_before_without_a_build_each(monkeypatch, base,
+                                                                      axes):
+    """The values of a fast plan that system.replace surely accepts are checked without a
+    system built each; a bad one still gives the very error the build gives."""
+    with pytest.raises(ParameterError) as fast:
+        sweep_plan(base, axes)
+    safe = sweep_mod._fast_safe_values(sweep_plan(base, axes, check_values=False))
+    assert safe[0].tolist() == [True, False]
+    monkeypatch.setattr(sweep_mod, "_fast_safe_values",
+                        lambda plan: [np.zeros(len(a), dtype=bool) for a in plan.axes])
+    with pytest.raises(ParameterError) as built:
+        sweep_plan(base, axes)
+    assert str(fast.value) == str(built.value)

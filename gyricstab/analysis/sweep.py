@@ -361,7 +361,7 @@ def _check_axes(axes: tuple[Axis, ...], mode: str, preset) -> None:
 def _check_values(plan: SweepPlan) -> None:
     """Every axis value on the base system: a bad value is a spec error, before any work."""
     n = len(plan.axes)
-    safe = _preset_safe_values(plan)
+    safe = _fast_safe_values(plan) if plan.fast else _preset_safe_values(plan)
     for i, a in enumerate(plan.axes):
         for k, v in enumerate(a.values):
             if safe is not None and safe[i][k]:
@@ -553,6 +553,46 @@ def _preset_batched(plan: SweepPlan) -> bool:
     struct = SystemArrays.from_system(plan.system)
     return (params.get("tether_length", defaults["tether_length"]) is not None
             and struct.tether_mass.tolist() == [0, 0, 0, 0, 1, 1, 1, 1])
+
+
+def _fast_safe_values(plan: SweepPlan) -> list:
+    """Per axis of a fast plan, which of its values ``system.replace`` surely accepts on the
+    base system: a finite number in the field's domain (and for a tether given by EA, a
+    stiffness EA / length in range), on a tether, orbit-rate or mass path.  Those need no
+    system built to be checked; the others are built (their error, if any).  Eccentricity
+    and altitude values are always built."""
+    s = plan.system
+    tethers = [s.tethers[i] for i in SystemArrays.from_system(s).order]
+    out = []
+    for a, sel in zip(plan.axes, plan.tether_sel, strict=True):
+        v = np.asarray(a.values, dtype=float)
+        safe = np.zeros(len(v), dtype=bool)
+        with np.errstate(all="ignore"):
+            if sel is not None:
+                attr = _TETHER_ATTRS[a.path.rsplit(".", 1)[1]]
+                safe[:] = True
+                for t in (tethers[i] for i in sel):
+                    base = {"length": t.length, "stiffness": t.k, "EA": t.EA,
+                            "damping": t.damping}[attr]
+                    if a.scale and base is None:
+                        safe[:] = False
+                        break
+                    x = base * v if a.scale else v
+                    ok = np.isfinite(x) & (np.abs(x) <= MAX_MAGNITUDE)
+                    ok &= (x >= 0.0) if attr == "damping" else (x > 0.0)
+                    if attr == "EA" or (attr == "length" and t.EA is not None):
+                        k = x / t.length if attr == "EA" else t.EA / x
+                        ok &= (k > 0.0) & (k <= MAX_MAGNITUDE)
+                    safe &= ok
+            elif a.path in ("orbit.rate", "body.mass", "masses.P1.mass", "masses.P2.mass"):
+                base = s.get(a.path) if a.scale else 1.0
+                if not a.scale or isinstance(base, int | float):
+                    x = base * v if a.scale else v
+                    safe = np.isfinite(x) & (x > 0.0) & (x <= MAX_MAGNITUDE)
+                    if a.path == "orbit.rate":
+                        safe &= np.isfinite(2.0 * np.pi / x) & (s.orbit.rate is not None)
+        out.append(safe)
+    return out
 
 
 #: preset parameters that may be 0 (plate_antenna's non-negative ones); the others are > 0
