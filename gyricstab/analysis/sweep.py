@@ -1034,10 +1034,18 @@ def _scale_notes(Dm, Km, rate, n_zero) -> list[str]:
     Dm, Km = np.asarray(Dm, dtype=float), np.asarray(Km, dtype=float)
     rate = np.asarray(rate, dtype=float)
     n = Km.shape[-1]
-    with np.errstate(all="ignore"):
-        d = np.abs(np.linalg.eigvalsh(Dm)).max(-1) / rate
-        tol = ZERO_RTOL * n * _EPS * np.abs(np.linalg.eigvalsh(Km)).max(-1) / rate ** 2
     n_zero = np.asarray(n_zero)
+    with np.errstate(all="ignore"):
+        # the Frobenius norms bound the largest eigenvalue moduli from above (1 % spare for
+        # their rounding): the eigenvalues only where a note may be due
+        d = 1.01 * np.linalg.norm(Dm, axis=(-2, -1)) / rate
+        tol = 1.01 * ZERO_RTOL * n * _EPS * np.linalg.norm(Km, axis=(-2, -1)) / rate ** 2
+        maybe = np.flatnonzero(~(_EPS * d ** 2 <= PRECISION_RTOL)
+                               | ((n_zero > 0) & ~(tol <= PRECISION_RTOL)))
+        if len(maybe):
+            d[maybe] = np.abs(np.linalg.eigvalsh(Dm[maybe])).max(-1) / rate[maybe]
+            tol[maybe] = (ZERO_RTOL * n * _EPS * np.abs(np.linalg.eigvalsh(Km[maybe])).max(-1)
+                          / rate[maybe] ** 2)
     out = [""] * len(d)
     for j in np.flatnonzero(~(_EPS * d ** 2 <= PRECISION_RTOL)
                             | ((n_zero > 0) & ~(tol <= PRECISION_RTOL))):
