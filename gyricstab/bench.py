@@ -191,11 +191,17 @@ def bench_sweep_case(case: SweepCase, runs: int = 3, chunk_size: int = 1024) -> 
     import numpy as np
 
     from .analysis.sweep import chunk_state_matrices, sweep, sweep_plan
+    from .analysis.sweepfloquet import is_eccentric
     from .theory.classify import classify_batch
 
     plan = sweep_plan(case.base, case.axes, case.mode)
-    stacks = [chunk_state_matrices(plan, a, min(a + chunk_size, plan.n_points))
-              for a in range(0, plan.n_points, chunk_size)]
+    # an eccentric orbit's points are Floquet analyses, with no state matrix of Eq. 54 to
+    # compare with: timed once, no ratio
+    floquet = is_eccentric(plan)
+    runs = 1 if floquet else runs
+    stacks = [] if floquet else [
+        chunk_state_matrices(plan, a, min(a + chunk_size, plan.n_points))
+        for a in range(0, plan.n_points, chunk_size)]
     stacks = [A for A in stacks if len(A)]
     parts = [_split(A) for A in stacks]
     m = sum(len(A) for A in stacks)
@@ -232,9 +238,10 @@ def bench_sweep_case(case: SweepCase, runs: int = 3, chunk_size: int = 1024) -> 
 
     rows = list(df.attrs["fallback_rows"])
     fallback = int(np.isin(df["status"].to_numpy()[rows], list(VERDICT_STATUSES)).sum())
-    no_eq = plan.n_points - m
-    return {"system": case.system, "sweep": case.sweep, "points": plan.n_points,
-            "with_equilibrium": m, "sweep_us": t_sw / plan.n_points * 1e6,
+    no_eq = 0 if floquet else plan.n_points - m
+    return {"system": case.system,
+            "sweep": f"{case.sweep} (Floquet, one run)" if floquet else case.sweep,
+            "points": plan.n_points, "with_equilibrium": m, "sweep_us": t_sw / plan.n_points * 1e6,
             "eigvals_us": t_eig / max(m, 1) * 1e6,
             "ratio": t_sw / t_eig if m else float("nan"),
             "classify_ratio": t_cls / t_eig if m else float("nan"),
@@ -588,7 +595,8 @@ def format_table(out: dict, markdown: bool = False) -> str:
                   "points with an equilibrium that went through `gs.assess` one by one, and "
                   "their fraction of the points with an equilibrium; `no equilibrium`: "
                   "points whose batched equilibrium failed (slack tethers, no convergence: "
-                  "rows without a verdict, decided in the batch).",
+                  "rows without a verdict, decided in the batch); an eccentric sweep "
+                  "(Floquet points, no Eq. 54 state matrix) has no ratio.",
                   "",
                   "| system | sweep | points | sweep µs/pt | eigvals µs | ratio | classify "
                   "| fallback | fraction | no equilibrium |",

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 import pytest
@@ -74,6 +75,18 @@ def _fake_results():
             "floquet": None, "boundary": {"s": 0.05, "evaluations": 14, "assessments": 12,
                                           "crossings": 1},
             "workers": None}
+
+
+def test_an_eccentric_sweep_is_timed_once_without_an_eigenvalue_ratio():
+    """An eccentric sweep's points are Floquet analyses, with no Eq. 54 state matrix: one
+    timed run, no ratio, none counted as without equilibrium."""
+    plate = reference_systems()["plate-120x80"][1]
+    row = bench_sweep_case(SweepCase("plate", "e", plate, {"orbit.eccentricity": [0.01]}),
+                           runs=3)
+    assert row["sweep"] == "e (Floquet, one run)"
+    assert row["with_equilibrium"] == 0 and row["no_equilibrium"] == 0
+    assert math.isnan(row["ratio"]) and math.isnan(row["classify_ratio"])
+    assert row["sweep_us"] > 0
 
 
 def test_markdown_table_has_a_row_per_shipped_system_with_its_fallback_fraction():
