@@ -242,7 +242,7 @@ def bench_sweep_case(case: SweepCase, runs: int = 3, chunk_size: int = 1024) -> 
     return {"system": case.system,
             "sweep": f"{case.sweep} (Floquet, one run)" if floquet else case.sweep,
             "points": plan.n_points, "with_equilibrium": m, "sweep_us": t_sw / plan.n_points * 1e6,
-            "eigvals_us": t_eig / max(m, 1) * 1e6,
+            "eigvals_us": t_eig / m * 1e6 if m else float("nan"),
             "ratio": t_sw / t_eig if m else float("nan"),
             "classify_ratio": t_cls / t_eig if m else float("nan"),
             "fallback": fallback, "fallback_fraction": fallback / max(m, 1),

@@ -85,7 +85,7 @@ def test_an_eccentric_sweep_is_timed_once_without_an_eigenvalue_ratio():
                            runs=3)
     assert row["sweep"] == "e (Floquet, one run)"
     assert row["with_equilibrium"] == 0 and row["no_equilibrium"] == 0
-    assert math.isnan(row["ratio"]) and math.isnan(row["classify_ratio"])
+    assert all(math.isnan(row[k]) for k in ("ratio", "classify_ratio", "eigvals_us"))
     assert row["sweep_us"] > 0
 
 
