@@ -37,8 +37,11 @@ How a chunk of points is evaluated (no per-point Python work on the common path)
    pervasiveness per weakly damped mode and drift (a free coordinate the damping misses) are
    tested as :func:`gyricstab.assess` tests them, and what that screen cannot separate (close
    clusters) goes through assess's own analysis, batched.  Every point with an equilibrium is
-   decided in the batch, with every column equal to ``gs.assess``'s; only a point whose
-   batched equilibrium fails is evaluated one by one (``df.attrs["fallback_rows"]``).
+   decided in the batch, with every column equal to ``gs.assess``'s.  The batched solve is
+   ``gs.equilibrium``'s own (its iteration limit too), so a point without an equilibrium is
+   decided there as well, with ``gs.equilibrium``'s error (slack tethers:
+   ``no_equilibrium``; no convergence: ``error``); only a point whose solve ends in
+   non-finite numbers is evaluated one by one (``df.attrs["fallback_rows"]``).
 
 ``damping_pervasive`` is empty only on rows whose verdict did not need it (an odd negative
 index of ``K + C + g``: unstable whatever the damping).
