@@ -28,7 +28,7 @@ from gyricstab.analysis.sweep import (
     sweep,
     sweep_plan,
 )
-from gyricstab.errors import GyricstabError
+from gyricstab.errors import GyricstabError, ParameterError, SlackTetherError
 from gyricstab.model.spec import Axis
 from gyricstab.theory.spectral import sorted_eigenvalues
 from gyricstab.theory.stability import StabilityWarning, assess
@@ -190,11 +190,30 @@ def test_batched_rows_equal_assess_in_every_column(system, axes):
             assert bool(row["damping_pervasive"]) is ref["damping_pervasive"], where
 
 
+def _first_point_undecided(monkeypatch):
+    """The batched classifier leaves the first point it gets in each chunk undecided."""
+    real = sweep_mod.classify_batch
+
+    def first_undecided(*args, **kwargs):
+        out = dict(real(*args, **kwargs))
+        out["decided"] = np.array(out["decided"], dtype=bool)
+        out["decided"][0] = False
+        return out
+
+    monkeypatch.setattr(sweep_mod, "classify_batch", first_undecided)
+
+
 def test_fallback_rows_are_the_points_evaluated_one_by_one(monkeypatch):
     """df.attrs["fallback_rows"] names exactly the points _fallback evaluated (recorded here
-    by the systems it was given), across chunks: the soft tethers (slack: their batched
-    equilibrium fails).  The batch now decides every point with an equilibrium, the weakly
-    damped 1e6 N/m at w_c = 0.3 included (it fell back before): its row equals assess's."""
+    by the systems it was given), across chunks: here the first point the classifier gets in
+    each chunk, which it is made to leave undecided; their rows equal the clean run's.  The
+    soft tethers (3, 6: slack) are decided by the batched equilibrium itself, as
+    no_equilibrium rows with gs.equilibrium's message; the weakly damped 1e6 N/m at
+    w_c = 0.3 (it fell back once) is decided in the batch and equals assess."""
+    plate = gs.plate_antenna(length=120.0, width=80.0)
+    axes = {"orbit.rate": [0.3, 1.0, 3.0], "tethers.stiffness": [100.0, 3e3, 1e6]}
+    clean = sweep(plate, axes, workers=1, chunk_size=4, progress=False)
+    assert clean.attrs["fallback_rows"] == ()
     seen = []
     real = sweep_mod._fallback
 
@@ -204,29 +223,33 @@ def test_fallback_rows_are_the_points_evaluated_one_by_one(monkeypatch):
         return real(cols, i, system_at)
 
     monkeypatch.setattr(sweep_mod, "_fallback", recording)
-    axes = {"orbit.rate": [0.3, 1.0, 3.0], "tethers.stiffness": [100.0, 3e3, 1e6]}
-    df = sweep(gs.plate_antenna(length=120.0, width=80.0), axes, workers=1, chunk_size=4,
-               progress=False)
+    _first_point_undecided(monkeypatch)
+    df = sweep(plate, axes, workers=1, chunk_size=4, progress=False)
     rows = df.attrs["fallback_rows"]
     assert isinstance(rows, tuple) and all(isinstance(i, int) for i in rows)
-    assert rows == (3, 6)
+    assert rows == (0, 4, 8)  # chunks (0-3), (4-7), (8); 3 and 6 have no equilibrium
     assert sorted(seen) == sorted(zip(df["orbit.rate"].iloc[list(rows)],
                                       df["tethers.stiffness"].iloc[list(rows)], strict=True))
-    assert df["status"].iloc[[3, 6]].tolist() == ["no_equilibrium", "no_equilibrium"]
-    assert df["message"][3].startswith("SlackTetherError")
-    assert df["verdict"][2] == _one_by_one(point_system(sweep_plan(
-        gs.plate_antenna(length=120.0, width=80.0), axes), [0.3, 1e6]))["verdict"]
+    pd.testing.assert_frame_equal(df, clean, check_exact=False, rtol=1e-9)
+    plan = sweep_plan(plate, axes)
+    for i in (3, 6):
+        assert df["status"][i] == "no_equilibrium"
+        with pytest.raises(SlackTetherError) as err:
+            gs.equilibrium(point_system(plan, plan.values(i, i + 1)[0]))
+        assert df["message"][i] == f"SlackTetherError: {' '.join(str(err.value).split())}"
+    assert df["verdict"][2] == _one_by_one(point_system(plan, [0.3, 1e6]))["verdict"]
     # the CSV schema does not change
     assert list(df.columns) == ["orbit.rate", "tethers.stiffness", *COLUMNS]
 
 
 def test_fallback_rows_survive_an_interrupted_and_resumed_sweep(tmp_path, monkeypatch,
-                                                                 capsys):
+                                                                capsys):
     system = gs.plate_antenna(length=120.0, width=80.0)
     axes = {"orbit.rate": [0.3, 1.0, 3.0], "tethers.stiffness": [100.0, 3e3, 1e6]}
+    _first_point_undecided(monkeypatch)
     fresh = sweep(system, axes, workers=1, chunk_size=2, progress=False,
                   path=tmp_path / "fresh.csv")
-    assert fresh.attrs["fallback_rows"] == (3, 6)
+    assert fresh.attrs["fallback_rows"] == (0, 2, 4, 7, 8)  # 3 and 6: no equilibrium
     real = sweep_mod.evaluate_chunk
     calls = {"n": 0}
 
@@ -244,7 +267,7 @@ def test_fallback_rows_survive_an_interrupted_and_resumed_sweep(tmp_path, monkey
     monkeypatch.setattr(sweep_mod, "evaluate_chunk", real)
     resumed = sweep(system, axes, workers=1, chunk_size=2, progress=False, path=out)
     assert "resuming" in capsys.readouterr().err
-    assert resumed.attrs["fallback_rows"] == (3, 6)
+    assert resumed.attrs["fallback_rows"] == (0, 2, 4, 7, 8)
     assert out.read_text() == (tmp_path / "fresh.csv").read_text()
     # the resumed frame is read back from the file: the same frame, dtypes and all
     pd.testing.assert_frame_equal(resumed, fresh, check_exact=True)
@@ -545,3 +568,91 @@ def test_chunk_state_matrices_are_those_of_the_points():
         ref = lin.eigenvalues()
         np.testing.assert_allclose(lam, ref, rtol=0,
                                    atol=1e-9 * np.abs(ref).max())
+
+
+@pytest.mark.parametrize(("base", "axes"), [
+    pytest.param({"length": 120.0, "width": 80.0, "end_mass": [100.0, 300.0],
+                  "tether_length": [50.0, 200.0],
+                  "mass_tether": {"stiffness": 1e3, "length": 250.0}},
+                 {"preset.aspect_ratio": [0.3, 1.0, 2.5], "preset.end_mass": [1.0, 500.0],
+                  "preset.attach_fraction": [0.05, 1.0], "preset.damping": [0.0, 300.0]},
+                 id="rate-P1P2"),
+    pytest.param({"length": 120.0, "width": 80.0, "altitude": 5e5, "EA": 1e5},
+                 {"preset.altitude": [3e5, 2e6], "preset.EA": [1e3, 1e7],
+                  "preset.tether_length": [20.0, 600.0], "preset.mass": [10.0, 1e4]},
+                 id="leo-EA"),
+    pytest.param({"EA": 1e5},  # extremes: k = EA / l beyond range, slack, tiny stand-offs
+                 {"preset.EA": [1e3, 1e29, 1e30], "preset.tether_length": [1e-3, 1.0, 300.0],
+                  "preset.attach_fraction": [0.01, 1.0, 1e3]},
+                 id="extremes"),
+])
+def test_preset_sweep_arrays_equal_the_systems_built_per_point(monkeypatch, base, axes):
+    """A preset sweep's arrays come from plate_antenna's formulas over the chunk, not from a
+    system built per point: every array and starting guess of each point is bitwise that of
+    the system point_system builds, and the frame is exactly the one built point by point
+    (the points outside the formulas' safe range, here k = EA / l beyond 1e30, are built and
+    give their error row)."""
+    from gyricstab.core.arrays import SystemArrays
+
+    plan = sweep_plan(base, axes)
+    vals = plan.values(0, plan.n_points)
+    assert sweep_mod._preset_batched(plan)
+    arrays, guess, good = sweep_mod._preset_arrays(plan, vals)
+    assert good.sum() >= plan.n_points * 2 // 3
+    for i in np.flatnonzero(good):
+        s = point_system(plan, vals[i])
+        ref = SystemArrays.from_system(s)
+        for f in sweep_mod._ARRAY_FIELDS:
+            assert np.array_equal(np.asarray(getattr(arrays, f))[i], getattr(ref, f)), (i, f)
+        assert np.array_equal(guess[i], [s.p1.position, s.p2.position])
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        batched = sweep(base, axes, workers=1, progress=False)
+        monkeypatch.setattr(sweep_mod, "_preset_batched", lambda plan: False)
+        built = sweep(base, axes, workers=1, progress=False)
+    pd.testing.assert_frame_equal(batched, built, check_exact=True)
+    assert batched.attrs["fallback_rows"] == built.attrs["fallback_rows"]
+    if not good.all():  # the extremes: the 6 points of k = EA / l > 1e30 are error rows
+        assert (~good).sum() == 6 and set(batched["status"][~good]) == {"error"}
+
+
+@pytest.mark.parametrize(("base", "axes"), [
+    ({"length": 120.0}, {"preset.damping": [1.0, -1.0]}),
+    ({}, {"preset.mass": [1.0, 0.0]}),
+    ({}, {"preset.aspect_ratio": [1.0, 1e40]}),
+    ({"EA": 1e29}, {"preset.tether_length": [300.0, 1e-3]}),  # k = EA / l > 1e30
+    ({}, {"preset.tether_length": [300.0, 1e31]}),
+])
+def test_preset_values_are_checked_as_before_without_a_build_each(monkeypatch, base, axes):
+    """The preset values the array formulas surely accept are checked without building
+    their system; a bad one still gives the very error the build gives."""
+    with pytest.raises(ParameterError) as fast:
+        sweep_plan(base, axes)
+    safe = sweep_mod._preset_safe_values(sweep_plan(base, axes, check_values=False))
+    assert safe is not None and safe[0].tolist()[0] and not safe[0].tolist()[-1]
+    monkeypatch.setattr(sweep_mod, "_preset_safe_values", lambda plan: None)
+    with pytest.raises(ParameterError) as built:
+        sweep_plan(base, axes)
+    assert str(fast.value) == str(built.value)
+
+
+@pytest.mark.parametrize(("base", "axes"), [
+    (gs.plate_antenna(length=120.0, width=80.0), {"tethers.damping": [1.0, -1.0]}),
+    (gs.plate_antenna(EA=1e5), {"tethers.length": [300.0, 1e-30]}),  # k = EA / l > 1e30
+    (gs.plate_antenna(), {"orbit.rate": [1.0, 1e-320]}),  # an infinite period
+    (gs.plate_antenna(), [Axis("tethers.stiffness", [2.0, -1.0], scale=True)]),
+    (gs.plate_antenna(), {"masses.P1.mass": [3.0, 0.0]}),
+])
+def test_fast_plan_values_are_checked_as_before_without_a_build_each(monkeypatch, base,
+                                                                      axes):
+    """The values of a fast plan that system.replace surely accepts are checked without a
+    system built each; a bad one still gives the very error the build gives."""
+    with pytest.raises(ParameterError) as fast:
+        sweep_plan(base, axes)
+    safe = sweep_mod._fast_safe_values(sweep_plan(base, axes, check_values=False))
+    assert safe[0].tolist() == [True, False]
+    monkeypatch.setattr(sweep_mod, "_fast_safe_values",
+                        lambda plan: [np.zeros(len(a), dtype=bool) for a in plan.axes])
+    with pytest.raises(ParameterError) as built:
+        sweep_plan(base, axes)
+    assert str(fast.value) == str(built.value)

@@ -15,8 +15,10 @@ this process, local processes or Dask) and streams their rows to CSV.
 How a chunk of points is evaluated (no per-point Python work on the common path):
 
 1. the arrays of the chunk (:class:`~gyricstab.core.dynamics.SystemArrays` with a batch dimension)
-   are set by array operations from the base system (preset parameters need one
-   ``plate_antenna`` call per point);
+   are set by array operations from the base system, or for the ``plate_antenna`` preset's
+   parameters by its own formulas over the chunk (bitwise the systems it builds; only a
+   ``stand_off`` or ``pitch_ratio`` preset, a point outside the formulas' safe range and a
+   preset axis beside other axes build one system per point);
 2. :func:`~gyricstab.core.eq53.solve_equilibrium` solves every equilibrium at once: the
    fast nadir solve where the point is aligned and its tensions resolved, the relative
    (tilted, stretch-resolved) solve for the others (asymmetric designs, stiff tethers);
@@ -35,8 +37,11 @@ How a chunk of points is evaluated (no per-point Python work on the common path)
    pervasiveness per weakly damped mode and drift (a free coordinate the damping misses) are
    tested as :func:`gyricstab.assess` tests them, and what that screen cannot separate (close
    clusters) goes through assess's own analysis, batched.  Every point with an equilibrium is
-   decided in the batch, with every column equal to ``gs.assess``'s; only a point whose
-   batched equilibrium fails is evaluated one by one (``df.attrs["fallback_rows"]``).
+   decided in the batch, with every column equal to ``gs.assess``'s.  The batched solve is
+   ``gs.equilibrium``'s own (its iteration limit too), so a point without an equilibrium is
+   decided there as well, with ``gs.equilibrium``'s error (slack tethers:
+   ``no_equilibrium``; no convergence: ``error``); only a point whose solve ends in
+   non-finite numbers is evaluated one by one (``df.attrs["fallback_rows"]``).
 
 ``damping_pervasive`` is empty only on rows whose verdict did not need it (an odd negative
 index of ``K + C + g``: unstable whatever the damping).
@@ -59,6 +64,7 @@ Examples
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 import math
 import os
@@ -73,7 +79,12 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from ..core.arrays import SystemArrays, inertia_ratios
-from ..core.eq53 import solve_equilibrium
+from ..core.eq53 import (
+    EQUILIBRIUM_ITER,
+    convergence_error,
+    slack_tether_error,
+    solve_equilibrium,
+)
 from ..core.eq54 import COORDINATES, eq54_matrices, eq54_relative
 from ..errors import (
     ConfigError,
@@ -94,7 +105,8 @@ from ..model.status import (
     STATUSES,
     VERDICT_STATUSES,
 )
-from ..model.system import TetheredSystem
+from ..model.system import R_EARTH, TetheredSystem
+from ..model.values import MAX_MAGNITUDE
 from ..theory.classify import classify_batch
 from ..theory.modes import mode_labels
 from ..theory.spectral import (
@@ -157,7 +169,9 @@ PRECISION_RTOL = 1e-3
 
 _EPS = np.finfo(float).eps
 
-_BATCH_ITER = 30
+#: the batched solve is gs.equilibrium's own (its iteration limit too): a point it does not
+#: solve, or solves to slack tethers, gets gs.equilibrium's error without a second solve
+_BATCH_ITER = EQUILIBRIUM_ITER
 _TETHER_ATTRS = {"length": "length", "stiffness": "stiffness", "k": "stiffness", "EA": "EA",
                  "damping": "damping"}
 _FAST_SIMPLE = {"orbit.rate", "orbit.altitude", "orbit.eccentricity", "body.mass",
@@ -350,8 +364,11 @@ def _check_axes(axes: tuple[Axis, ...], mode: str, preset) -> None:
 def _check_values(plan: SweepPlan) -> None:
     """Every axis value on the base system: a bad value is a spec error, before any work."""
     n = len(plan.axes)
+    safe = _fast_safe_values(plan) if plan.fast else _preset_safe_values(plan)
     for i, a in enumerate(plan.axes):
-        for v in a.values:
+        for k, v in enumerate(a.values):
+            if safe is not None and safe[i][k]:
+                continue  # plate_antenna surely builds it (and its orbit is circular)
             try:
                 s = point_system(plan, [v if j == i else None for j in range(n)])
             except ParameterError as err:
@@ -471,8 +488,11 @@ def _batch(plan: SweepPlan, vals: np.ndarray, cols: dict, system_at: _PointSyste
     if plan.fast:
         arrays, guess = _fast_arrays(plan, vals)
         return _Batch(arrays, guess, np.arange(vals.shape[0]))
+    preset = _preset_arrays(plan, vals) if _preset_batched(plan) else None
+    if preset is not None and preset[2].all():
+        return _Batch(preset[0], preset[1], np.arange(vals.shape[0]))
     good, items, guesses = [], [], []
-    for i in range(vals.shape[0]):
+    for i in (range(vals.shape[0]) if preset is None else np.flatnonzero(~preset[2])):
         try:
             s = system_at(i)
         except GyricstabError as err:
@@ -481,10 +501,211 @@ def _batch(plan: SweepPlan, vals: np.ndarray, cols: dict, system_at: _PointSyste
         good.append(i)
         items.append(SystemArrays.from_system(s))
         guesses.append([s.p1.position, s.p2.position])
+    if preset is not None:  # the points the array formulas took, then the ones built
+        done = np.flatnonzero(preset[2])
+        arrays = preset[0].take(done)
+        if good:
+            arrays = _concat(arrays, SystemArrays.stack(items))
+            guesses = np.concatenate([preset[1][done], np.array(guesses, dtype=float)])
+        else:
+            guesses = preset[1][done]
+        return _Batch(arrays, guesses, np.concatenate([done, np.array(good, dtype=int)]))
     if not good:
         return None
     return _Batch(SystemArrays.stack(items), np.array(guesses, dtype=float),
                   np.array(good, dtype=int))
+
+
+#: the per-point fields of SystemArrays (its batch dimension first)
+_ARRAY_FIELDS = ("body_mass", "body_inertia", "masses", "attach", "length", "k", "d",
+                 "pp_length", "pp_k", "pp_d", "rate", "eccentricity")
+
+
+def _concat(a: SystemArrays, b: SystemArrays) -> SystemArrays:
+    """Two batches of one tether structure, one after the other."""
+    return dataclasses.replace(a, **{f: np.concatenate([getattr(a, f), getattr(b, f)])
+                                     for f in _ARRAY_FIELDS})
+
+
+#: plate_antenna parameters that the preset's array formulas (:func:`_preset_arrays`) take;
+#: stand_off and pitch_ratio need a solve per point (the system is built instead)
+_PRESET_ARRAYS = frozenset({"length", "width", "mass", "end_mass", "tether_length",
+                            "stiffness", "EA", "damping", "attach_fraction", "aspect_ratio",
+                            "rate", "altitude", "mu", "name", "mass_tether"})
+
+
+def _preset_batched(plan: SweepPlan) -> bool:
+    """Whether a preset sweep's arrays are made by :func:`_preset_arrays` (every axis a
+    preset parameter it takes, the base preset too, and no combination plate_antenna
+    refuses outright)."""
+    if plan.preset is None:
+        return False
+    params = {k: v for k, v in plan.preset if v is not None}
+    defaults = preset_parameters()
+    names = set(params)
+    for a in plan.axes:
+        name = a.path.split(".", 1)[1] if a.path.startswith("preset.") else None
+        if name is None or name not in _PRESET_ARRAYS:
+            return False
+        base = params.get(name, defaults[name])
+        if a.scale and (not isinstance(base, int | float) or isinstance(base, bool)):
+            return False  # the per-point build says why
+        names.add(name)
+    if not names <= _PRESET_ARRAYS or {"rate", "altitude"} <= names:
+        return False
+    struct = SystemArrays.from_system(plan.system)
+    return (params.get("tether_length", defaults["tether_length"]) is not None
+            and struct.tether_mass.tolist() == [0, 0, 0, 0, 1, 1, 1, 1])
+
+
+def _fast_safe_values(plan: SweepPlan) -> list:
+    """Per axis of a fast plan, which of its values ``system.replace`` surely accepts on the
+    base system: a finite number in the field's domain (and for a tether given by EA, a
+    stiffness EA / length in range), on a tether, orbit-rate or mass path.  Those need no
+    system built to be checked; the others are built (their error, if any).  Eccentricity
+    and altitude values are always built."""
+    s = plan.system
+    tethers = [s.tethers[i] for i in SystemArrays.from_system(s).order]
+    out = []
+    for a, sel in zip(plan.axes, plan.tether_sel, strict=True):
+        v = np.asarray(a.values, dtype=float)
+        safe = np.zeros(len(v), dtype=bool)
+        with np.errstate(all="ignore"):
+            if sel is not None:
+                attr = _TETHER_ATTRS[a.path.rsplit(".", 1)[1]]
+                safe[:] = True
+                for t in (tethers[i] for i in sel):
+                    base = {"length": t.length, "stiffness": t.k, "EA": t.EA,
+                            "damping": t.damping}[attr]
+                    if a.scale and base is None:
+                        safe[:] = False
+                        break
+                    x = base * v if a.scale else v
+                    ok = np.isfinite(x) & (np.abs(x) <= MAX_MAGNITUDE)
+                    ok &= (x >= 0.0) if attr == "damping" else (x > 0.0)
+                    if attr == "EA" or (attr == "length" and t.EA is not None):
+                        k = x / t.length if attr == "EA" else t.EA / x
+                        ok &= (k > 0.0) & (k <= MAX_MAGNITUDE)
+                    safe &= ok
+            elif a.path in ("orbit.rate", "body.mass", "masses.P1.mass", "masses.P2.mass"):
+                base = s.get(a.path) if a.scale else 1.0
+                if not a.scale or isinstance(base, int | float):
+                    x = base * v if a.scale else v
+                    safe = np.isfinite(x) & (x > 0.0) & (x <= MAX_MAGNITUDE)
+                    if a.path == "orbit.rate":
+                        safe &= np.isfinite(2.0 * np.pi / x) & (s.orbit.rate is not None)
+        out.append(safe)
+    return out
+
+
+#: preset parameters that may be 0 (plate_antenna's non-negative ones); the others are > 0
+_PRESET_NONNEGATIVE = frozenset({"damping", "altitude"})
+
+
+def _preset_safe_values(plan: SweepPlan) -> list | None:
+    """Per axis of a preset sweep that :func:`_preset_arrays` takes, which of its values
+    plate_antenna surely accepts with the other axes at their base values (the value a
+    finite number in its domain, every derived number in the formulas' safe range): those
+    need no system built to be checked.  None for other plans."""
+    if not _preset_batched(plan):
+        return None
+    params = {k: v for k, v in plan.preset if v is not None}
+    defaults = preset_parameters()
+    out = []
+    for a in plan.axes:
+        one = dataclasses.replace(plan, axes=(a,), shape=(len(a),), n_points=len(a),
+                                  mode="grid", tether_sel=(None,))
+        v = np.asarray(a.values, dtype=float)
+        name = a.path.split(".", 1)[1]
+        x = float(params.get(name, defaults[name])) * v if a.scale else v
+        with np.errstate(all="ignore"):
+            low = (x >= 0.0) if name in _PRESET_NONNEGATIVE else (x > 0.0)
+            sane = np.isfinite(x) & low & (np.abs(x) <= MAX_MAGNITUDE)
+        out.append(sane & _preset_arrays(one, v[:, None])[2])
+    return out
+
+
+def _preset_arrays(plan: SweepPlan, vals: np.ndarray):
+    """A preset sweep's arrays by plate_antenna's own formulas, as arrays over the chunk:
+    ``(arrays, guess, good)``.  ``good`` marks the points whose every derived number is
+    safely inside what plate_antenna and the model accept (finite, positive, at most
+    MAX_MAGNITUDE, apart); the others are built one by one (their system, or their error).
+    The numbers are those of the system built per point, to the bit (the same IEEE
+    operations in the same order; tests/test_sweep.py)."""
+    n = vals.shape[0]
+    params = {k: v for k, v in plan.preset if v is not None}
+    defaults = preset_parameters()
+    given = {}
+    for j, a in enumerate(plan.axes):
+        name = a.path.split(".", 1)[1]
+        v = vals[:, j].astype(float)
+        given[name] = float(params.get(name, defaults[name])) * v if a.scale else v
+
+    def value(name):
+        if name in given:
+            return given[name]
+        return params.get(name, None if name in ("rate", "aspect_ratio", "EA") else
+                          defaults[name])
+
+    def scalar(name):
+        x = value(name)
+        return None if x is None else np.array(np.broadcast_to(np.asarray(x, float), (n,)))
+
+    def pair(name):
+        x = value(name)
+        if isinstance(x, np.ndarray | int | float):
+            x = scalar(name)
+            return x, x
+        return np.full(n, float(x[0])), np.full(n, float(x[1]))
+
+    length, width, mass = scalar("length"), scalar("width"), scalar("mass")
+    m1, m2 = pair("end_mass")
+    l1, l2 = pair("tether_length")
+    EA, damping = scalar("EA"), scalar("damping")
+    stiffness = None if EA is not None else scalar("stiffness")
+    f, ar = scalar("attach_fraction"), scalar("aspect_ratio")
+    with np.errstate(all="ignore"):
+        if ar is not None:
+            area = length * width
+            length, width = np.sqrt(area * ar), np.sqrt(area / ar)
+        ax, ay = f * length / 2.0, f * width / 2.0
+        r2 = ax * ax + ay * ay
+        h1 = np.where(l1 * l1 > r2, np.sqrt(l1 * l1 - r2), l1)
+        h2 = np.where(l2 * l2 > r2, np.sqrt(l2 * l2 - r2), l2)
+        k1, k2 = (stiffness, stiffness) if EA is None else (EA / l1, EA / l2)
+        L2, W2 = length * length, width * width
+        inertia = np.stack([mass * W2 / 12.0, mass * L2 / 12.0, mass * (L2 + W2) / 12.0], -1)
+        altitude = scalar("altitude")
+        if altitude is None:
+            rate = scalar("rate") if value("rate") is not None else np.ones(n)
+        else:  # Orbit.mean_motion, point by point (pow as the model computes it)
+            mu = scalar("mu")
+            rate = np.array([math.sqrt(m / ((R_EARTH + h) / (1.0 - 0.0)) ** 3)
+                             for m, h in zip(mu.tolist(), altitude.tolist(), strict=True)])
+
+        def inside(x):
+            return np.isfinite(x) & (x > 0.0) & (x <= MAX_MAGNITUDE)
+
+        good = (inside(length) & inside(width) & inside(ax) & inside(ay) & inside(h1)
+                & inside(h2) & inside(k1) & inside(k2) & np.all(inside(inertia), -1)
+                & inside(rate) & inside(2.0 * np.pi / rate)
+                & (h1 > 1e-6 * (1.0 + h1)) & (h2 > 1e-6 * (1.0 + h2))
+                & (inertia[:, 2] - inertia[:, 0] - inertia[:, 1] <= 1e-7 * inertia[:, 2]))
+    base = SystemArrays.from_system(plan.system)
+    corners = np.stack([np.stack([sx * ax, sy * ay, np.zeros(n)], -1)
+                        for sx in (1.0, -1.0) for sy in (1.0, -1.0)], 1)  # (n, 4, 3)
+    two = np.ones((n, 4))
+    arrays = dataclasses.replace(
+        base, body_mass=mass, body_inertia=inertia[:, :, None] * np.eye(3),
+        masses=np.stack([m1, m2], -1), attach=np.concatenate([corners, corners], 1),
+        length=np.concatenate([two * l1[:, None], two * l2[:, None]], 1),
+        k=np.concatenate([two * k1[:, None], two * k2[:, None]], 1),
+        d=two.repeat(2, 1) * damping[:, None],
+        pp_length=np.full(n, float(base.pp_length)), pp_k=np.full(n, float(base.pp_k)),
+        pp_d=np.full(n, float(base.pp_d)), rate=rate, eccentricity=np.zeros(n))
+    guess = np.zeros((n, 2, 3))
+    guess[:, 0, 2], guess[:, 1, 2] = h1, -h2
+    return arrays, guess, good
 
 
 def _fast_arrays(plan: SweepPlan, vals: np.ndarray) -> tuple[SystemArrays, np.ndarray]:
@@ -557,21 +778,26 @@ class _Equilibria(NamedTuple):
     attitude: np.ndarray  # (m, 3) the attitude offsets [rad]
     tensions: np.ndarray  # (m, n_tethers) internal order
     resolved: np.ndarray  # (m,) tensions from the resolved stretch (not the plain solve)
+    slack: np.ndarray  # (m,) converged to finite positions with a tension <= 0
+    stalled: np.ndarray  # (m,) not converged
+    solution: Any  # the RelativeEquilibrium (for the messages)
 
 
 def _equilibria(batch: _Batch) -> _Equilibria:
     """The batch's equilibria and the checks that keep a point on the batched path."""
     arrays = batch.arrays
     with np.errstate(all="ignore"):
-        # points slower than _BATCH_ITER go to equilibrium() one by one (same answer, and
-        # the batch does not wait for them)
         sol = solve_equilibrium(arrays, batch.guess, max_iter=_BATCH_ITER)
     tens = sol.tensions
     min_t = tens.min(-1) if tens.shape[-1] else np.full(len(batch.ok), np.nan)
-    fine = (sol.converged & (min_t > 0) & np.all(np.isfinite(sol.p), (-2, -1))
-            & np.all(np.isfinite(sol.attitude), -1))
+    finite = (np.all(np.isfinite(sol.p), (-2, -1)) & np.all(np.isfinite(sol.attitude), -1)
+              & np.all(np.isfinite(tens), -1))
+    fine = sol.converged & (min_t > 0) & finite
+    # the solve is the one gs.equilibrium makes: a converged slack point is its
+    # SlackTetherError, one that did not converge its ConvergenceError, without a re-solve
+    slack = sol.converged & finite & ~(min_t > 0) & (tens.shape[-1] > 0)
     return _Equilibria(sol.p, min_t, sol.inertia_O, fine, sol.attitude, tens,
-                       sol.method != "nadir")
+                       sol.method != "nadir", slack, ~sol.converged, sol)
 
 
 class _Normalized(NamedTuple):
@@ -655,8 +881,8 @@ def evaluate_chunk(plan: SweepPlan, start: int, stop: int, modes: bool = False) 
     >>> plan = sweep_plan(gs.plate_antenna(length=120.0, width=80.0),
     ...                   {"tethers.stiffness": [2e4, 100.0]})
     >>> res = evaluate_chunk(plan, 0, 2)
-    >>> res["columns"]["status"].tolist(), res["fallback"]
-    (['ok', 'no_equilibrium'], [1])
+    >>> res["columns"]["status"].tolist(), res["fallback"]     # the slack one: in the batch
+    (['ok', 'no_equilibrium'], [])
     """
     if is_eccentric(plan):  # no Eq. 54: the Floquet analysis, point by point
         return evaluate_floquet_chunk(plan, start, stop, modes, point_system)
@@ -687,7 +913,9 @@ def _batched_chunk(plan: SweepPlan, vals: np.ndarray, system_at, modes: bool):
     found = _batched_points(plan, vals, cols, system_at)
     if found is not None:
         batch, eq, sub, arrays, nm = found
-        todo[batch.ok[~eq.fine]] = True  # equilibrium() gives the core's own message
+        _equilibrium_errors(cols, batch, eq)
+        # the others (converged to non-finite numbers) through equilibrium() one by one
+        todo[batch.ok[~eq.fine & ~eq.slack & ~eq.stalled]] = True
         if nm is not None:
             idx = batch.ok[sub]
             rate = arrays.rate
@@ -700,6 +928,22 @@ def _batched_chunk(plan: SweepPlan, vals: np.ndarray, system_at, modes: bool):
                 for i, d in zip(idx, _mode_data(w, X, nm.Li, nm.Gm, rate), strict=True):
                     mode_data[i] = d
     return cols, todo, mode_data
+
+
+def _equilibrium_errors(cols: dict, batch: _Batch, eq: _Equilibria) -> None:
+    """The rows of the batch's points without an equilibrium: the error that
+    :func:`gyricstab.equilibrium` raises for the point (the same solve, its numbers): a
+    SlackTetherError (``no_equilibrium``) where it converged to slack tethers, a
+    ConvergenceError (``error``) where it did not converge."""
+    arrays, sol = batch.arrays, eq.solution
+    at = np.flatnonzero(eq.slack)
+    if len(at):
+        names = arrays.in_system_order(np.array(arrays.names, dtype=object)).tolist()
+        for j, t in zip(at, arrays.in_system_order(eq.tensions[at]), strict=True):
+            _error(cols, int(batch.ok[j]), slack_tether_error(names, t))
+    for j in np.flatnonzero(eq.stalled):
+        _error(cols, int(batch.ok[j]), convergence_error(
+            sol.iterations[j], sol.residual_force[j], sol.p[j], sol.attitude[j]))
 
 
 def _classify(cols: dict, idx: np.ndarray, nm: _Normalized, rate: np.ndarray,
@@ -793,10 +1037,18 @@ def _scale_notes(Dm, Km, rate, n_zero) -> list[str]:
     Dm, Km = np.asarray(Dm, dtype=float), np.asarray(Km, dtype=float)
     rate = np.asarray(rate, dtype=float)
     n = Km.shape[-1]
-    with np.errstate(all="ignore"):
-        d = np.abs(np.linalg.eigvalsh(Dm)).max(-1) / rate
-        tol = ZERO_RTOL * n * _EPS * np.abs(np.linalg.eigvalsh(Km)).max(-1) / rate ** 2
     n_zero = np.asarray(n_zero)
+    with np.errstate(all="ignore"):
+        # the Frobenius norms bound the largest eigenvalue moduli from above (1 % spare for
+        # their rounding): the eigenvalues only where a note may be due
+        d = 1.01 * np.linalg.norm(Dm, axis=(-2, -1)) / rate
+        tol = 1.01 * ZERO_RTOL * n * _EPS * np.linalg.norm(Km, axis=(-2, -1)) / rate ** 2
+        maybe = np.flatnonzero(~(_EPS * d ** 2 <= PRECISION_RTOL)
+                               | ((n_zero > 0) & ~(tol <= PRECISION_RTOL)))
+        if len(maybe):
+            d[maybe] = np.abs(np.linalg.eigvalsh(Dm[maybe])).max(-1) / rate[maybe]
+            tol[maybe] = (ZERO_RTOL * n * _EPS * np.abs(np.linalg.eigvalsh(Km[maybe])).max(-1)
+                          / rate[maybe] ** 2)
     out = [""] * len(d)
     for j in np.flatnonzero(~(_EPS * d ** 2 <= PRECISION_RTOL)
                             | ((n_zero > 0) & ~(tol <= PRECISION_RTOL))):
