@@ -194,7 +194,11 @@ def bench_sweep_case(case: SweepCase, runs: int = 3, chunk_size: int = 1024) -> 
     from .analysis.sweepfloquet import is_eccentric
     from .theory.classify import classify_batch
 
-    plan = sweep_plan(case.base, case.axes, case.mode)
+    from .errors import PathMeaningWarning
+
+    with warnings.catch_warnings():  # the cases mean the body tethers: no note to print
+        warnings.simplefilter("ignore", PathMeaningWarning)
+        plan = sweep_plan(case.base, case.axes, case.mode)
     # an eccentric orbit's points are Floquet analyses, with no state matrix of Eq. 54 to
     # compare with: timed once, no ratio
     floquet = is_eccentric(plan)
