@@ -192,9 +192,8 @@ def bench_sweep_case(case: SweepCase, runs: int = 3, chunk_size: int = 1024) -> 
 
     from .analysis.sweep import chunk_state_matrices, sweep, sweep_plan
     from .analysis.sweepfloquet import is_eccentric
-    from .theory.classify import classify_batch
-
     from .errors import PathMeaningWarning
+    from .theory.classify import classify_batch
 
     with warnings.catch_warnings():  # the cases mean the body tethers: no note to print
         warnings.simplefilter("ignore", PathMeaningWarning)
