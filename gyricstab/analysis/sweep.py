@@ -1221,9 +1221,10 @@ def _frame(plan: SweepPlan, start: int, stop: int, cols: dict):
     data: dict[str, Any] = {c: vals[:, j] for j, c in enumerate(plan.columns)}
     for c in COLUMNS:
         data[c] = cols[c]
-    df = pd.DataFrame(data)
+    # typed first, attrs last: pandas deep-copies a frame's attrs on every column it sets
+    df = typed_points(pd.DataFrame(data), plan.columns)
     df.attrs.update(table_attrs(plan.columns, plan.system.name, plan.system.orbit.mean_motion))
-    return typed_points(df, plan.columns)
+    return df
 
 
 def _mode_frame(plan: SweepPlan, start: int, stop: int, mdata: list, tracker: _Tracker):
