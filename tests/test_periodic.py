@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import math
 import re
+import warnings
 
 import numpy as np
 import pytest
@@ -249,3 +250,17 @@ def test_the_scalar_kepler_path_is_the_array_path():
     # and it solves Kepler's equation: E from nu, then E - e sin E = M (mod 2 pi)
     E = 2.0 * np.arctan(np.sqrt((1 - e) / (1 + e)) * np.tan(one / 2))
     assert np.abs(np.angle(np.exp(1j * (E - e * np.sin(E) - M)))).max() < 1e-13
+
+
+@pytest.mark.slow
+def test_a_very_eccentric_target_is_a_clear_error_soon_and_without_warnings():
+    # e = 0.99 on the 120 x 80 plate: the branch from the circular equilibrium folds near
+    # e = 0.36. The continuation's first trial used to be the target itself (a periapsis
+    # passage that took more than 5 minutes to integrate), and trial iterates overflowed in
+    # the step exponentials with RuntimeWarnings (errors under this suite's filter).
+    system = gs.plate_antenna(length=120.0, width=80.0)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        with pytest.raises(ConvergenceError, match=r"branch reached e = 0\.3[0-9]+") as err:
+            gs.periodic_motion(system, eccentricity=0.99)
+    assert "folds" in str(err.value)

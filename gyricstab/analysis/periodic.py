@@ -104,6 +104,7 @@ _STIFF_TURNS = 200.0      # fast-mode turns an orbit above which the flow is int
 _INTEGRATORS = ("auto", "DOP853", "Radau")
 _NOISE_FLOOR = 100.0      # a residual below this many tol that stops falling is converged
 _MAX_GROWTH = 1e4         # a circular equilibrium more unstable than this an orbit: refused
+_MAX_FIRST_STEP = 0.1     # the first continuation step in e at most
 
 
 # --------------------------------------------------------------------------------------
@@ -743,7 +744,9 @@ def _continue(ctx: _Context, e_start: float, u_start, M_start,
     if first_is_start:
         branch.append((e_start, u_start, M_start, _det_sign(M_start, setup)))
     e_now, u_now, M_now = e_start, u_start, M_start
-    step = e_target - e_start
+    # a first step of at most MAX_FIRST_STEP: one trial at a very eccentric target (a fast
+    # periapsis passage, costly to integrate) before any nearer point costs minutes
+    step = min(e_target - e_start, _MAX_FIRST_STEP) if first_is_start else e_target - e_start
     iterations = 0
     last = None
     while True:

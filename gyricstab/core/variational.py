@@ -135,9 +135,12 @@ def expm_batch(A) -> np.ndarray:
     V = A6 @ (b[12] * A6 + b[10] * A4 + b[8] * A2) + b[6] * A6 + b[4] * A4 + b[2] * A2 \
         + b[0] * eye
     E = np.linalg.solve(V - U, V + U)
-    for r in range(1, int(s.max(initial=0)) + 1):
-        sel = s >= r
-        E[sel] = E[sel] @ E[sel]
+    # squaring a step of a violently unstable flow (far along a trial Newton iterate) may
+    # overflow: the result is then inf, which the callers read as a failed step
+    with np.errstate(over="ignore", invalid="ignore"):
+        for r in range(1, int(s.max(initial=0)) + 1):
+            sel = s >= r
+            E[sel] = E[sel] @ E[sel]
     return E.reshape(shape)
 
 
