@@ -249,3 +249,20 @@ def test_a_runaway_start_stops_with_a_status_within_its_evaluation_budget(plate)
     for bad in (0, -5, 2.5, True):
         refused(lambda bad=bad: gs.simulate(plate, orbits=0.1, max_evaluations=bad),
                 "max_evaluations", "a positive integer")
+
+
+@pytest.mark.parametrize("call", [
+    lambda: gs.margins(None),
+    lambda: gs.boundary(None, "tethers.length", (80.0, 150.0)),
+    lambda: gs.periodic_motion(None, eccentricity=0.05),
+    lambda: gs.floquet(None, eccentricity=0.05),
+], ids=["margins", "boundary", "periodic_motion", "floquet"])
+def test_the_analyses_of_eccentric_orbits_and_margins_refuse_a_non_system(call):
+    # they raised AttributeError on None ('NoneType' object has no attribute 'tethers')
+    with pytest.raises(ParameterError, match=r"system = None: expected a TetheredSystem"):
+        call()
+
+
+def test_read_sweep_of_a_directory_says_so(tmp_path):
+    with pytest.raises(gs.errors.ConfigError, match="a directory, not a sweep CSV"):
+        gs.read_sweep(tmp_path)

@@ -71,7 +71,7 @@ import math
 import numpy as np
 
 from ..errors import ParameterError
-from ..model.system import TetheredSystem
+from ..model.system import TetheredSystem, require_system
 from .boundarydraw import draw_boundary
 from .boundaryresult import BoundaryResult
 from .continuation import CURVE_COLUMNS, trace
@@ -288,6 +288,7 @@ def boundary(system: TetheredSystem, path, bounds, *, along=None, relative: bool
     ...
     gyricstab.errors.ParameterError: tethers.length = -1.0: expected lo inside the valid range ...
     """
+    system = require_system(system)
     par = parameter(system, path, relative=relative)
     lo, hi = _check_bounds(bounds, par.name)
     _check_family_at(par.build, lo, par.name, "lo")

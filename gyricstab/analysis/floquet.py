@@ -65,6 +65,7 @@ from ..errors import (
     ParameterError,
     SlackTetherError,
 )
+from ..model.system import require_system
 from ..theory.modes import Mode
 from ..theory.spectral import eigenvalue_resolution, sort_order
 from .linearize import linearize
@@ -331,6 +332,7 @@ def floquet(system, eccentricity: float | None = None, *, motion: PeriodicMotion
     >>> round(float(abs(r.multipliers[0])), 6)      # the yaw mode's decay per orbit
     0.999964
     """
+    system = require_system(system)
     if method not in _METHODS:
         raise ParameterError("method", method, f"one of {', '.join(_METHODS)}")
     start = time.process_time()

@@ -30,6 +30,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..model.system import require_system
 from ..theory.stability import assess
 from .boundary import nearest_crossings
 from .crossings import Crossing
@@ -348,6 +349,7 @@ def margins(system, paths=None, *, span: float = 10.0, samples: int = 8, modes: 
     >>> s.mode, bool(s.relative.imag < 0)    # more roll inertia, a slower roll mode
     ('roll', True)
     """
+    system = require_system(system)
     params = (margin_parameters(system) if paths is None
               else [parameter(system, p, relative=True) for p in paths])
     lin = linearize(system)

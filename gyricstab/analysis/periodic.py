@@ -76,6 +76,7 @@ from ..core.fastrhs import FastRHS
 from ..core.kinematics import coordinates_from_states
 from ..core.variational import TrigInterpolant, balancing, magnus_monodromy
 from ..errors import ConvergenceError, ParameterError, SlackTetherError
+from ..model.system import require_system
 from .equilibrium import equilibrium as solve_equilibrium
 
 __all__ = [
@@ -667,6 +668,7 @@ def periodic_motion(system, eccentricity: float | None = None, *, start=None,
     >>> square.pinned
     ('theta3',)
     """
+    system = require_system(system)
     original = check_eccentricity(system, eccentricity)
     target = _held(original)
     if not (isinstance(tol, int | float) and tol > 0):

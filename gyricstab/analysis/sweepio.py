@@ -833,7 +833,8 @@ def read_sweep(path):
 
     path = Path(path)
     if not path.is_file():
-        raise ConfigError(f"{path}: no such file")
+        what = "a directory, not a sweep CSV" if path.is_dir() else "no such file"
+        raise ConfigError(f"{path}: {what}")
     try:
         header = list(pd.read_csv(path, nrows=0).columns)
         if all(c in header for c in COLUMNS):
