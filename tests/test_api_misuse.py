@@ -266,3 +266,25 @@ def test_the_analyses_of_eccentric_orbits_and_margins_refuse_a_non_system(call):
 def test_read_sweep_of_a_directory_says_so(tmp_path):
     with pytest.raises(gs.errors.ConfigError, match="a directory, not a sweep CSV"):
         gs.read_sweep(tmp_path)
+
+
+_PUBLIC_FUNCTIONS = sorted(n for n in gs.__all__ if callable(getattr(gs, n))
+                           and not isinstance(getattr(gs, n), type) and n != "bench")
+
+
+@pytest.mark.parametrize("name", _PUBLIC_FUNCTIONS)
+@pytest.mark.parametrize("arg", [None, "nope", 3.5, [], [[1.0, 2.0]], [[float("nan")]]],
+                         ids=["None", "str", "float", "empty", "2x1", "nan"])
+def test_a_public_function_given_nonsense_raises_only_a_gyricstab_error(name, arg):
+    """Every gs.* function's first argument given something absurd: a GyricstabError naming
+    it, never numpy's or the OS's own exception (load_system(None) was a TypeError,
+    inertia(None) a LinAlgError, is_positive_definite(3.5) an IndexError)."""
+    f = getattr(gs, name)
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("error", RuntimeWarning)
+            f(arg)
+    except GyricstabError:
+        pass
+    except TypeError as err:  # Python's own: the call lacks required arguments
+        assert "required" in str(err) and "argument" in str(err), (name, arg, err)

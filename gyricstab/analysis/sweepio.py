@@ -53,7 +53,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import ConfigError, shown, shown_path
-from ..model.files import atomic_path, read_input
+from ..model.files import atomic_path, check_path, read_input
 from .sweepschema import (
     COLUMNS,
     COUNT_COLUMNS,
@@ -831,7 +831,7 @@ def read_sweep(path):
     """
     import pandas as pd
 
-    path = Path(path)
+    path = Path(check_path(path))
     if not path.is_file():
         what = "a directory, not a sweep CSV" if path.is_dir() else "no such file"
         raise ConfigError(f"{path}: {what}")

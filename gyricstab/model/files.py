@@ -46,9 +46,9 @@ import stat
 from collections.abc import Iterator
 from pathlib import Path
 
-from ..errors import ConfigError, shown_path
+from ..errors import ConfigError, ParameterError, shown_path
 
-__all__ = ["MAX_INPUT_BYTES", "atomic_path", "atomic_write_text", "read_input"]
+__all__ = ["MAX_INPUT_BYTES", "atomic_path", "atomic_write_text", "check_path", "read_input"]
 
 #: The largest input file read [bytes]: far above any system or sweep file (a few kB), so
 #: that a wrong path (a log, a data file) is refused rather than read and parsed at length.
@@ -57,6 +57,19 @@ MAX_INPUT_BYTES = 16 * 2**20
 _KINDS = ((stat.S_ISDIR, "a directory"), (stat.S_ISFIFO, "a named pipe"),
           (stat.S_ISCHR, "a character device"), (stat.S_ISBLK, "a block device"),
           (stat.S_ISSOCK, "a socket"))
+
+
+def check_path(path, name: str = "path"):
+    """``path`` if it is a file path (``str`` or ``os.PathLike``); else a ParameterError.
+
+    >>> check_path(3.5)
+    Traceback (most recent call last):
+    ...
+    gyricstab.errors.ParameterError: path = 3.5: expected a file path (str or os.PathLike)
+    """
+    if isinstance(path, str | os.PathLike) and str(path):
+        return path
+    raise ParameterError(name, path, "a file path (str or os.PathLike)")
 
 
 def read_input(path: str | os.PathLike, limit: int = MAX_INPUT_BYTES) -> bytes:
@@ -85,7 +98,7 @@ def read_input(path: str | os.PathLike, limit: int = MAX_INPUT_BYTES) -> bytes:
     ...
     gyricstab.errors.ConfigError: .../big.toml: larger than 10 bytes: not a system or sweep file
     """
-    path = Path(path)
+    path = Path(check_path(path))
     name = shown_path(path)
     try:
         fd = os.open(path, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0))

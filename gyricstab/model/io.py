@@ -32,6 +32,7 @@ from pathlib import Path
 from typing import Any
 
 from ..errors import ConfigError, ParameterError, shown_path
+from .files import check_path
 from .presets import build_preset, preset_parameters, preset_table
 from .system import Orbit, PointMass, RigidBody, Tether, TetheredSystem
 from .tables import system_to_dict, write_system
@@ -177,7 +178,7 @@ def load_system(path: str | Path) -> TetheredSystem:
     >>> load_system(path).name          # a file without a name is named after itself
     'my-antenna'
     """
-    path = Path(path)
+    path = Path(check_path(path))
     return _from_file_tables(read_toml(path), path)
 
 
@@ -207,7 +208,7 @@ def load_system_or_preset(path: str | Path) -> TetheredSystem | dict[str, Any]:
     >>> load_system_or_preset(path)
     {'family': 'plate_antenna', 'width': 80.0, 'name': 'wide'}
     """
-    path = Path(path)
+    path = Path(check_path(path))
     raw = read_toml(path)
     if "preset" in raw:
         params = preset_table(raw["preset"], f"{shown_path(path)} [preset]")

@@ -43,6 +43,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import ConfigError, GyricstabError, ParameterError, shown, shown_path
+from .files import check_path
 from .io import load_system_or_preset
 from .paths import get_value, parse_path
 from .presets import build_preset, check_exclusive, preset_parameters, preset_table
@@ -389,7 +390,7 @@ def load_sweep(path: str | Path) -> SweepSpec:
     ...
     gyricstab.errors.ConfigError: .../bad.toml [output].csv = '../../elsewhere.csv': expected ...
     """
-    path = Path(path)
+    path = Path(check_path(path))
     data = read_toml(path)
     src = shown_path(path)
     check_keys(data, _SWEEP_KEYS, src, required={"axes"})

@@ -53,7 +53,7 @@ from gyricstab.theory.spectrum import SOURCES, analyse_stack
 from gyricstab.theory.theorems import Facts, disagreement, theorem_by_id
 
 from ..core.arrays import inertia_ratios
-from ..errors import ParameterError
+from ..errors import MatrixError, ParameterError, shown
 from ..model.system import TetheredSystem
 
 __all__ = [
@@ -82,6 +82,28 @@ class StabilityWarning(UserWarning):
     """
 
 
+def _check_rtol(rtol) -> None:
+    if isinstance(rtol, bool) or not (isinstance(rtol, int | float) and rtol > 0
+                                       and np.isfinite(rtol)):  # nan passed every test
+        raise ParameterError("rtol", rtol, "a positive, finite safety factor")
+
+
+def _square_stack(matrices) -> np.ndarray:
+    """``matrices`` as a float array of square matrices ``(..., n, n)``, finite; else a
+    MatrixError saying what was given."""
+    try:
+        S = np.asarray(matrices, dtype=float)
+    except (TypeError, ValueError):
+        raise MatrixError(f"matrices = {shown(matrices)}: expected real square matrices, "
+                          "an array (..., n, n) of numbers") from None
+    if S.ndim < 2 or S.shape[-1] != S.shape[-2] or S.shape[-1] == 0:
+        raise MatrixError(f"matrices of shape {S.shape}: expected square matrices, "
+                          "an array (..., n, n) with n >= 1")
+    if not np.isfinite(S).all():
+        raise MatrixError("matrices: expected finite entries (got NaN or inf)")
+    return S
+
+
 def inertia(matrices, rtol: float = ZERO_RTOL) -> np.ndarray:
     """Inertia ``(n_pos, n_zero, n_neg)`` of symmetric matrices, for stacks ``(..., n, n)``.
 
@@ -95,8 +117,8 @@ def inertia(matrices, rtol: float = ZERO_RTOL) -> np.ndarray:
     >>> inertia(np.stack([np.eye(2), -np.eye(2), np.diag([1.0, 1e-17])])).tolist()
     [[2, 0, 0], [0, 0, 2], [1, 1, 0]]
     """
-    return np.stack(inertia_counts(np.linalg.eigvalsh(np.asarray(matrices, dtype=float)), rtol),
-                    axis=-1)
+    _check_rtol(rtol)
+    return np.stack(inertia_counts(np.linalg.eigvalsh(_square_stack(matrices)), rtol), axis=-1)
 
 
 def is_positive_definite(matrices, rtol: float = ZERO_RTOL):
@@ -116,7 +138,8 @@ def is_positive_definite(matrices, rtol: float = ZERO_RTOL):
     >>> is_positive_definite(np.stack([np.eye(2), -np.eye(2)])).tolist()
     [True, False]
     """
-    S = np.asarray(matrices, dtype=float)
+    _check_rtol(rtol)
+    S = _square_stack(matrices)
     n = S.shape[-1]
     tau = rtol * n * _EPS * np.linalg.norm(S, axis=(-2, -1))
     shifted = S - tau[..., None, None] * np.eye(n)
@@ -379,9 +402,7 @@ def assess(model, *, rtol: float = ZERO_RTOL) -> StabilityReport:
     >>> round(r.modes[0].growth_rate, 20), round(r.modes[0].frequency, 6)
     (-1e-12, 10000.0)
     """
-    if isinstance(rtol, bool) or not (isinstance(rtol, int | float) and rtol > 0
-                                       and np.isfinite(rtol)):  # nan passed every test
-        raise ParameterError("rtol", rtol, "a positive, finite safety factor")
+    _check_rtol(rtol)
     sysg, orbit_rate, sys_inertia = _gyric_of(model)
     n = sysg.n
     nm = mass_normalize(sysg.mass, sysg.gyric, sysg.damping, sysg.stiffness)
