@@ -48,13 +48,24 @@ from gyricstab.theory.spectral import sort_order, sorted_eigenvalues, state_matr
 __all__ = [
     "SYMMETRY_RTOL",
     "GyricSystem",
+    "real_matrix",
 ]
 
 SYMMETRY_RTOL = 1e-10
 """Largest accepted relative asymmetry ``||S - S^T||_F / ||S||_F`` (skewness for ``G``)."""
 
 
-def _as_matrix(name: str, value, n: int | None) -> np.ndarray:
+def real_matrix(name: str, value, n: int | None = None, *, stack: bool = False) -> np.ndarray:
+    """``value`` as a real, finite, square float matrix (``stack``: a stack ``(..., n, n)``);
+    else a MatrixError naming ``name`` and what is wrong.
+
+    >>> real_matrix("K", [[1, 0], [0, 2]]).dtype
+    dtype('float64')
+    >>> real_matrix("K", [[1.0, 2.0]])
+    Traceback (most recent call last):
+    ...
+    gyricstab.errors.MatrixError: K: expected a square 2-D matrix, got shape (1, 2)
+    """
     raw = value
     if np.iscomplexobj(value):  # float() would drop the imaginary part, with a warning
         raw = np.asarray(value)
@@ -67,11 +78,12 @@ def _as_matrix(name: str, value, n: int | None) -> np.ndarray:
         a = np.array(raw, dtype=float)
     except (TypeError, ValueError) as exc:
         raise MatrixError(f"{name}: not a real numeric array ({exc})") from None
-    if a.ndim != 2 or a.shape[0] != a.shape[1]:
-        raise MatrixError(f"{name}: expected a square 2-D matrix, got shape {a.shape}")
-    if a.shape[0] == 0:
+    if (a.ndim < 2 if stack else a.ndim != 2) or a.shape[-1] != a.shape[-2]:
+        what = "square matrices (..., n, n)" if stack else "a square 2-D matrix"
+        raise MatrixError(f"{name}: expected {what}, got shape {a.shape}")
+    if a.shape[-1] == 0:
         raise MatrixError(f"{name}: empty matrix")
-    if n is not None and a.shape[0] != n:
+    if n is not None and a.shape[-1] != n:
         raise MatrixError(
             f"{name}: shape {a.shape} does not match the mass matrix ({n}, {n})"
         )
@@ -144,11 +156,11 @@ class GyricSystem:
 
     def __init__(self, mass, gyric, damping, stiffness,
                  coordinates: Sequence[str] | None = None, name: str | None = None):
-        M = _as_matrix("mass", mass, None)
+        M = real_matrix("mass", mass, None)
         n = M.shape[0]
-        G = _as_matrix("gyric", gyric, n)
-        D = _as_matrix("damping", damping, n)
-        K = _as_matrix("stiffness", stiffness, n)
+        G = real_matrix("gyric", gyric, n)
+        D = real_matrix("damping", damping, n)
+        K = real_matrix("stiffness", stiffness, n)
         M = _symmetric_part("mass", M)
         G = _symmetric_part("gyric", G, skew=True)
         D = _symmetric_part("damping", D)

@@ -20,7 +20,7 @@ numbers the report says what did (``precision_limited``, ``precision_note``; doc
 Examples
 --------
 >>> import numpy as np
->>> from gyricstab.theory.gyric import GyricSystem
+>>> from gyricstab.theory.gyric import GyricSystem, real_matrix
 >>> from gyricstab.theory.stability import assess
 >>> J = np.array([[0.0, 1.0], [-1.0, 0.0]])
 >>> r = assess(GyricSystem(np.eye(2), 5.0 * J, np.zeros((2, 2)), np.diag([-1.0, -2.0])))
@@ -40,7 +40,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from gyricstab.theory.gyric import GyricSystem
+from gyricstab.theory.gyric import GyricSystem, real_matrix
 from gyricstab.theory.modes import MODE_FIELDS, build_modes, to_jsonable
 from gyricstab.theory.spectral import (
     ZERO_RTOL,
@@ -53,7 +53,7 @@ from gyricstab.theory.spectrum import SOURCES, analyse_stack
 from gyricstab.theory.theorems import Facts, disagreement, theorem_by_id
 
 from ..core.arrays import inertia_ratios
-from ..errors import MatrixError, ParameterError, shown
+from ..errors import ParameterError
 from ..model.system import TetheredSystem
 
 __all__ = [
@@ -88,22 +88,6 @@ def _check_rtol(rtol) -> None:
         raise ParameterError("rtol", rtol, "a positive, finite safety factor")
 
 
-def _square_stack(matrices) -> np.ndarray:
-    """``matrices`` as a float array of square matrices ``(..., n, n)``, finite; else a
-    MatrixError saying what was given."""
-    try:
-        S = np.asarray(matrices, dtype=float)
-    except (TypeError, ValueError):
-        raise MatrixError(f"matrices = {shown(matrices)}: expected real square matrices, "
-                          "an array (..., n, n) of numbers") from None
-    if S.ndim < 2 or S.shape[-1] != S.shape[-2] or S.shape[-1] == 0:
-        raise MatrixError(f"matrices of shape {S.shape}: expected square matrices, "
-                          "an array (..., n, n) with n >= 1")
-    if not np.isfinite(S).all():
-        raise MatrixError("matrices: expected finite entries (got NaN or inf)")
-    return S
-
-
 def inertia(matrices, rtol: float = ZERO_RTOL) -> np.ndarray:
     """Inertia ``(n_pos, n_zero, n_neg)`` of symmetric matrices, for stacks ``(..., n, n)``.
 
@@ -118,7 +102,8 @@ def inertia(matrices, rtol: float = ZERO_RTOL) -> np.ndarray:
     [[2, 0, 0], [0, 0, 2], [1, 1, 0]]
     """
     _check_rtol(rtol)
-    return np.stack(inertia_counts(np.linalg.eigvalsh(_square_stack(matrices)), rtol), axis=-1)
+    S = real_matrix("matrices", matrices, stack=True)
+    return np.stack(inertia_counts(np.linalg.eigvalsh(S), rtol), axis=-1)
 
 
 def is_positive_definite(matrices, rtol: float = ZERO_RTOL):
@@ -139,7 +124,7 @@ def is_positive_definite(matrices, rtol: float = ZERO_RTOL):
     [True, False]
     """
     _check_rtol(rtol)
-    S = _square_stack(matrices)
+    S = real_matrix("matrices", matrices, stack=True)
     n = S.shape[-1]
     tau = rtol * n * _EPS * np.linalg.norm(S, axis=(-2, -1))
     shifted = S - tau[..., None, None] * np.eye(n)
@@ -395,7 +380,7 @@ def assess(model, *, rtol: float = ZERO_RTOL) -> StabilityReport:
     Examples
     --------
     >>> import numpy as np
-    >>> from gyricstab.theory.gyric import GyricSystem
+    >>> from gyricstab.theory.gyric import GyricSystem, real_matrix
     >>> r = assess(GyricSystem(np.eye(1), np.zeros((1, 1)), [[2e-12]], [[1e8]]))
     >>> r.verdict, r.theorem, r.modes[0].growth_source
     ('asymptotically_stable', 'kelvin_tait_chetaev', 'perturbation')
