@@ -78,6 +78,7 @@ from ..core.variational import TrigInterpolant, balancing, magnus_monodromy
 from ..errors import ConvergenceError, ParameterError, SlackTetherError
 from ..model.system import require_system
 from .equilibrium import equilibrium as solve_equilibrium
+from .simresult import motion_columns
 
 __all__ = [
     "Y_NAMES",
@@ -340,13 +341,8 @@ class PeriodicMotion:
         rates and ``tension_<tether>`` (pandas imported here)."""
         import pandas as pd
 
-        data = {"time_s": self.t, "true_anomaly_deg": np.degrees(self.true_anomaly)}
-        for k, name in enumerate(COORDINATES):
-            data[name] = self.q[:, k]
-        for k, name in enumerate(COORDINATES):
-            data[f"{name}_dot"] = self.qdot[:, k]
-        for k, name in enumerate(self.tether_names):
-            data[f"tension_{name}"] = self.tensions[:, k]
+        data = {"time_s": self.t, "true_anomaly_deg": np.degrees(self.true_anomaly),
+                **motion_columns(self.q, self.qdot, self.tether_names, self.tensions)}
         return pd.DataFrame(data)
 
     def plot(self, ax=None):

@@ -17,7 +17,7 @@ from ..errors import ParameterError
 from .linearize import COORDINATES
 from .statespace import STATE_NAMES
 
-__all__ = ["SimulationResult"]
+__all__ = ["SimulationResult", "motion_columns"]
 
 
 @dataclass
@@ -176,14 +176,9 @@ class SimulationResult:
         """
         import pandas as pd
 
-        data = {"time_s": self.t, "orbits": self.orbits}
-        for k, name in enumerate(COORDINATES):
-            data[name] = self.q[:, k]
-        for k, name in enumerate(COORDINATES):
-            data[f"{name}_dot"] = self.qdot[:, k]
-        for k, name in enumerate(self.tether_names):
-            data[f"tension_{name}"] = self.tensions[:, k]
-        data["jacobi"] = self.jacobi
+        data = {"time_s": self.t, "orbits": self.orbits,
+                **motion_columns(self.q, self.qdot, self.tether_names, self.tensions),
+                "jacobi": self.jacobi}
         return pd.DataFrame(data)
 
     def summary(self) -> dict:
@@ -317,3 +312,18 @@ def _stack(ax, x, Y, names) -> float:
         t.set_color(colors[k % len(colors)])
     ax.set_ylim(base[-1] - 0.6 * step, base[0] + 0.6 * step)
     return step
+
+
+def motion_columns(q, qdot, tether_names, tensions) -> dict:
+    """The columns of a motion's table: the coordinates, their rates ``<name>_dot`` and
+    ``tension_<tether>``, from arrays of shape (samples, 9), (samples, 9), (samples, n).
+
+    >>> import numpy as np
+    >>> cols = motion_columns(np.zeros((2, 9)), np.ones((2, 9)), ["a"], np.full((2, 1), 5.0))
+    >>> list(cols)[:2], list(cols)[9], cols["tension_a"].tolist()
+    (['theta1', 'theta2'], 'theta1_dot', [5.0, 5.0])
+    """
+    data = {name: q[:, k] for k, name in enumerate(COORDINATES)}
+    data.update({f"{name}_dot": qdot[:, k] for k, name in enumerate(COORDINATES)})
+    data.update({f"tension_{name}": tensions[:, k] for k, name in enumerate(tether_names)})
+    return data
