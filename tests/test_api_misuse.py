@@ -83,13 +83,18 @@ def test_a_small_mode_amplitude_still_runs(plate):
     assert abs(abs(res.state("theta2")[0]) - 1e-3) < 1e-12
 
 
-@pytest.mark.parametrize("rtol", [math.nan, -1e-3, 0.0, math.inf, True, "1e-3"])
-def test_assess_refuses_a_meaningless_rtol(plate, rtol):
+@pytest.mark.parametrize(("rtol", "words"), [
+    (math.nan, "a finite number (not NaN or inf)"), (-1e-3, "a positive number [-]"),
+    (0.0, "a positive number [-]"), (math.inf, "a finite number (not NaN or inf)"),
+    (True, "a positive number [-], not a boolean"), ("1e-3", "a positive number [-], not a string"),
+])
+def test_assess_refuses_a_meaningless_rtol(plate, rtol, words):
     """rtol=nan reported an inertia (0, 0, 0) and still said "K > 0, asymptotically
     stable"; a negative rtol was accepted."""
     lin = gs.linearize(plate)
-    refused(lambda: gs.assess(lin, rtol=rtol), "rtol", "a positive, finite safety factor")
-    refused(lambda: gs.simulate(plate, orbits=0.1, rtol=rtol), "rtol", "a positive number")
+    refused(lambda: gs.assess(lin, rtol=rtol), "rtol", words)
+    refused(lambda: gs.simulate(plate, orbits=0.1, rtol=rtol), "rtol", words)
+    refused(lambda: gs.confirm(plate, orbits=0.1, rtol=rtol), "rtol", words)
 
 
 def test_complex_matrices_are_refused_not_cut_to_their_real_part():

@@ -77,6 +77,7 @@ from ..core.dynamics import EquationsOfMotion
 from ..core.eq54 import STATE_NAMES
 from ..errors import ParameterError, SimulationError
 from ..model.system import require_system
+from ..model.values import positive_number
 from ..theory.modes import to_jsonable
 from ..theory.stability import assess
 from .linearize import linearize
@@ -436,10 +437,8 @@ def confirm(
     system = require_system(system)
     if modes not in ("attitude", "all"):
         raise ParameterError("modes", modes, "'attitude' or 'all'")
-    if not (isinstance(amplitude, int | float) and amplitude > 0):
-        raise ParameterError("amplitude", amplitude, "a positive number")
-    if not (isinstance(rtol, int | float) and rtol > 0):
-        raise ParameterError("rtol", rtol, "a positive number")
+    positive_number("amplitude", amplitude, "rad or m")
+    positive_number("rtol", rtol, "-")
     if progress is not None and not isinstance(progress, bool):
         raise ParameterError("progress", progress, "True, False or None")
     n = system.orbit.mean_motion

@@ -74,6 +74,7 @@ from ..core.kinematics import coordinates_from_states, state_from_coordinates
 from ..core.tethers import tether_forces
 from ..errors import ParameterError
 from ..model.system import require_system
+from ..model.values import positive_number
 from .equilibrium import equilibrium as solve_equilibrium
 from .linearize import linearize
 from .linmodes import linear_modes, mode_initial_state
@@ -486,9 +487,7 @@ def _checked_span(system, duration, orbits, method, jacobian, rtol, samples_per_
         raise ParameterError("method", method, f"one of {', '.join(_METHODS)}")
     if jacobian not in ("analytic", "fd"):
         raise ParameterError("jacobian", jacobian, "'analytic' or 'fd'")
-    if not (isinstance(rtol, int | float) and not isinstance(rtol, bool)
-            and math.isfinite(rtol) and rtol > 0):
-        raise ParameterError("rtol", rtol, "a positive number")
+    positive_number("rtol", rtol, "-")
     period = 2.0 * math.pi / system.orbit.mean_motion
     if (duration is None) == (orbits is None):
         raise ParameterError("duration", {"duration": duration, "orbits": orbits},

@@ -55,6 +55,7 @@ from gyricstab.theory.theorems import Facts, disagreement, theorem_by_id
 from ..core.arrays import inertia_ratios
 from ..errors import ParameterError
 from ..model.system import TetheredSystem
+from ..model.values import positive_number
 
 __all__ = [
     "StabilityReport",
@@ -83,9 +84,7 @@ class StabilityWarning(UserWarning):
 
 
 def _check_rtol(rtol) -> None:
-    if isinstance(rtol, bool) or not (isinstance(rtol, int | float) and rtol > 0
-                                       and np.isfinite(rtol)):  # nan passed every test
-        raise ParameterError("rtol", rtol, "a positive, finite safety factor")
+    positive_number("rtol", rtol, "-")  # a safety factor: nan passed every test
 
 
 def inertia(matrices, rtol: float = ZERO_RTOL) -> np.ndarray:
