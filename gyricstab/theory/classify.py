@@ -30,6 +30,7 @@ from gyricstab.theory.spectral import (
     ZERO_RTOL,
     FirstOrder,
     axis_damping_margin,
+    block_eig,
     condition_numbers,
     eigenvalue_resolution,
     first_order_growth,
@@ -155,8 +156,9 @@ def classify_batch(Km, Gm, Dm, rtol: float = ZERO_RTOL, separation: float = RESO
     gz = ~np.any(Gm != 0, axis=(-2, -1))
     dz = ~np.any(Dm != 0, axis=(-2, -1))
     A = normalized_state_matrix(Km, Gm, Dm)
-    with np.errstate(all="ignore"):
-        w = np.linalg.eigvals(A)
+    # block by block where the coordinates decouple exactly (aligned symmetric designs:
+    # in-plane and out-of-plane), as assess computes them
+    w = block_eig(A, vectors=False)
     normA = np.linalg.norm(A, axis=(-2, -1))
     growth = w.real.copy()
     finite = np.all(np.isfinite(w), -1)

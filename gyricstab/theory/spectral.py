@@ -59,6 +59,7 @@ Examples
 
 from __future__ import annotations
 
+import functools
 from typing import NamedTuple
 
 import numpy as np
@@ -77,10 +78,12 @@ __all__ = [
     "NullSplit",
     "axis_damping_margin",
     "axis_pencil",
+    "block_eig",
     "cluster_growth",
     "cluster_labels",
     "clusters",
     "condition_numbers",
+    "coupled_blocks",
     "cross_check_bounds",
     "damping_clear",
     "eigenvalue_resolution",
@@ -272,6 +275,118 @@ def normalized_state_matrix(stiffness, gyric, damping=None) -> np.ndarray:
     return A
 
 
+def coupled_blocks(*matrices) -> list[np.ndarray]:
+    """The groups of indices that a stack of square matrices couples: the connected
+    components of the union of their nonzero patterns (made symmetric) over the whole stack.
+
+    The state matrix of a nadir-aligned symmetric design decouples exactly (its coupling
+    entries are exact zeros, kept so by the Cholesky factor of a block-structured mass
+    matrix): the in-plane coordinates (pitch, the end masses' x and z, and their rates) from
+    the out-of-plane ones (roll, yaw, the end masses' y).  Its eigenvalues are then those of
+    the blocks (:func:`block_eig`).
+
+    Parameters
+    ----------
+    *matrices : array_like, shape (..., n, n)
+        Matrices over one index set.
+
+    Returns
+    -------
+    list of numpy.ndarray
+        The indices of each group, ascending, the groups ordered by their first index; one
+        group of all ``n`` when nothing decouples.
+
+    Examples
+    --------
+    >>> K = np.array([[2.0, 0.0, 1.0], [0.0, 3.0, 0.0], [1.0, 0.0, 4.0]])
+    >>> [b.tolist() for b in coupled_blocks(K, np.zeros((3, 3)))]
+    [[0, 2], [1]]
+    """
+    pattern = None
+    for X in matrices:
+        X = np.asarray(X)
+        nz = np.any(X.reshape(-1, *X.shape[-2:]) != 0, axis=0)
+        pattern = nz if pattern is None else pattern | nz
+    return [np.array(b) for b in _components(pattern.shape[-1], pattern.tobytes())]
+
+
+@functools.lru_cache(maxsize=256)
+def _components(n: int, pattern: bytes) -> tuple[tuple[int, ...], ...]:
+    """The connected components of an ``n x n`` boolean pattern (its bytes): a sweep's
+    chunks and assess's calls see the same few patterns again and again."""
+    pattern = np.frombuffer(pattern, dtype=bool).reshape(n, n)
+    # reachability by repeated squaring (at most log2(n) products of a small 0/1 matrix;
+    # a graph library costs more than the eigenvalues it saves here)
+    reach = (pattern | pattern.T | np.eye(n, dtype=bool)).astype(float)
+    while True:
+        nxt = (reach @ reach > 0).astype(float)
+        if np.array_equal(nxt, reach):
+            break
+        reach = nxt
+    blocks, seen = [], np.zeros(n, dtype=bool)
+    for i in range(n):
+        if not seen[i]:
+            b = np.flatnonzero(reach[i])
+            seen[b] = True
+            blocks.append(tuple(b.tolist()))
+    return tuple(blocks)
+
+
+def block_eig(A, vectors: bool = True):
+    """Eigenvalues (and right eigenvectors) of a stack of matrices, block by block where the
+    stack's nonzero pattern decouples (:func:`coupled_blocks`).
+
+    The eigenvalues of a matrix that is block diagonal up to a permutation are those of its
+    blocks, and its eigenvectors are theirs, zero elsewhere: the same spectrum as
+    ``numpy.linalg.eig`` of the whole (to rounding: the blocks' backward errors are at most
+    the whole's, and every eigenvalue keeps its condition number), at about 0.57 of its
+    work on the aligned symmetric designs (state blocks of 10 and 8 instead of 18).  Every
+    eigenvalue the package computes of a state matrix comes from here, so that the sweep's
+    batch and :func:`gyricstab.theory.stability.assess` see the very same numbers.
+
+    Parameters
+    ----------
+    A : array_like, shape (..., m, m)
+    vectors : bool
+        Also the unit right eigenvectors (as ``numpy.linalg.eig``).
+
+    Returns
+    -------
+    w : numpy.ndarray, shape (..., m)
+        Each block's eigenvalues in turn (not sorted: :func:`sort_order`); real when every
+        block's are, as ``numpy.linalg.eig`` returns them.
+    X : numpy.ndarray, shape (..., m, m)
+        Only with ``vectors``: column ``j`` the eigenvector of ``w[..., j]``.
+
+    Examples
+    --------
+    >>> A = np.array([[0.0, 0.0, 1.0], [0.0, -2.0, 0.0], [-4.0, 0.0, 0.0]])
+    >>> w, X = block_eig(A)
+    >>> np.round(w, 12).tolist(), bool(np.allclose(A @ X, X * w))
+    ([2j, -2j, (-2+0j)], True)
+    """
+    A = np.asarray(A, dtype=float)
+    blocks = coupled_blocks(A)
+    with np.errstate(all="ignore"):
+        if len(blocks) == 1:
+            return np.linalg.eig(A) if vectors else np.linalg.eigvals(A)
+        parts = []
+        for b in blocks:
+            Ab = A[..., b[:, None], b]
+            parts.append(np.linalg.eig(Ab) if vectors else (np.linalg.eigvals(Ab), None))
+    dtype = np.result_type(*(p[0] for p in parts))
+    w = np.empty(A.shape[:-1], dtype=dtype)
+    X = np.zeros(A.shape, dtype=dtype) if vectors else None
+    col = 0
+    for b, (wb, Xb) in zip(blocks, parts, strict=True):
+        k = len(b)
+        w[..., col:col + k] = wb
+        if vectors:
+            X[..., b[:, None], np.arange(col, col + k)] = Xb
+        col += k
+    return (w, X) if vectors else w
+
+
 def quadratic_pencil(stiffness, gyric, lam) -> np.ndarray:
     """``Q(lambda) = lambda^2 I + lambda C + Km`` (``C = Gm``, or ``Gm + Dm``), one matrix.
 
@@ -435,7 +550,7 @@ def eigenvalue_resolution(A) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     (True, True)
     """
     A = np.asarray(A, dtype=float)
-    w, X = np.linalg.eig(A)
+    w, X = block_eig(A)
     N = A.shape[-1]
     flatX = X.reshape(-1, N, N)
     with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
