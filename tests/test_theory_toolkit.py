@@ -361,3 +361,54 @@ def test_batched_analysis_of_mixed_textbook_systems_is_each_alone():
         for f in ("verdict", "theorem", "pervasive", "source", "on_axis", "defective"):
             np.testing.assert_array_equal(getattr(both, f)[i], getattr(one, f)[0], err_msg=f)
         np.testing.assert_allclose(both.growth[i], one.growth[0], rtol=1e-12, atol=1e-15)
+
+
+# ---------------------------------------------------------------- decoupled blocks
+def test_aligned_designs_split_in_plane_from_out_of_plane_and_tilted_ones_do_not():
+    """The state matrix of an aligned symmetric design has exact zeros between the in-plane
+    coordinates (pitch, end-mass x and z) and the out-of-plane ones (roll, yaw, end-mass y);
+    a tilted design couples them all."""
+    from systems import random_design
+
+    from gyricstab.theory.spectral import coupled_blocks
+
+    aligned = gs.linearize(gs.plate_antenna(length=120.0, width=80.0))
+    names = aligned.coordinates
+    blocks = coupled_blocks(aligned.state_matrix())
+    # each block holds coordinates and their rates (state index i + 9)
+    assert [sorted(b.tolist()) for b in blocks] == [
+        sorted(b[b < 9].tolist() + (b[b < 9] + 9).tolist()) for b in blocks]
+    assert {frozenset(names[i] for i in b if i < 9) for b in blocks} == {
+        frozenset({"theta1", "theta3", "p1_y", "p2_y"}),
+        frozenset({"theta2", "p1_x", "p1_z", "p2_x", "p2_z"})}
+    tilted = gs.linearize(random_design(0))
+    assert len(coupled_blocks(tilted.state_matrix())) == 1
+
+
+def test_block_eig_is_the_spectrum_of_the_whole():
+    """On permuted block-diagonal stacks: the eigenvalues of numpy.linalg.eig of the whole
+    (to 1e-13 of the norm), eigenvectors that satisfy A X = X w and vanish off their block;
+    one nonzero coupling entry, however small, keeps the whole together."""
+    from gyricstab.theory.spectral import block_eig, coupled_blocks
+
+    rng = np.random.default_rng(7)
+    perm = rng.permutation(7)
+    A = np.zeros((20, 7, 7))
+    A[:, :3, :3] = rng.standard_normal((20, 3, 3))
+    A[:, 3:, 3:] = rng.standard_normal((20, 4, 4))
+    A = A[:, perm][:, :, perm]
+    blocks = coupled_blocks(A)
+    assert sorted(len(b) for b in blocks) == [3, 4]
+    w, X = block_eig(A)
+    ref = np.linalg.eigvals(A)
+    for a, b in zip(w, ref, strict=True):
+        d = np.abs(a[:, None] - b[None, :])
+        assert d.min(-1).max() < 1e-13 * 10 and d.min(0).max() < 1e-13 * 10
+    assert np.allclose(A @ X, X * w[:, None, :], atol=1e-12)
+    for b, cols in zip(blocks, np.split(np.arange(7), np.cumsum([len(b) for b in blocks]))[:-1],
+                       strict=True):
+        off = np.setdiff1d(np.arange(7), b)
+        assert np.all(X[:, off[:, None], cols] == 0)
+    assert np.array_equal(block_eig(A, vectors=False), w)
+    A[3, perm[0], perm[5]] = 1e-300                      # couples the two blocks
+    assert len(coupled_blocks(A)) == 1
