@@ -975,10 +975,13 @@ def _classify(cols: dict, idx: np.ndarray, nm: _Normalized, rate: np.ndarray,
     if "precision_limited" in fast:  # the classifier's own flag (theory, issue 11 item 4)
         theirs = np.asarray(fast["precision_limited"], dtype=bool)[d]
         said = np.asarray(fast.get("precision_note", np.full(len(d), "", dtype=object)))[d]
-        notes = [_join(a, str(b) if t else "") for a, b, t in zip(notes, said, theirs,
-                                                                   strict=True)]
-    for i, note in zip(at, notes, strict=True):
-        _precision(cols, int(i), note)
+        for k in np.flatnonzero(theirs):
+            notes[k] = _join(notes[k], str(said[k]))
+    # only the rows with something to say: a note, or a number that is not finite
+    with np.errstate(invalid="ignore"):
+        odd = ~np.isfinite(fast["max_real"][d]) | np.isnan(fast["min_damping_ratio"][d])
+    for k in np.flatnonzero(odd | np.array([bool(x) for x in notes], dtype=bool)):
+        _precision(cols, int(at[k]), notes[k])
     return d
 
 

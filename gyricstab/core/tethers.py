@@ -320,12 +320,21 @@ def rest_tensions(arrays: SystemArrays, p_hi: np.ndarray, p_lo: np.ndarray | Non
 
 
 def _axial_block(s_vec: np.ndarray, k, length) -> np.ndarray:
-    """``k [(1 - l/s) 1 + (l/s) u u^T]`` for tether spans ``s_vec`` (..., 3)."""
+    """``k [(1 - l/s) 1 + (l/s) u u^T]`` for tether spans ``s_vec`` (..., 3).
+
+    Built in place, entry by entry the same operations as the formula (bit for bit: the
+    diagonal gets ``(1 - l/s) + (l/s) u_i^2``, the rest ``(l/s) u_i u_j``, then times k), in
+    four passes over the blocks instead of six."""
     s = np.sqrt(dot(s_vec, s_vec))
     u = s_vec / s[..., None]
-    ratio = (length / s)[..., None, None]
-    uu = u[..., :, None] * u[..., None, :]
-    return np.asarray(k)[..., None, None] * ((1.0 - ratio) * np.eye(3) + ratio * uu)
+    ratio = length / s
+    out = u[..., :, None] * u[..., None, :]
+    out *= ratio[..., None, None]
+    gap = 1.0 - ratio
+    for i in range(3):
+        out[..., i, i] += gap
+    out *= np.asarray(k)[..., None, None]
+    return out
 
 
 def _tension_block(s_vec: np.ndarray, k, tension) -> np.ndarray:

@@ -31,6 +31,7 @@ from gyricstab.theory.spectral import (
     FirstOrder,
     axis_damping_margin,
     block_eig,
+    block_eigh,
     condition_numbers,
     eigenvalue_resolution,
     first_order_growth,
@@ -151,7 +152,7 @@ def classify_batch(Km, Gm, Dm, rtol: float = ZERO_RTOL, separation: float = RESO
     """
     Km, Gm, Dm = (np.asarray(x, dtype=float) for x in (Km, Gm, Dm))
     N = Km.shape[0]
-    kev, kvec = np.linalg.eigh(Km)  # as assess: its inertia counts, the null vector
+    kev, kvec = block_eigh(Km)  # as assess: its inertia counts, the null vector
     _, n_zero, n_neg = inertia_counts(kev, rtol)
     gz = ~np.any(Gm != 0, axis=(-2, -1))
     dz = ~np.any(Dm != 0, axis=(-2, -1))

@@ -79,6 +79,7 @@ __all__ = [
     "axis_damping_margin",
     "axis_pencil",
     "block_eig",
+    "block_eigh",
     "cluster_growth",
     "cluster_labels",
     "clusters",
@@ -385,6 +386,38 @@ def block_eig(A, vectors: bool = True):
             X[..., b[:, None], np.arange(col, col + k)] = Xb
         col += k
     return (w, X) if vectors else w
+
+
+def block_eigh(S):
+    """``numpy.linalg.eigh`` of a stack of symmetric matrices, block by block where the stack's
+    nonzero pattern decouples (:func:`coupled_blocks`): ascending eigenvalues, and unit
+    eigenvectors that vanish off their block.
+
+    The stiffness matrices of every gyric system the package analyses go through here (the
+    inertia counts, the null vectors), so that the sweep's batch and
+    :func:`gyricstab.theory.stability.assess` count the same zeros.
+
+    Examples
+    --------
+    >>> ev, V = block_eigh(np.array([[2.0, 0.0, 1.0], [0.0, -1.0, 0.0], [1.0, 0.0, 2.0]]))
+    >>> np.round(ev, 12).tolist(), np.abs(np.round(V[:, 0], 12)).tolist()
+    ([-1.0, 1.0, 3.0], [0.0, 1.0, 0.0])
+    """
+    S = np.asarray(S, dtype=float)
+    blocks = coupled_blocks(S)
+    if len(blocks) == 1:
+        return np.linalg.eigh(S)
+    ev = np.empty(S.shape[:-1])
+    V = np.zeros(S.shape)
+    col = 0
+    for b in blocks:
+        eb, Vb = np.linalg.eigh(S[..., b[:, None], b])
+        ev[..., col:col + len(b)] = eb
+        V[..., b[:, None], np.arange(col, col + len(b))] = Vb
+        col += len(b)
+    order = np.argsort(ev, axis=-1, kind="stable")
+    return (np.take_along_axis(ev, order, -1),
+            np.take_along_axis(V, order[..., None, :], -1))
 
 
 def quadratic_pencil(stiffness, gyric, lam) -> np.ndarray:

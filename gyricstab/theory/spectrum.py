@@ -28,6 +28,7 @@ import numpy as np
 
 from gyricstab.theory.spectral import (
     ZERO_RTOL,
+    block_eigh,
     cross_check_bounds,
     eigenvalue_resolution,
     inertia_counts,
@@ -139,7 +140,7 @@ def analyse_stack(Km, Gm, Dm, rtol: float = ZERO_RTOL, gyric_zero=None,
         damping_zero = ~np.any(Dm != 0, axis=(-2, -1))
     gyric_zero = np.asarray(gyric_zero, dtype=bool)
     damping_zero = np.asarray(damping_zero, dtype=bool)
-    kev, kvec = np.linalg.eigh(Km)
+    kev, kvec = block_eigh(Km)
     zero_mask = zero_eigenvalues(kev, rtol)
     n_pos, n_zero, n_neg = inertia_counts(kev, rtol)
     und = analyse_undamped_batch(Km, Gm, Dm, kev, kvec, zero_mask, ~damping_zero)

@@ -44,6 +44,7 @@ from gyricstab.theory.gyric import GyricSystem, real_matrix
 from gyricstab.theory.modes import MODE_FIELDS, build_modes, to_jsonable
 from gyricstab.theory.spectral import (
     ZERO_RTOL,
+    block_eigh,
     cross_check_bounds,
     inertia_counts,
     mass_normalize,
@@ -437,7 +438,7 @@ def assess(model, *, rtol: float = ZERO_RTOL) -> StabilityReport:
         warnings.warn(msg, StabilityWarning, stacklevel=2)
 
     limited, note = spectrum_precision(
-        np.linalg.eigh(Km[None])[0], rtol, s.eigenvalues, s.resolution, s.growth,
+        block_eigh(Km[None])[0], rtol, s.eigenvalues, s.resolution, s.growth,
         s.source == SOURCES.index("structure"), s.source == SOURCES.index("unresolved"),
         [und.margin], [not damping_zero])
     return StabilityReport(
