@@ -415,3 +415,26 @@ def test_the_modes_table_in_memory_equals_the_one_written(tmp_path):
     assert len(modes) == 9 * len(df) and set(modes["point"]) == set(range(len(df)))
     with pytest.raises(ParameterError, match="modes_path"):
         sweep(PLATE, axes, progress=False, modes=True, path=tmp_path / "q.csv")
+
+
+def test_points_frame_is_the_typed_table_of_the_same_columns():
+    """The sweep's frames are made typed from the chunk's arrays (points_frame): the same
+    table, dtypes and attrs as converting the raw columns with typed_points, on a chunk with
+    verdicts, a slack-tether row (missing counts, pervasiveness and numbers) and notes."""
+    from gyricstab.analysis.sweep import evaluate_chunk
+    from gyricstab.analysis.sweepschema import points_frame, table_attrs, typed_points
+
+    system = gs.plate_antenna(length=120.0, width=80.0)
+    plan = sweep_plan(system, {"tethers.stiffness": [2e4, 100.0, 3e4],
+                               "tethers.damping": [0.0, 1e10]})
+    res = evaluate_chunk(plan, 0, plan.n_points)
+    cols = res["columns"]
+    assert set(cols["status"]) >= {"ok", "no_equilibrium", "precision_limited"}
+    vals = plan.values(0, plan.n_points)
+    axes = {c: vals[:, j] for j, c in enumerate(plan.columns)}
+    got = points_frame(axes, cols, system.name, system.orbit.mean_motion)
+    want = typed_points(pd.DataFrame({**axes, **cols}), plan.columns)
+    want.attrs.update(table_attrs(plan.columns, system.name, system.orbit.mean_motion))
+    pd.testing.assert_frame_equal(got, want)
+    assert got.attrs == want.attrs
+    assert got["damping_pervasive"].isna().sum() == 2 and got["stiffness_zero"].isna().sum() == 2

@@ -135,6 +135,7 @@ from .sweepschema import (
     MODE_COLUMNS,
     empty_columns,
     empty_frame,
+    points_frame,
     table_attrs,
     typed_points,
 )
@@ -1218,16 +1219,9 @@ class _Tracker:
 # a chunk's tables
 # ------------------------------------------------------------------------------------------
 def _frame(plan: SweepPlan, start: int, stop: int, cols: dict):
-    import pandas as pd
-
     vals = plan.values(start, stop)
-    data: dict[str, Any] = {c: vals[:, j] for j, c in enumerate(plan.columns)}
-    for c in COLUMNS:
-        data[c] = cols[c]
-    # typed first, attrs last: pandas deep-copies a frame's attrs on every column it sets
-    df = typed_points(pd.DataFrame(data), plan.columns)
-    df.attrs.update(table_attrs(plan.columns, plan.system.name, plan.system.orbit.mean_motion))
-    return df
+    return points_frame({c: vals[:, j] for j, c in enumerate(plan.columns)}, cols,
+                        plan.system.name, plan.system.orbit.mean_motion)
 
 
 def _mode_frame(plan: SweepPlan, start: int, stop: int, mdata: list, tracker: _Tracker):

@@ -42,6 +42,7 @@ __all__ = [
     "axis_unit",
     "empty_columns",
     "empty_frame",
+    "points_frame",
     "table_attrs",
     "typed_modes",
     "typed_points",
@@ -220,6 +221,58 @@ def typed_points(df, axis_columns: Sequence[str]):
         df[c] = df[c].fillna("").astype(str)
     w_c = df.attrs.get("w_c", None)
     df.attrs.update(table_attrs(axis_columns, df.attrs.get("system"),
+                                _rate_of_rows(df) if w_c is None else w_c))
+    return df
+
+
+def points_frame(axis_values: dict, columns: dict, system: str | None = None,
+                 w_c: float | None = None):
+    """A typed points table straight from a chunk's arrays: what
+    ``typed_points(pd.DataFrame({**axis_values, **columns}), axis_values)`` gives (the same
+    dtypes, values and ``attrs``), each column made once in its type instead of converted
+    in place.
+
+    Parameters
+    ----------
+    axis_values : dict of array
+        The axis columns' values, in order.
+    columns : dict of array
+        :data:`COLUMNS` as :func:`empty_columns` makes them (and the sweep fills them).
+    system, w_c
+        The ``attrs`` (:func:`table_attrs`).
+
+    Examples
+    --------
+    >>> import pandas as pd
+    >>> cols = empty_columns(2)
+    >>> cols["stiffness_zero"][0], cols["damping_pervasive"][1] = 1, True
+    >>> df = points_frame({"body.mass": np.array([1.0, 2.0])}, cols)
+    >>> df["stiffness_zero"].tolist(), df["damping_pervasive"].tolist()
+    ([1, <NA>], [<NA>, True])
+    >>> pd.testing.assert_frame_equal(df, typed_points(pd.DataFrame(
+    ...     {"body.mass": [1.0, 2.0], **empty_columns(2) | {
+    ...         "stiffness_zero": np.array([1, -1]),
+    ...         "damping_pervasive": np.array([None, True], dtype=object)}}), ["body.mass"]))
+    """
+    import pandas as pd
+
+    data: dict = {c: np.asarray(v, dtype=float) for c, v in axis_values.items()}
+    for c in COLUMNS:
+        v = columns[c]
+        if c in TEXT_COLUMNS:
+            data[c] = pd.array([x if isinstance(x, str) else "" for x in v], dtype="str")
+        elif c in COUNT_COLUMNS:
+            v = np.asarray(v, dtype=np.int64)
+            data[c] = pd.arrays.IntegerArray(v, v < 0)
+        elif c == "damping_pervasive":
+            missing = np.array([x is None or x != x for x in v], dtype=bool)
+            data[c] = pd.arrays.BooleanArray(
+                np.array([bool(x) if m is False else False for x, m in
+                          zip(v, missing.tolist(), strict=True)], dtype=bool), missing)
+        else:
+            data[c] = np.asarray(v, dtype=float)
+    df = pd.DataFrame(data, copy=False)
+    df.attrs.update(table_attrs(list(axis_values), system,
                                 _rate_of_rows(df) if w_c is None else w_c))
     return df
 
