@@ -656,3 +656,41 @@ def test_fast_plan_values_are_checked_as_before_without_a_build_each(monkeypatch
     with pytest.raises(ParameterError) as built:
         sweep_plan(base, axes)
     assert str(fast.value) == str(built.value)
+
+
+@pytest.mark.filterwarnings("ignore::gyricstab.errors.PathMeaningWarning")
+def test_points_that_differ_in_damping_share_one_equilibrium_bit_for_bit(monkeypatch):
+    """A damping axis: one equilibrium and one M, G, K + C + g per group of points that
+    differ in their damping only (the static balance has no damping in it), each point its
+    own D.  The frame is the one computed point by point, to the bit; on a tilted
+    (asymmetric) design and with a P1-P2 tether too."""
+    import pandas as pd
+    from systems import random_design
+
+    from gyricstab.analysis import sweep as sweep_module
+
+    solved = []
+    real = sweep_module._equilibria
+
+    def counting(batch):
+        solved.append(len(batch.ok))
+        return real(batch)
+
+    cases = [
+        (gs.load_system(SYSTEMS / "plate-120x80.toml"),
+         {"orbit.rate": [0.5, 1.0, 2.0], "tethers.damping": [0.0, 5.0, 50.0, 5e3]}),
+        (gs.load_system(SYSTEMS / "with-mass-tether.toml"),
+         {"tether_P1P2.damping": [1.0, 10.0, 100.0], "tethers.stiffness": [1e2, 2e4]}),
+        (random_design(3), {"tethers.damping": [1.0, 10.0, 100.0]}),
+    ]
+    for system, axes in cases:
+        solved.clear()
+        monkeypatch.setattr(sweep_module, "_equilibria", counting)
+        grouped = sweep(system, axes, workers=1, progress=False)
+        n_static = len(grouped) // len(next(v for k, v in axes.items() if "damping" in k))
+        assert sum(solved) == n_static               # one solve per group
+        monkeypatch.setattr(sweep_module, "_static_groups", lambda batch: None)
+        alone = sweep(system, axes, workers=1, progress=False)
+        monkeypatch.undo()
+        pd.testing.assert_frame_equal(grouped, alone, check_exact=True)
+        assert grouped.attrs["fallback_rows"] == alone.attrs["fallback_rows"] == ()

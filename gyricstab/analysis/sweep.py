@@ -85,7 +85,7 @@ from ..core.eq53 import (
     slack_tether_error,
     solve_equilibrium,
 )
-from ..core.eq54 import COORDINATES, eq54_matrices, eq54_relative
+from ..core.eq54 import COORDINATES, eq54_damping, eq54_matrices, eq54_relative
 from ..errors import (
     ConfigError,
     EquilibriumError,
@@ -111,6 +111,7 @@ from ..theory.classify import classify_batch
 from ..theory.modes import mode_labels
 from ..theory.spectral import (
     ZERO_RTOL,
+    congruence,
     krein_energy,
     mass_normalize,
     normalized_state_matrix,
@@ -520,6 +521,8 @@ def _batch(plan: SweepPlan, vals: np.ndarray, cols: dict, system_at: _PointSyste
 #: the per-point fields of SystemArrays (its batch dimension first)
 _ARRAY_FIELDS = ("body_mass", "body_inertia", "masses", "attach", "length", "k", "d",
                  "pp_length", "pp_k", "pp_d", "rate", "eccentricity")
+#: those that the equilibrium and Eq. 54 but its D depend on (not the damping)
+_STATIC_FIELDS = tuple(f for f in _ARRAY_FIELDS if f not in ("d", "pp_d"))
 
 
 def _concat(a: SystemArrays, b: SystemArrays) -> SystemArrays:
@@ -808,33 +811,82 @@ class _Normalized(NamedTuple):
     Km: np.ndarray  # L^-1 (K + C + g) L^-T
 
 
-def _normalized(arrays: SystemArrays, eq: _Equilibria, sub: np.ndarray) -> _Normalized:
-    """Eq. 54 of the points ``sub`` of the batch, mass-normalized: the nadir-aligned ones by
-    :func:`eq54_matrices` (as before, to the bit), the others about their attitude in
-    relative coordinates, the elastic block from the resolved tensions."""
+def _eq54_of(arrays: SystemArrays, eq: _Equilibria, sub: np.ndarray, damping_only=False):
+    """Eq. 54 of the points ``sub`` of the batch (``arrays`` theirs): the nadir-aligned ones
+    by :func:`eq54_matrices` (as before, to the bit), the others about their attitude in
+    relative coordinates, the elastic block from the resolved tensions.  With
+    ``damping_only``, D alone (:func:`eq54_damping`, the same bits)."""
     p, resolved = eq.p[sub], eq.resolved[sub]
+    if damping_only:
+        return eq54_damping(arrays, p, np.where(resolved[:, None], eq.attitude[sub], 0.0))
     if not resolved.any():
-        mats = eq54_matrices(arrays, p)
+        return eq54_matrices(arrays, p)
+    mats = None
+    for part in (np.flatnonzero(~resolved), np.flatnonzero(resolved)):
+        if not len(part):
+            continue
+        a = arrays.take(part)
+        if resolved[part[0]]:
+            m = eq54_relative(a, eq.attitude[sub][part], p[part], eq.tensions[sub][part])
+        else:
+            m = eq54_matrices(a, p[part])
+        if mats is None:
+            mats = {k: np.zeros((len(sub), *v.shape[1:])) for k, v in m.items()}
+        for k, v in m.items():
+            mats[k][part] = v
+    return mats
+
+
+def _normalized(arrays: SystemArrays, eq: _Equilibria, sub: np.ndarray,
+                same: tuple | None = None) -> _Normalized:
+    """Eq. 54 of the points ``sub`` of the batch, mass-normalized.
+
+    ``same`` = ``(first, inverse)`` over ``sub``: points that differ in their damping only
+    (:func:`_static_groups`) share M, G, K + C + g and ``L^-1`` (made once, from the first
+    of each group); each gets its own D (the same bits as without the grouping)."""
+    if same is None:
+        mats = _eq54_of(arrays, eq, sub)
     else:
-        mats = None
-        for part in (np.flatnonzero(~resolved), np.flatnonzero(resolved)):
-            if not len(part):
-                continue
-            a = arrays.take(part)
-            if resolved[part[0]]:
-                m = eq54_relative(a, eq.attitude[sub][part], p[part], eq.tensions[sub][part])
-            else:
-                m = eq54_matrices(a, p[part])
-            if mats is None:
-                mats = {k: np.zeros((len(sub), *v.shape[1:])) for k, v in m.items()}
-            for k, v in m.items():
-                mats[k][part] = v
+        first, inverse = same
+        mats = _eq54_of(arrays.take(first), eq, sub[first])
     M = 0.5 * (mats["mass"] + np.swapaxes(mats["mass"], -1, -2))
     G = 0.5 * (mats["gyric"] - np.swapaxes(mats["gyric"], -1, -2))
     D = 0.5 * (mats["damping"] + np.swapaxes(mats["damping"], -1, -2))
     Ks = mats["elastic"] + mats["centrifugal"] + mats["gravity"]
     Ks = 0.5 * (Ks + np.swapaxes(Ks, -1, -2))
-    return _Normalized(*mass_normalize(M, G, D, Ks))
+    if same is None:
+        return _Normalized(*mass_normalize(M, G, D, Ks))
+    Li, Gm, _, Km = mass_normalize(M, G, D, Ks)
+    Li, Gm, Km = Li[inverse], Gm[inverse], Km[inverse]
+    D = _eq54_of(arrays, eq, sub, damping_only=True)
+    D = 0.5 * (D + np.swapaxes(D, -1, -2))
+    return _Normalized(Li, Gm, congruence(Li, D), Km)
+
+
+def _static_groups(batch: _Batch) -> tuple[np.ndarray, np.ndarray] | None:
+    """The batch's members that differ only in their tethers' damping, which neither the
+    equilibrium nor any matrix of Eq. 54 but D depends on: ``(first, inverse)`` (the first
+    member of each group, each member's group), or None when the groups would save little
+    (more than half as many as members).  The members are compared bit for bit."""
+    a, n = batch.arrays, len(batch.ok)
+    if n < 2:
+        return None
+    key = np.concatenate([np.ascontiguousarray(np.broadcast_to(
+        np.asarray(getattr(a, f), dtype=float), (n, *np.shape(getattr(a, f))[1:]))).reshape(n, -1)
+        for f in _STATIC_FIELDS] + [np.asarray(batch.guess, dtype=float).reshape(n, -1)], 1)
+    rows = np.ascontiguousarray(key).view(np.dtype((np.void, key.shape[1] * 8))).ravel()
+    _, first, inverse = np.unique(rows, return_index=True, return_inverse=True)
+    if len(first) > n // 2:
+        return None
+    return first, inverse.ravel()
+
+
+def _expand(eq: _Equilibria, inverse: np.ndarray) -> _Equilibria:
+    """The equilibria of groups' first members given to every member (``inverse``)."""
+    sol = eq.solution
+    sol = dataclasses.replace(sol, **{f.name: np.asarray(getattr(sol, f.name))[inverse]
+                                      for f in dataclasses.fields(sol)})
+    return _Equilibria(*(np.asarray(x)[inverse] for x in eq[:-1]), sol)
 
 
 class _Batched(NamedTuple):
@@ -852,12 +904,22 @@ def _batched_points(plan: SweepPlan, vals: np.ndarray, cols: dict, system_at):
     batch = _batch(plan, vals, cols, system_at)
     if batch is None:
         return None
-    eq = _equilibria(batch)
+    groups = _static_groups(batch)
+    if groups is None:
+        eq = _equilibria(batch)
+    else:  # a damping axis: one equilibrium per group, the same bits for every member
+        first, inverse = groups
+        eq = _expand(_equilibria(_Batch(batch.arrays.take(first), batch.guess[first],
+                                        batch.ok[first])), inverse)
     sub = np.nonzero(eq.fine)[0]
     if not len(sub):
         return _Batched(batch, eq, sub, None, None)
     arrays = batch.arrays.take(sub)
-    return _Batched(batch, eq, sub, arrays, _normalized(arrays, eq, sub))
+    same = None
+    if groups is not None:  # the groups among the points that reach the classifier
+        _, at, within = np.unique(groups[1][sub], return_index=True, return_inverse=True)
+        same = (at, within.ravel())
+    return _Batched(batch, eq, sub, arrays, _normalized(arrays, eq, sub, same))
 
 
 def evaluate_chunk(plan: SweepPlan, start: int, stop: int, modes: bool = False) -> dict:

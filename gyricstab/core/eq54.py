@@ -54,6 +54,7 @@ __all__ = [
     "COORDINATES",
     "STATE_NAMES",
     "absolute_state",
+    "eq54_damping",
     "eq54_matrices",
     "eq54_relative",
     "mass_inverse",
@@ -171,15 +172,35 @@ def eq54_matrices(arrays: SystemArrays, p: np.ndarray, tensions=None) -> dict[st
     qij = w2_4[..., None] * mu_blk * (_EYE - 3.0 * np.outer(E3, E3))
     gravity = _blocks(q11, q1i, qi1, qij)
 
-    zeros = np.zeros((*I.shape[:-2], 9, 9))
-    elastic = zeros.copy()
+    elastic = np.zeros((*I.shape[:-2], 9, 9))
     elastic[..., 3:, 3:] = tether_stiffness(arrays, p, tensions)
-    damping = zeros
-    damping[..., 3:, 3:] = tether_damping(arrays, p)
+    damping = eq54_damping(arrays, p)
     return {
         "mass": mass, "gyric": gyric, "damping": damping, "elastic": elastic,
         "centrifugal": centrifugal, "gravity": gravity,
     }
+
+
+def eq54_damping(arrays: SystemArrays, p: np.ndarray, attitude=None) -> np.ndarray:
+    """D of Eq. 54 alone, the one matrix that the tethers' damping enters (the equilibrium
+    and the other five do not depend on it): ``eq54_matrices(arrays, p)["damping"]``, or with
+    ``attitude``, ``eq54_relative(arrays, attitude, p)["damping"]``, bit for bit.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from gyricstab.core.arrays import SystemArrays
+    >>> from gyricstab.model.presets import plate_antenna
+    >>> a = SystemArrays.from_system(plate_antenna(damping=10.0))
+    >>> p = np.array([[0.0, 0.0, 300.0], [0.0, 0.0, -300.0]])
+    >>> bool(np.array_equal(eq54_damping(a, p), eq54_matrices(a, p)["damping"]))
+    True
+    """
+    if attitude is not None and np.asarray(attitude, dtype=float).any():
+        arrays, p = rotated_arrays(arrays, attitude), rotate_positions(attitude, p)
+    damping = np.zeros((*np.shape(p)[:-2], 9, 9))
+    damping[..., 3:, 3:] = tether_damping(arrays, p)
+    return damping
 
 
 def rotated_arrays(arrays: SystemArrays, attitude) -> SystemArrays:

@@ -84,6 +84,7 @@ __all__ = [
     "cluster_labels",
     "clusters",
     "condition_numbers",
+    "congruence",
     "coupled_blocks",
     "cross_check_bounds",
     "damping_clear",
@@ -200,14 +201,22 @@ def mass_normalize(mass, gyric, damping, stiffness) -> MassNormalized:
     [1.0, 0.5]
     """
     Li = np.linalg.inv(np.linalg.cholesky(np.asarray(mass, dtype=float)))
-    LiT = np.swapaxes(Li, -1, -2)
-    Km = Li @ np.asarray(stiffness, dtype=float) @ LiT
-    Km = 0.5 * (Km + np.swapaxes(Km, -1, -2))
-    Gm = Li @ np.asarray(gyric, dtype=float) @ LiT
-    Gm = 0.5 * (Gm - np.swapaxes(Gm, -1, -2))
-    Dm = Li @ np.asarray(damping, dtype=float) @ LiT
-    Dm = 0.5 * (Dm + np.swapaxes(Dm, -1, -2))
-    return MassNormalized(Li, Gm, Dm, Km)
+    return MassNormalized(Li, congruence(Li, gyric, skew=True), congruence(Li, damping),
+                          congruence(Li, stiffness))
+
+
+def congruence(inverse_factor, X, skew: bool = False) -> np.ndarray:
+    """``L^-1 X L^-T``, made exactly symmetric (or skew): the transform of
+    :func:`mass_normalize`, for one more matrix of the same mass.
+
+    Examples
+    --------
+    >>> Li = np.diag([0.5, 1.0])
+    >>> congruence(Li, np.array([[4.0, 1.0], [1.0, 2.0]])).tolist()
+    [[1.0, 0.5], [0.5, 2.0]]
+    """
+    Y = inverse_factor @ np.asarray(X, dtype=float) @ np.swapaxes(inverse_factor, -1, -2)
+    return 0.5 * (Y - np.swapaxes(Y, -1, -2)) if skew else 0.5 * (Y + np.swapaxes(Y, -1, -2))
 
 
 def state_matrix(mass, gyric, damping, stiffness) -> np.ndarray:
