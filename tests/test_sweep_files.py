@@ -473,7 +473,7 @@ class _KillOnce:
         self.__name__ = "kill_once"
 
     def __call__(self, plan, start, stop, *args):
-        from gyricstab.analysis.sweep import evaluate_chunk
+        from gyricstab.analysis.sweep import _evaluate_rows  # what the workers run
 
         if start == self.at:
             try:
@@ -482,7 +482,7 @@ class _KillOnce:
                 pass
             else:
                 os.kill(os.getpid(), signal.SIGKILL)
-        return evaluate_chunk(plan, start, stop, *args)
+        return _evaluate_rows(plan, start, stop, *args)
 
 
 @pytest.mark.slow
@@ -493,7 +493,7 @@ def test_a_dask_worker_killed_mid_run_gives_the_serial_result(tmp_path, referenc
 
     cloudpickle.register_pickle_by_value(sys.modules[__name__])  # the workers lack tests/
     marker = tmp_path / "killed"
-    monkeypatch.setattr(sweep_mod, "evaluate_chunk", _KillOnce(str(marker), at=6))
+    monkeypatch.setattr(sweep_mod, "_evaluate_rows", _KillOnce(str(marker), at=6))
     try:
         with LocalCluster(n_workers=2, processes=True, threads_per_worker=1,
                           dashboard_address=None, silence_logs=logging.CRITICAL) as cluster, \

@@ -966,6 +966,15 @@ def evaluate_chunk(plan: SweepPlan, start: int, stop: int, modes: bool = False) 
     return {"columns": cols, "modes": mode_data, "fallback": fallback}
 
 
+def _evaluate_rows(plan: SweepPlan, start: int, stop: int, modes: bool = False) -> dict:
+    """:func:`evaluate_chunk`, its columns made into the chunk's typed frame (``"frame"``)
+    where the chunk is evaluated: a worker process builds its own rows, the parent only
+    joins them (on two cores its time is taken from the workers)."""
+    res = evaluate_chunk(plan, start, stop, modes)
+    res["frame"] = _frame(plan, start, stop, res.pop("columns"))
+    return res
+
+
 def _batched_chunk(plan: SweepPlan, vals: np.ndarray, system_at, modes: bool):
     """Steps 1-5 for a chunk: its columns, the points left to the one-by-one fallback and
     the mode data of the batched points."""
@@ -1441,11 +1450,11 @@ def sweep(system, axes, mode: str = "grid", *, workers: int | None = None, clien
         keep = return_frame and (stream is None or not done)
         bar = progress_bar(plan.n_points, min(done * chunk_size, plan.n_points), progress)
         try:
-            results = run_chunks(evaluate_chunk, plan, bounds.after(done), want_modes,
+            results = run_chunks(_evaluate_rows, plan, bounds.after(done), want_modes,
                                  workers=workers, client=client)
             for k, res in enumerate(results):
                 a, b = bounds[done + k]
-                frame = _frame(plan, a, b, res["columns"])
+                frame = res["frame"]
                 mframe = _mode_frame(plan, a, b, res["modes"], tracker) if want_modes else None
                 fallback = [a + i for i in res["fallback"]]
                 fallback_rows.extend(fallback)

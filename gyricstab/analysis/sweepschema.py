@@ -260,15 +260,15 @@ def points_frame(axis_values: dict, columns: dict, system: str | None = None,
     for c in COLUMNS:
         v = columns[c]
         if c in TEXT_COLUMNS:
-            data[c] = pd.array([x if isinstance(x, str) else "" for x in v], dtype="str")
+            text = pd.array(np.asarray(v, dtype=object), dtype="str")
+            data[c] = text.fillna("") if text.isna().any() else text
         elif c in COUNT_COLUMNS:
             v = np.asarray(v, dtype=np.int64)
             data[c] = pd.arrays.IntegerArray(v, v < 0)
         elif c == "damping_pervasive":
-            missing = np.array([x is None or x != x for x in v], dtype=bool)
-            data[c] = pd.arrays.BooleanArray(
-                np.array([bool(x) if m is False else False for x, m in
-                          zip(v, missing.tolist(), strict=True)], dtype=bool), missing)
+            v = np.asarray(v, dtype=object)
+            missing = pd.isna(v)
+            data[c] = pd.arrays.BooleanArray(np.where(missing, False, v).astype(bool), missing)
         else:
             data[c] = np.asarray(v, dtype=float)
     df = pd.DataFrame(data, copy=False)
