@@ -31,6 +31,7 @@ pinned to one: :func:`main` runs the benchmark in a child process whose environm
 from __future__ import annotations
 
 import argparse
+import gc
 import os
 import statistics
 import subprocess
@@ -290,6 +291,9 @@ def bench_sweep(points: int = 20_000, chunk_size: int = 1024,
 
 
 def _best_cpu(fn, runs: int) -> float:
+    # the garbage of what ran before is collected first, not charged to fn (after the
+    # sweeps, assess measured 1.5 to 1.7 times its own time without this)
+    gc.collect()
     fn()
     best = float("inf")
     for _ in range(runs):
