@@ -22,15 +22,18 @@ How a chunk of points is evaluated (no per-point Python work on the common path)
 2. :func:`~gyricstab.core.eq53.solve_equilibrium` solves every equilibrium at once: the
    fast nadir solve where the point is aligned and its tensions resolved, the relative
    (tilted, stretch-resolved) solve for the others (asymmetric designs, stiff tethers);
-   the tensions give the slack-tether check;
+   the tensions give the slack-tether check.  Points that differ only in their tethers'
+   damping share one solve (:func:`_static_groups`: neither the balance nor M, G, K, C, g
+   hold the damping; each point gets its own D, the same bits);
 3. :func:`~gyricstab.core.eq54.eq54_relative` builds Eq. 54 (about a tilted equilibrium in
    coordinates relative to it; :func:`~gyricstab.core.eq54.eq54_matrices` itself for an
    aligned one, to the bit as before); the matrices are mass-normalized
    (``L^-1 K L^-T`` with ``M = L L^T``, as :func:`gyricstab.assess` does) and
    :func:`gyricstab.inertia` counts the signs of ``K + C + g``;
-4. the eigenvalues, eigenvectors and their resolution ``10 eps ||A|| kappa_j`` of the whole
-   stack are computed at once (the rule of
-   :func:`gyricstab.theory.stability.eigenvalue_resolution`);
+4. the eigenvalues of the whole stack are computed at once, block by block where the
+   coordinates decouple exactly (:func:`gyricstab.theory.spectral.block_eig`, as assess
+   computes them), with the resolution ``10 eps ||A|| kappa_j`` where it is needed (the rule
+   of :func:`gyricstab.theory.spectral.eigenvalue_resolution`);
 5. :func:`gyricstab.theory.classify.classify_batch` gives verdict and theorem from the
    theorem registry's batched rules: real parts far from zero decide at once; near-axis real
    parts get their exact resolution and first-order growth rates from the undamped modes,
