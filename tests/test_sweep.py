@@ -694,3 +694,18 @@ def test_points_that_differ_in_damping_share_one_equilibrium_bit_for_bit(monkeyp
         monkeypatch.undo()
         pd.testing.assert_frame_equal(grouped, alone, check_exact=True)
         assert grouped.attrs["fallback_rows"] == alone.attrs["fallback_rows"] == ()
+
+
+def test_the_grouping_compares_every_per_point_array():
+    """The damping groups compare every per-point field of SystemArrays but the damping: a
+    field added to SystemArrays must be added to the sweep's list, or points that differ in
+    it would share an equilibrium."""
+    import dataclasses
+
+    from gyricstab.analysis import sweep as sweep_module
+    from gyricstab.core.arrays import SystemArrays
+
+    structural = {"tether_mass", "has_pp", "order", "names"}  # the same for the whole batch
+    fields = {f.name for f in dataclasses.fields(SystemArrays)} - structural
+    assert set(sweep_module._ARRAY_FIELDS) == fields
+    assert set(sweep_module._STATIC_FIELDS) == fields - {"d", "pp_d"}

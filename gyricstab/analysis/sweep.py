@@ -114,6 +114,7 @@ from ..theory.classify import classify_batch
 from ..theory.modes import mode_labels
 from ..theory.spectral import (
     ZERO_RTOL,
+    block_eig,
     congruence,
     krein_energy,
     mass_normalize,
@@ -859,7 +860,7 @@ def _normalized(arrays: SystemArrays, eq: _Equilibria, sub: np.ndarray,
     Ks = 0.5 * (Ks + np.swapaxes(Ks, -1, -2))
     if same is None:
         return _Normalized(*mass_normalize(M, G, D, Ks))
-    Li, Gm, _, Km = mass_normalize(M, G, D, Ks)
+    Li, Gm, _, Km = mass_normalize(M, G, D, Ks)  # (the first members' D is not used)
     Li, Gm, Km = Li[inverse], Gm[inverse], Km[inverse]
     D = _eq54_of(arrays, eq, sub, damping_only=True)
     D = 0.5 * (D + np.swapaxes(D, -1, -2))
@@ -874,10 +875,12 @@ def _static_groups(batch: _Batch) -> tuple[np.ndarray, np.ndarray] | None:
     a, n = batch.arrays, len(batch.ok)
     if n < 2:
         return None
-    key = np.concatenate([np.ascontiguousarray(np.broadcast_to(
-        np.asarray(getattr(a, f), dtype=float), (n, *np.shape(getattr(a, f))[1:]))).reshape(n, -1)
-        for f in _STATIC_FIELDS] + [np.asarray(batch.guess, dtype=float).reshape(n, -1)], 1)
-    rows = np.ascontiguousarray(key).view(np.dtype((np.void, key.shape[1] * 8))).ravel()
+    parts = [np.asarray(batch.guess, dtype=float).reshape(n, -1)]
+    for f in _STATIC_FIELDS:
+        x = np.asarray(getattr(a, f), dtype=float)
+        parts.append(np.broadcast_to(x, (n, *x.shape[1:])).reshape(n, -1))
+    key = np.ascontiguousarray(np.concatenate(parts, 1))
+    rows = key.view(np.dtype((np.void, key.shape[1] * key.itemsize))).ravel()  # the bits
     _, first, inverse = np.unique(rows, return_index=True, return_inverse=True)
     if len(first) > n // 2:
         return None
@@ -998,8 +1001,7 @@ def _batched_chunk(plan: SweepPlan, vals: np.ndarray, system_at, modes: bool):
                                 eq.attitude[sub])
             todo[idx[~decided]] = True
             if modes:
-                A = normalized_state_matrix(nm.Km, nm.Gm, nm.Dm)
-                w, X = np.linalg.eig(A)
+                w, X = block_eig(normalized_state_matrix(nm.Km, nm.Gm, nm.Dm))  # as assess
                 for i, d in zip(idx, _mode_data(w, X, nm.Li, nm.Gm, rate), strict=True):
                     mode_data[i] = d
     return cols, todo, mode_data
@@ -1212,8 +1214,7 @@ def _fallback(cols, i: int, system_at):
         note = _join(note, str(getattr(r, "precision_note", "")) or "flagged by assess")
     _precision(cols, i, note)
     try:
-        A = normalized_state_matrix(nm.stiffness, nm.gyric, nm.damping)
-        w, X = np.linalg.eig(A[None])
+        w, X = block_eig(normalized_state_matrix(nm.stiffness, nm.gyric, nm.damping)[None])
         return _mode_data(w, X, nm.inverse_factor[None], nm.gyric[None],
                           np.array([lin.orbit_rate]))[0]
     except Exception:  # the row stands without its modes

@@ -16,6 +16,10 @@ Conventions
 * **Zero tolerance** (:func:`zero_tolerance`): an eigenvalue of a symmetric ``n x n`` matrix
   counts as zero when ``|mu| <= ZERO_RTOL * n * eps * max|eig|`` (``ZERO_RTOL = 100``).
 * **Sort order** (:func:`sort_order`): by ``|Im|``, then ``Re``, then ``Im > 0`` first.
+* **Decoupled blocks** (:func:`coupled_blocks`): the eigenvalues of a stack of state or
+  stiffness matrices are computed block by block where the stack's nonzero pattern splits
+  into disconnected groups (:func:`block_eig`, :func:`block_eigh`): the spectrum of the
+  whole, with eigenvectors exactly zero off their block.
 * **Eigenvalue resolution** (:func:`eigenvalue_resolution`): ``res_j = RESOLUTION_SAFETY *
   eps * ||A||_F * kappa_j`` (:func:`resolution_from_condition`, ``RESOLUTION_SAFETY = 10``),
   ``kappa_j`` the eigenvalue's condition number, capped at ``1/sqrt(eps)``; no resolution
@@ -350,9 +354,10 @@ def block_eig(A, vectors: bool = True):
     blocks, and its eigenvectors are theirs, zero elsewhere: the same spectrum as
     ``numpy.linalg.eig`` of the whole (to rounding: the blocks' backward errors are at most
     the whole's, and every eigenvalue keeps its condition number), at about 0.57 of its
-    work on the aligned symmetric designs (state blocks of 10 and 8 instead of 18).  Every
-    eigenvalue the package computes of a state matrix comes from here, so that the sweep's
-    batch and :func:`gyricstab.theory.stability.assess` see the very same numbers.
+    work on the aligned symmetric designs (state blocks of 10 and 8 instead of 18).  The
+    eigenvalues behind the verdicts (the sweep's batch, its modes table and
+    :func:`gyricstab.theory.stability.assess`) come from here, so that they see the very
+    same numbers.
 
     Parameters
     ----------
