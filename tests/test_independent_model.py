@@ -173,7 +173,10 @@ def test_extended_precision_reference(name):
     assert np.abs(got - want).max() <= 1e-13 * rho
     slow = (np.abs(want) < 1e-2 * rho) & (np.abs(want) > 1e-9 * rho)
     assert slow.sum() >= 4
-    # reached: |d Re| / |Re| <= 0.8% (Re ~ 1e-15 .. 2e-14 at |lambda| ~ 1e-3)
+    # reached: |d Re| / |Re| <= 4.1 % (120 x 80) and 1.0 % (square), Re ~ 1e-15 .. 2e-14 at
+    # |lambda| ~ 1e-3, with the eigenvalues of the decoupled blocks; 0.8 % and 4.0 % from the
+    # whole 18 x 18 matrix: at this level the rounding of any equivalent computation moves
+    # them by a few per cent (docs/performance.md)
     assert np.all(np.abs(got.real - want.real)[slow] <= 0.05 * np.abs(want.real)[slow])
     assert np.all(want.real[slow] < 0)
 

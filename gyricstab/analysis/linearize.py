@@ -167,9 +167,9 @@ class LinearizedSystem:
     def eigenvalues(self) -> np.ndarray:
         """Eigenvalues of the state matrix [rad/s], in the package's one order
         (:func:`~gyricstab.theory.spectral.sort_order`: ``|Im|``, then ``Re``, then ``Im > 0``)."""
-        from ..theory.spectral import sorted_eigenvalues
+        from ..theory.spectral import block_eig, sorted_eigenvalues
 
-        return sorted_eigenvalues(np.linalg.eigvals(self.state_matrix()))
+        return sorted_eigenvalues(block_eig(self.state_matrix(), vectors=False))
 
     def to_gyric(self):
         """The generic :class:`~gyricstab.theory.gyric.GyricSystem` (M0, G, D, K + C + g)."""

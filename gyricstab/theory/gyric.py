@@ -43,7 +43,13 @@ from collections.abc import Sequence
 import numpy as np
 
 from gyricstab.errors import MatrixError, ParameterError
-from gyricstab.theory.spectral import sort_order, sorted_eigenvalues, state_matrix, zero_tolerance
+from gyricstab.theory.spectral import (
+    block_eig,
+    sort_order,
+    sorted_eigenvalues,
+    state_matrix,
+    zero_tolerance,
+)
 
 __all__ = [
     "SYMMETRY_RTOL",
@@ -293,7 +299,7 @@ class GyricSystem:
     def eigenvalues(self) -> np.ndarray:
         """Eigenvalues of :meth:`state_matrix`, sorted by
         :func:`~gyricstab.theory.spectral.sort_order`."""
-        return sorted_eigenvalues(np.linalg.eigvals(self.state_matrix()))
+        return sorted_eigenvalues(block_eig(self.state_matrix(), vectors=False))
 
     def eigen(self) -> tuple[np.ndarray, np.ndarray]:
         """Solve the quadratic eigenproblem ``(lambda^2 M + lambda (G + D) + K) u = 0``.
@@ -306,7 +312,7 @@ class GyricSystem:
             Column ``j`` is ``u_j``, the top half of the state eigenvector, scaled to unit
             2-norm with its largest-modulus component real and positive.
         """
-        w, X = np.linalg.eig(self.state_matrix())
+        w, X = block_eig(self.state_matrix())
         order = sort_order(w)
         w = w[order]
         U = X[: self.n, order]
