@@ -412,3 +412,35 @@ def test_block_eig_is_the_spectrum_of_the_whole():
     assert np.array_equal(block_eig(A, vectors=False), w)
     A[3, perm[0], perm[5]] = 1e-300                      # couples the two blocks
     assert len(coupled_blocks(A)) == 1
+
+
+def test_the_near_axis_estimates_by_block_are_those_of_the_whole(monkeypatch):
+    """classify_batch solves the near-axis modes' pencils on their own coordinate block where
+    the design decouples (inverse iteration, the undamped modes, the pervasive-damping
+    margin's solve). On weakly damped LEO and plate stacks it gives what the whole 9 x 9
+    solves give: the same verdicts, theorems and pervasiveness, the largest real parts to
+    1e-9 of themselves."""
+    import gyricstab.theory.classify as classify_module
+    from gyricstab.analysis import sweep as sweep_module
+
+    for system, axes in [
+        (gs.plate_antenna(length=120.0, width=80.0, altitude=500e3, EA=1e5, damping=5.0),
+         {"orbit.altitude": [300e3, 800e3, 1500e3], "tethers.damping": [0.5, 50.0, 5e3]}),
+        (gs.plate_antenna(length=120.0, width=80.0),
+         {"orbit.rate": [0.5, 1.0, 2.0], "tethers.damping": [0.2, 20.0, 2e3]}),
+    ]:
+        plan = sweep_module.sweep_plan(system, axes)
+        vals = plan.values(0, plan.n_points)
+        nm = sweep_module._batched_points(plan, vals, sweep_module.empty_columns(len(vals)),
+                                          sweep_module._PointSystems(plan, vals)).normalized
+        split = classify_batch(nm.Km, nm.Gm, nm.Dm)
+        whole_groups = classify_module._coordinate_groups
+        assert len(whole_groups(normalized_state_matrix(nm.Km, nm.Gm, nm.Dm), 9)[0]) == 2
+        monkeypatch.setattr(classify_module, "_coordinate_groups", lambda A, n: (
+            [np.arange(n)], np.zeros(A.shape[-1], dtype=int)))
+        whole = classify_batch(nm.Km, nm.Gm, nm.Dm)
+        monkeypatch.undo()
+        assert split["decided"].all() and not split["analysed"].any()
+        for key in ("verdict", "theorem", "pervasive", "n_neg", "n_zero"):
+            assert split[key].tolist() == whole[key].tolist(), key
+        np.testing.assert_allclose(split["max_real"], whole["max_real"], rtol=1e-9, atol=0)

@@ -33,6 +33,7 @@ from gyricstab.theory.spectral import (
     block_eig,
     block_eigh,
     condition_numbers,
+    coupled_blocks,
     eigenvalue_resolution,
     first_order_growth,
     inertia_counts,
@@ -160,6 +161,7 @@ def classify_batch(Km, Gm, Dm, rtol: float = ZERO_RTOL, separation: float = RESO
     # block by block where the coordinates decouple exactly (aligned symmetric designs:
     # in-plane and out-of-plane), as assess computes them
     w = block_eig(A, vectors=False)
+    groups, col_group = _coordinate_groups(A, Km.shape[-1])
     normA = np.linalg.norm(A, axis=(-2, -1))
     growth = w.real.copy()
     finite = np.all(np.isfinite(w), -1)
@@ -180,7 +182,7 @@ def classify_batch(Km, Gm, Dm, rtol: float = ZERO_RTOL, separation: float = RESO
     missed = np.zeros(N, dtype=bool)
     if len(rows):
         missed = _near_axis(Km, Gm, Dm, A, w, normA, np.max(np.abs(kev), -1), rows, cols,
-                            separation, growth, undecided)
+                            separation, growth, undecided, (groups, col_group[cols]))
 
     # resolved: every real part clears its resolution, or the damping clearly acts on the
     # mode and its first-order estimate stands in, or clearly misses it and it stays on the
@@ -299,8 +301,47 @@ def _start_vector(n: int, k: int) -> np.ndarray:
     return np.broadcast_to(r, (k, n, 1))
 
 
+def _coordinate_groups(A, n: int):
+    """The coordinate groups of a stack of state matrices that decouple exactly
+    (:func:`~gyricstab.theory.spectral.coupled_blocks`; each holds coordinates ``i`` and their
+    rates ``i + n``) and, per column of :func:`~gyricstab.theory.spectral.block_eig`'s
+    eigenvalues, the group it belongs to."""
+    blocks = coupled_blocks(A)
+    groups = [b[b < n] for b in blocks]
+    return groups, np.repeat(np.arange(len(blocks)), [len(b) for b in blocks])
+
+
+def _in_groups(groups, which, fn, matrices, vectors, n_out: int):
+    """``fn(*matrices, *vectors)`` for rows whose mode lies in one coordinate group
+    (``which``), each group's rows on that group's sub-matrices: the exact modes of a
+    block-diagonal system vanish off their block, so are these estimates (as the eigenvectors
+    assess takes from :func:`~gyricstab.theory.spectral.block_eig`).  ``matrices`` are
+    ``(k, n, n)``, ``vectors`` ``(k, n, ...)`` or per-row arrays ``(k,)``; ``fn`` returns
+    arrays ``(k, m * n_g)`` for ``m`` stacked vectors, put back at ``m`` copies of the
+    group's coordinates (``n_out = m * n``).  One group: ``fn`` itself."""
+    if len(groups) == 1:
+        return fn(*matrices, *vectors)
+    n = matrices[0].shape[-1]
+    k = len(which)
+    outs = None
+    for g, ix in enumerate(groups):
+        sel = np.flatnonzero(which == g)
+        if not len(sel):
+            continue
+        sub = [X[sel][:, ix[:, None], ix] for X in matrices]
+        vec = [v[sel][:, ix] if np.ndim(v) > 1 else v[sel] for v in vectors]
+        res = fn(*sub, *vec)
+        res = res if isinstance(res, tuple) else (res,)
+        if outs is None:
+            outs = tuple(np.zeros((k, n_out), dtype=r.dtype) for r in res)
+        at = np.concatenate([ix + j * n for j in range(n_out // n)])
+        for o, r in zip(outs, res, strict=True):
+            o[sel[:, None], at] = r
+    return outs if len(outs) > 1 else outs[0]
+
+
 def _near_axis(Km, Gm, Dm, A, w, normA, norm_K, rows, cols, band, growth,
-               undecided) -> np.ndarray:
+               undecided, grouping) -> np.ndarray:
     """Resolve the near-axis eigenvalues ``w[rows, cols]`` (in place on ``growth`` and
     ``undecided``) as :func:`~gyricstab.theory.stability.assess` does: the dense real part
     where it clears its resolution, else the first-order estimate where the damping clearly
@@ -321,10 +362,12 @@ def _near_axis(Km, Gm, Dm, A, w, normA, norm_K, rows, cols, band, growth,
     deep = np.abs(re) < floor / band
     kappa = np.ones(len(rows))
     res = floor.copy()
+    groups, group_of = grouping  # the coordinate group of each mode (aligned designs: two)
     some = np.nonzero(~deep)[0]
     if len(some):
-        x, y = inverse_iteration(Km[rows[some]], Gm[rows[some]] + Dm[rows[some]],
-                                 lam[some] + floor[some] * (1 + 1j), start[some])
+        x, y = _in_groups(groups, group_of[some], inverse_iteration,
+                          (Km[rows[some]], Gm[rows[some]] + Dm[rows[some]]),
+                          (lam[some] + floor[some] * (1 + 1j), start[some]), 2 * n)
         kappa[some] = condition_numbers(x, y)
         with np.errstate(all="ignore"):
             res[some] = np.minimum(resolution_from_condition(normA[rows[some]], kappa[some]),
@@ -351,8 +394,8 @@ def _near_axis(Km, Gm, Dm, A, w, normA, norm_K, rows, cols, band, growth,
     if len(weak):
         rw = rows[weak]
         with np.errstate(all="ignore"):
-            u[weak] = np.linalg.solve(_pencil(Km[rw], Gm[rw], 1j * om[weak] + floor[weak]
-                                              * (1 + 1j)), -start[weak])[..., 0]
+            u[weak] = _in_groups(groups, group_of[weak], _undamped_mode, (Km[rw], Gm[rw]),
+                                 (1j * om[weak] + floor[weak] * (1 + 1j), start[weak]), n)
             f = first_order_growth(u[weak], Gm[rw], Dm[rw], om[weak])
         for k in range(3):
             fo[k][weak] = f[k]
@@ -374,7 +417,7 @@ def _near_axis(Km, Gm, Dm, A, w, normA, norm_K, rows, cols, band, growth,
         rw = rows[weak]
         nG = np.linalg.norm(Gm[rw], axis=(-2, -1))  # ||Gm||_2 within [F / sqrt(n), F]
         lo, hi = _damping_margin(Km[rw], Gm[rw], Dm[rw], om[weak], u[weak], norm_K[rw],
-                                 (nG / np.sqrt(n), nG))
+                                 (nG / np.sqrt(n), nG), groups)
         # assess's test (margin > PERVASIVE_MARGIN) surely passes, or surely fails: the damping
         # misses the mode, which stays on the axis (assess: a "structure" estimate, growth 0)
         damped[weak] = (lo > DAMPING_SAFETY * PERVASIVE_MARGIN) & (fo.damping_work[weak] > 0)
@@ -401,6 +444,12 @@ def _near_axis(Km, Gm, Dm, A, w, normA, norm_K, rows, cols, band, growth,
     return out
 
 
+def _undamped_mode(Km, Gm, s, start) -> np.ndarray:
+    """One step of inverse iteration on the undamped pencil ``Km + s Gm + s^2 I`` at the
+    shifts ``s`` (k,), from ``start`` (k, n, 1): the undamped modes (k, n)."""
+    return np.linalg.solve(_pencil(Km, Gm, s), -start)[..., 0]
+
+
 def _pencil(Km, C, s) -> np.ndarray:
     """``Km + s C + s^2 I`` for stacks and shifts ``s (k,)``, in few passes."""
     k, n = Km.shape[0], Km.shape[-1]
@@ -411,7 +460,7 @@ def _pencil(Km, C, s) -> np.ndarray:
     return Q
 
 
-def _damping_margin(Km, Gm, Dm, om, u, nK, nG) -> tuple[np.ndarray, np.ndarray]:
+def _damping_margin(Km, Gm, Dm, om, u, nK, nG, groups=None) -> tuple[np.ndarray, np.ndarray]:
     """Bounds ``(lo, hi)`` of the pervasive-damping margin assess finds on the undamped mode
     ``u`` at ``i om``: ``|Dm u| / |u|`` over bounds of its rounding noise (docs/accuracy.md).
 
@@ -422,18 +471,27 @@ def _damping_margin(Km, Gm, Dm, om, u, nK, nG) -> tuple[np.ndarray, np.ndarray]:
     term ``(|Dm u| / (|u| s_Q))^2``: one solve instead of a decomposition.  ``||Dm||_2`` lies
     between ``||Dm||_F / sqrt(n)`` and ``||Dm||_F``; ``nK`` is ``||Km||_2`` (the largest
     eigenvalue modulus), ``nG`` the bounds ``(low, high)`` of ``||Gm||_2``.
+
+    Where the coordinates decouple (``groups``, with ``u`` zero off its own group), ``Q_d``
+    and ``Dm`` are block diagonal: ``||Q_d^-1 Dm||_F^2`` is the sum over the blocks, each
+    solved alone (the deflation term vanishes outside ``u``'s block).
     """
     n = Km.shape[-1]
     scale_lo, scale = nK + om * om + om * nG[0], nK + om * om + om * nG[1]
     uu = np.real(np.sum(np.conj(u) * u, -1))
-    Q = _pencil(Km, Gm, 1j * om)
-    uu_h = u[:, :, None] * np.conj(u)[:, None, :]
-    uu_h *= (scale / uu)[:, None, None]
-    Q += uu_h
     nD = np.linalg.norm(Dm, axis=(-2, -1))
+    total2 = np.zeros(len(om))
     with np.errstate(all="ignore"):
+        for ix in groups if groups is not None else [np.arange(n)]:
+            sub = np.ix_(np.arange(len(om)), ix, ix)
+            Q = _pencil(Km[sub], Gm[sub], 1j * om)
+            uu_h = u[:, ix, None] * np.conj(u[:, ix])[:, None, :]
+            uu_h *= (scale / uu)[:, None, None]
+            Q += uu_h
+            total2 += np.linalg.norm(np.linalg.solve(Q, Dm[sub].astype(complex)),
+                                     axis=(-2, -1)) ** 2
+        total = np.sqrt(total2)
         action = np.linalg.norm(np.einsum("kij,kj->ki", Dm, u), axis=-1) / np.sqrt(uu)
-        total = np.linalg.norm(np.linalg.solve(Q, Dm.astype(complex)), axis=(-2, -1))
         # less the deflated direction's own term ||Dm u|| / (s_Q + mu_1), mu_1 ~ 0
         spread = np.sqrt(np.maximum(total**2 - (action / scale) ** 2, 0.0))
         noise_hi = RESOLUTION_SAFETY * _EPS * (scale * spread + nD)
