@@ -115,6 +115,7 @@ from ..theory.modes import mode_labels
 from ..theory.spectral import (
     ZERO_RTOL,
     block_eig,
+    block_eigh,
     congruence,
     krein_energy,
     mass_normalize,
@@ -813,6 +814,7 @@ class _Normalized(NamedTuple):
     Gm: np.ndarray
     Dm: np.ndarray
     Km: np.ndarray  # L^-1 (K + C + g) L^-T
+    stiffness_eigen: tuple | None = None  # block_eigh(Km), where points share Km
 
 
 def _eq54_of(arrays: SystemArrays, eq: _Equilibria, sub: np.ndarray, damping_only=False):
@@ -861,10 +863,11 @@ def _normalized(arrays: SystemArrays, eq: _Equilibria, sub: np.ndarray,
     if same is None:
         return _Normalized(*mass_normalize(M, G, D, Ks))
     Li, Gm, _, Km = mass_normalize(M, G, D, Ks)  # (the first members' D is not used)
+    kev, kvec = block_eigh(Km)
     Li, Gm, Km = Li[inverse], Gm[inverse], Km[inverse]
     D = _eq54_of(arrays, eq, sub, damping_only=True)
     D = 0.5 * (D + np.swapaxes(D, -1, -2))
-    return _Normalized(Li, Gm, congruence(Li, D), Km)
+    return _Normalized(Li, Gm, congruence(Li, D), Km, (kev[inverse], kvec[inverse]))
 
 
 def _static_groups(batch: _Batch) -> tuple[np.ndarray, np.ndarray] | None:
@@ -1028,7 +1031,7 @@ def _classify(cols: dict, idx: np.ndarray, nm: _Normalized, rate: np.ndarray,
     """The batched verdicts of points ``idx`` of the chunk, written into ``cols`` where
     decided; returns the decided mask.  ``inertia`` is the system inertia in F_O (its
     diagonal gives k1, k3), ``attitude`` the attitude offsets [rad]."""
-    fast = classify_batch(nm.Km, nm.Gm, nm.Dm)
+    fast = classify_batch(nm.Km, nm.Gm, nm.Dm, stiffness_eigen=nm.stiffness_eigen)
     k1, k3 = inertia_ratios(inertia)
     d = fast["decided"]
     at = idx[d]

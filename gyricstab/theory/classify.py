@@ -76,7 +76,8 @@ flag it as precision-limited (its band starts at ``PRECISION_BAND * PERVASIVE_MA
 
 
 def classify_batch(Km, Gm, Dm, rtol: float = ZERO_RTOL, separation: float = RESOLUTION_BAND,
-                   max_near: int | None = None) -> dict[str, np.ndarray]:
+                   max_near: int | None = None,
+                   stiffness_eigen: tuple | None = None) -> dict[str, np.ndarray]:
     """Verdicts of a stack of mass-normalized gyric systems, as assess gives them.
 
     The fast path of the sweeps: every column equals what
@@ -132,6 +133,9 @@ def classify_batch(Km, Gm, Dm, rtol: float = ZERO_RTOL, separation: float = RESO
     max_near : int, optional
         Points with more near-axis eigenvalues (upper half-plane) go to the analysis
         (default: no limit).
+    stiffness_eigen : (array (N, n), array (N, n, n)), optional
+        :func:`~gyricstab.theory.spectral.block_eigh` of ``Km``, where the caller has it
+        (a sweep's points that share their stiffness); default: computed here.
 
     Returns
     -------
@@ -153,7 +157,8 @@ def classify_batch(Km, Gm, Dm, rtol: float = ZERO_RTOL, separation: float = RESO
     """
     Km, Gm, Dm = (np.asarray(x, dtype=float) for x in (Km, Gm, Dm))
     N = Km.shape[0]
-    kev, kvec = block_eigh(Km)  # as assess: its inertia counts, the null vector
+    # as assess: its inertia counts, the null vector
+    kev, kvec = block_eigh(Km) if stiffness_eigen is None else stiffness_eigen
     _, n_zero, n_neg = inertia_counts(kev, rtol)
     gz = ~np.any(Gm != 0, axis=(-2, -1))
     dz = ~np.any(Dm != 0, axis=(-2, -1))
@@ -328,8 +333,8 @@ def _in_groups(groups, which, fn, matrices, vectors, n_out: int):
         sel = np.flatnonzero(which == g)
         if not len(sel):
             continue
-        sub = [X[sel][:, ix[:, None], ix] for X in matrices]
-        vec = [v[sel][:, ix] if np.ndim(v) > 1 else v[sel] for v in vectors]
+        sub = [X[sel[:, None, None], ix[:, None], ix] for X in matrices]  # one gather each
+        vec = [v[sel[:, None], ix] if np.ndim(v) > 1 else v[sel] for v in vectors]
         res = fn(*sub, *vec)
         res = res if isinstance(res, tuple) else (res,)
         if outs is None:
@@ -483,7 +488,7 @@ def _damping_margin(Km, Gm, Dm, om, u, nK, nG, groups=None) -> tuple[np.ndarray,
     total2 = np.zeros(len(om))
     with np.errstate(all="ignore"):
         for ix in groups if groups is not None else [np.arange(n)]:
-            sub = np.ix_(np.arange(len(om)), ix, ix)
+            sub = (slice(None), ix[:, None], ix)
             Q = _pencil(Km[sub], Gm[sub], 1j * om)
             uu_h = u[:, ix, None] * np.conj(u[:, ix])[:, None, :]
             uu_h *= (scale / uu)[:, None, None]
