@@ -109,6 +109,11 @@ def classify_batch(Km, Gm, Dm, rtol: float = ZERO_RTOL, separation: float = RESO
       chain (a solution ``K x = -(G + D) v0`` exists exactly when ``v0^T D v0 = 0``): drift,
       the free yaw of a square antenna.
 
+    Where the stack decouples exactly (an aligned symmetric design: in-plane and out-of-plane
+    coordinates, :func:`~gyricstab.theory.spectral.coupled_blocks`), the eigenvalues come
+    block by block, as assess computes them, and each near-axis mode's pencils are solved on
+    its own block (its exact eigenvectors vanish off it).
+
     Then each point goes to the theorem of :data:`~gyricstab.theory.theorems.REGISTRY` that
     applies to it, and that theorem's batched rule decides or not (the damping is pervasive
     where every real part is resolved or estimated with the damping acting on the mode).
