@@ -338,12 +338,20 @@ def _axial_block(s_vec: np.ndarray, k, length) -> np.ndarray:
 
 
 def _tension_block(s_vec: np.ndarray, k, tension) -> np.ndarray:
-    """``(T/s)(1 - u u^T) + k u u^T`` for tether spans ``s_vec`` (..., 3) and tensions T."""
+    """``(T/s)(1 - u u^T) + k u u^T`` for tether spans ``s_vec`` (..., 3) and tensions T.
+
+    Built in place, entry by entry the same operations as the formula (the same values), in
+    fewer passes over the blocks."""
     s = np.sqrt(dot(s_vec, s_vec))
     u = s_vec / s[..., None]
     uu = u[..., :, None] * u[..., None, :]
-    return ((np.asarray(tension) / s)[..., None, None] * (np.eye(3) - uu)
-            + np.asarray(k)[..., None, None] * uu)
+    out = -uu
+    for i in range(3):
+        out[..., i, i] += 1.0
+    out *= (np.asarray(tension) / s)[..., None, None]
+    uu *= np.asarray(k)[..., None, None]
+    out += uu
+    return out
 
 
 def _damping_block(s_vec: np.ndarray, d) -> np.ndarray:
