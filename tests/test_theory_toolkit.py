@@ -422,6 +422,7 @@ def test_the_near_axis_estimates_by_block_are_those_of_the_whole(monkeypatch):
     1e-9 of themselves."""
     import gyricstab.theory.classify as classify_module
     from gyricstab.analysis import sweep as sweep_module
+    from gyricstab.theory.spectral import coupled_blocks
 
     for system, axes in [
         (gs.plate_antenna(length=120.0, width=80.0, altitude=500e3, EA=1e5, damping=5.0),
@@ -435,9 +436,10 @@ def test_the_near_axis_estimates_by_block_are_those_of_the_whole(monkeypatch):
                                           sweep_module._PointSystems(plan, vals)).normalized
         split = classify_batch(nm.Km, nm.Gm, nm.Dm)
         whole_groups = classify_module._coordinate_groups
-        assert len(whole_groups(normalized_state_matrix(nm.Km, nm.Gm, nm.Dm), 9)[0]) == 2
-        monkeypatch.setattr(classify_module, "_coordinate_groups", lambda A, n: (
-            [np.arange(n)], np.zeros(A.shape[-1], dtype=int)))
+        blocks = coupled_blocks(normalized_state_matrix(nm.Km, nm.Gm, nm.Dm))
+        assert len(whole_groups(blocks, 9)[0]) == 2
+        monkeypatch.setattr(classify_module, "_coordinate_groups", lambda blocks, n: (
+            [np.arange(n)], np.zeros(2 * n, dtype=int)))
         whole = classify_batch(nm.Km, nm.Gm, nm.Dm)
         monkeypatch.undo()
         assert split["decided"].all() and not split["analysed"].any()

@@ -913,7 +913,9 @@ def _batched_points(plan: SweepPlan, vals: np.ndarray, cols: dict, system_at):
     batch = _batch(plan, vals, cols, system_at)
     if batch is None:
         return None
-    groups = _static_groups(batch)
+    # only a damping axis makes points that differ in their damping alone
+    has_damping_axis = any(a.path.rsplit(".", 1)[-1] == "damping" for a in plan.axes)
+    groups = _static_groups(batch) if has_damping_axis else None
     if groups is None:
         eq = _equilibria(batch)
     else:  # a damping axis: one equilibrium per group, the same bits for every member

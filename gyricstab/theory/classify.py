@@ -170,8 +170,9 @@ def classify_batch(Km, Gm, Dm, rtol: float = ZERO_RTOL, separation: float = RESO
     A = normalized_state_matrix(Km, Gm, Dm)
     # block by block where the coordinates decouple exactly (aligned symmetric designs:
     # in-plane and out-of-plane), as assess computes them
-    w = block_eig(A, vectors=False)
-    groups, col_group = _coordinate_groups(A, Km.shape[-1])
+    blocks = coupled_blocks(A)
+    w = block_eig(A, vectors=False, blocks=blocks)
+    groups, col_group = _coordinate_groups(blocks, Km.shape[-1])
     normA = np.linalg.norm(A, axis=(-2, -1))
     growth = w.real.copy()
     finite = np.all(np.isfinite(w), -1)
@@ -311,26 +312,26 @@ def _start_vector(n: int, k: int) -> np.ndarray:
     return np.broadcast_to(r, (k, n, 1))
 
 
-def _coordinate_groups(A, n: int):
-    """The coordinate groups of a stack of state matrices that decouple exactly
+def _coordinate_groups(blocks, n: int):
+    """The coordinate groups of the decoupled blocks of a stack of state matrices
     (:func:`~gyricstab.theory.spectral.coupled_blocks`; each holds coordinates ``i`` and their
     rates ``i + n``) and, per column of :func:`~gyricstab.theory.spectral.block_eig`'s
     eigenvalues, the group it belongs to."""
-    blocks = coupled_blocks(A)
     groups = [b[b < n] for b in blocks]
     return groups, np.repeat(np.arange(len(blocks)), [len(b) for b in blocks])
 
 
-def _in_groups(groups, which, fn, matrices, vectors, n_out: int):
-    """``fn(*matrices, *vectors)`` for rows whose mode lies in one coordinate group
-    (``which``), each group's rows on that group's sub-matrices: the exact modes of a
+def _in_groups(groups, which, fn, matrices, rows, vectors, n_out: int):
+    """``fn(*matrices[rows], *vectors)`` for modes that each lie in one coordinate group
+    (``which``), each group's modes on that group's sub-matrices: the exact modes of a
     block-diagonal system vanish off their block, so are these estimates (as the eigenvectors
-    assess takes from :func:`~gyricstab.theory.spectral.block_eig`).  ``matrices`` are
-    ``(k, n, n)``, ``vectors`` ``(k, n, ...)`` or per-row arrays ``(k,)``; ``fn`` returns
-    arrays ``(k, m * n_g)`` for ``m`` stacked vectors, put back at ``m`` copies of the
-    group's coordinates (``n_out = m * n``).  One group: ``fn`` itself."""
+    assess takes from :func:`~gyricstab.theory.spectral.block_eig`).  ``matrices`` are the
+    stacks ``(N, n, n)`` and ``rows`` (k,) the mode's point in them; ``vectors`` are
+    ``(k, n, ...)`` or per-mode arrays ``(k,)``; ``fn`` returns arrays ``(k, m * n_g)`` for
+    ``m`` stacked vectors, put back at ``m`` copies of the group's coordinates
+    (``n_out = m * n``).  One group: ``fn`` on the whole matrices."""
     if len(groups) == 1:
-        return fn(*matrices, *vectors)
+        return fn(*(X[rows] for X in matrices), *vectors)
     n = matrices[0].shape[-1]
     k = len(which)
     outs = None
@@ -338,7 +339,8 @@ def _in_groups(groups, which, fn, matrices, vectors, n_out: int):
         sel = np.flatnonzero(which == g)
         if not len(sel):
             continue
-        sub = [X[sel[:, None, None], ix[:, None], ix] for X in matrices]  # one gather each
+        # one gather each: the group's block of the mode's point
+        sub = [X[rows[sel][:, None, None], ix[:, None], ix] for X in matrices]
         vec = [v[sel[:, None], ix] if np.ndim(v) > 1 else v[sel] for v in vectors]
         res = fn(*sub, *vec)
         res = res if isinstance(res, tuple) else (res,)
@@ -375,9 +377,8 @@ def _near_axis(Km, Gm, Dm, A, w, normA, norm_K, rows, cols, band, growth,
     groups, group_of = grouping  # the coordinate group of each mode (aligned designs: two)
     some = np.nonzero(~deep)[0]
     if len(some):
-        x, y = _in_groups(groups, group_of[some], inverse_iteration,
-                          (Km[rows[some]], Gm[rows[some]] + Dm[rows[some]]),
-                          (lam[some] + floor[some] * (1 + 1j), start[some]), 2 * n)
+        x, y = _in_groups(groups, group_of[some], _damped_iteration, (Km, Gm, Dm),
+                          rows[some], (lam[some] + floor[some] * (1 + 1j), start[some]), 2 * n)
         kappa[some] = condition_numbers(x, y)
         with np.errstate(all="ignore"):
             res[some] = np.minimum(resolution_from_condition(normA[rows[some]], kappa[some]),
@@ -404,7 +405,7 @@ def _near_axis(Km, Gm, Dm, A, w, normA, norm_K, rows, cols, band, growth,
     if len(weak):
         rw = rows[weak]
         with np.errstate(all="ignore"):
-            u[weak] = _in_groups(groups, group_of[weak], _undamped_mode, (Km[rw], Gm[rw]),
+            u[weak] = _in_groups(groups, group_of[weak], _undamped_mode, (Km, Gm), rw,
                                  (1j * om[weak] + floor[weak] * (1 + 1j), start[weak]), n)
             f = first_order_growth(u[weak], Gm[rw], Dm[rw], om[weak])
         for k in range(3):
@@ -452,6 +453,11 @@ def _near_axis(Km, Gm, Dm, A, w, normA, norm_K, rows, cols, band, growth,
     out = np.zeros(len(undecided), dtype=bool)
     out[rows[missed & ~bad]] = True
     return out
+
+
+def _damped_iteration(Km, Gm, Dm, s, start):
+    """:func:`~gyricstab.theory.spectral.inverse_iteration` on the damped pencil."""
+    return inverse_iteration(Km, Gm + Dm, s, start)
 
 
 def _undamped_mode(Km, Gm, s, start) -> np.ndarray:

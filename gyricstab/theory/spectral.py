@@ -346,7 +346,7 @@ def _components(n: int, pattern: bytes) -> tuple[tuple[int, ...], ...]:
     return tuple(blocks)
 
 
-def block_eig(A, vectors: bool = True):
+def block_eig(A, vectors: bool = True, blocks=None):
     """Eigenvalues (and right eigenvectors) of a stack of matrices, block by block where the
     stack's nonzero pattern decouples (:func:`coupled_blocks`).
 
@@ -364,6 +364,8 @@ def block_eig(A, vectors: bool = True):
     A : array_like, shape (..., m, m)
     vectors : bool
         Also the unit right eigenvectors (as ``numpy.linalg.eig``).
+    blocks : list of array, optional
+        :func:`coupled_blocks` of ``A``, where the caller has it.
 
     Returns
     -------
@@ -381,7 +383,8 @@ def block_eig(A, vectors: bool = True):
     ([2j, -2j, (-2+0j)], True)
     """
     A = np.asarray(A, dtype=float)
-    blocks = coupled_blocks(A)
+    if blocks is None:
+        blocks = coupled_blocks(A)
     with np.errstate(all="ignore"):
         if len(blocks) == 1:
             return np.linalg.eig(A) if vectors else np.linalg.eigvals(A)
