@@ -212,6 +212,35 @@ def test_batched_solve_equals_single_solves():
         assert np.array_equal(pb, eq.positions)
 
 
+def test_batched_solve_with_backtracking_members_equals_each_member_alone():
+    """The line search evaluates again only the members still backtracking; each member's
+    iterates must stay its own, bit for bit, whatever the rest of the batch does."""
+    from gyricstab.core.eq53 import _damped_step, balance, tidal_stiffness
+
+    systems = [plate_antenna(stiffness=k, rate=r) for k in (50.0, 200.0, 1e3)
+               for r in (0.5, 2.0, 3.0)]
+    arrays = SystemArrays.stack([SystemArrays.from_system(s) for s in systems])
+    guess = np.broadcast_to([[0.0, 0.0, 300.0], [0.0, 0.0, -300.0]], (len(systems), 2, 3))
+    r, _ = balance(arrays, guess)
+    step, trial, r_trial, n_trial, lengths = _damped_step(arrays, np.array(guess), r,
+                                                           tidal_stiffness(arrays))
+    assert (lengths < 1.0).any() and (lengths == 1.0).any()  # both kinds in the batch
+    # each length is the first halving that does not increase the imbalance
+    norm = np.sqrt(np.sum(r**2, axis=(-2, -1)))
+    assert np.all(n_trial <= norm)
+    np.testing.assert_array_equal(trial, guess + lengths[:, None, None] * step)
+    np.testing.assert_array_equal(r_trial, balance(arrays, trial)[0])
+    longer = guess + np.minimum(2.0 * lengths, 1.0)[:, None, None] * step
+    r_longer = balance(arrays, longer)[0]
+    assert np.all(np.sqrt(np.sum(r_longer**2, axis=(-2, -1)))[lengths < 1.0]
+                  > norm[lengths < 1.0])
+    p, residual, iterations, ok = solve_positions(arrays, guess, max_iter=40)
+    for i, s in enumerate(systems):
+        alone = solve_positions(SystemArrays.from_system(s), guess[i], max_iter=40)
+        assert np.array_equal(p[i], alone[0]) and residual[i] == alone[1]
+        assert (iterations[i], ok[i]) == (alone[2], alone[3])
+
+
 def test_equilibrium_on_an_eccentric_orbit_is_the_circular_one():
     """The start of a simulation at periapsis: the equilibrium of the circular orbit of the
     same mean motion, to the bit."""

@@ -43,7 +43,8 @@ from ..errors import ConvergenceError, EquilibriumError, ParameterError, SlackTe
 from .arrays import SystemArrays, system_inertia
 from .exact import dd_add
 from .kinematics import cross, dcm_123, dot, euler_123_from_dcm, euler_rate_matrix
-from .tethers import rest_tensions, tether_forces, tether_stiffness, unstrained_length
+from .tethers import (per_mass_sum, rest_tensions, tether_forces, tether_stiffness,
+                      unstrained_length)
 
 __all__ = [
     "ALIGNED_ATOL",
@@ -115,7 +116,9 @@ def balance(arrays: SystemArrays, p: np.ndarray) -> tuple[np.ndarray, np.ndarray
     True
     """
     forces, tensions = tether_forces(arrays, p, None, tension_only=False)
-    c = np.einsum("...ij,...jk->...ik", arrays.reduced_masses, p)
+    mu = arrays.reduced_masses
+    # c_i = mu_i1 p_1 + mu_i2 p_2, written out (numpy's small einsum: the same sums)
+    c = mu[..., :, 0, None] * p[..., None, 0, :] + mu[..., :, 1, None] * p[..., None, 1, :]
     w2 = (arrays.rate**2)[..., None, None]
     return forces - w2 * TIDAL * c, tensions
 
@@ -190,7 +193,8 @@ def newton_step(J: np.ndarray, r: np.ndarray) -> np.ndarray:
 
 def _damped_step(a: SystemArrays, q: np.ndarray, r: np.ndarray, tidal: np.ndarray):
     """One Newton step of :func:`solve_positions` with its backtracking line search: the
-    first step length that does not increase the force imbalance |r| (or 1e-9).
+    first step length that does not increase the force imbalance |r| (or 1e-9).  Only the
+    members still backtracking are evaluated again (each member's numbers are its own).
 
     Returns the full step, the trial positions, their imbalance, its norm and the lengths.
     """
@@ -198,18 +202,19 @@ def _damped_step(a: SystemArrays, q: np.ndarray, r: np.ndarray, tidal: np.ndarra
     J = balance_jacobian(a, q, tidal)
     step = newton_step(J, r.reshape(-1, 6, 1)).reshape(-1, 2, 3)
     t = np.ones(len(q))
+    trial = q + step
+    r_trial, _ = balance(a, trial)
+    n_trial = np.sqrt(np.sum(r_trial**2, axis=(-2, -1)))
+    back = np.arange(len(q))  # the members whose step is not yet accepted
     for _ in range(40):
-        trial = q + t[:, None, None] * step
-        r_trial, _ = balance(a, trial)
-        n_trial = np.sqrt(np.sum(r_trial**2, axis=(-2, -1)))
-        ok = ((n_trial <= rnorm) | (t < 1e-9)) & np.isfinite(n_trial)
-        if ok.all():
+        ok = ((n_trial[back] <= rnorm[back]) | (t[back] < 1e-9)) & np.isfinite(n_trial[back])
+        back = back[~ok]
+        if not len(back):
             break
-        t = np.where(ok, t, 0.5 * t)
-    else:
-        trial = q + t[:, None, None] * step
-        r_trial, _ = balance(a, trial)
-        n_trial = np.sqrt(np.sum(r_trial**2, axis=(-2, -1)))
+        t[back] *= 0.5
+        trial[back] = q[back] + t[back, None, None] * step[back]
+        r_trial[back], _ = balance(a.take(back), trial[back])
+        n_trial[back] = np.sqrt(np.sum(r_trial[back] ** 2, axis=(-2, -1)))
     return step, trial, r_trial, n_trial, t
 
 
@@ -544,7 +549,7 @@ def _pieces(arrays: SystemArrays, theta, p_hi, p_lo=None) -> dict:
     tension, x, s = rest_tensions(arrays, p_hi, p_lo)
     each = (tension / s)[..., None] * x  # |force| along each span
     nb = arrays.tether_mass.shape[0]
-    forces = -np.einsum("mt,...ti->...mi", arrays.one_hot, each[..., :nb, :])
+    forces = -per_mass_sum(arrays, each[..., :nb, :])
     if arrays.has_pp:
         f1 = each[..., nb, :]  # pulls P1 towards P2
         forces = forces + np.stack([f1, -f1], -2)

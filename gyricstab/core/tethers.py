@@ -48,6 +48,7 @@ from .exact import two_prod, two_sum
 from .kinematics import dot
 
 __all__ = [
+    "per_mass_sum",
     "rest_tensions",
     "tension",
     "tether_damping",
@@ -178,7 +179,7 @@ def tether_forces(
     rate = None if pdot is None else pdot[..., idx, :]
     tension, s = tether_tension(s_vec, arrays.k, arrays.length, arrays.d, rate, tension_only)
     each = -(tension / s)[..., None] * s_vec  # force on the mass, towards the attachment
-    forces = np.einsum("mt,...ti->...mi", arrays.one_hot, each)
+    forces = per_mass_sum(arrays, each)
     tensions = [tension]
     if arrays.has_pp:
         sp_vec = p[..., 1, :] - p[..., 0, :]
@@ -189,6 +190,30 @@ def tether_forces(
         forces = forces + np.stack([f1, -f1], -2)
         tensions.append(tp[..., None])
     return forces, np.concatenate(tensions, -1)
+
+
+def per_mass_sum(arrays: SystemArrays, each: np.ndarray) -> np.ndarray:
+    """Per-tether vectors (..., n_body_tethers, 3) summed onto their end masses, in tether
+    order: (..., 2, 3).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from gyricstab.model.presets import plate_antenna
+    >>> a = SystemArrays.from_system(plate_antenna())        # 4 tethers on each mass
+    >>> per_mass_sum(a, np.ones((8, 3))).tolist()
+    [[4.0, 4.0, 4.0], [4.0, 4.0, 4.0]]
+    """
+    out = np.zeros((*each.shape[:-2], 2, 3), dtype=each.dtype)
+    for m in range(2):
+        held = np.flatnonzero(arrays.tether_mass == m)
+        if not len(held):
+            continue
+        total = each[..., held[0], :]
+        for t in held[1:]:
+            total = total + each[..., t, :]
+        out[..., m, :] = total
+    return out
 
 
 def tether_spans(arrays: SystemArrays, p_hi: np.ndarray, p_lo: np.ndarray | None = None):
@@ -319,59 +344,64 @@ def rest_tensions(arrays: SystemArrays, p_hi: np.ndarray, p_lo: np.ndarray | Non
     return k * stretch, x, s
 
 
-def _axial_block(s_vec: np.ndarray, k, length) -> np.ndarray:
-    """``k [(1 - l/s) 1 + (l/s) u u^T]`` for tether spans ``s_vec`` (..., 3).
-
-    Built in place, entry by entry the same operations as the formula (bit for bit: the
-    diagonal gets ``(1 - l/s) + (l/s) u_i^2``, the rest ``(l/s) u_i u_j``, then times k), in
-    four passes over the blocks instead of six."""
+def _outer_entries(s_vec: np.ndarray):
+    """The span's length ``s`` and the six distinct entries ``u_i u_j`` (i <= j) of
+    ``u u^T``, each a contiguous array over the batch and the tethers (scaling them there
+    is several times faster than broadcasting over trailing 3 x 3 axes)."""
     s = np.sqrt(dot(s_vec, s_vec))
-    u = s_vec / s[..., None]
+    u = [s_vec[..., i] / s for i in range(3)]
+    return s, {(i, j): u[i] * u[j] for i in range(3) for j in range(i, 3)}
+
+
+def _axial_entries(s_vec: np.ndarray, k, length) -> dict:
+    """``k [(1 - l/s) 1 + (l/s) u u^T]`` for tether spans ``s_vec`` (..., 3), as its entries
+    (i, j), i <= j: the diagonal ``((l/s) u_i^2 + (1 - l/s)) k``, the rest ``(l/s) u_i u_j k``."""
+    s, uu = _outer_entries(s_vec)
     ratio = length / s
-    out = u[..., :, None] * u[..., None, :]
-    out *= ratio[..., None, None]
     gap = 1.0 - ratio
-    for i in range(3):
-        out[..., i, i] += gap
-    out *= np.asarray(k)[..., None, None]
-    return out
+    k = np.asarray(k)
+    return {(i, j): ((v * ratio + gap) if i == j else v * ratio) * k for (i, j), v in uu.items()}
 
 
-def _tension_block(s_vec: np.ndarray, k, tension) -> np.ndarray:
-    """``(T/s)(1 - u u^T) + k u u^T`` for tether spans ``s_vec`` (..., 3) and tensions T.
-
-    Built in place, entry by entry the same operations as the formula (the same values), in
-    fewer passes over the blocks."""
-    s = np.sqrt(dot(s_vec, s_vec))
-    u = s_vec / s[..., None]
-    uu = u[..., :, None] * u[..., None, :]
-    out = -uu
-    for i in range(3):
-        out[..., i, i] += 1.0
-    out *= (np.asarray(tension) / s)[..., None, None]
-    uu *= np.asarray(k)[..., None, None]
-    out += uu
-    return out
+def _tension_entries(s_vec: np.ndarray, k, tension) -> dict:
+    """``(T/s)(1 - u u^T) + k u u^T`` for tether spans ``s_vec`` (..., 3) and tensions T, as
+    its entries: the diagonal ``(1 - u_i^2)(T/s) + k u_i^2``, the rest
+    ``(-u_i u_j)(T/s) + k u_i u_j``."""
+    s, uu = _outer_entries(s_vec)
+    geometric = np.asarray(tension) / s
+    k = np.asarray(k)
+    return {(i, j): ((1.0 - v) if i == j else -v) * geometric + v * k for (i, j), v in uu.items()}
 
 
-def _damping_block(s_vec: np.ndarray, d) -> np.ndarray:
-    """``d u u^T`` for tether spans ``s_vec`` (..., 3)."""
-    uu = s_vec[..., :, None] * s_vec[..., None, :] / dot(s_vec, s_vec)[..., None, None]
-    return np.asarray(d)[..., None, None] * uu
+def _damping_entries(s_vec: np.ndarray, d) -> dict:
+    """``d u u^T`` for tether spans ``s_vec`` (..., 3), as its entries ``(x_i x_j / s^2) d``."""
+    ss = dot(s_vec, s_vec)
+    d = np.asarray(d)
+    return {(i, j): s_vec[..., i] * s_vec[..., j] / ss * d for i in range(3) for j in range(i, 3)}
 
 
-def _assemble(arrays: SystemArrays, body_blocks: np.ndarray, pp_block) -> np.ndarray:
-    """The 6x6 matrix over (p1, p2) from per-tether 3x3 blocks: each body tether's on its
-    mass's diagonal, the P1–P2 tether's as [[B, -B], [-B, B]]."""
-    per_mass = np.einsum("mt,...tij->...mij", arrays.one_hot, body_blocks)
-    out = np.zeros((*per_mass.shape[:-3], 6, 6), dtype=per_mass.dtype)
-    out[..., 0:3, 0:3] = per_mass[..., 0, :, :]
-    out[..., 3:6, 3:6] = per_mass[..., 1, :, :]
-    if pp_block is not None:
-        out[..., 0:3, 0:3] += pp_block
-        out[..., 3:6, 3:6] += pp_block
-        out[..., 0:3, 3:6] -= pp_block
-        out[..., 3:6, 0:3] -= pp_block
+def _assemble(arrays: SystemArrays, body: dict, pp: dict | None) -> np.ndarray:
+    """The symmetric 6x6 matrix over (p1, p2) from per-tether 3x3 blocks given by their
+    entries (i, j), i <= j (arrays over the batch and the body tethers; over the batch for
+    the P1–P2 tether): each body tether's block on its mass's diagonal (summed in tether
+    order), the P1–P2 tether's as [[B, -B], [-B, B]]."""
+    first = body[(0, 0)]
+    dtype = np.result_type(*body.values(), *(pp or {}).values())
+    out = np.zeros((*first.shape[:-1], 6, 6), dtype=dtype)
+    for m in range(2):
+        held = np.flatnonzero(arrays.tether_mass == m)
+        for (i, j), v in body.items():
+            total = v[..., held[0]] if len(held) else 0.0
+            for t in held[1:]:
+                total = total + v[..., t]
+            if pp is not None:
+                total = total + pp[(i, j)]
+            out[..., 3 * m + i, 3 * m + j] = total
+            out[..., 3 * m + j, 3 * m + i] = total
+    if pp is not None:
+        for (i, j), v in pp.items():
+            out[..., i, 3 + j] = out[..., 3 + j, i] = -v
+            out[..., j, 3 + i] = out[..., 3 + i, j] = -v
     return out
 
 
@@ -419,16 +449,16 @@ def tether_stiffness(arrays: SystemArrays, p: np.ndarray, tensions=None) -> np.n
     if tensions is not None:  # (directions and spans need no more than double)
         T = np.asarray(tensions)
         nb = arrays.tether_mass.shape[0]
-        body = _tension_block(p[..., arrays.tether_mass, :] - arrays.attach, arrays.k,
-                              T[..., :nb])
+        body = _tension_entries(p[..., arrays.tether_mass, :] - arrays.attach, arrays.k,
+                                T[..., :nb])
         pp = None
         if arrays.has_pp:
-            pp = _tension_block(p[..., 1, :] - p[..., 0, :], arrays.pp_k, T[..., nb])
+            pp = _tension_entries(p[..., 1, :] - p[..., 0, :], arrays.pp_k, T[..., nb])
         return _assemble(arrays, body, pp)
-    body = _axial_block(p[..., arrays.tether_mass, :] - arrays.attach, arrays.k, arrays.length)
+    body = _axial_entries(p[..., arrays.tether_mass, :] - arrays.attach, arrays.k, arrays.length)
     pp = None
     if arrays.has_pp:
-        pp = _axial_block(p[..., 1, :] - p[..., 0, :], arrays.pp_k, arrays.pp_length)
+        pp = _axial_entries(p[..., 1, :] - p[..., 0, :], arrays.pp_k, arrays.pp_length)
     return _assemble(arrays, body, pp)
 
 
@@ -457,8 +487,8 @@ def tether_damping(arrays: SystemArrays, p: np.ndarray) -> np.ndarray:
     >>> round(float(np.trace(D)), 9)            # each of the 8 tethers: d (u . u) = d
     80.0
     """
-    body = _damping_block(p[..., arrays.tether_mass, :] - arrays.attach, arrays.d)
-    pp = _damping_block(p[..., 1, :] - p[..., 0, :], arrays.pp_d) if arrays.has_pp else None
+    body = _damping_entries(p[..., arrays.tether_mass, :] - arrays.attach, arrays.d)
+    pp = _damping_entries(p[..., 1, :] - p[..., 0, :], arrays.pp_d) if arrays.has_pp else None
     return _assemble(arrays, body, pp)
 
 
