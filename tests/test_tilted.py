@@ -31,6 +31,7 @@ from scipy.optimize import linear_sum_assignment
 from systems import asymmetric_system, random_design, v_bridle
 
 import gyricstab as gs
+import gyricstab.core.eq53 as eq53_module
 from gyricstab.analysis.statespace import to_statespace
 from gyricstab.core.arrays import SystemArrays
 from gyricstab.core.dynamics import EquationsOfMotion
@@ -165,6 +166,33 @@ def test_batched_solve_equals_one_by_one_and_keeps_the_fast_path():
         assert np.abs(one.attitude - sol.attitude[i]).max() <= 1e-13
         assert np.abs(one.p - sol.p[i]).max() <= 1e-11
     assert sol.iterations.max() <= 12  # reached 5 .. 9 (the fast solve's included)
+
+
+def test_relative_solve_with_backtracking_members_equals_each_member_alone(monkeypatch):
+    """The relative solve's line search evaluates again only the members still
+    backtracking.  Over soft to stiff tethers (some members slack, two that do not
+    converge) every member's result stays its own, to the last bit."""
+    base = SystemArrays.from_system(asymmetric_system())
+    items = [dataclasses.replace(base, k=base.k * f, pp_k=base.pp_k * f, rate=np.asarray(r))
+             for f, r in [(0.05, 0.56), (0.1, 0.8), (0.3, 1.2), (1.0, 0.6), (0.03, 0.7),
+                          (2.0, 1.5)]]
+    guess = guess_of(asymmetric_system())
+    sizes = []
+    pieces = eq53_module._pieces
+
+    def counted(a, theta, p_hi, p_lo=None):
+        sizes.append(len(theta))
+        return pieces(a, theta, p_hi, p_lo)
+
+    monkeypatch.setattr(eq53_module, "_pieces", counted)
+    sol = solve_equilibrium(SystemArrays.stack(items), guess)
+    monkeypatch.undo()
+    assert min(sizes) < len(items)  # some line searches went on with part of the batch
+    assert not sol.converged.all() and sol.converged.any()
+    for i, a in enumerate(items):
+        one = solve_equilibrium(a, guess)
+        for name in ("attitude", "p", "p_lo", "tensions", "iterations", "converged"):
+            assert np.array_equal(getattr(one, name), getattr(sol, name)[i]), (i, name)
 
 
 @pytest.mark.parametrize("seed", SEEDS)

@@ -43,8 +43,7 @@ from ..errors import ConvergenceError, EquilibriumError, ParameterError, SlackTe
 from .arrays import SystemArrays, system_inertia
 from .exact import dd_add
 from .kinematics import cross, dcm_123, dot, euler_123_from_dcm, euler_rate_matrix
-from .tethers import (per_mass_sum, rest_tensions, tether_forces, tether_stiffness,
-                      unstrained_length)
+from .tethers import per_mass_sum, rest_tensions, tether_forces, tether_stiffness, unstrained_length
 
 __all__ = [
     "ALIGNED_ATOL",
@@ -556,7 +555,9 @@ def _pieces(arrays: SystemArrays, theta, p_hi, p_lo=None) -> dict:
     o2, o3 = C[..., None, :, 1], C[..., None, :, 2]
     w2 = (np.asarray(arrays.rate) ** 2)[..., None, None]
     tidal = o2 * dot(o2, c)[..., None] - 3.0 * o3 * dot(o3, c)[..., None]
-    inertia_O = np.einsum("...ki,...kl,...lj->...ij", C, inertia, C)  # C^T I C
+    # C^T I C; at theta = 0 exactly (the nadir-resolved solve) C = 1, and it is I itself
+    inertia_O = (np.einsum("...ki,...kl,...lj->...ij", C, inertia, C) if np.any(theta)
+                 else inertia)
     r_att = np.stack([inertia_O[..., k, l] for k, l in ATTITUDE_ROWS], -1)
     return {"C": C, "p": p, "c": c, "inertia": inertia, "inertia_O": inertia_O,
             "tension": tension, "x": x, "s": s, "r_force": forces - w2 * tidal,
@@ -659,7 +660,9 @@ def relative_equilibrium_jacobian(arrays: SystemArrays, theta, p, pieces=None) -
     Pi = euler_rate_matrix(theta)
     o = np.swapaxes(C, -1, -2)  # o[..., k, :] = o_k
     dO = cross(o[..., :, None, :], np.swapaxes(Pi, -1, -2)[..., None, :, :])  # [k, j]: do_k/dth_j
-    Io = np.einsum("...ab,...kb->...ka", inertia, o)  # I o_k
+    # I o_k; at theta = 0 exactly the axes are e_k and I o_k is column k of I
+    Io = (np.einsum("...ab,...kb->...ka", inertia, o) if np.any(theta)
+          else np.swapaxes(inertia, -1, -2))
     J = np.zeros((*shape, 9, 9), dtype=np.result_type(C, inertia, float))
     for row, (k, l) in enumerate(ATTITUDE_ROWS):
         J[..., row, 0:3] = (dot(dO[..., k, :, :], Io[..., l, None, :])
@@ -937,18 +940,31 @@ def _newton(arrays, it: _Iterate, pinned, pin_value, i_scale, f_scale, *, max_it
                               np.ones((len(live), 6))], -1)
         merit = np.sqrt(dot(wgt * step, wgt * step))
         t = np.ones(len(live))
-        for _ in range(40):
-            th_t = th + t[:, None] * step[:, 0:3]
-            ph_t, pl_t = dd_add(ph, pl, t[:, None, None] * step[:, 3:9].reshape(-1, 2, 3))
-            pc_t = _pieces(a, th_t, ph_t, pl_t)
-            r_t = _scaled(pc_t, th_t, pin, pv, isc, fsc)
-            corr = wgt * (Jinv @ r_t[..., None])[..., 0]
-            m_t = np.sqrt(dot(corr, corr))
-            ok = (((m_t <= (1.0 - 0.25 * t) * merit) | (m_t <= 1e-14 * (size + 1.0))
-                   | (t < 1e-9)) & np.isfinite(m_t))
-            if ok.all():
+        th_t, ph_t, pl_t = np.empty_like(th), np.empty_like(ph), np.empty_like(pl)
+        r_t, m_t, pc_t = np.empty_like(r), np.empty(len(live)), None
+        back = np.arange(len(live))  # the members whose step is not yet accepted
+        for _ in range(40):  # (only they are evaluated again: each member's numbers are its own)
+            tb = t[back]
+            th_t[back] = th[back] + tb[:, None] * step[back, 0:3]
+            ph_t[back], pl_t[back] = dd_add(ph[back], pl[back],
+                                            tb[:, None, None] * step[back, 3:9].reshape(-1, 2, 3))
+            if pc_t is None:
+                pc_t = _pieces(a, th_t, ph_t, pl_t)
+                r_t = _scaled(pc_t, th_t, pin, pv, isc, fsc)
+            else:
+                part = _pieces(a.take(back), th_t[back], ph_t[back], pl_t[back])
+                for name, value in part.items():
+                    pc_t[name][back] = value
+                r_t[back] = _scaled(part, th_t[back], pin[back], pv[back], isc[back], fsc[back])
+            corr = wgt[back] * (Jinv[back] @ r_t[back][..., None])[..., 0]
+            m_t[back] = np.sqrt(dot(corr, corr))
+            mb = m_t[back]
+            ok = (((mb <= (1.0 - 0.25 * tb) * merit[back]) | (mb <= 1e-14 * (size[back] + 1.0))
+                   | (tb < 1e-9)) & np.isfinite(mb))
+            back = back[~ok]
+            if not len(back):
                 break
-            t = np.where(ok, t, 0.5 * t)
+            t[back] *= 0.5
         it.theta[live], it.p_hi[live], it.p_lo[live] = th_t, ph_t, pl_t
         iterations[live] += 1
         r_norm, r_prev = np.sqrt(dot(r_t, r_t)), np.sqrt(dot(r, r))
