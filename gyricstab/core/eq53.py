@@ -556,8 +556,9 @@ def _pieces(arrays: SystemArrays, theta, p_hi, p_lo=None) -> dict:
     w2 = (np.asarray(arrays.rate) ** 2)[..., None, None]
     tidal = o2 * dot(o2, c)[..., None] - 3.0 * o3 * dot(o3, c)[..., None]
     # C^T I C; at theta = 0 exactly (the nadir-resolved solve) C = 1, and it is I itself
+    # (a copy: the line search writes the two entries of its members one after the other)
     inertia_O = (np.einsum("...ki,...kl,...lj->...ij", C, inertia, C) if np.any(theta)
-                 else inertia)
+                 else inertia.copy())
     r_att = np.stack([inertia_O[..., k, l] for k, l in ATTITUDE_ROWS], -1)
     return {"C": C, "p": p, "c": c, "inertia": inertia, "inertia_O": inertia_O,
             "tension": tension, "x": x, "s": s, "r_force": forces - w2 * tidal,

@@ -193,8 +193,8 @@ def tether_forces(
 
 
 def per_mass_sum(arrays: SystemArrays, each: np.ndarray) -> np.ndarray:
-    """Per-tether vectors (..., n_body_tethers, 3) summed onto their end masses, in tether
-    order: (..., 2, 3).
+    """Per-tether values (..., n_body_tethers, m) summed onto their end masses, in tether
+    order: (..., 2, m).  Tether forces (m = 3); the entries of the tethers' blocks.
 
     Examples
     --------
@@ -204,7 +204,7 @@ def per_mass_sum(arrays: SystemArrays, each: np.ndarray) -> np.ndarray:
     >>> per_mass_sum(a, np.ones((8, 3))).tolist()
     [[4.0, 4.0, 4.0], [4.0, 4.0, 4.0]]
     """
-    out = np.zeros((*each.shape[:-2], 2, 3), dtype=each.dtype)
+    out = np.zeros((*each.shape[:-2], 2, each.shape[-1]), dtype=each.dtype)
     for m in range(2):
         held = np.flatnonzero(arrays.tether_mass == m)
         if not len(held):
@@ -383,21 +383,16 @@ def _damping_entries(s_vec: np.ndarray, d) -> dict:
 def _assemble(arrays: SystemArrays, body: dict, pp: dict | None) -> np.ndarray:
     """The symmetric 6x6 matrix over (p1, p2) from per-tether 3x3 blocks given by their
     entries (i, j), i <= j (arrays over the batch and the body tethers; over the batch for
-    the P1–P2 tether): each body tether's block on its mass's diagonal (summed in tether
-    order), the P1–P2 tether's as [[B, -B], [-B, B]]."""
-    first = body[(0, 0)]
-    dtype = np.result_type(*body.values(), *(pp or {}).values())
-    out = np.zeros((*first.shape[:-1], 6, 6), dtype=dtype)
+    the P1–P2 tether): each body tether's block on its mass's diagonal (:func:`per_mass_sum`),
+    the P1–P2 tether's as [[B, -B], [-B, B]]."""
+    keys = list(body)
+    on_mass = per_mass_sum(arrays, np.stack([body[key] for key in keys], -1))  # (..., 2, 6)
+    if pp is not None:
+        on_mass = on_mass + np.stack([pp[key] for key in keys], -1)[..., None, :]
+    out = np.zeros((*on_mass.shape[:-2], 6, 6), dtype=on_mass.dtype)
     for m in range(2):
-        held = np.flatnonzero(arrays.tether_mass == m)
-        for (i, j), v in body.items():
-            total = v[..., held[0]] if len(held) else 0.0
-            for t in held[1:]:
-                total = total + v[..., t]
-            if pp is not None:
-                total = total + pp[(i, j)]
-            out[..., 3 * m + i, 3 * m + j] = total
-            out[..., 3 * m + j, 3 * m + i] = total
+        for e, (i, j) in enumerate(keys):
+            out[..., 3 * m + i, 3 * m + j] = out[..., 3 * m + j, 3 * m + i] = on_mass[..., m, e]
     if pp is not None:
         for (i, j), v in pp.items():
             out[..., i, 3 + j] = out[..., 3 + j, i] = -v
