@@ -168,31 +168,71 @@ def test_batched_solve_equals_one_by_one_and_keeps_the_fast_path():
     assert sol.iterations.max() <= 12  # reached 5 .. 9 (the fast solve's included)
 
 
-def test_relative_solve_with_backtracking_members_equals_each_member_alone(monkeypatch):
-    """The relative solve's line search evaluates again only the members still
-    backtracking.  Over soft to stiff tethers (some members slack, two that do not
-    converge) every member's result stays its own, to the last bit."""
+def _hard_batch():
+    """The asymmetric design over soft to stiff tethers: some members slack, two that the
+    relative solve does not converge, line searches that backtrack far."""
     base = SystemArrays.from_system(asymmetric_system())
     items = [dataclasses.replace(base, k=base.k * f, pp_k=base.pp_k * f, rate=np.asarray(r))
              for f, r in [(0.05, 0.56), (0.1, 0.8), (0.3, 1.2), (1.0, 0.6), (0.03, 0.7),
                           (2.0, 1.5)]]
-    guess = guess_of(asymmetric_system())
-    sizes = []
-    pieces = eq53_module._pieces
+    return items, guess_of(asymmetric_system())
 
-    def counted(a, theta, p_hi, p_lo=None):
-        sizes.append(len(theta))
-        return pieces(a, theta, p_hi, p_lo)
 
-    monkeypatch.setattr(eq53_module, "_pieces", counted)
+def test_relative_solve_with_backtracking_members_equals_each_member_alone():
+    """The relative solve's line search evaluates again only the members still
+    backtracking; every member's result stays its own, to the last bit."""
+    items, guess = _hard_batch()
     sol = solve_equilibrium(SystemArrays.stack(items), guess)
-    monkeypatch.undo()
-    assert min(sizes) < len(items)  # some line searches went on with part of the batch
     assert not sol.converged.all() and sol.converged.any()
     for i, a in enumerate(items):
         one = solve_equilibrium(a, guess)
         for name in ("attitude", "p", "p_lo", "tensions", "iterations", "converged"):
             assert np.array_equal(getattr(one, name), getattr(sol, name)[i]), (i, name)
+
+
+def _level(args, lengths):
+    """The natural level function ``|W J^-1 r(x + t dx)|`` of :func:``_line_search``'s
+    arguments at each member's length ``t``."""
+    a, (th, ph, pl), step, Jinv, wgt, _, _, (pin, pv, isc, fsc) = args
+    ph_t, pl_t = eq53_module.dd_add(ph, pl, lengths[:, None, None] * step[:, 3:9].reshape(-1, 2, 3))
+    th_t = th + lengths[:, None] * step[:, 0:3]
+    pc = eq53_module._pieces(a, th_t, ph_t, pl_t)
+    r = eq53_module._scaled(pc, th_t, pin, pv, isc, fsc)
+    corr = wgt * (Jinv @ r[..., None])[..., 0]
+    return np.sqrt(np.sum(corr**2, -1))
+
+
+def test_line_search_rounds_take_the_first_acceptable_halving(monkeypatch):
+    """Several halvings a round give, bit for bit, what one halving at a time gives, and
+    that is the first acceptable length: the one taken passes the test, twice it fails."""
+    items, guess = _hard_batch()
+    calls = []
+    search = eq53_module._line_search
+
+    def recorded(*args, **kwargs):
+        out = search(*args, **kwargs)
+        calls.append((args, out))
+        return out
+
+    monkeypatch.setattr(eq53_module, "_line_search", recorded)
+    solve_equilibrium(SystemArrays.stack(items), guess)
+    monkeypatch.undo()
+    far = [c for c in calls if c[1][-1].min() < 0.1]  # searches that backtracked far
+    assert len(far) >= 3
+    for args, out in far:
+        for per_round in (1, 3, 7):
+            again = search(*args, per_round=per_round)
+            assert np.array_equal(again[-1], out[-1])  # the lengths
+            for x, y in zip(again[:3] + again[4:5], out[:3] + out[4:5], strict=True):
+                assert np.array_equal(x, y)
+        merit, size, t = args[5], args[6], out[-1]
+        taken, floor = _level(args, t), 1e-14 * (size + 1.0)
+        passes = (taken <= (1.0 - 0.25 * t) * merit) | (taken <= floor) | (t < 1e-9)
+        assert passes.all()
+        longer = t < 1.0
+        twice = _level(args, np.minimum(2.0 * t, 1.0))
+        fails = ~((twice <= (1.0 - 0.5 * t) * merit) | (twice <= floor)) | ~np.isfinite(twice)
+        assert fails[longer].all()
 
 
 @pytest.mark.parametrize("seed", SEEDS)

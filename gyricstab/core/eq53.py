@@ -940,32 +940,8 @@ def _newton(arrays, it: _Iterate, pinned, pin_value, i_scale, f_scale, *, max_it
         wgt = np.concatenate([np.broadcast_to(rad[live][:, None], (len(live), 3)),
                               np.ones((len(live), 6))], -1)
         merit = np.sqrt(dot(wgt * step, wgt * step))
-        t = np.ones(len(live))
-        th_t, ph_t, pl_t = np.empty_like(th), np.empty_like(ph), np.empty_like(pl)
-        r_t, m_t, pc_t = np.empty_like(r), np.empty(len(live)), None
-        back = np.arange(len(live))  # the members whose step is not yet accepted
-        for _ in range(40):  # (only they are evaluated again: each member's numbers are its own)
-            tb = t[back]
-            th_t[back] = th[back] + tb[:, None] * step[back, 0:3]
-            ph_t[back], pl_t[back] = dd_add(ph[back], pl[back],
-                                            tb[:, None, None] * step[back, 3:9].reshape(-1, 2, 3))
-            if pc_t is None:
-                pc_t = _pieces(a, th_t, ph_t, pl_t)
-                r_t = _scaled(pc_t, th_t, pin, pv, isc, fsc)
-            else:
-                part = _pieces(a.take(back), th_t[back], ph_t[back], pl_t[back])
-                for name, value in part.items():
-                    pc_t[name][back] = value
-                r_t[back] = _scaled(part, th_t[back], pin[back], pv[back], isc[back], fsc[back])
-            corr = wgt[back] * (Jinv[back] @ r_t[back][..., None])[..., 0]
-            m_t[back] = np.sqrt(dot(corr, corr))
-            mb = m_t[back]
-            ok = (((mb <= (1.0 - 0.25 * tb) * merit[back]) | (mb <= 1e-14 * (size[back] + 1.0))
-                   | (tb < 1e-9)) & np.isfinite(mb))
-            back = back[~ok]
-            if not len(back):
-                break
-            t[back] *= 0.5
+        th_t, ph_t, pl_t, pc_t, r_t, t = _line_search(
+            a, (th, ph, pl), step, Jinv, wgt, merit, size, (pin, pv, isc, fsc))
         it.theta[live], it.p_hi[live], it.p_lo[live] = th_t, ph_t, pl_t
         iterations[live] += 1
         r_norm, r_prev = np.sqrt(dot(r_t, r_t)), np.sqrt(dot(r, r))
@@ -977,6 +953,60 @@ def _newton(arrays, it: _Iterate, pinned, pin_value, i_scale, f_scale, *, max_it
             live, a, pc, r, stalled = live[keep], a.take(keep), _take(pc, keep), r[keep], \
                 stalled[keep]
     return iterations, converged
+
+
+def _line_search(a, x, step, Jinv, wgt, merit, size, scaling, tries=40, per_round=4):
+    """The backtracking line search of :func:`_newton`: for each member the first of the
+    lengths ``t = 1, 1/2, 1/4, ...`` (at most ``tries``) whose natural level function
+    ``|W J^-1 r(x + t dx)|`` falls by ``(1 - t/4)`` (or is at the rounding floor, or ``t <
+    1e-9``).
+
+    Every member is evaluated at the full step; those that reject it get their next
+    ``per_round`` lengths evaluated together in one batch, round after round, so a member that
+    backtracks far costs a few calls, not one a halving.  Each candidate is the same
+    arithmetic as alone, and the length taken is the first acceptable one in order, so the
+    result is the one a halving at a time would give.  Where no length is accepted, ``t`` is
+    half the last one tried (and the trial is at the last one), as it would be then.
+
+    Returns the trial ``theta, p_hi, p_lo``, its pieces, its scaled residual and ``t``."""
+    th, ph, pl = x
+    pin, pv, isc, fsc = scaling
+
+    def evaluate(rows, t):  # rows: an index array, or slice(None) for every member
+        th_c = th[rows] + t[:, None] * step[rows, 0:3]
+        ph_c, pl_c = dd_add(ph[rows], pl[rows],
+                            t[:, None, None] * step[rows, 3:9].reshape(-1, 2, 3))
+        pc_c = _pieces(a if isinstance(rows, slice) else a.take(rows), th_c, ph_c, pl_c)
+        r_c = _scaled(pc_c, th_c, pin[rows], pv[rows], isc[rows], fsc[rows])
+        corr = wgt[rows] * (Jinv[rows] @ r_c[..., None])[..., 0]
+        m_c = np.sqrt(dot(corr, corr))
+        ok = (((m_c <= (1.0 - 0.25 * t) * merit[rows]) | (m_c <= 1e-14 * (size[rows] + 1.0))
+               | (t < 1e-9)) & np.isfinite(m_c))
+        return (th_c, ph_c, pl_c, pc_c, r_c), ok
+
+    n = len(th)
+    t = np.ones(n)
+    trial, ok = evaluate(slice(None), t)
+    th_t, ph_t, pl_t, pc_t, r_t = trial
+    back = np.flatnonzero(~ok)  # the members whose step is not yet accepted
+    done = 1
+    while len(back) and done < tries:
+        k = min(per_round, tries - done)
+        lengths = t[back][:, None] * 0.5 ** np.arange(1, k + 1)  # exact: powers of two
+        cand, ok = evaluate(np.repeat(back, k), lengths.ravel())
+        ok = ok.reshape(-1, k)
+        hit = ok.any(1)
+        pick = np.where(hit, np.argmax(ok, 1), k - 1)  # the first accepted, else the last
+        at = np.arange(len(back)) * k + pick
+        th_t[back], ph_t[back], pl_t[back], r_t[back] = (cand[0][at], cand[1][at],
+                                                         cand[2][at], cand[4][at])
+        for name, value in cand[3].items():
+            pc_t[name][back] = value[at]
+        t[back] = lengths[np.arange(len(back)), pick]
+        done += k
+        back = back[~hit]
+    t[back] *= 0.5  # no length accepted: as after the last halving
+    return th_t, ph_t, pl_t, pc_t, r_t, t
 
 
 def _robust_newton(arrays, it: _Iterate, pinned, pin_value, i_scale, f_scale, *, max_iter=60,
