@@ -116,6 +116,12 @@ class SlackTetherError(EquilibriumError):
     """A tether would be slack (tension <= 0) at the equilibrium."""
 
 
+class OffSideError(EquilibriumError):
+    """The only equilibrium found holds an end mass on or behind the plane through the mass
+    centre, opposite the side it was designed on (e.g. pulled into the body by tethers
+    shorter than their reach)."""
+
+
 class ConvergenceError(GyricstabError, RuntimeError):
     """An iterative solve did not converge; the message says how far it got."""
 

@@ -12,7 +12,7 @@ import gyricstab as gs
 from gyricstab.core.arrays import SystemArrays, system_inertia
 from gyricstab.core.eq53 import residual_torque, solve_positions
 from gyricstab.core.tethers import tether_forces
-from gyricstab.errors import ConvergenceError, SlackTetherError
+from gyricstab.errors import ConvergenceError, OffSideError, SlackTetherError
 from gyricstab.model.presets import plate_antenna
 
 
@@ -251,3 +251,52 @@ def test_equilibrium_on_an_eccentric_orbit_is_the_circular_one():
         assert np.array_equal(eq.positions, eq0.positions)
         assert np.array_equal(eq.tensions, eq0.tensions)
         assert eq.system.orbit.eccentricity == e
+
+
+def _raw_solve(system):
+    """The solve before its design-side check (one system as a batch of one)."""
+    from gyricstab.core.eq53 import _solve_flat
+
+    a = SystemArrays.from_system(system).flatten()
+    guess = np.array([[system.p1.position, system.p2.position]])
+    return _solve_flat(a, guess, 60, 1e-13), guess[0]
+
+
+def test_end_masses_pulled_into_the_body_are_refused_with_the_same_message_in_a_sweep():
+    """Corner tethers of 50 m, shorter than their 72.1 m reach from a corner of the 120 m x
+    80 m plate to its centre, pull both end masses into the plate. That is a root of the
+    model's balance (converged, every tension positive), but no configuration of the design:
+    gs.equilibrium refuses it, naming both end masses, and a sweep's row says the same."""
+    system = plate_antenna(length=120.0, width=80.0, tether_length=50.0)
+    raw, _ = _raw_solve(system)
+    assert raw.converged[0] and raw.taut[0] and np.abs(raw.p).max() < 1e-20
+    on_plane = r"\[0, 0, -?[\d.e+-]+\] m"  # (z within rounding of 0)
+    with pytest.raises(OffSideError, match=rf"P1 ends at {on_plane} \(started at \[0, 0, 50\] m\), "
+                                           rf"P2 at {on_plane} \(started at \[0, 0, -50\] m\)"):
+        gs.equilibrium(system)
+    df = gs.sweep(plate_antenna(length=120.0, width=80.0), {"tethers.length": [50.0, 300.0]},
+                  workers=1, progress=False)
+    assert df["status"].tolist() == ["no_equilibrium", "ok"]
+    with pytest.raises(OffSideError) as err:
+        gs.equilibrium(plate_antenna(length=120.0, width=80.0).replace("tethers.length", 50.0))
+    assert df["message"][0] == f"OffSideError: {' '.join(str(err.value).split())}"
+
+
+def test_a_swing_across_the_body_is_solved_again_on_the_design_side():
+    """Soft tethers at a high orbit rate: Newton's first steps swing the end masses of the
+    reference antenna across the body, and the solve converges to the mirror image of the
+    far equilibrium (P1 5.5 km below). Solved again from the design's directions at that
+    distance, it lands on the design's side in a few steps: the mirror image of the first,
+    every tension positive, balanced."""
+    from gyricstab.model.presets import reference_systems
+
+    system = reference_systems()["reference-antenna"][1].replace(
+        "tethers.stiffness", 1427.38).replace("orbit.rate", 3.0)
+    raw, _ = _raw_solve(system)
+    assert raw.converged[0] and raw.taut[0]
+    assert raw.p[0, 0, 2] < -5000.0 and raw.p[0, 1, 2] > 5000.0  # swung across
+    eq = gs.equilibrium(system)
+    assert eq.p1[2] > 5000.0 and eq.p2[2] < -5000.0 and eq.tensions.min() > 0
+    np.testing.assert_allclose(eq.positions, -raw.p[0], rtol=1e-12, atol=1e-9)
+    assert eq.residual <= 1e-9 * eq.tensions.max()
+    assert eq.iterations > raw.iterations[0]  # both solves counted

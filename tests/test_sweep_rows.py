@@ -28,6 +28,7 @@ from gyricstab.analysis.sweepschema import DTYPES, FORMAT_VERSION, UNITS
 from gyricstab.errors import (
     ConvergenceError,
     EquilibriumError,
+    OffSideError,
     ParameterError,
     SlackTetherError,
 )
@@ -51,24 +52,28 @@ def rate_stiffness():
 
 def test_slack_tethers_of_the_shipped_spec_are_no_equilibrium_rows(rate_stiffness):
     """The shipped rate-stiffness map: every point whose equilibrium gs.equilibrium refuses
-    with a SlackTetherError (checked point by point) is a no_equilibrium row naming the
-    slack tethers, with the core's message; every other point has a verdict; none is an
-    error."""
+    (checked point by point) with a SlackTetherError, or with an OffSideError (soft tethers
+    at a high rate: the only equilibrium found holds both end masses on one side), is a
+    no_equilibrium row with the core's message, the slack ones naming the slack tethers;
+    every other point has a verdict; none is an error."""
     spec, df = rate_stiffness
     plan = sweep_plan(spec.system, spec.axes, spec.mode)
     vals = plan.values(0, plan.n_points)
-    slack = []
+    refused = []
     for v in vals:
         try:
             gs.equilibrium(point_system(plan, v))
-            slack.append(None)
-        except SlackTetherError as err:
-            slack.append(f"SlackTetherError: {' '.join(str(err).split())}")
+            refused.append(None)
+        except (SlackTetherError, OffSideError) as err:
+            refused.append(f"{type(err).__name__}: {' '.join(str(err).split())}")
     ne = df["status"] == "no_equilibrium"
-    assert ne.tolist() == [m is not None for m in slack]
+    assert ne.tolist() == [m is not None for m in refused]
     assert 0 < ne.sum() < len(df)
-    assert df["message"][ne].tolist() == [m for m in slack if m is not None]
-    assert df["message"][ne].str.contains("body-P1#0 (T = -", regex=False).all()
+    assert df["message"][ne].tolist() == [m for m in refused if m is not None]
+    slack = df["message"].str.startswith("SlackTetherError", na=False)
+    off = df["message"].str.startswith("OffSideError", na=False)
+    assert (slack | off)[ne].all() and off.any()
+    assert df["message"][slack].str.contains("body-P1#0 (T = -", regex=False).all()
     assert (df["verdict"][ne] == "no_equilibrium").all()
     assert df["max_real_rad_s"][ne].isna().all() and df["efold_orbits"][ne].isna().all()
     assert set(df["status"]) == {"ok", "no_equilibrium"}

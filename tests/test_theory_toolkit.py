@@ -284,12 +284,43 @@ def test_batch_decides_drift_with_unresolved_attitude_modes():
     _assert_as_assess(lins, out)
 
 
+def _balance_models(systems):
+    """Eq. 54 of plate designs whose corner tethers are shorter than their reach, at the
+    model's own balance: for three of them that has both end masses at the plate's centre,
+    which gs.equilibrium refuses (OffSideError); as matrices it is a gyric system like any
+    other, one whose damping misses a mode (the fourth's masses hang 28 m off the plate on
+    tethers the tidal force stretches past their reach)."""
+    from gyricstab.core.arrays import SystemArrays
+    from gyricstab.core.eq53 import on_design_side, solve_positions
+    from gyricstab.core.eq54 import eq54_matrices
+    from gyricstab.errors import OffSideError
+
+    models, centre = [], 0
+    for s in systems:
+        a = SystemArrays.from_system(s)
+        guess = np.array([s.p1.position, s.p2.position])
+        p, _, _, ok = solve_positions(a, guess)
+        assert ok
+        if not on_design_side(p, guess):
+            centre += 1
+            with pytest.raises(OffSideError):
+                gs.equilibrium(s)
+        m = eq54_matrices(a, p)
+        models.append(GyricSystem(m["mass"], m["gyric"], m["damping"],
+                                  m["elastic"] + m["centrifugal"] + m["gravity"]))
+    M, G, D, K = (np.stack([getattr(g, x) for g in models])
+                  for x in ("mass", "gyric", "damping", "stiffness"))
+    _, Gm, Dm, Km = mass_normalize(M, G, D, K)
+    assert centre == 3
+    return models, Km, Gm, Dm
+
+
 def test_batch_finds_a_mode_the_damping_misses():
-    # short tethers: an even index, and a yaw mode no tether damps (by symmetry): the
-    # damping is not pervasive, the eigenvalues decide (unstable)
+    # end masses at the plate's centre on in-plane tethers: an even index, and a yaw mode no
+    # tether damps (by symmetry): the damping is not pervasive, the eigenvalues decide
     systems = [gs.plate_antenna(length=120.0, width=80.0, stiffness=k, tether_length=t)
                for k in (1000.0, 1873.817422860383) for t in (50.0, 65.8990314606501)]
-    lins, Km, Gm, Dm = _stack(systems)
+    lins, Km, Gm, Dm = _balance_models(systems)
     out = classify_batch(Km, Gm, Dm)
     assert out["theorem"].tolist().count("eigenvalues") >= 3
     assert [out["pervasive"][i] for i in range(len(lins))

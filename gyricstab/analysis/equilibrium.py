@@ -34,6 +34,7 @@ from ..core.eq53 import (
     assignment_stability,
     attitude_conditioning,
     convergence_error,
+    off_side_error,
     slack_tether_error,
     solve_equilibrium,
 )
@@ -318,6 +319,9 @@ def equilibrium(system, max_iter: int = EQUILIBRIUM_ITER) -> Equilibrium:
     slack = slack_tether_error(names, tensions)
     if slack is not None:
         raise slack
+    off = off_side_error(p, guess)
+    if off is not None:
+        raise off
     pinned, neutral = None, None
     if int(sol.pinned) >= 0:
         pinned = ANGLE_NAMES[int(sol.pinned)]

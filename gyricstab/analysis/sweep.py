@@ -85,6 +85,7 @@ from ..core.arrays import SystemArrays, inertia_ratios
 from ..core.eq53 import (
     EQUILIBRIUM_ITER,
     convergence_error,
+    off_side_error,
     slack_tether_error,
     solve_equilibrium,
 )
@@ -789,6 +790,7 @@ class _Equilibria(NamedTuple):
     resolved: np.ndarray  # (m,) tensions from the resolved stretch (not the plain solve)
     slack: np.ndarray  # (m,) converged to finite positions with a tension <= 0
     stalled: np.ndarray  # (m,) not converged
+    off_side: np.ndarray  # (m,) converged, taut, with an end mass off its design side
     solution: Any  # the RelativeEquilibrium (for the messages)
 
 
@@ -803,10 +805,12 @@ def _equilibria(batch: _Batch) -> _Equilibria:
               & np.all(np.isfinite(tens), -1))
     fine = sol.converged & (min_t > 0) & finite
     # the solve is the one gs.equilibrium makes: a converged slack point is its
-    # SlackTetherError, one that did not converge its ConvergenceError, without a re-solve
+    # SlackTetherError, one that did not converge its ConvergenceError, one off its design
+    # side its OffSideError, without a re-solve
     slack = sol.converged & finite & ~(min_t > 0) & (tens.shape[-1] > 0)
-    return _Equilibria(sol.p, min_t, sol.inertia_O, fine, sol.attitude, tens,
-                       sol.method != "nadir", slack, ~sol.converged, sol)
+    off_side = fine & ~sol.on_side
+    return _Equilibria(sol.p, min_t, sol.inertia_O, fine & sol.on_side, sol.attitude, tens,
+                       sol.method != "nadir", slack, ~sol.converged, off_side, sol)
 
 
 class _Normalized(NamedTuple):
@@ -998,7 +1002,7 @@ def _batched_chunk(plan: SweepPlan, vals: np.ndarray, system_at, modes: bool):
         batch, eq, sub, arrays, nm = found
         _equilibrium_errors(cols, batch, eq)
         # the others (converged to non-finite numbers) through equilibrium() one by one
-        todo[batch.ok[~eq.fine & ~eq.slack & ~eq.stalled]] = True
+        todo[batch.ok[~eq.fine & ~eq.slack & ~eq.stalled & ~eq.off_side]] = True
         if nm is not None:
             idx = batch.ok[sub]
             rate = arrays.rate
@@ -1016,7 +1020,8 @@ def _equilibrium_errors(cols: dict, batch: _Batch, eq: _Equilibria) -> None:
     """The rows of the batch's points without an equilibrium: the error that
     :func:`gyricstab.equilibrium` raises for the point (the same solve, its numbers): a
     SlackTetherError (``no_equilibrium``) where it converged to slack tethers, a
-    ConvergenceError (``error``) where it did not converge."""
+    ConvergenceError (``error``) where it did not converge, an OffSideError
+    (``no_equilibrium``) where it converged with an end mass off its design side."""
     arrays, sol = batch.arrays, eq.solution
     at = np.flatnonzero(eq.slack)
     if len(at):
@@ -1026,6 +1031,8 @@ def _equilibrium_errors(cols: dict, batch: _Batch, eq: _Equilibria) -> None:
     for j in np.flatnonzero(eq.stalled):
         _error(cols, int(batch.ok[j]), convergence_error(
             sol.iterations[j], sol.residual_force[j], sol.p[j], sol.attitude[j]))
+    for j in np.flatnonzero(eq.off_side):
+        _error(cols, int(batch.ok[j]), off_side_error(sol.p[j], batch.guess[j]))
 
 
 def _classify(cols: dict, idx: np.ndarray, nm: _Normalized, rate: np.ndarray,

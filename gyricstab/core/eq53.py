@@ -39,7 +39,13 @@ import itertools
 
 import numpy as np
 
-from ..errors import ConvergenceError, EquilibriumError, ParameterError, SlackTetherError
+from ..errors import (
+    ConvergenceError,
+    EquilibriumError,
+    OffSideError,
+    ParameterError,
+    SlackTetherError,
+)
 from .arrays import SystemArrays, system_inertia
 from .exact import dd_add
 from .kinematics import cross, dcm_123, dot, euler_123_from_dcm, euler_rate_matrix
@@ -55,6 +61,7 @@ __all__ = [
     "FAST_ITER",
     "LAGRANGE",
     "PRINCIPAL_RTOL",
+    "SIDE_RTOL",
     "TENSION_RTOL",
     "TIDAL",
     "RelativeEquilibrium",
@@ -68,6 +75,8 @@ __all__ = [
     "design_tensions",
     "half_turns",
     "newton_step",
+    "off_side_error",
+    "on_design_side",
     "principal_axes_aligned",
     "principal_guess",
     "relative_equilibrium_jacobian",
@@ -85,6 +94,10 @@ TIDAL = np.array([0.0, 1.0, -3.0])
 
 #: Largest product of inertia, relative to the largest moment, that counts as zero.
 PRINCIPAL_RTOL = 1e-9
+
+#: An end mass nearer than this fraction of its starting distance to the plane through the
+#: mass centre perpendicular to its starting position is on that plane (:func:`on_design_side`).
+SIDE_RTOL = 1e-6
 
 
 def balance(arrays: SystemArrays, p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -1087,6 +1100,9 @@ class RelativeEquilibrium:
         Newton iterations, every stage included.
     converged, taut : array (...) of bool
         Converged; every tension > 0.
+    on_side : array (...) of bool
+        Every end mass on the side of the mass centre it started on
+        (:func:`on_design_side`).
     method : array (...) of str
         ``"nadir"`` (:func:`solve_positions`: aligned, tensions resolved in double),
         ``"nadir-resolved"`` (aligned; positions as double-doubles for a stiff tether's
@@ -1107,6 +1123,7 @@ class RelativeEquilibrium:
     converged: np.ndarray
     taut: np.ndarray
     method: np.ndarray
+    on_side: np.ndarray
 
     def take(self, idx) -> RelativeEquilibrium:
         """The members ``idx`` of a flat batch."""
@@ -1159,7 +1176,7 @@ def _finish(af, it: _Iterate, iterations, converged, pinned_idx, method) -> Rela
         assignment=assignment_of(np.diagonal(IO, axis1=-2, axis2=-1)), pinned=pinned_idx,
         iterations=iterations, converged=converged,
         taut=np.all(T > 0, -1) if T.shape[-1] else np.ones(len(T), dtype=bool),
-        method=np.full(len(T), method, dtype="<U14"),
+        method=np.full(len(T), method, dtype="<U14"), on_side=np.ones(len(T), dtype=bool),
     )
 
 
@@ -1359,6 +1376,12 @@ def solve_equilibrium(arrays: SystemArrays, guess, max_iter: int = EQUILIBRIUM_I
     the design is aligned, with all nine unknowns (``"tilted"``) where it is not.  So an
     aligned design in a sweep pays for nothing but the checks.
 
+    A member that converged with an end mass on or behind the plane through the mass centre
+    opposite its starting position (:func:`on_design_side`: soft tethers at a high orbit
+    rate let Newton's first steps swing it across, to the mirror image or beyond) is solved
+    once more from its starting direction at the distance found; where that lands on the
+    design's side it is taken, else ``on_side`` stays False (:func:`off_side_error`).
+
     Parameters
     ----------
     arrays : SystemArrays
@@ -1387,6 +1410,12 @@ def solve_equilibrium(arrays: SystemArrays, guess, max_iter: int = EQUILIBRIUM_I
     1.8...e-10
     """
     af, p0, batch = _flat(arrays, guess)
+    sol = _solve_flat(af, p0, max_iter, rtol)
+    return _reshape(_design_side(af, p0, sol, max_iter, rtol), batch)
+
+
+def _solve_flat(af: SystemArrays, p0: np.ndarray, max_iter: int, rtol: float):
+    """:func:`solve_equilibrium` of a flat batch from ``p0``, before the design-side check."""
     n = len(p0)
     # (the fast solve gets at most FAST_ITER iterations: a member it has not solved by then
     # is handed to the more robust relative solve, with its stiffness continuation)
@@ -1412,10 +1441,10 @@ def solve_equilibrium(arrays: SystemArrays, guess, max_iter: int = EQUILIBRIUM_I
         inertia=inertia, inertia_O=inertia,
         assignment=assignment_of(np.diagonal(inertia, axis1=-2, axis2=-1)), pinned=pinned,
         iterations=iterations, converged=conv, taut=taut,
-        method=np.full(n, "nadir", dtype="<U14"),
+        method=np.full(n, "nadir", dtype="<U14"), on_side=np.ones(n, dtype=bool),
     )
     if fast.all():
-        return _reshape(sol, batch)
+        return sol
     fields = {f.name: np.array(getattr(sol, f.name)) for f in dataclasses.fields(sol)}
     for members, nadir in ((np.flatnonzero(~fast & aligned), True),
                            (np.flatnonzero(~fast & ~aligned), False)):
@@ -1428,7 +1457,94 @@ def solve_equilibrium(arrays: SystemArrays, guess, max_iter: int = EQUILIBRIUM_I
             value = getattr(part, name)
             fields[name][members] = value + iterations[members] if name == "iterations" \
                 else value
-    return _reshape(RelativeEquilibrium(**fields), batch)
+    return RelativeEquilibrium(**fields)
+
+
+def on_design_side(p, guess) -> np.ndarray:
+    """Every end mass on the side of the mass centre it started on, clear of the plane
+    through the mass centre perpendicular to its starting position ``g_i``: ``p_i . g_i >
+    SIDE_RTOL |g_i|^2`` (an end mass pulled into the body sits on that plane to rounding),
+    for each end mass that does not start at the mass centre itself.
+
+    Parameters
+    ----------
+    p, guess : array_like (..., 2, 3)
+        End-mass positions and their starting positions [m, F_R].
+
+    Returns
+    -------
+    numpy.ndarray (...) of bool
+
+    Examples
+    --------
+    >>> g = [[0, 0, 300.0], [0, 0, -300.0]]
+    >>> bool(on_design_side([[0, 0, 290.0], [0, 0, -280.0]], g))
+    True
+    >>> bool(on_design_side([[0, 0, -5533.0], [0, 0, 5533.0]], g))       # swung across
+    False
+    >>> bool(on_design_side(np.full((2, 3), 1e-29), g))                   # in the body
+    False
+    """
+    p, g = np.asarray(p, dtype=float), np.asarray(guess, dtype=float)
+    gg = np.sum(g * g, -1)
+    with np.errstate(invalid="ignore"):
+        return np.all((gg == 0) | (np.sum(p * g, -1) > SIDE_RTOL * gg), -1)
+
+
+def _design_side(af, p0, sol: RelativeEquilibrium, max_iter: int, rtol: float):
+    """The flat ``sol`` with its converged members that left their design side solved once
+    more, from their starting directions at the distances found (the mirror image of a
+    symmetric design's swing lands on the design's side in one step), and ``on_side``."""
+    off = sol.converged & ~on_design_side(sol.p, p0)
+    if not off.any():
+        return sol
+    members = np.flatnonzero(off)
+    g = p0[members]
+    gn = np.sqrt(np.sum(g * g, -1))[..., None]
+    dist = np.maximum(np.sqrt(np.sum(sol.p[members] ** 2, -1))[..., None], gn)
+    with np.errstate(all="ignore"):
+        start = np.where(gn > 0, g / np.where(gn > 0, gn, 1.0) * dist, g)
+        again = _solve_flat(af.take(members), start, max_iter, rtol)
+    better = again.converged & on_design_side(again.p, g)
+    fields = {f.name: np.array(getattr(sol, f.name)) for f in dataclasses.fields(sol)}
+    taken = members[better]
+    for name in fields:
+        value = np.asarray(getattr(again, name))[better]
+        fields[name][taken] = value + sol.iterations[taken] if name == "iterations" else value
+    fields["on_side"] = on_design_side(fields["p"], p0)
+    return RelativeEquilibrium(**fields)
+
+
+def off_side_error(p, guess, names=("P1", "P2")) -> OffSideError | None:
+    """The error of an equilibrium found with an end mass off its design side
+    (:func:`on_design_side`), naming it; None where both are on their sides.
+
+    :func:`gyricstab.equilibrium` raises it; a sweep gives the same message for its point.
+
+    Examples
+    --------
+    >>> print(off_side_error(np.zeros((2, 3)), [[0, 0, 300.0], [0, 0, -300.0]]))
+    no equilibrium found with the end masses on their design sides: P1 ends at [0, 0, 0] m \
+(started at [0, 0, 300] m), P2 at [0, 0, 0] m (started at [0, 0, -300] m), on or behind \
+the plane through the mass centre; tethers shorter than their reach from the attachments, \
+or too soft for the tidal force at this orbit rate, take them there
+    >>> off_side_error([[0, 0, 290.0], [0, 0, -280.0]], [[0, 0, 300.0], [0, 0, -300.0]]) is None
+    True
+    """
+    p, g = np.asarray(p, dtype=float), np.asarray(guess, dtype=float)
+    bad = [i for i in range(2) if not on_design_side(p[[i, i]], g[[i, i]])]
+    if not bad:
+        return None
+
+    def vec(v):
+        return "[" + ", ".join(f"{float(x):.6g}" for x in np.asarray(v) + 0.0) + "]"
+
+    where = ", ".join(f"{names[i]}{' ends' if k == 0 else ''} at {vec(p[i])} m (started at "
+                      f"{vec(g[i])} m)" for k, i in enumerate(bad))
+    return OffSideError(
+        f"no equilibrium found with the end masses on their design sides: {where}, on or "
+        "behind the plane through the mass centre; tethers shorter than their reach from the "
+        "attachments, or too soft for the tidal force at this orbit rate, take them there")
 
 
 def convergence_error(iterations, residual_force, p, attitude) -> ConvergenceError:
