@@ -300,3 +300,33 @@ def test_a_swing_across_the_body_is_solved_again_on_the_design_side():
     np.testing.assert_allclose(eq.positions, -raw.p[0], rtol=1e-12, atol=1e-9)
     assert eq.residual <= 1e-9 * eq.tensions.max()
     assert eq.iterations > raw.iterations[0]  # both solves counted
+
+
+def test_the_side_is_judged_in_the_orbital_axes_for_a_tilted_equilibrium():
+    """A tilted equilibrium turns the body, not the side its end masses hang on. A random
+    asymmetric design settles with its body turned over (attitude 177, 80, 125 deg): in the
+    body's axes both end masses are behind the plane of their starting positions, in the
+    orbital axes each is on its own side, and gs.equilibrium accepts it. The asymmetric test
+    design at soft tethers and a high rate swings both end masses to the nadir side (its body
+    turned by 91 degrees): refused, with the position resolved in the orbital axes."""
+    from systems import random_design
+
+    from gyricstab.core.eq53 import on_design_side
+
+    d = random_design(11)
+    system = d.replace("tethers.stiffness", 0.05 * d.tethers[0].k)
+    eq = gs.equilibrium(system)
+    g = np.array([system.p1.position, system.p2.position])
+    assert np.degrees(np.abs(eq.attitude)).max() > 90.0 and eq.tensions.min() > 0
+    assert np.all(np.sum(eq.positions * g, -1) < 0)  # behind, in the body's axes
+    assert on_design_side(eq.positions, g, eq.attitude)
+
+    k, rate = np.geomspace(3e2, 3e5, 32)[3], np.linspace(0.3, 3.0, 32)[19]
+    tilted = asymmetric_system().replace("tethers.stiffness", float(k)).replace(
+        "orbit.rate", float(rate))
+    raw, _ = _raw_solve(tilted)
+    assert raw.converged[0] and raw.taut[0]
+    assert np.degrees(np.abs(raw.attitude[0])).max() > 60.0
+    with pytest.raises(OffSideError, match=r"P1 ends at \[-1.4\d+, 0.45\d+, -817.8\d+\] m "
+                                           r"\(started at \[7, -4, 250\] m\)"):
+        gs.equilibrium(tilted)

@@ -319,7 +319,7 @@ def equilibrium(system, max_iter: int = EQUILIBRIUM_ITER) -> Equilibrium:
     slack = slack_tether_error(names, tensions)
     if slack is not None:
         raise slack
-    off = off_side_error(p, guess)
+    off = off_side_error(p, guess, sol.attitude)
     if off is not None:
         raise off
     pinned, neutral = None, None

@@ -1032,7 +1032,7 @@ def _equilibrium_errors(cols: dict, batch: _Batch, eq: _Equilibria) -> None:
         _error(cols, int(batch.ok[j]), convergence_error(
             sol.iterations[j], sol.residual_force[j], sol.p[j], sol.attitude[j]))
     for j in np.flatnonzero(eq.off_side):
-        _error(cols, int(batch.ok[j]), off_side_error(sol.p[j], batch.guess[j]))
+        _error(cols, int(batch.ok[j]), off_side_error(sol.p[j], batch.guess[j], sol.attitude[j]))
 
 
 def _classify(cols: dict, idx: np.ndarray, nm: _Normalized, rate: np.ndarray,

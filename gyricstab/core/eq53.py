@@ -1460,16 +1460,21 @@ def _solve_flat(af: SystemArrays, p0: np.ndarray, max_iter: int, rtol: float):
     return RelativeEquilibrium(**fields)
 
 
-def on_design_side(p, guess) -> np.ndarray:
+def on_design_side(p, guess, attitude=None) -> np.ndarray:
     """Every end mass on the side of the mass centre it started on, clear of the plane
-    through the mass centre perpendicular to its starting position ``g_i``: ``p_i . g_i >
+    through the mass centre perpendicular to its starting position ``g_i``: ``p'_i . g_i >
     SIDE_RTOL |g_i|^2`` (an end mass pulled into the body sits on that plane to rounding),
-    for each end mass that does not start at the mass centre itself.
+    for each end mass that does not start at the mass centre itself.  ``p'_i`` is the
+    position in the orbital axes (``C^T p_i`` at the attitude), where the starting positions
+    are given (at theta = 0): a tilted equilibrium turns the body, not the side the end
+    masses hang on.
 
     Parameters
     ----------
     p, guess : array_like (..., 2, 3)
-        End-mass positions and their starting positions [m, F_R].
+        End-mass positions [m, F_R] and their starting positions [m].
+    attitude : array_like (..., 3), optional
+        The equilibrium's 1-2-3 Euler angles [rad] (zero when omitted).
 
     Returns
     -------
@@ -1484,18 +1489,30 @@ def on_design_side(p, guess) -> np.ndarray:
     False
     >>> bool(on_design_side(np.full((2, 3), 1e-29), g))                   # in the body
     False
+    >>> half_turn = [[0, 0, -300.0], [0, 0, 300.0]]        # the body turned over, pitch pi
+    >>> bool(on_design_side(half_turn, g, [0.0, np.pi, 0.0]))
+    True
     """
-    p, g = np.asarray(p, dtype=float), np.asarray(guess, dtype=float)
+    p, g = _in_orbital_axes(p, attitude), np.asarray(guess, dtype=float)
     gg = np.sum(g * g, -1)
     with np.errstate(invalid="ignore"):
         return np.all((gg == 0) | (np.sum(p * g, -1) > SIDE_RTOL * gg), -1)
+
+
+def _in_orbital_axes(p, attitude) -> np.ndarray:
+    """End-mass positions (..., 2, 3) in F_R resolved in the orbital axes, ``C^T p``."""
+    p = np.asarray(p, dtype=float)
+    if attitude is None or not np.any(attitude):
+        return p
+    C = dcm_123(np.asarray(attitude, dtype=float))  # columns: the orbital axes in F_R
+    return np.einsum("...ki,...mk->...mi", C, p)
 
 
 def _design_side(af, p0, sol: RelativeEquilibrium, max_iter: int, rtol: float):
     """The flat ``sol`` with its converged members that left their design side solved once
     more, from their starting directions at the distances found (the mirror image of a
     symmetric design's swing lands on the design's side in one step), and ``on_side``."""
-    off = sol.converged & ~on_design_side(sol.p, p0)
+    off = sol.converged & ~on_design_side(sol.p, p0, sol.attitude)
     if not off.any():
         return sol
     members = np.flatnonzero(off)
@@ -1505,19 +1522,20 @@ def _design_side(af, p0, sol: RelativeEquilibrium, max_iter: int, rtol: float):
     with np.errstate(all="ignore"):
         start = np.where(gn > 0, g / np.where(gn > 0, gn, 1.0) * dist, g)
         again = _solve_flat(af.take(members), start, max_iter, rtol)
-    better = again.converged & on_design_side(again.p, g)
+    better = again.converged & on_design_side(again.p, g, again.attitude)
     fields = {f.name: np.array(getattr(sol, f.name)) for f in dataclasses.fields(sol)}
     taken = members[better]
     for name in fields:
         value = np.asarray(getattr(again, name))[better]
         fields[name][taken] = value + sol.iterations[taken] if name == "iterations" else value
-    fields["on_side"] = on_design_side(fields["p"], p0)
+    fields["on_side"] = on_design_side(fields["p"], p0, fields["attitude"])
     return RelativeEquilibrium(**fields)
 
 
-def off_side_error(p, guess, names=("P1", "P2")) -> OffSideError | None:
+def off_side_error(p, guess, attitude=None, names=("P1", "P2")) -> OffSideError | None:
     """The error of an equilibrium found with an end mass off its design side
-    (:func:`on_design_side`), naming it; None where both are on their sides.
+    (:func:`on_design_side`), naming it and where it ended (in the orbital axes); None
+    where both are on their sides.
 
     :func:`gyricstab.equilibrium` raises it; a sweep gives the same message for its point.
 
@@ -1531,7 +1549,7 @@ or too soft for the tidal force at this orbit rate, take them there
     >>> off_side_error([[0, 0, 290.0], [0, 0, -280.0]], [[0, 0, 300.0], [0, 0, -300.0]]) is None
     True
     """
-    p, g = np.asarray(p, dtype=float), np.asarray(guess, dtype=float)
+    p, g = _in_orbital_axes(p, attitude), np.asarray(guess, dtype=float)
     bad = [i for i in range(2) if not on_design_side(p[[i, i]], g[[i, i]])]
     if not bad:
         return None
