@@ -1102,7 +1102,7 @@ class RelativeEquilibrium:
         Converged; every tension > 0.
     on_side : array (...) of bool
         Every end mass on the side of the mass centre it started on
-        (:func:`on_design_side`).
+        (:func:`on_design_side`; True where the solve did not converge: not judged).
     method : array (...) of str
         ``"nadir"`` (:func:`solve_positions`: aligned, tensions resolved in double),
         ``"nadir-resolved"`` (aligned; positions as double-doubles for a stiff tether's
@@ -1515,10 +1515,16 @@ def _design_side(af, p0, sol: RelativeEquilibrium, max_iter: int, rtol: float):
     off = sol.converged & ~on_design_side(sol.p, p0, sol.attitude)
     if not off.any():
         return sol
-    members = np.flatnonzero(off)
+    # only a member that swung out beyond its start gets a new start (the others, pulled
+    # in, would start where they did)
+    reach = np.sqrt(np.sum(sol.p**2, -1))
+    gnorm = np.sqrt(np.sum(p0 * p0, -1))
+    members = np.flatnonzero(off & np.any(reach > gnorm, -1))
+    if not len(members):
+        return dataclasses.replace(sol, on_side=~off)
     g = p0[members]
-    gn = np.sqrt(np.sum(g * g, -1))[..., None]
-    dist = np.maximum(np.sqrt(np.sum(sol.p[members] ** 2, -1))[..., None], gn)
+    gn = gnorm[members][..., None]
+    dist = np.maximum(reach[members][..., None], gn)
     with np.errstate(all="ignore"):
         start = np.where(gn > 0, g / np.where(gn > 0, gn, 1.0) * dist, g)
         again = _solve_flat(af.take(members), start, max_iter, rtol)
@@ -1528,7 +1534,7 @@ def _design_side(af, p0, sol: RelativeEquilibrium, max_iter: int, rtol: float):
     for name in fields:
         value = np.asarray(getattr(again, name))[better]
         fields[name][taken] = value + sol.iterations[taken] if name == "iterations" else value
-    fields["on_side"] = on_design_side(fields["p"], p0, fields["attitude"])
+    fields["on_side"] = ~fields["converged"] | on_design_side(fields["p"], p0, fields["attitude"])
     return RelativeEquilibrium(**fields)
 
 
