@@ -27,6 +27,7 @@ __all__ = [
     "EquilibriumError",
     "GyricstabError",
     "MatrixError",
+    "OffSideError",
     "ParameterError",
     "SimulationError",
     "SlackTetherError",
