@@ -47,6 +47,7 @@ from ..errors import (
     SlackTetherError,
 )
 from .arrays import SystemArrays, system_inertia
+from .eq54 import rotate_positions
 from .exact import dd_add
 from .kinematics import cross, dcm_123, dot, euler_123_from_dcm, euler_rate_matrix
 from .tethers import per_mass_sum, rest_tensions, tether_forces, tether_stiffness, unstrained_length
@@ -204,30 +205,65 @@ def newton_step(J: np.ndarray, r: np.ndarray) -> np.ndarray:
 
 
 def _damped_step(a: SystemArrays, q: np.ndarray, r: np.ndarray, tidal: np.ndarray):
-    """One Newton step of :func:`solve_positions` with its backtracking line search: the
-    first step length that does not increase the force imbalance |r| (or 1e-9).  Only the
-    members still backtracking are evaluated again (each member's numbers are its own).
+    """One Newton step of :func:`solve_positions` with its backtracking line search
+    (:func:`_backtrack`): the first step length that does not increase the force imbalance
+    |r| (or 1e-9).
 
     Returns the full step, the trial positions, their imbalance, its norm and the lengths.
     """
     rnorm = np.sqrt(np.sum(r**2, axis=(-2, -1)))
     J = balance_jacobian(a, q, tidal)
     step = newton_step(J, r.reshape(-1, 6, 1)).reshape(-1, 2, 3)
-    t = np.ones(len(q))
-    trial = q + step
-    r_trial, _ = balance(a, trial)
-    n_trial = np.sqrt(np.sum(r_trial**2, axis=(-2, -1)))
-    back = np.arange(len(q))  # the members whose step is not yet accepted
-    for _ in range(40):
-        ok = ((n_trial[back] <= rnorm[back]) | (t[back] < 1e-9)) & np.isfinite(n_trial[back])
-        back = back[~ok]
-        if not len(back):
-            break
-        t[back] *= 0.5
-        trial[back] = q[back] + t[back, None, None] * step[back]
-        r_trial[back], _ = balance(a.take(back), trial[back])
-        n_trial[back] = np.sqrt(np.sum(r_trial[back] ** 2, axis=(-2, -1)))
+
+    def evaluate(rows, t):
+        trial = q[rows] + t[:, None, None] * step[rows]
+        r_trial, _ = balance(a if isinstance(rows, slice) else a.take(rows), trial)
+        n_trial = np.sqrt(np.sum(r_trial**2, axis=(-2, -1)))
+        ok = ((n_trial <= rnorm[rows]) | (t < 1e-9)) & np.isfinite(n_trial)
+        return [trial, r_trial, n_trial], ok
+
+    (trial, r_trial, n_trial), t = _backtrack(evaluate, len(q))
     return step, trial, r_trial, n_trial, t
+
+
+def _backtrack(evaluate, n: int, tries: int = 40, per_round: int = 4):
+    """The backtracking line search of both equilibrium solves, batched: for each of ``n``
+    members the first of the lengths ``t = 1, 1/2, 1/4, ...`` (at most ``tries``) that
+    ``evaluate(rows, t)`` accepts.  ``evaluate`` returns its trial values (arrays over the
+    rows, or dicts of them) and the acceptance mask; ``rows`` is ``slice(None)`` for every
+    member, else an index array.
+
+    Every member is evaluated at the full step; those that reject it get their next
+    ``per_round`` lengths evaluated together in one batch, round after round, so a member that
+    backtracks far costs a few calls, not one a halving.  Each candidate is the same
+    arithmetic as alone, and the length taken is the first acceptable one in order, so the
+    result is the one a halving at a time would give.  Where no length is accepted, ``t`` is
+    half the last one tried (and the trial is at the last one), as it would be then.
+
+    Returns the trial values and ``t``."""
+    t = np.ones(n)
+    trial, ok = evaluate(slice(None), t)
+    back = np.flatnonzero(~ok)  # the members whose step is not yet accepted
+    done = 1
+    while len(back) and done < tries:
+        k = min(per_round, tries - done)
+        lengths = t[back][:, None] * 0.5 ** np.arange(1, k + 1)  # exact: powers of two
+        cand, ok = evaluate(np.repeat(back, k), lengths.ravel())
+        ok = ok.reshape(-1, k)
+        hit = ok.any(1)
+        pick = np.where(hit, np.argmax(ok, 1), k - 1)  # the first accepted, else the last
+        at = np.arange(len(back)) * k + pick
+        for mine, theirs in zip(trial, cand, strict=True):
+            if isinstance(mine, dict):
+                for name, value in theirs.items():
+                    mine[name][back] = value[at]
+            else:
+                mine[back] = theirs[at]
+        t[back] = lengths[np.arange(len(back)), pick]
+        done += k
+        back = back[~hit]
+    t[back] *= 0.5  # no length accepted: as after the last halving
+    return trial, t
 
 
 def solve_positions(
@@ -968,20 +1004,11 @@ def _newton(arrays, it: _Iterate, pinned, pin_value, i_scale, f_scale, *, max_it
     return iterations, converged
 
 
-def _line_search(a, x, step, Jinv, wgt, merit, size, scaling, tries=40, per_round=4):
-    """The backtracking line search of :func:`_newton`: for each member the first of the
-    lengths ``t = 1, 1/2, 1/4, ...`` (at most ``tries``) whose natural level function
-    ``|W J^-1 r(x + t dx)|`` falls by ``(1 - t/4)`` (or is at the rounding floor, or ``t <
-    1e-9``).
-
-    Every member is evaluated at the full step; those that reject it get their next
-    ``per_round`` lengths evaluated together in one batch, round after round, so a member that
-    backtracks far costs a few calls, not one a halving.  Each candidate is the same
-    arithmetic as alone, and the length taken is the first acceptable one in order, so the
-    result is the one a halving at a time would give.  Where no length is accepted, ``t`` is
-    half the last one tried (and the trial is at the last one), as it would be then.
-
-    Returns the trial ``theta, p_hi, p_lo``, its pieces, its scaled residual and ``t``."""
+def _line_search(a, x, step, Jinv, wgt, merit, size, scaling, per_round=4):
+    """The line search of :func:`_newton` (:func:`_backtrack`): the first length whose
+    natural level function ``|W J^-1 r(x + t dx)|`` falls by ``(1 - t/4)`` (or is at the
+    rounding floor, or ``t < 1e-9``).  Returns the trial ``theta, p_hi, p_lo``, its pieces,
+    its scaled residual and ``t``."""
     th, ph, pl = x
     pin, pv, isc, fsc = scaling
 
@@ -995,31 +1022,10 @@ def _line_search(a, x, step, Jinv, wgt, merit, size, scaling, tries=40, per_roun
         m_c = np.sqrt(dot(corr, corr))
         ok = (((m_c <= (1.0 - 0.25 * t) * merit[rows]) | (m_c <= 1e-14 * (size[rows] + 1.0))
                | (t < 1e-9)) & np.isfinite(m_c))
-        return (th_c, ph_c, pl_c, pc_c, r_c), ok
+        return [th_c, ph_c, pl_c, pc_c, r_c], ok
 
-    n = len(th)
-    t = np.ones(n)
-    trial, ok = evaluate(slice(None), t)
-    th_t, ph_t, pl_t, pc_t, r_t = trial
-    back = np.flatnonzero(~ok)  # the members whose step is not yet accepted
-    done = 1
-    while len(back) and done < tries:
-        k = min(per_round, tries - done)
-        lengths = t[back][:, None] * 0.5 ** np.arange(1, k + 1)  # exact: powers of two
-        cand, ok = evaluate(np.repeat(back, k), lengths.ravel())
-        ok = ok.reshape(-1, k)
-        hit = ok.any(1)
-        pick = np.where(hit, np.argmax(ok, 1), k - 1)  # the first accepted, else the last
-        at = np.arange(len(back)) * k + pick
-        th_t[back], ph_t[back], pl_t[back], r_t[back] = (cand[0][at], cand[1][at],
-                                                         cand[2][at], cand[4][at])
-        for name, value in cand[3].items():
-            pc_t[name][back] = value[at]
-        t[back] = lengths[np.arange(len(back)), pick]
-        done += k
-        back = back[~hit]
-    t[back] *= 0.5  # no length accepted: as after the last halving
-    return th_t, ph_t, pl_t, pc_t, r_t, t
+    trial, t = _backtrack(evaluate, len(th), per_round=per_round)
+    return (*trial, t)
 
 
 def _robust_newton(arrays, it: _Iterate, pinned, pin_value, i_scale, f_scale, *, max_iter=60,
@@ -1493,10 +1499,15 @@ def on_design_side(p, guess, attitude=None) -> np.ndarray:
     >>> bool(on_design_side(half_turn, g, [0.0, np.pi, 0.0]))
     True
     """
+    return np.all(_masses_on_side(p, guess, attitude), -1)
+
+
+def _masses_on_side(p, guess, attitude) -> np.ndarray:
+    """:func:`on_design_side` for each end mass (..., 2)."""
     p, g = _in_orbital_axes(p, attitude), np.asarray(guess, dtype=float)
     gg = np.sum(g * g, -1)
     with np.errstate(invalid="ignore"):
-        return np.all((gg == 0) | (np.sum(p * g, -1) > SIDE_RTOL * gg), -1)
+        return (gg == 0) | (np.sum(p * g, -1) > SIDE_RTOL * gg)
 
 
 def _in_orbital_axes(p, attitude) -> np.ndarray:
@@ -1504,8 +1515,7 @@ def _in_orbital_axes(p, attitude) -> np.ndarray:
     p = np.asarray(p, dtype=float)
     if attitude is None or not np.any(attitude):
         return p
-    C = dcm_123(np.asarray(attitude, dtype=float))  # columns: the orbital axes in F_R
-    return np.einsum("...ki,...mk->...mi", C, p)
+    return rotate_positions(np.asarray(attitude, dtype=float), p)
 
 
 def _design_side(af, p0, sol: RelativeEquilibrium, max_iter: int, rtol: float):
@@ -1555,10 +1565,10 @@ or too soft for the tidal force at this orbit rate, take them there
     >>> off_side_error([[0, 0, 290.0], [0, 0, -280.0]], [[0, 0, 300.0], [0, 0, -300.0]]) is None
     True
     """
-    p, g = _in_orbital_axes(p, attitude), np.asarray(guess, dtype=float)
-    bad = [i for i in range(2) if not on_design_side(p[[i, i]], g[[i, i]])]
-    if not bad:
+    bad = np.flatnonzero(~_masses_on_side(p, guess, attitude))
+    if not len(bad):
         return None
+    p, g = _in_orbital_axes(p, attitude), np.asarray(guess, dtype=float)
 
     def vec(v):
         return "[" + ", ".join(f"{float(x):.6g}" for x in np.asarray(v) + 0.0) + "]"

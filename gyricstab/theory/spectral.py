@@ -388,21 +388,27 @@ def block_eig(A, vectors: bool = True, blocks=None):
     with np.errstate(all="ignore"):
         if len(blocks) == 1:
             return np.linalg.eig(A) if vectors else np.linalg.eigvals(A)
-        parts = []
-        for b in blocks:
-            Ab = A[..., b[:, None], b]
-            parts.append(np.linalg.eig(Ab) if vectors else (np.linalg.eigvals(Ab), None))
+        if vectors:
+            return _by_blocks(A, blocks, np.linalg.eig)
+        return _by_blocks(A, blocks, lambda Ab: (np.linalg.eigvals(Ab), None))[0]
+
+
+def _by_blocks(A, blocks, solve):
+    """``solve`` (giving eigenvalues and eigenvectors, or None for the vectors) on each block
+    of ``A``, put together: the eigenvalues block after block, each block's vectors on its
+    own rows and columns, zero elsewhere."""
+    parts = [solve(A[..., b[:, None], b]) for b in blocks]
     dtype = np.result_type(*(p[0] for p in parts))
     w = np.empty(A.shape[:-1], dtype=dtype)
-    X = np.zeros(A.shape, dtype=dtype) if vectors else None
+    X = np.zeros(A.shape, dtype=dtype) if parts[0][1] is not None else None
     col = 0
     for b, (wb, Xb) in zip(blocks, parts, strict=True):
         k = len(b)
         w[..., col:col + k] = wb
-        if vectors:
+        if X is not None:
             X[..., b[:, None], np.arange(col, col + k)] = Xb
         col += k
-    return (w, X) if vectors else w
+    return w, X
 
 
 def block_eigh(S):
@@ -424,14 +430,7 @@ def block_eigh(S):
     blocks = coupled_blocks(S)
     if len(blocks) == 1:
         return np.linalg.eigh(S)
-    ev = np.empty(S.shape[:-1])
-    V = np.zeros(S.shape)
-    col = 0
-    for b in blocks:
-        eb, Vb = np.linalg.eigh(S[..., b[:, None], b])
-        ev[..., col:col + len(b)] = eb
-        V[..., b[:, None], np.arange(col, col + len(b))] = Vb
-        col += len(b)
+    ev, V = _by_blocks(S, blocks, np.linalg.eigh)
     order = np.argsort(ev, axis=-1, kind="stable")
     return (np.take_along_axis(ev, order, -1),
             np.take_along_axis(V, order[..., None, :], -1))
