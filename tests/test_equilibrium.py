@@ -282,6 +282,26 @@ def test_end_masses_pulled_into_the_body_are_refused_with_the_same_message_in_a_
     assert df["message"][0] == f"OffSideError: {' '.join(str(err.value).split())}"
 
 
+def test_end_masses_started_on_one_side_that_meet_are_refused():
+    """P1 started below the plate, on the P2 side, on the same corner tethers as P2: both
+    balance at one point below (converged, taut, each on the side it started on). Two end
+    masses at one point are no configuration of the design: refused, naming both starts,
+    and a sweep's row says the same."""
+    system = plate_antenna(length=120.0, width=80.0)
+    below = system.replace("masses.P1.position", [0.0, 0.0, -100.0])
+    raw, _ = _raw_solve(below)
+    assert raw.converged[0] and raw.taut[0]
+    np.testing.assert_allclose(raw.p[0, 0], raw.p[0, 1], rtol=1e-12)  # one point
+    with pytest.raises(OffSideError, match=r"with the end masses apart: both end at "
+                                           r"\[0, 0, -[\d.]+\] m \(started at \[0, 0, -100\]"):
+        gs.equilibrium(below)
+    df = gs.sweep(below, {"orbit.rate": [1.0]}, workers=1, progress=False)
+    assert df["status"].tolist() == ["no_equilibrium"]
+    assert df["message"][0].startswith("OffSideError: no equilibrium found with the end "
+                                       "masses apart")
+    gs.equilibrium(system.replace("masses.P1.position", [0.0, 0.0, 100.0]))  # above: fine
+
+
 def test_a_swing_across_the_body_is_solved_again_on_the_design_side():
     """Soft tethers at a high orbit rate: Newton's first steps swing the end masses of the
     reference antenna across the body, and the solve converges to the mirror image of the

@@ -1498,8 +1498,24 @@ def on_design_side(p, guess, attitude=None) -> np.ndarray:
     >>> half_turn = [[0, 0, -300.0], [0, 0, 300.0]]        # the body turned over, pitch pi
     >>> bool(on_design_side(half_turn, g, [0.0, np.pi, 0.0]))
     True
+    >>> both_below = [[0, 0, -100.0], [0, 0, -300.0]]       # P1 started below: both there
+    >>> bool(on_design_side([[0, 0, -292.9], [0, 0, -292.9]], both_below))   # one point
+    False
+
+    The two end masses must also end apart, more than ``SIDE_RTOL`` of the farther start
+    (:func:`_masses_apart`): two end masses started on one side on the same tethers'
+    geometry balance at one point, which is no configuration of two end masses.
     """
-    return np.all(_masses_on_side(p, guess, attitude), -1)
+    return np.all(_masses_on_side(p, guess, attitude), -1) & _masses_apart(p, guess)
+
+
+def _masses_apart(p, guess) -> np.ndarray:
+    """(...) whether the end masses end apart: ``|p_1 - p_2| > SIDE_RTOL max_i |g_i|``."""
+    p, g = np.asarray(p, dtype=float), np.asarray(guess, dtype=float)
+    d = p[..., 0, :] - p[..., 1, :]
+    scale = np.max(np.sum(g * g, -1), -1)
+    with np.errstate(invalid="ignore"):
+        return np.sum(d * d, -1) > SIDE_RTOL**2 * scale
 
 
 def _masses_on_side(p, guess, attitude) -> np.ndarray:
@@ -1566,12 +1582,21 @@ or too soft for the tidal force at this orbit rate, take them there
     True
     """
     bad = np.flatnonzero(~_masses_on_side(p, guess, attitude))
-    if not len(bad):
+    apart = bool(_masses_apart(p, guess))
+    if not len(bad) and apart:
         return None
     p, g = _in_orbital_axes(p, attitude), np.asarray(guess, dtype=float)
 
     def vec(v):
         return "[" + ", ".join(f"{float(x):.6g}" for x in np.asarray(v) + 0.0) + "]"
+
+    if not len(bad):
+        return OffSideError(
+            f"no equilibrium found with the end masses apart: both end at {vec(p[0])} m "
+            f"(started at {vec(g[0])} and {vec(g[1])} m); end masses started on one side of "
+            f"the body on the same tethers' geometry balance at one point: start "
+            f"{names[0]} and {names[1]} on their own sides (masses.{names[0]}.position, "
+            f"masses.{names[1]}.position)")
 
     where = ", ".join(f"{names[i]}{' ends' if k == 0 else ''} at {vec(p[i])} m (started at "
                       f"{vec(g[i])} m)" for k, i in enumerate(bad))
