@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 import warnings
 from collections.abc import Sequence
@@ -85,6 +86,18 @@ class _Working:
             self.thread.join()
             self.bar.close()
         return False
+
+
+def _check_written(inputs, outputs: dict) -> None:
+    """The files a command is to write, checked before any work
+    (:func:`gyricstab.model.spec.check_outputs`: not an input, not a directory, a chart's
+    suffix, no two one file); their folders are made."""
+    from .model.spec import check_outputs
+
+    outputs = {what: Path(path) for what, path in outputs.items() if path}
+    check_outputs(outputs, inputs)
+    for path in outputs.values():
+        path.parent.mkdir(parents=True, exist_ok=True)
 
 
 def _show_progress(args) -> bool:
@@ -231,6 +244,7 @@ def _run_simulate(args) -> int:
     from .analysis.simulate import simulate
     from .model.io import load_system
 
+    _check_written([args.system], {"-o": args.output, "--chart": args.chart})
     system = load_system(args.system)
     initial = _parse_perturb(args.perturb)
     period = system.orbit.period
@@ -421,10 +435,23 @@ def _default_chunk_size() -> int:
     return DEFAULT_CHUNK_SIZE
 
 
+def _orbits_or_zero(text: str) -> float:
+    """A finite number of orbits >= 0 (argparse type)."""
+    import math
+
+    try:
+        value = float(text)
+    except ValueError:
+        value = math.nan
+    if not (math.isfinite(value) and value >= 0):
+        raise argparse.ArgumentTypeError(f"{text!r}: expected a finite number of orbits >= 0")
+    return value
+
+
 def _add_slow_orbits(p) -> None:
     from .analysis.plotting import SLOW_ORBITS
 
-    p.add_argument("--slow-orbits", type=float, default=SLOW_ORBITS, metavar="N",
+    p.add_argument("--slow-orbits", type=_orbits_or_zero, default=SLOW_ORBITS, metavar="N",
                    help="maps shade apart the asymptotically stable points damped slower "
                    f"than N orbits (e-folding time; 0: no shade; default: {SLOW_ORBITS:g})")
 
@@ -442,15 +469,24 @@ def _run_sweep(args) -> int:
             if getattr(args, flag):
                 raise ConfigError(f"--{flag} names one file: give one SPEC.toml with it "
                                   f"(got {len(specs)})")
-    for path in specs:
-        _run_one_sweep(args, path)
+    # every spec read and its outputs checked before any runs; no two write one file
+    jobs = [_prepare_sweep(args, path) for path in specs]
+    seen: dict = {}
+    for spec_path, job in zip(specs, jobs, strict=True):
+        for what, target in job[1].items():
+            real = os.path.realpath(target)
+            if real in seen:
+                raise ConfigError(f"{spec_path} {what} = {target}: expected another file than "
+                                  f"{seen[real]} (two specs would write one file)")
+            seen[real] = f"{spec_path} {what}"
+    for job in jobs:
+        _run_one_sweep(args, *job)
     return 0
 
 
-def _run_one_sweep(args, spec_path) -> None:
-    from .analysis.plotting import needs_modes, save_chart
-    from .analysis.sweep import DEFAULT_CHUNK_SIZE, summary_line, sweep
-    from .analysis.sweepio import read_sweep
+def _prepare_sweep(args, spec_path) -> tuple:
+    """A spec read, its outputs checked: ``(spec, outputs, out, chart, modes, kind, more)``."""
+    from .analysis.plotting import needs_modes
     from .model.spec import check_outputs, load_sweep
 
     spec = load_sweep(spec_path)
@@ -474,12 +510,21 @@ def _run_one_sweep(args, spec_path) -> None:
                "--chart" if args.chart else "[output].chart": chart,
                **{f"more_charts[{i}]": target for i, (_, target) in enumerate(more)},
                "[output].boundary": spec.output.get("boundary")}
-    check_outputs({name: path for name, path in outputs.items() if path is not None},
-                  spec.inputs)
+    outputs = {name: path for name, path in outputs.items() if path is not None}
+    check_outputs(outputs, spec.inputs)
+    return spec, outputs, out, chart, modes, kind, more
+
+
+def _run_one_sweep(args, spec, outputs, out, chart, modes, kind, more) -> None:
+    from .analysis.plotting import save_chart
+    from .analysis.sweep import DEFAULT_CHUNK_SIZE, summary_line, sweep
+    from .analysis.sweepio import read_sweep
+
     # streamed: O(chunk) rows in memory; the frame is read back only for the charts
     summary = sweep(spec.system, spec.axes, spec.mode, workers=args.workers,
                     scheduler=args.scheduler, path=out, modes_path=modes,
-                    chunk_size=args.chunk_size or spec.chunk_size or DEFAULT_CHUNK_SIZE,
+                    chunk_size=args.chunk_size if args.chunk_size is not None
+                    else spec.chunk_size or DEFAULT_CHUNK_SIZE,
                     progress=False if args.quiet else None, return_frame=False)
     overlay = _sweep_boundary(spec)  # the [boundary] table's curve: CSV, and over the maps
     if chart is not None:
@@ -510,11 +555,18 @@ def _run_plot(args) -> int:
     path = Path(args.csv)
     if not path.exists():
         raise ConfigError(f"{path}: no such file")
+    _check_written([path] + ([args.modes] if args.modes else []), {"-o chart": args.output})
     df = read_sweep(path)
-    for c in (args.x, args.y):
+    if "verdict" not in df.columns:
+        raise ConfigError(f"{path}: a modes table; plot draws the points table (the CSV of "
+                          "gyricstab sweep -o), with a modes table as --modes")
+    for c, log in ((args.x, args.logx), (args.y, args.logy)):
         if c is not None and c not in df.columns:
             raise ConfigError(f"{path}: no column {c!r}; axis columns: "
                               f"{[c for c in df.columns if c not in COLUMNS]}")
+        if c is not None and log and not (df[c] > 0).all():
+            raise ConfigError(f"{path}: column {c!r} has values <= 0 ({df[c].min():g}): "
+                              "expected positive values for a log axis")
     kind = args.kind or ("map" if args.y else "loci")
     axes = [Axis(args.x.removeprefix("scale:"), sorted(set(df[args.x])),
                  scale=args.x.startswith("scale:"), log=args.logx)]
@@ -528,7 +580,13 @@ def _run_plot(args) -> int:
                               f"(gyricstab sweep writes one with --modes, or beside the CSV "
                               f"for 1-D sweeps), or --y COLUMN for a map")
         args.modes = str(beside)
-    save_chart(df, axes, kind, Path(args.output), modes=args.modes, x=args.x, y=args.y,
+    modes = None
+    if args.modes:
+        modes = read_sweep(args.modes)
+        if "branch" not in modes.columns:
+            raise ConfigError(f"--modes {args.modes}: a points table, not a modes table (the "
+                              "modes CSV of gyricstab sweep --modes)")
+    save_chart(df, axes, kind, Path(args.output), modes=modes, x=args.x, y=args.y,
                slow_orbits=args.slow_orbits or None)
     print(f"wrote {args.output}")
     return 0
@@ -609,6 +667,7 @@ def _run_margins(args) -> int:
     from .analysis.margins import margins
     from .model.io import load_system
 
+    _check_written([args.system], {"--chart": args.chart})
     system = load_system(args.system)
     with _Working(_show_progress(args), "margins"):
         rep = margins(system, args.paths, span=args.span, modes=args.modes)
@@ -649,6 +708,7 @@ def _run_boundary(args) -> int:
     if args.bounds is None:
         raise ConfigError("--path needs --bounds LO HI (or give a SPEC.toml with a "
                           "[boundary] table and no --path)")
+    _check_written([args.system], {"-o": args.output})
     system = load_system(args.system)
     along = None if args.along is None else _along_values(args.along, args.log)
     with _Working(_show_progress(args), "boundary"):
@@ -796,9 +856,17 @@ def _run_floquet(args) -> int:
 
 
 # -- the parser ---------------------------------------------------------------------------
+class _Parser(argparse.ArgumentParser):
+    """An argument parser whose usage errors are one line on stderr, exit status 2, like the
+    other errors (argparse prints its usage first; ``--help`` still shows it)."""
+
+    def error(self, message):
+        self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``gyricstab`` (also used to generate the CLI reference)."""
-    parser = argparse.ArgumentParser(
+    parser = _Parser(
         prog="gyricstab", formatter_class=_RawHelp,
         description="Attitude-stability analysis of tether-stabilized orbiting antennas "
         "(stationary damped gyric systems, Eq. 54).",

@@ -176,7 +176,7 @@ def test_a_symlink_does_not_lead_an_output_out_of_the_folder(folder):
 
 @pytest.mark.parametrize(("output", "words"), [
     ('csv = "s.toml"', r"\[output\]\.csv = .*s\.toml: expected a file that is not an input "
-                       r"\(it is .*s\.toml, which the sweep reads\)"),
+                       r"\(it is .*s\.toml, which the command reads\)"),
     ('modes = "systems/sys.toml"', r"\.modes = .*sys\.toml: expected a file that is not an in"),
     ('csv = "./systems/../s.toml"', "not an input"),
     ('csv = "hard-link.csv"', r"not an input \(it is .*sys\.toml"),

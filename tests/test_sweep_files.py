@@ -212,6 +212,8 @@ TAMPERS = {
         d, lambda m: m.update(format_version=FORMAT_VERSION - 1)), "format version"),
     "sidecar-garbage": (lambda d: (d / "out.csv.partial.json").write_bytes(b"\xff{"),
                         "unreadable"),
+    "sidecar-nested": (lambda d: (d / "out.csv.partial.json").write_bytes(
+        b"[" * 100_000 + b"]" * 100_000), "unreadable (RecursionError)"),
     "sidecar-missing": (lambda d: (d / "out.csv.partial.json").unlink(), "no sidecar"),
     "sidecar-lines": (lambda d: _edit_sidecar(
         d, lambda m: m["tables"]["points"].update(lines=m["tables"]["points"]["lines"] + 2)),
@@ -235,6 +237,21 @@ def test_a_tampered_partial_run_restarts_and_says_why(tmp_path, reference, inter
     pd.testing.assert_frame_equal(df, reference[0], check_exact=True)
     assert df.attrs["fallback_rows"] == reference[0].attrs["fallback_rows"]
     assert sorted(p.name for p in tmp_path.iterdir()) == ["out-modes.csv", "out.csv"]
+
+
+@pytest.mark.parametrize("name", ["out.csv.partial.json", "out.csv.partial"])
+def test_a_directory_in_place_of_a_partial_file_is_refused_and_the_run_kept(
+        tmp_path, interrupted, name):
+    _copy_interrupted(interrupted, tmp_path)
+    kept = {p.name: p.read_bytes() for p in tmp_path.iterdir() if p.is_file()}
+    target = tmp_path / name
+    kept.pop(name)
+    target.unlink()
+    target.mkdir()
+    with pytest.raises(ConfigError, match=f"{name}: a directory where the sweep keeps its "
+                                          "partial run"):
+        _run(tmp_path)
+    assert {p.name: p.read_bytes() for p in tmp_path.iterdir() if p.is_file()} == kept
 
 
 def test_a_tail_beyond_the_last_recorded_chunk_is_cut_and_the_run_resumes(

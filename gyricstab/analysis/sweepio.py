@@ -591,13 +591,19 @@ class SweepStream:
     def _read_sidecar(self) -> tuple[dict | None, str | None]:
         """The sidecar, or (None, why it is not usable: None when there is no partial run)."""
         f = self.files
+        for p in (f.sidecar, *(p for _, p in f.tables())):
+            if os.path.isdir(p) and not os.path.islink(p):  # no file of a partial run
+                raise ConfigError(f"{shown_path(p)}: a directory where the sweep keeps its "
+                                  "partial run: remove or rename it, or write to another file")
         if not os.path.lexists(f.sidecar):
             present = [p.name for _, p in f.tables() if os.path.lexists(p)]
             return None, (f"{present[0]} has no sidecar {f.sidecar.name}" if present else None)
         try:
             meta = json.loads(read_input(f.sidecar, limit=_MAX_SIDECAR))
-        except (ConfigError, ValueError) as err:
-            return None, f"its sidecar {f.sidecar.name} is unreadable ({err})"
+        except (ConfigError, ValueError, RecursionError) as err:  # (JSON nested too deep)
+            return None, f"its sidecar {f.sidecar.name} is unreadable ({type(err).__name__})" \
+                if isinstance(err, RecursionError) else \
+                f"its sidecar {f.sidecar.name} is unreadable ({err})"
         if not isinstance(meta, dict):
             return None, f"its sidecar {f.sidecar.name} is not a table"
         return meta, None

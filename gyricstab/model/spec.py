@@ -538,7 +538,7 @@ def _relative_path(value: Any, folder: Path, where: str) -> Path:
 
 def check_outputs(outputs: Mapping[str, str | os.PathLike], inputs=(),
                   folder: str | os.PathLike | None = None) -> None:
-    """Check the files a sweep is to write, before it does any work.
+    """Check the files a sweep (or another command) is to write, before it does any work.
 
     The rules: every output is inside ``folder`` (when given: the spec's folder, for paths a
     spec file names; a path the user typed may go anywhere, so the command line passes
@@ -605,7 +605,7 @@ def check_outputs(outputs: Mapping[str, str | os.PathLike], inputs=(),
             hit = input_ids.get((st.st_dev, st.st_ino))
         if hit is not None:
             raise ConfigError(f"{at} a file that is not an input (it is {shown_path(hit)}, "
-                              "which the sweep reads)")
+                              "which the command reads)")
         if st is not None and stat.S_ISDIR(st.st_mode):
             raise ConfigError(f"{at} a file, not an existing directory")
         if st is not None and not stat.S_ISREG(st.st_mode):
