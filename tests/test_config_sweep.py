@@ -341,3 +341,30 @@ def test_sweep_command_line_outputs_are_checked_too(folder, capsys, monkeypatch,
     err = capsys.readouterr().err
     assert {p: p.read_bytes() for p in inputs} == inputs
     assert code == 2 and err.count("\n") == 1, err
+
+
+@pytest.mark.parametrize("axes, words", [
+    ({"tethers.stiffness": [1e4, 2e4], "tethers.EA": [1e6]},
+     "tethers.stiffness and tethers.EA both set the stiffness (k = EA / l)"),
+    ({"tethers.k": [1e4], "tethers.stiffness": [2e4]}, "tethers.k and tethers.stiffness"),
+    ({"tethers.length": [300.0], "tethers[0].length": [310.0]},
+     "tethers.length and tethers[0].length both set the length"),
+    ({"orbit.rate": [1.0], "orbit.altitude": [5e5]}, "orbit.rate and orbit.altitude"),
+])
+def test_two_axes_that_set_one_quantity_are_refused(axes, words):
+    """The later axis would override the earlier, whose column would label rows it did not
+    make (the stiffness column of a stiffness x EA grid was ignored: its rows identical)."""
+    from gyricstab.analysis.sweep import sweep_plan
+
+    with pytest.raises(ConfigError, match=words.replace("(", r"\(").replace(")", r"\)")
+                       .replace("[", r"\[").replace("]", r"\]")):
+        sweep_plan(plate_antenna(), axes)
+
+
+def test_axes_on_different_quantities_or_tethers_are_fine():
+    from gyricstab.analysis.sweep import sweep_plan
+
+    assert sweep_plan(plate_antenna(), {"tethers.length": [300.0, 310.0],
+                                        "tethers.stiffness": [1e4]}).n_points == 2
+    assert sweep_plan(plate_antenna(), {"tethers[body-P1#0].stiffness": [1e4],
+                                        "tethers[body-P2#0].EA": [1e6, 2e6]}).n_points == 2

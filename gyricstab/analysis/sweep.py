@@ -289,6 +289,7 @@ def sweep_plan(system, axes, mode: str = "grid", *, check_values: bool = True) -
     shape = tuple(len(a) for a in axes) if mode == "grid" else (len(axes[0]),)
     order = SystemArrays.from_system(base).order
     sel = tuple(_tether_selection(base, a.path, order) for a in axes)
+    _check_tether_axes(base, axes, sel)
     fast = preset is None or not any(a.path.startswith("preset.") for a in axes)
     if any(s is None and not a.path.startswith("preset.") and a.path not in _FAST_SIMPLE
            for a, s in zip(axes, sel, strict=True)):
@@ -367,6 +368,26 @@ def _check_axes(axes: tuple[Axis, ...], mode: str, preset) -> None:
             if name not in numeric:
                 raise ParameterError(a.path, None,
                                      f"a numeric plate_antenna parameter (one of {numeric})")
+
+
+def _check_tether_axes(base: TetheredSystem, axes: tuple[Axis, ...], sel) -> None:
+    """No two axes set one quantity of one tether: the same field through two selections
+    (``tethers.length``, ``tethers[P1].length``), or its stiffness as ``stiffness`` or ``k``
+    and as ``EA`` (k = EA / l): the later would override the earlier, whose column would
+    then label rows it did not make."""
+    family = {"k": "stiffness", "EA": "stiffness"}
+    seen: list = []
+    for a, s in zip(axes, sel, strict=True):
+        if s is None:
+            continue
+        field = parse_path(base, a.path).field
+        what = family.get(field, field)
+        for path, other_what, other in seen:
+            if what == other_what and set(s) & set(other):
+                raise ConfigError(f"axes: {path} and {a.path} both set the "
+                                  f"{'stiffness (k = EA / l)' if what == 'stiffness' else what}"
+                                  " of the same tethers: sweep one of them")
+        seen.append((a.path, what, s))
 
 
 def _check_values(plan: SweepPlan) -> None:
