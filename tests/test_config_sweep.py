@@ -368,3 +368,40 @@ def test_axes_on_different_quantities_or_tethers_are_fine():
                                         "tethers.stiffness": [1e4]}).n_points == 2
     assert sweep_plan(plate_antenna(), {"tethers[body-P1#0].stiffness": [1e4],
                                         "tethers[body-P2#0].EA": [1e6, 2e6]}).n_points == 2
+
+
+@pytest.mark.parametrize("kwargs, words", [
+    ({"stiffness": 5e4, "EA": 1e5}, "EA = 100000.0: expected no EA when stiffness = 50000.0"),
+    ({"tether_length": 50.0, "stand_off": 290.0},
+     "stand_off = 290.0: expected no stand_off when tether_length is given"),
+    ({"mu": 1.0}, "mu = 1.0: expected no mu without an altitude"),
+    ({"attach_fraction": 2.0}, "attach_fraction = 2.0: expected 0 < f <= 1"),
+])
+def test_plate_antenna_refuses_a_parameter_that_another_would_override(kwargs, words):
+    """One of each pair was dropped without a word (EA won over stiffness, stand_off over
+    tether_length, mu without an altitude did nothing), and an attach fraction of 2 put the
+    tethers beyond the plate's corners."""
+    with pytest.raises(ParameterError, match=words.replace("(", r"\(")):
+        plate_antenna(**kwargs)
+
+
+def test_plate_antenna_defaults_stand_when_one_of_a_pair_is_given():
+    assert plate_antenna().tethers[0].stiffness == 2e4
+    assert plate_antenna(EA=6e6).tethers[0].k == pytest.approx(6e6 / 300.0)
+    assert plate_antenna(stand_off=290.0).p1.position[2] == pytest.approx(290.0)
+    leo = plate_antenna(altitude=5e5, mu=3.986004418e14)
+    assert leo.orbit.mean_motion == pytest.approx(1.1067e-3, rel=1e-4)
+
+
+@pytest.mark.parametrize("base, axes, words", [
+    ({"stiffness": 1e4}, {"preset.EA": [1e5, 1e6]}, "no EA when stiffness"),
+    ({}, {"preset.attach_fraction": [0.5, 2.0]}, "0 < f <= 1"),
+    ({}, {"preset.mu": [3.9e14]}, "no mu without an altitude"),
+])
+def test_a_preset_sweep_refuses_what_plate_antenna_refuses_before_any_work(base, axes, words):
+    """The batched preset arrays must not take a combination plate_antenna refuses: the
+    values are checked on a built system, so the spec is refused, not run."""
+    from gyricstab.analysis.sweep import sweep_plan
+
+    with pytest.raises(ParameterError, match=words):
+        sweep_plan({"length": 120.0, "width": 80.0, **base}, axes)

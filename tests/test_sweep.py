@@ -583,7 +583,7 @@ def test_chunk_state_matrices_are_those_of_the_points():
                  id="leo-EA"),
     pytest.param({"EA": 1e5},  # extremes: k = EA / l beyond range, slack, tiny stand-offs
                  {"preset.EA": [1e3, 1e29, 1e30], "preset.tether_length": [1e-3, 1.0, 300.0],
-                  "preset.attach_fraction": [0.01, 1.0, 1e3]},
+                  "preset.attach_fraction": [0.01, 0.5, 1.0]},
                  id="extremes"),
 ])
 def test_preset_sweep_arrays_equal_the_systems_built_per_point(monkeypatch, base, axes):

@@ -582,7 +582,8 @@ def _preset_batched(plan: SweepPlan) -> bool:
         if a.scale and (not isinstance(base, int | float) or isinstance(base, bool)):
             return False  # the per-point build says why
         names.add(name)
-    if not names <= _PRESET_ARRAYS or {"rate", "altitude"} <= names:
+    if not names <= _PRESET_ARRAYS or {"rate", "altitude"} <= names \
+            or {"stiffness", "EA"} <= names or ("mu" in names and "altitude" not in names):
         return False
     struct = SystemArrays.from_system(plan.system)
     return (params.get("tether_length", defaults["tether_length"]) is not None
@@ -717,7 +718,8 @@ def _preset_arrays(plan: SweepPlan, vals: np.ndarray):
         def inside(x):
             return np.isfinite(x) & (x > 0.0) & (x <= MAX_MAGNITUDE)
 
-        good = (inside(length) & inside(width) & inside(ax) & inside(ay) & inside(h1)
+        good = (inside(length) & inside(width) & inside(ax) & inside(ay) & (f <= 1.0)
+                & inside(h1)
                 & inside(h2) & inside(k1) & inside(k2) & np.all(inside(inertia), -1)
                 & inside(rate) & inside(2.0 * np.pi / rate)
                 & (h1 > 1e-6 * (1.0 + h1)) & (h2 > 1e-6 * (1.0 + h2))

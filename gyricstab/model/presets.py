@@ -107,14 +107,19 @@ EXCLUSIVE_PARAMETERS = (("stiffness", "EA"), ("tether_length", "stand_off"),
                         ("rate", "altitude"))
 
 
+#: :func:`plate_antenna`'s tether length [m] and stiffness [N/m] when none is given.
+DEFAULT_TETHER_LENGTH = 300.0
+DEFAULT_STIFFNESS = 2.0e4
+
+
 def plate_antenna(
     length: float = 100.0,
     width: float = 100.0,
     mass: float = 1000.0,
     end_mass: float | Sequence[float] = 200.0,
-    tether_length: float | Sequence[float] | None = 300.0,
+    tether_length: float | Sequence[float] | None = None,
     stand_off: float | Sequence[float] | None = None,
-    stiffness: float | None = 2.0e4,
+    stiffness: float | None = None,
     EA: float | None = None,
     damping: float = 200.0,
     attach_fraction: float = 1.0,
@@ -122,7 +127,7 @@ def plate_antenna(
     mass_tether: dict | None = None,
     rate: float | None = None,
     altitude: float | None = None,
-    mu: float = MU_EARTH,
+    mu: float | None = None,
     name: str = "plate antenna",
     pitch_ratio: float | None = None,
 ) -> TetheredSystem:
@@ -137,19 +142,20 @@ def plate_antenna(
     end_mass : float or (float, float)
         Masses of P1 (nadir side) and P2 (zenith side) [kg].
     tether_length : float or (float, float), optional
-        Unstrained length of each corner tether of P1 and of P2 [m].
+        Unstrained length of each corner tether of P1 and of P2 [m] (300 m when neither it
+        nor ``stand_off`` is given).
     stand_off : float or (float, float), optional
-        Instead of ``tether_length``: the distance from the plate at which P1 and P2 should
-        rest [m]; the unstrained lengths are then designed so that they do
+        Instead of ``tether_length`` (not both): the distance from the plate at which P1 and
+        P2 should rest [m]; the unstrained lengths are then designed so that they do
         (:func:`gyricstab.analysis.equilibrium.design_lengths`).
-    stiffness, EA : float
-        Each tether's stiffness k [N/m], or its axial rigidity EA [N] (then k = EA / l).
-        Give one; ``EA`` wins when both are given.
+    stiffness, EA : float, optional
+        Each tether's stiffness k [N/m], or its axial rigidity EA [N] (then k = EA / l);
+        one, not both (2x10^4 N/m when neither is given).
     damping : float
         Each tether's damping coefficient [N s/m].
     attach_fraction : float
-        Attachment points at ``(+-f L/2, +-f W/2, 0)``: 1 is the corners, smaller moves them
-        toward the centre.
+        Attachment points at ``(+-f L/2, +-f W/2, 0)``, ``0 < f <= 1``: 1 is the corners,
+        smaller moves them toward the centre.
     aspect_ratio : float, optional
         Length / width at the same plate area ``length * width`` (overrides both).
     mass_tether : dict, optional
@@ -157,7 +163,8 @@ def plate_antenna(
         given, when it is designed) ``length``.
     rate, altitude, mu : float
         The orbit: rate w_c [rad/s] (1 when neither is given: a normalized system), or
-        altitude [m] over the Earth (``mu`` [m^3/s^2]); not both.
+        altitude [m] over the Earth (``mu`` [m^3/s^2], the Earth's when not given; only with
+        an altitude); not both.
     name : str
     pitch_ratio : float, optional
         The pitch inertia ratio ``k_p = (I1 - I3) / I2`` of the *system* inertia at
@@ -200,18 +207,33 @@ def plate_antenna(
     EA = _optional("EA", EA, "N")
     damping = nonnegative_number("damping", damping, "N s/m")
     attach_fraction = positive_number("attach_fraction", attach_fraction, "1")
+    if attach_fraction > 1.0:  # beyond the plate's corners
+        raise ParameterError("attach_fraction", attach_fraction, "0 < f <= 1 (1: the corners "
+                             "of the plate; smaller: toward its centre)")
     aspect_ratio = _optional("aspect_ratio", aspect_ratio, "1")
     rate = _optional("rate", rate, "rad/s")
     altitude = _optional("altitude", altitude, "m", nonnegative_number)
-    mu = positive_number("mu", mu, "m^3/s^2")
+    mu_given = mu is not None
+    mu = positive_number("mu", MU_EARTH if mu is None else mu, "m^3/s^2")
+    if mu_given and altitude is None:  # it would be ignored silently
+        raise ParameterError("mu", mu, "no mu without an altitude (it sets the orbit rate "
+                             "from the altitude): give altitude too, or leave mu out")
     name = name_string("name", name)
     if pitch_ratio is not None:
         pitch_ratio = real_number("pitch_ratio", pitch_ratio, "0 < k_p < 1")
         if not 0.0 < pitch_ratio < 1.0:
             raise ParameterError("pitch_ratio", pitch_ratio, "0 < k_p < 1")
+    if tether_length is None and stand_off is None:
+        tether_length = DEFAULT_TETHER_LENGTH
     lengths = None if tether_length is None else _pair("tether_length", tether_length, "m")
+    if lengths is not None and stand_off is not None:  # one would be ignored silently
+        raise ParameterError("stand_off", stand_off, "no stand_off when tether_length is "
+                             "given: give one of tether_length and stand_off, not both")
+    if stiffness is not None and EA is not None:  # one would be ignored silently
+        raise ParameterError("EA", EA, f"no EA when stiffness = {stiffness!r} N/m is given: "
+                             "give one of stiffness and EA, not both")
     if stiffness is None and EA is None:
-        raise ParameterError("stiffness", None, "a tether stiffness [N/m], or give EA [N]")
+        stiffness = DEFAULT_STIFFNESS
     if mass_tether is not None:
         mass_tether = _mass_tether_table(mass_tether)
     if aspect_ratio is not None:
@@ -222,14 +244,10 @@ def plate_antenna(
                                  f"length and width in (0, {MAX_MAGNITUDE:g}] m at the area "
                                  f"length * width = {area!r} m^2 (got {length!r} m x "
                                  f"{width!r} m)")
-    if EA is not None:
-        stiffness = None
     ax, ay = attach_fraction * length / 2.0, attach_fraction * width / 2.0
     corners = [(sx * ax, sy * ay, 0.0) for sx in (1.0, -1.0) for sy in (1.0, -1.0)]
     r2 = ax * ax + ay * ay
     if stand_off is None:
-        if tether_length is None:
-            raise ParameterError("tether_length", None, "a tether length or a stand_off [m]")
         l1, l2 = lengths
         h1 = math.sqrt(l1 * l1 - r2) if l1 * l1 > r2 else l1
         h2 = math.sqrt(l2 * l2 - r2) if l2 * l2 > r2 else l2
@@ -446,8 +464,9 @@ def preset_parameters(family: str = DEFAULT_FAMILY) -> dict[str, Any]:
     """
     builder = preset_family(family, "preset")
     params = {k: p.default for k, p in inspect.signature(builder).parameters.items()}
-    if builder is plate_antenna:  # rate is None in the signature (to refuse it with altitude)
-        params["rate"] = 1.0      # and 1 rad/s when neither is given: the base to scale
+    if builder is plate_antenna:  # None in the signature (to refuse a conflicting pair)
+        params.update(rate=1.0, tether_length=DEFAULT_TETHER_LENGTH,  # the base to scale
+                      stiffness=DEFAULT_STIFFNESS, mu=MU_EARTH)
     return params
 
 
