@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import importlib
 import math
 import warnings
 
@@ -93,6 +94,8 @@ def test_assess_refuses_a_meaningless_rtol(plate, rtol, words):
     stable"; a negative rtol was accepted."""
     lin = gs.linearize(plate)
     refused(lambda: gs.assess(lin, rtol=rtol), "rtol", words)
+    # the solvers' rtol is a relative tolerance (model.values.relative_tolerance)
+    words = words if "finite" in words else "a relative tolerance in [4 eps, 1)"
     refused(lambda: gs.simulate(plate, orbits=0.1, rtol=rtol), "rtol", words)
     refused(lambda: gs.confirm(plate, orbits=0.1, rtol=rtol), "rtol", words)
 
@@ -293,3 +296,178 @@ def test_a_public_function_given_nonsense_raises_only_a_gyricstab_error(name, ar
         pass
     except TypeError as err:  # Python's own: the call lacks required arguments
         assert "required" in str(err) and "argument" in str(err), (name, arg, err)
+
+
+# -- the audit of the analyses' arguments: each refused, naming the argument and its value ------
+def refused_value(call, field: str, value, words: str) -> ParameterError:
+    """``refused``, and the message shows the bad value."""
+    from gyricstab.errors import shown
+
+    err = refused(call, field, words)
+    assert f"{field} = {shown(value)}: expected" in str(err), str(err)
+    return err
+
+
+def _no_work(*args, **kwargs):
+    raise AssertionError("the work started before the argument was refused")
+
+
+@pytest.mark.parametrize(("kwargs", "field", "value", "words"), [
+    ({"rtol": 10.0}, "rtol", 10.0, "a relative tolerance in [4 eps, 1)"),
+    ({"rtol": 1e-300}, "rtol", 1e-300, "a relative tolerance in [4 eps, 1)"),
+    ({"initial": {"theta1_dot": 1e308}}, "initial['theta1_dot']", 1e308,
+     "of magnitude at most 1e+30"),
+    ({"initial": {"theta1": math.inf}}, "initial['theta1']", math.inf, "a finite number"),
+    ({"initial": {"theta1": "0.1"}}, "initial['theta1']", "0.1", "not a string"),
+    ({"initial": [0.1]}, "initial", [0.1], "a mapping of coordinate names to numbers"),
+    ({"euler_limit": 4.0}, "euler_limit", 4.0, "0 < euler_limit < pi/2"),
+    ({"euler_limit": 0.0}, "euler_limit", 0.0, "0 < euler_limit < pi/2"),
+    ({"euler_limit": math.nan}, "euler_limit", math.nan, "a finite number"),
+    ({"max_switches": -1}, "max_switches", -1, "an integer >= 0"),
+    ({"max_switches": 2.5}, "max_switches", 2.5, "an integer >= 0"),
+    ({"samples_per_orbit": True}, "samples_per_orbit", True, "a positive integer"),
+    ({"tension_only": "no"}, "tension_only", "no", "True or False"),
+], ids=lambda x: x if isinstance(x, str) else None)
+def test_simulate_refuses_a_meaningless_argument(plate, kwargs, field, value, words):
+    """rtol=10, euler_limit=4 (no Euler stop), max_switches=-1, samples_per_orbit=True (1)
+    and tension_only="no" (True) were accepted; rtol=1e-300 ended in numpy's "array must
+    not contain infs or NaNs", theta1_dot=1e308 overflowed, initial=[0.1] a TypeError."""
+    refused_value(lambda: gs.simulate(plate, orbits=0.1, **kwargs), field, value, words)
+
+
+def test_simulate_still_takes_its_valid_arguments(plate):
+    res = gs.simulate(plate, orbits=0.05, initial={"theta1": np.float64(1e-4)},
+                      samples_per_orbit=np.int64(20), euler_limit=1.5, max_switches=0,
+                      tension_only=False, rtol=1e-8)
+    assert res.success and len(res.t) == 2
+
+
+@pytest.mark.parametrize(("kwargs", "field", "value", "words"), [
+    ({"freq_tol": -0.01}, "freq_tol", -0.01, "a positive number"),
+    ({"freq_tol": math.nan}, "freq_tol", math.nan, "a finite number"),
+    ({"rate_tol": math.inf}, "rate_tol", math.inf, "a finite number"),
+    ({"rate_tol": 0.0}, "rate_tol", 0.0, "a positive number"),
+    ({"growth": -1.0}, "growth", -1.0, "a growth factor > 1"),
+    ({"growth": 1.0}, "growth", 1.0, "a growth factor > 1"),
+    ({"energy": "no"}, "energy", "no", "True or False"),
+    ({"amplitude": math.inf}, "amplitude", math.inf, "a finite number"),
+    ({"orbits": -1.0}, "orbits", -1.0, "a positive number"),
+    ({"periods": 0}, "periods", 0, "a positive number"),
+    ({"rtol": 10.0}, "rtol", 10.0, "a relative tolerance in [4 eps, 1)"),
+], ids=lambda x: x if isinstance(x, str) else None)
+def test_confirm_refuses_a_meaningless_argument_before_any_work(plate, monkeypatch, kwargs,
+                                                                field, value, words):
+    monkeypatch.setattr(importlib.import_module("gyricstab.analysis.confirm"), "linearize",
+                        _no_work)
+    refused_value(lambda: gs.confirm(plate, **kwargs), field, value, words)
+
+
+@pytest.mark.parametrize(("kwargs", "field"), [({"orbits": 1e12}, "orbits"),
+                                               ({"periods": 1e12, "modes": "all"}, "periods")])
+def test_confirm_refuses_a_span_beyond_the_sample_limit_before_simulating(plate, monkeypatch,
+                                                                          kwargs, field):
+    """orbits=1e12 was a bare MemoryError (the output times of the span)."""
+    monkeypatch.setattr(importlib.import_module("gyricstab.analysis.confirm"), "simulate",
+                        _no_work)
+    refused_value(lambda: gs.confirm(plate, **kwargs), field, kwargs[field],
+                  f"a span of at most {simulate_module.MAX_SAMPLES} output samples")
+
+
+@pytest.mark.parametrize(("kwargs", "field", "value", "words"), [
+    ({"samples": 10**9}, "samples", 10**9, "an integer from 4 to 10000"),
+    ({"samples": 64.0}, "samples", 64.0, "an integer from 4 to 10000"),
+    ({"steps": 10**9}, "steps", 10**9, "an integer from 1 to 32768"),
+    ({"accuracy": -1.0}, "accuracy", -1.0, "a positive number"),
+    ({"accuracy": math.nan}, "accuracy", math.nan, "a finite number"),
+    ({"rtol": 0.0}, "rtol", 0.0, "a relative tolerance in [4 eps, 1)"),
+    ({"rtol": 2.0}, "rtol", 2.0, "a relative tolerance in [4 eps, 1)"),
+    ({"eccentricity": "0.1"}, "eccentricity", "0.1", "a number 0 <= e < 1, not a string"),
+    ({"eccentricity": True}, "eccentricity", True, "a number 0 <= e < 1, not a boolean"),
+    ({"motion": "x"}, "motion", "x", "a PeriodicMotion"),
+], ids=lambda x: x if isinstance(x, str) else None)
+def test_floquet_refuses_a_meaningless_argument_before_any_work(plate, monkeypatch, kwargs,
+                                                                field, value, words):
+    """samples=10**9 ran for ever; accuracy=-1, rtol=0 and eccentricity="0.1" were
+    accepted; motion="x" was an AttributeError."""
+    monkeypatch.setattr(importlib.import_module("gyricstab.analysis.floquet"),
+                        "periodic_motion", _no_work)
+    eccentric = plate.replace("orbit.eccentricity", 0.05)
+    refused_value(lambda: gs.floquet(eccentric, **kwargs), field, value, words)
+
+
+@pytest.mark.parametrize(("kwargs", "field", "value", "words"), [
+    ({"samples": 10**8}, "samples", 10**8, "an integer from 2 to 10000"),
+    ({"samples": 1}, "samples", 1, "an integer from 2 to 10000"),
+    ({"atol": -1.0}, "atol", -1.0, "a positive absolute tolerance"),
+    ({"atol": 0.0}, "atol", 0.0, "a positive absolute tolerance"),
+    ({"atol": math.nan}, "atol", math.nan, "a finite number"),
+    ({"bounds": ("80", "150")}, "bounds of tethers.length", ("80", "150"),
+     "two numbers (lo, hi), not a string"),
+    ({"bounds": (True, 150.0)}, "bounds of tethers.length", (True, 150.0),
+     "two numbers (lo, hi), not a boolean"),
+    ({"bounds": "80"}, "bounds of tethers.length", "80", "two numbers (lo, hi)"),
+    ({"relative": "yes"}, "relative", "yes", "True or False"),
+], ids=lambda x: x if isinstance(x, str) else None)
+def test_boundary_refuses_a_meaningless_argument_before_any_work(plate, monkeypatch, kwargs,
+                                                                 field, value, words):
+    """samples=10**8 ran for ever; atol=-1 was scipy's bare "xtol too small"; bounds
+    ("80", "150") and relative="yes" were accepted."""
+    module = importlib.import_module("gyricstab.analysis.boundary")
+    monkeypatch.setattr(module, "Evaluator", _no_work)
+    monkeypatch.setattr(module, "trace", _no_work)
+    args = {"bounds": (80.0, 150.0), **kwargs}
+    refused_value(lambda: gs.boundary(plate, "tethers.length", **args), field, value, words)
+
+
+@pytest.mark.parametrize(("kwargs", "field", "value", "words"), [
+    ({"span": 1e300}, "span", 1e300, "a number 1 < span <= 1e+06"),
+    ({"span": math.inf}, "span", math.inf, "a number 1 < span <= 1e+06"),
+    ({"span": 1.0}, "span", 1.0, "a number 1 < span <= 1e+06"),
+    ({"modes": -1}, "modes", -1, "an integer >= 0"),
+    ({"modes": 2.5}, "modes", 2.5, "an integer >= 0"),
+    ({"modes": True}, "modes", True, "an integer >= 0"),
+    ({"paths": 5}, "paths", 5, "a parameter path, or a list of them"),
+], ids=lambda x: x if isinstance(x, str) else None)
+def test_margins_refuses_a_meaningless_argument_before_any_work(plate, monkeypatch, kwargs,
+                                                                field, value, words):
+    """span=1e300 was accepted (values beyond the range: a wrong result), modes=-1 gave 8
+    modes (a slice [:-1])."""
+    monkeypatch.setattr(importlib.import_module("gyricstab.analysis.margins"), "linearize",
+                        _no_work)
+    args = {"paths": ["tethers.length"], **kwargs}
+    refused_value(lambda: gs.margins(plate, **args), field, value, words)
+
+
+def test_margins_takes_a_single_path_as_one_parameter(plate):
+    """paths="orbit.rate" was read letter by letter ("path = 'o'")."""
+    rep = gs.margins(plate, "orbit.rate", modes=0, samples=2)
+    assert [m.parameter for m in rep.margins] == ["orbit.rate"]
+
+
+@pytest.mark.parametrize("max_iter", [2.5, "10", -1, 0, True])
+def test_equilibrium_refuses_a_max_iter_that_is_not_a_positive_integer(plate, max_iter):
+    """2.5 and "10" were TypeErrors, -1 a ConvergenceError after "0 iterations"."""
+    refused_value(lambda: gs.equilibrium(plate, max_iter=max_iter), "max_iter", max_iter,
+                  "an integer >= 1")
+
+
+def test_equilibrium_takes_a_numpy_integer_max_iter(plate):
+    assert np.array_equal(gs.equilibrium(plate, max_iter=np.int64(50)).p1,
+                          gs.equilibrium(plate).p1)
+
+
+@pytest.mark.parametrize(("where", "words"), [
+    ("", "a file to write, not a directory"),
+    ("nodir/x.toml", "a file in an existing folder"),
+    ("file.toml/x.toml", "a file in an existing folder"),
+])
+def test_to_toml_refuses_a_path_it_cannot_write(plate, tmp_path, where, words):
+    """A directory was an IsADirectoryError, a missing folder a FileNotFoundError."""
+    (tmp_path / "file.toml").write_text("")
+    path = str(tmp_path / where) if where else str(tmp_path)
+    refused_value(lambda: plate.to_toml(path), "path", path, words)
+
+
+@pytest.mark.parametrize("e", ["0.1", True])
+def test_periodic_motion_refuses_an_eccentricity_that_is_not_a_number(plate, e):
+    refused(lambda: gs.periodic_motion(plate, e), "eccentricity", "a number 0 <= e < 1")

@@ -137,9 +137,11 @@ def test_a_bad_second_spec_is_found_before_the_first_runs(capsys, tmp_path):
     (["simulate", SYSTEM, "--orbits", "abc"], "argument --orbits: invalid float value: 'abc'"),
     (["plot", "x.csv", "--x", "a", "-o", "m.png", "--slow-orbits", "-5"],
      "'-5': expected a finite number of orbits >= 0"),
-    (["sweep", LOCI, "--slow-orbits", "nan"], "'nan': expected a finite number of orbits"),
-    (["sweep", LOCI, "-o", "x.csv", "--chunk-size", "0"],
+    (["sweep", LOCI, "-o", "{tmp}/x.csv", "--slow-orbits", "nan"],
+     "'nan': expected a finite number of orbits"),
+    (["sweep", LOCI, "-o", "{tmp}/x.csv", "--chunk-size", "0"],
      "chunk_size = 0: expected a positive integer"),
 ])
-def test_a_usage_error_is_one_line_exit_2(capsys, argv, words):
-    assert words in _error(capsys, argv)
+def test_a_usage_error_is_one_line_exit_2(capsys, tmp_path, argv, words):
+    assert words in _error(capsys, [str(a).format(tmp=tmp_path) for a in argv])
+    assert not list(tmp_path.iterdir())

@@ -68,7 +68,7 @@ def test_write_system_replaces_the_file_atomically(tmp_path):
         raise RuntimeError("half-way")
     assert load_system(path) == plate_antenna()
     assert sorted(p.name for p in tmp_path.iterdir()) == ["s.toml", "s.toml.partial", "victim"]
-    with pytest.raises(FileNotFoundError):
+    with pytest.raises(ParameterError, match="a file in an existing folder"):
         plate_antenna().to_toml(tmp_path / "absent" / "s.toml")
 
 

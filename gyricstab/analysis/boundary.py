@@ -67,11 +67,13 @@ Examples
 from __future__ import annotations
 
 import math
+import numbers
 
 import numpy as np
 
 from ..errors import ParameterError
 from ..model.system import TetheredSystem, require_system
+from ..model.values import describe, real_number, relative_tolerance
 from .boundarydraw import draw_boundary
 from .boundaryresult import BoundaryResult
 from .continuation import CURVE_COLUMNS, trace
@@ -81,6 +83,7 @@ from .parameters import Parameter, margin_parameters, parameter
 
 __all__ = [
     "CURVE_COLUMNS",
+    "MAX_SCAN_SAMPLES",
     "MECHANISMS",
     "NO_EQUILIBRIUM",
     "BoundaryResult",
@@ -95,18 +98,50 @@ __all__ = [
 ]
 
 
+#: The most values a scan may sample (``samples``): as a sweep file's ``[boundary]`` table
+#: (:class:`~gyricstab.model.spec.BoundarySpec`).
+MAX_SCAN_SAMPLES = 10_000
+
+
 def _number(x) -> bool:
     return isinstance(x, int | float) and not isinstance(x, bool) and math.isfinite(x)
 
 
 def _check_bounds(bounds, name: str) -> tuple[float, float]:
+    where = f"bounds of {name}"
     try:
-        lo, hi = (float(x) for x in bounds)
-    except (TypeError, ValueError):
-        raise ParameterError(f"bounds of {name}", bounds, "two numbers (lo, hi)") from None
+        pair = list(bounds) if not isinstance(bounds, str | bytes) else None
+    except TypeError:
+        pair = None
+    if pair is None or len(pair) != 2:
+        raise ParameterError(where, bounds, "two numbers (lo, hi)")
+    pair = [x[()] if isinstance(x, np.ndarray) and x.ndim == 0 else x for x in pair]
+    bad = next((x for x in pair if isinstance(x, bool | np.bool_)
+                or not isinstance(x, numbers.Real)), None)
+    if bad is not None:
+        raise ParameterError(where, bounds, f"two numbers (lo, hi), not {describe(bad)}")
+    try:
+        lo, hi = (float(x) for x in pair)
+    except OverflowError:  # an int beyond the float range
+        lo = hi = math.inf
     if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
-        raise ParameterError(f"bounds of {name}", list(bounds), "finite lo < hi")
+        raise ParameterError(where, pair, "finite lo < hi")
     return lo, hi
+
+
+def _check_atol(atol) -> float | None:
+    if atol is None:
+        return None
+    expected = "a positive absolute tolerance (in the parameter's unit), or None"
+    if real_number("atol", atol, expected) <= 0.0:
+        raise ParameterError("atol", atol, expected)
+    return float(atol)
+
+
+def _check_relative(relative) -> bool:
+    if not isinstance(relative, bool | np.bool_):
+        raise ParameterError("relative", relative, "True or False")
+    return bool(relative)
 
 
 def _check_family_at(build, v: float, name: str, what: str):
@@ -157,15 +192,16 @@ def boundary_of(family, bounds, *, name: str = "p", along=None, samples: int = 9
         The second parameter's name and values: trace the boundary curve through them
         (see :func:`boundary`).
     samples : int
-        Values scanned for verdict changes (at least 2; ``lo`` and ``hi`` included).
+        Values scanned for verdict changes (an integer from 2 to :data:`MAX_SCAN_SAMPLES`;
+        ``lo`` and ``hi`` included).
     rtol, atol : float
         The critical values are refined until their bracket is narrower than
         ``atol + rtol |value|`` (``atol`` defaults to ``1e-3 rtol (hi - lo)``, for a crossing
-        at 0).
+        at 0).  ``rtol`` in ``[4 eps, 1)``; ``atol`` a positive finite number or None.
     spacing : {"auto", "linear", "log"}
         Of the scan; ``auto``: geometric when ``0 < lo`` and ``hi / lo >= 10``.
     relative : bool
-        The values are factors on a design's value (recorded in the result).
+        The values are factors on a design's value (recorded in the result); True or False.
 
     Returns
     -------
@@ -189,21 +225,22 @@ def boundary_of(family, bounds, *, name: str = "p", along=None, samples: int = 9
         raise ParameterError("family", family, "a callable value -> model")
     lo, hi = _check_bounds(bounds, name)
     samples = _check_samples(samples)
-    if not (isinstance(rtol, float | int) and 4 * np.finfo(float).eps <= rtol < 1):
-        raise ParameterError("rtol", rtol, "a relative tolerance in [4 eps, 1)")
+    rtol = relative_tolerance("rtol", rtol)
+    atol = _check_atol(atol)
+    relative = _check_relative(relative)
     if along is not None:
         name2, values = _check_along(along)
-        df = trace(family, name, lo, hi, name2, values, samples, float(rtol), atol, spacing)
-        df.attrs["relative"] = bool(relative)
+        df = trace(family, name, lo, hi, name2, values, samples, rtol, atol, spacing)
+        df.attrs["relative"] = relative
         return df
     ev = Evaluator(family)
-    return _scan_and_locate(ev, name, lo, hi, samples, spacing, float(rtol), atol,
-                            bool(relative))
+    return _scan_and_locate(ev, name, lo, hi, samples, spacing, rtol, atol, relative)
 
 
 def _check_samples(samples) -> int:
-    if not isinstance(samples, int) or isinstance(samples, bool) or samples < 2:
-        raise ParameterError("samples", samples, "an integer >= 2")
+    if (not isinstance(samples, int) or isinstance(samples, bool)
+            or not 2 <= samples <= MAX_SCAN_SAMPLES):
+        raise ParameterError("samples", samples, f"an integer from 2 to {MAX_SCAN_SAMPLES}")
     return samples
 
 
@@ -244,12 +281,12 @@ def boundary(system: TetheredSystem, path, bounds, *, along=None, relative: bool
         ``masses.P1.mass``, ...) or a derived name of :func:`parameter` (``P1-tethers.length``,
         ``body.I3``).
     bounds : (float, float)
-        ``lo < hi``, both inside the parameter's valid range.
+        ``lo < hi``, both inside the parameter's valid range (numbers, not strings).
     along : (str, sequence of float), optional
         A second parameter (path or derived name) and its values.
     relative : bool
         ``bounds`` (not the ``along`` values) are factors on the design's value(s) of
-        ``path``.
+        ``path``; True or False.
     samples, rtol, atol, spacing
         As :func:`boundary_of`.
 
@@ -289,6 +326,10 @@ def boundary(system: TetheredSystem, path, bounds, *, along=None, relative: bool
     gyricstab.errors.ParameterError: tethers.length = -1.0: expected lo inside the valid range ...
     """
     system = require_system(system)
+    relative = _check_relative(relative)
+    samples = _check_samples(samples)
+    rtol = relative_tolerance("rtol", rtol)
+    atol = _check_atol(atol)
     par = parameter(system, path, relative=relative)
     lo, hi = _check_bounds(bounds, par.name)
     _check_family_at(par.build, lo, par.name, "lo")
@@ -349,7 +390,8 @@ def nearest_crossings(family, center: float = 1.0, span: float = 10.0, *, name: 
     span : float
         The search reaches ``center / span`` and ``center * span`` (> 1).
     name, samples, rtol, relative
-        As :func:`boundary_of`; ``relative`` marks the values as factors.
+        As :func:`boundary_of` (``samples`` steps a side); ``relative`` marks the values as
+        factors.
 
     Returns
     -------
@@ -372,8 +414,10 @@ def nearest_crossings(family, center: float = 1.0, span: float = 10.0, *, name: 
     if not (_number(span) and span > 1):
         raise ParameterError("span", span, "a number > 1")
     samples = _check_samples(samples)
+    rtol = relative_tolerance("rtol", rtol)
+    relative = _check_relative(relative)
     ev = Evaluator(family)
-    search = Search(ev, float(rtol), 0.0)
+    search = Search(ev, rtol, 0.0)
     v0 = ev.verdict(center)
     ratio = float(span) ** (1.0 / samples)
     out = []

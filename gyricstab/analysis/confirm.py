@@ -77,12 +77,12 @@ from ..core.dynamics import EquationsOfMotion
 from ..core.eq54 import STATE_NAMES
 from ..errors import ParameterError, SimulationError
 from ..model.system import require_system
-from ..model.values import positive_number
+from ..model.values import positive_number, real_number, relative_tolerance
 from ..theory.modes import to_jsonable
 from ..theory.stability import assess
 from .linearize import linearize
 from .linmodes import linear_modes, refined_eigenvalue
-from .simulate import jacobi_integral, simulate, span_rates
+from .simulate import MAX_SAMPLES, jacobi_integral, simulate, span_rates
 
 __all__ = ["CONFIRMED", "NOT_CONFIRMED", "NOT_RESOLVED", "OUTCOMES", "ConfirmReport",
            "confirm"]
@@ -389,27 +389,32 @@ def confirm(
     system : TetheredSystem
         On a circular orbit.
     amplitude : float
-        Starting size of the mode's dominant coordinate [rad for attitude modes, m else].
+        Starting size of the mode's dominant coordinate [rad for attitude modes, m else]:
+        a positive number.
     orbits : float, optional
-        Simulated span per mode; by default ``periods`` periods of an oscillation, or until
-        a growing mode has grown ``growth``-fold (a decaying one decayed 1000-fold), or one
-        orbit for a drift.
+        Simulated span per mode (a positive number); by default ``periods`` periods of an
+        oscillation, or until a growing mode has grown ``growth``-fold (a decaying one
+        decayed 1000-fold), or one orbit for a drift.  A mode's span is sampled 40 times a
+        period (at least 400 samples), at most :data:`~gyricstab.analysis.simulate.MAX_SAMPLES`
+        samples: a longer span is refused before any simulation.
     modes : {"attitude", "all"}
         The attitude modes only, or every mode.
     periods, growth : float
-        See ``orbits``.
+        See ``orbits``: ``periods`` a positive number, ``growth`` a factor > 1.
     freq_tol, rate_tol : float
         Agreement: frequencies within ``freq_tol`` relative; real parts (and drift rates)
-        within ``rate_tol`` of their own size, resolved to that (module notes).
+        within ``rate_tol`` of their own size, resolved to that (module notes).  Positive
+        finite numbers.
     rtol : float
-        Integration tolerance (:func:`simulate`'s, with its default absolute tolerances).
+        Integration tolerance (:func:`simulate`'s, with its default absolute tolerances), in
+        ``[4 eps, 1)``.
     method : str
     progress : bool, optional
         Show a progress bar (tqdm, on stderr) when the run takes more than two seconds; by
         default only when stderr is a terminal.
     energy : bool
         Also measure the growth rate of an oscillating mode from its energy balance (module
-        notes); ``False``: from the fit of the motion only.
+        notes); ``False``: from the fit of the motion only.  True or False only.
 
     Returns
     -------
@@ -419,7 +424,8 @@ def confirm(
     Raises
     ------
     ParameterError
-        A bad argument.
+        A bad argument; a span of more than
+        :data:`~gyricstab.analysis.simulate.MAX_SAMPLES` samples (before any simulation).
     SimulationError
         A simulation stopped before the end of its span (see
         :attr:`SimulationResult.status <gyricstab.analysis.simresult.SimulationResult>`);
@@ -438,7 +444,17 @@ def confirm(
     if modes not in ("attitude", "all"):
         raise ParameterError("modes", modes, "'attitude' or 'all'")
     positive_number("amplitude", amplitude, "rad or m")
-    positive_number("rtol", rtol, "-")
+    relative_tolerance("rtol", rtol)
+    if orbits is not None:
+        positive_number("orbits", orbits, "orbits")
+    positive_number("periods", periods, "periods")
+    if real_number("growth", growth, "a growth factor > 1") <= 1.0:
+        raise ParameterError("growth", growth, "a growth factor > 1")
+    positive_number("freq_tol", freq_tol, "-")
+    positive_number("rate_tol", rate_tol, "-")
+    if not isinstance(energy, bool | np.bool_):
+        raise ParameterError("energy", energy, "True or False")
+    energy = bool(energy)
     if progress is not None and not isinstance(progress, bool):
         raise ParameterError("progress", progress, "True, False or None")
     n = system.orbit.mean_motion
@@ -449,6 +465,8 @@ def confirm(
     chosen = _modes_to_confirm(all_modes, modes, n)
     plans = [_plan(m, all_modes, orbits, period, periods, growth, s_max, amplitude, n)
              for m in chosen]
+    for m, plan in zip(chosen, plans, strict=True):
+        _check_samples(m, plan, orbits, periods)
     ctx = _Context(system, lin, all_modes, amplitude, rtol, method, n, period, energy)
     rows, results = [], []
     with _progress_bar(progress, sum(p.span for p in plans) / period) as bar:
@@ -465,6 +483,18 @@ def confirm(
     return ConfirmReport(rows=rows, orbit_rate=n, amplitude=amplitude,
                          linear_verdict=assess(lin).verdict,
                          system_name=system.name, results=results)
+
+
+def _check_samples(m, plan, orbits, periods) -> None:
+    """Refuse a planned span of more than MAX_SAMPLES samples (before any simulation: its
+    output times alone would not fit in memory).  Without ``orbits`` only ``periods`` can
+    ask for so many (a span set by ``growth`` is shorter than ``periods`` periods)."""
+    if plan.samples <= MAX_SAMPLES:
+        return
+    name, value = ("orbits", orbits) if orbits is not None else ("periods", periods)
+    raise ParameterError(name, value, f"a span of at most {MAX_SAMPLES} output samples (mode "
+                         f"{m.index} ({m.label}) at 40 samples a period would need "
+                         f"{plan.samples:.4g}): a shorter span")
 
 
 class _Bar:

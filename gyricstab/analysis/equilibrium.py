@@ -283,7 +283,7 @@ def equilibrium(system, max_iter: int = EQUILIBRIUM_ITER) -> Equilibrium:
         as its starting state at periapsis (t = 0).  Eq. 54 does not hold there:
         :func:`~gyricstab.linearize` refuses such an orbit.
     max_iter : int
-        Newton iterations allowed (per stage).
+        Newton iterations allowed (per stage): an integer >= 1.
 
     Returns
     -------
@@ -291,6 +291,8 @@ def equilibrium(system, max_iter: int = EQUILIBRIUM_ITER) -> Equilibrium:
 
     Raises
     ------
+    ParameterError
+        ``max_iter`` not an integer >= 1.
     ConvergenceError
         The Newton iteration did not converge (the message gives the residual reached).
     SlackTetherError
@@ -308,9 +310,12 @@ def equilibrium(system, max_iter: int = EQUILIBRIUM_ITER) -> Equilibrium:
     (array([0.    , 0.0441, 0.    ]), 'tilted')
     """
     system = require_system(system)
+    if isinstance(max_iter, bool) or not (isinstance(max_iter, int | np.integer)
+                                          and max_iter >= 1):
+        raise ParameterError("max_iter", max_iter, "an integer >= 1")
     arrays = SystemArrays.from_system(system)
     guess = np.array([system.p1.position, system.p2.position])
-    sol = solve_equilibrium(arrays, guess, max_iter=max_iter)
+    sol = solve_equilibrium(arrays, guess, max_iter=int(max_iter))
     p = sol.p
     if not bool(sol.converged):
         raise convergence_error(sol.iterations, sol.residual_force, p, sol.attitude)

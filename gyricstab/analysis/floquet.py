@@ -66,13 +66,15 @@ from ..errors import (
     SlackTetherError,
 )
 from ..model.system import require_system
+from ..model.values import positive_number, real_number, relative_tolerance
 from ..theory.modes import Mode
 from ..theory.spectral import eigenvalue_resolution, sort_order
 from .linearize import linearize
 from .linmodes import linear_modes
 from .periodic import PeriodicMotion, circular_counterpart, jacobian_samples, periodic_motion
 
-__all__ = ["CHECK_TOL", "JACOBIAN_RTOL", "FloquetReport", "floquet", "floquet_point"]
+__all__ = ["CHECK_TOL", "JACOBIAN_RTOL", "MAX_JACOBIAN_SAMPLES", "MAX_MAGNUS_STEPS",
+           "FloquetReport", "floquet", "floquet_point"]
 
 #: A check passes when its error (in log units: relative error of a determinant or modulus)
 #: is at most this.
@@ -81,6 +83,14 @@ CHECK_TOL = 1e-8
 #: The relative accuracy assumed of each entry of the analytic Jacobian (FastRHS.jac is held
 #: to a complex-step differentiation of the equations of motion to 4e-13).
 JACOBIAN_RTOL = 4e-13
+
+#: The most Jacobian samples per orbit (``samples``): ten times the 1024 the automatic
+#: doubling stops at, as many as a sweep's ``[boundary]`` table scans (about 10 s).
+MAX_JACOBIAN_SAMPLES = 10_000
+
+#: The most Magnus steps per orbit (``steps``; the halving run takes twice as many): four
+#: times the 8192 the automatic doubling stops at (about 30 s).
+MAX_MAGNUS_STEPS = 32_768
 
 _METHODS = ("magnus", "DOP853", "Radau")
 _UNIT_CLUSTER = 1e-5     # multipliers this close to +1 are examined as one cluster
@@ -296,21 +306,21 @@ def floquet(system, eccentricity: float | None = None, *, motion: PeriodicMotion
     ----------
     system : TetheredSystem
     eccentricity : float, optional
-        The orbit's eccentricity (default: the system's own).
+        The orbit's eccentricity, a number ``0 <= e < 1`` (default: the system's own).
     motion : PeriodicMotion, optional
         The periodic motion, if already found (else :func:`periodic_motion` finds it).
     method : {"magnus", "DOP853", "Radau"}
         How ``Phi' = J Phi`` is integrated (module notes).
     samples : int, optional
-        Jacobian samples per orbit (default: doubled from 32 until the interpolant has
-        converged).
+        Jacobian samples per orbit, 4 to :data:`MAX_JACOBIAN_SAMPLES` (default: doubled
+        from 32 until the interpolant has converged, at most 1024).
     steps : int, optional
-        Magnus steps per orbit (default: doubled from 64 until the step-halving estimate
-        is below ``accuracy``).
+        Magnus steps per orbit, 1 to :data:`MAX_MAGNUS_STEPS` (default: doubled from 64
+        until the step-halving estimate is below ``accuracy``, at most 8192).
     accuracy : float
-        Target of the step-halving estimate of ``|mu|`` (magnus).
+        Target of the step-halving estimate of ``|mu|`` (magnus): a positive number.
     rtol : float
-        Relative tolerance of the solve_ivp methods.
+        Relative tolerance of the solve_ivp methods, in ``[4 eps, 1)``.
     **periodic_options
         Passed to :func:`periodic_motion` (``tol``, ``start``, ...).
 
@@ -320,7 +330,9 @@ def floquet(system, eccentricity: float | None = None, *, motion: PeriodicMotion
 
     Raises
     ------
-    ParameterError, ConvergenceError, SlackTetherError
+    ParameterError
+        A bad argument (checked before any work), or from :func:`periodic_motion`.
+    ConvergenceError, SlackTetherError
         From :func:`periodic_motion`.
 
     Examples
@@ -335,6 +347,15 @@ def floquet(system, eccentricity: float | None = None, *, motion: PeriodicMotion
     system = require_system(system)
     if method not in _METHODS:
         raise ParameterError("method", method, f"one of {', '.join(_METHODS)}")
+    if eccentricity is not None:
+        real_number("eccentricity", eccentricity, "a number 0 <= e < 1")
+    if motion is not None and not isinstance(motion, PeriodicMotion):
+        raise ParameterError("motion", motion, "a PeriodicMotion (from gs.periodic_motion) "
+                             "or None")
+    _check_count("samples", samples, 4, MAX_JACOBIAN_SAMPLES)
+    _check_count("steps", steps, 1, MAX_MAGNUS_STEPS)
+    positive_number("accuracy", accuracy, "-")
+    relative_tolerance("rtol", rtol)
     start = time.process_time()
     if motion is None:
         motion = periodic_motion(system, eccentricity, **periodic_options)
@@ -407,6 +428,15 @@ def floquet(system, eccentricity: float | None = None, *, motion: PeriodicMotion
         steps=int(steps_used), label_overlap=float(label_overlap),
         timings={"periodic_motion_s": t_motion, "monodromy_s": t_mono, "total_s": total},
     )
+
+
+def _check_count(name: str, value, lo: int, hi: int) -> None:
+    """None, or an integer from ``lo`` to ``hi`` (not a boolean)."""
+    if value is None:
+        return
+    if isinstance(value, bool) or not isinstance(value, int | np.integer) \
+            or not lo <= value <= hi:
+        raise ParameterError(name, value, f"an integer from {lo} to {hi}, or None")
 
 
 def _interpolant(motion: PeriodicMotion, samples):

@@ -26,19 +26,27 @@ Examples
 from __future__ import annotations
 
 import math
+import numbers
 from dataclasses import dataclass
 
 import numpy as np
 
+from ..errors import ParameterError
 from ..model.system import require_system
 from ..theory.stability import assess
 from .boundary import nearest_crossings
 from .crossings import Crossing
 from .linearize import linearize
-from .parameters import margin_parameters, parameter
+from .parameters import Parameter, margin_parameters, parameter
 from .sensitivity import Sensitivity, least_damped, sensitivities
 
-__all__ = ["Margin", "MarginsReport", "margins"]
+__all__ = ["MAX_SPAN", "Margin", "MarginsReport", "margins"]
+
+#: The widest search (``span``): each side to a millionth and a million times the design.
+#: Far beyond any design margin, and with the design's values within the documented range
+#: (:data:`~gyricstab.model.values.MAX_MAGNITUDE`) the searched values stay finite; a span of
+#: 1e300 went beyond that range and reported a wrong edge of validity.
+MAX_SPAN = 1e6
 
 
 @dataclass(frozen=True)
@@ -310,19 +318,20 @@ def margins(system, paths=None, *, span: float = 10.0, samples: int = 8, modes: 
     ----------
     system : TetheredSystem
         The design (it must have an equilibrium).
-    paths : sequence of str or Parameter, optional
+    paths : str, Parameter, or sequence of them, optional
         The parameters: paths of :mod:`gyricstab.model.paths` or derived names of
         :func:`~gyricstab.analysis.parameters.parameter` (``P1-tethers.stiffness``,
-        ``body.I2``, ...), each as a factor on the design's value(s).  Default:
-        :func:`~gyricstab.analysis.parameters.margin_parameters`.
+        ``body.I2``, ...), each as a factor on the design's value(s); a single path is one
+        parameter.  Default: :func:`~gyricstab.analysis.parameters.margin_parameters`.
     span : float
-        Each side is searched to ``1/span`` and ``span`` times the design's value.
+        Each side is searched to ``1/span`` and ``span`` times the design's value:
+        ``1 < span <= MAX_SPAN`` (:data:`MAX_SPAN`, 1e6).
     samples : int
-        Scan steps per side.
+        Scan steps per side (2 to 10000).
     modes : int
-        How many of the least damped modes get sensitivities (0: none).
+        How many of the least damped modes get sensitivities: an integer >= 0 (0: none).
     rtol : float
-        Of the critical values.
+        Of the critical values, in ``[4 eps, 1)``.
 
     Returns
     -------
@@ -350,6 +359,20 @@ def margins(system, paths=None, *, span: float = 10.0, samples: int = 8, modes: 
     ('roll', True)
     """
     system = require_system(system)
+    # NaN fails the comparison too; an int beyond the float range is too large
+    if (isinstance(span, bool | np.bool_) or not isinstance(span, numbers.Real)
+            or not 1.0 < min(span, 2 * MAX_SPAN) <= MAX_SPAN):
+        raise ParameterError("span", span, f"a number 1 < span <= {MAX_SPAN:g}")
+    if isinstance(modes, bool) or not (isinstance(modes, int | np.integer) and modes >= 0):
+        raise ParameterError("modes", modes, "an integer >= 0 (0: no sensitivities)")
+    modes = int(modes)
+    if isinstance(paths, str | Parameter):
+        paths = [paths]
+    elif paths is not None:
+        try:
+            paths = list(paths)
+        except TypeError:
+            raise ParameterError("paths", paths, "a parameter path, or a list of them") from None
     params = (margin_parameters(system) if paths is None
               else [parameter(system, p, relative=True) for p in paths])
     lin = linearize(system)

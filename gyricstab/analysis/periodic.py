@@ -77,6 +77,7 @@ from ..core.kinematics import coordinates_from_states
 from ..core.variational import TrigInterpolant, balancing, magnus_monodromy
 from ..errors import ConvergenceError, ParameterError, SlackTetherError
 from ..model.system import require_system
+from ..model.values import real_number
 from .equilibrium import equilibrium as solve_equilibrium
 from .simresult import motion_columns
 
@@ -133,10 +134,7 @@ def check_eccentricity(system, eccentricity=None):
     500000
     """
     if eccentricity is not None:
-        try:
-            e = float(eccentricity)
-        except (TypeError, ValueError):
-            raise ParameterError("eccentricity", eccentricity, "a number 0 <= e < 1") from None
+        e = real_number("eccentricity", eccentricity, "a number 0 <= e < 1")  # no "0.1"
         if not (math.isfinite(e) and 0.0 <= e < 1.0):
             raise ParameterError("eccentricity", eccentricity, "0 <= e < 1 (a closed orbit)")
         if e != system.orbit.eccentricity:

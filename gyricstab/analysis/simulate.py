@@ -74,7 +74,7 @@ from ..core.kinematics import coordinates_from_states, state_from_coordinates
 from ..core.tethers import tether_forces
 from ..errors import ParameterError
 from ..model.system import require_system
-from ..model.values import positive_number
+from ..model.values import real_number, relative_tolerance
 from .equilibrium import equilibrium as solve_equilibrium
 from .linearize import linearize
 from .linmodes import linear_modes, mode_initial_state
@@ -216,7 +216,9 @@ def simulate(
     initial : dict, optional
         Perturbation by coordinate name: ``theta1 .. theta3`` [rad], ``p1_x .. p2_z`` [m]
         and the rates ``theta1_dot .. p2_z_dot`` [rad/s, m/s] (Euler-angle rates, end-mass
-        rates seen in F_R).  Added to the equilibrium.
+        rates seen in F_R).  Added to the equilibrium.  A mapping (name -> value); each
+        value a finite real number of magnitude at most
+        :data:`~gyricstab.model.values.MAX_MAGNITUDE`.
     mode, amplitude : int, float, optional
         Also start along the linear mode ``mode`` (index into the eigenvalues of
         :func:`gyricstab.analysis.linearize.linearize`, see
@@ -229,7 +231,7 @@ def simulate(
         A :func:`scipy.integrate.solve_ivp` method; ``"Radau"`` or ``"BDF"`` (implicit) for
         realistic (stiff) tethers.
     rtol : float
-        Relative tolerance.
+        Relative tolerance, in ``[4 eps, 1)`` (:data:`~gyricstab.model.values.MIN_RTOL`).
     atol : float or array (18,), optional
         Absolute tolerance on Y; by default ``rtol`` times the natural scale of each
         component (module notes).
@@ -238,15 +240,18 @@ def simulate(
     t_eval : array, optional
         Output times [s]; else ``samples_per_orbit`` evenly spaced samples per orbit.
     samples_per_orbit : int
+        Output samples per orbit without ``t_eval`` (an integer >= 1, not a boolean).
     tension_only : bool
-        Tension-only tethers that go slack (default); ``False``: two-sided springs.
+        Tension-only tethers that go slack (default); ``False``: two-sided springs.  True
+        or False only.
     jacobian : {"analytic", "fd"}
         The analytic Jacobian, or solve_ivp's finite differences (for comparisons).
     euler_limit : float
-        Stop (``status`` 1) when ``|theta2|`` reaches it [rad].
+        Stop (``status`` 1) when ``|theta2|`` reaches it [rad]: ``0 < euler_limit < pi/2``
+        (the 1-2-3 Euler angles are singular at ``theta2 = +-pi/2``).
     max_switches : int
         Most slack/taut transitions allowed (guards against chattering; more stop the
-        integration with ``status`` 2).
+        integration with ``status`` 2): an integer >= 0.
     max_evaluations : int, optional
         Most right-hand-side evaluations (default :data:`MAX_EVALUATIONS` plus
         :data:`MAX_EVALUATIONS_PER_ORBIT` per orbit of the span); more stop the integration
@@ -293,6 +298,17 @@ def simulate(
     system = require_system(system)
     duration = _checked_span(system, duration, orbits, method, jacobian, rtol,
                              samples_per_orbit, t_eval)
+    if not isinstance(tension_only, bool | np.bool_):
+        raise ParameterError("tension_only", tension_only, "True or False")
+    tension_only = bool(tension_only)
+    euler = real_number("euler_limit", euler_limit, "an angle 0 < euler_limit < pi/2 [rad]")
+    if not 0.0 < euler < math.pi / 2:
+        raise ParameterError("euler_limit", euler_limit, "an angle 0 < euler_limit < pi/2 "
+                             "[rad] (the 1-2-3 Euler angles are singular at theta2 = +-pi/2)")
+    euler_limit = euler
+    if isinstance(max_switches, bool) or not (
+            isinstance(max_switches, int | np.integer) and max_switches >= 0):
+        raise ParameterError("max_switches", max_switches, "an integer >= 0")
     if formulation not in _FORMULATIONS:
         raise ParameterError("formulation", formulation, "'absolute' or 'deviation'")
     if max_evaluations is not None and (isinstance(max_evaluations, bool) or not (
@@ -487,7 +503,7 @@ def _checked_span(system, duration, orbits, method, jacobian, rtol, samples_per_
         raise ParameterError("method", method, f"one of {', '.join(_METHODS)}")
     if jacobian not in ("analytic", "fd"):
         raise ParameterError("jacobian", jacobian, "'analytic' or 'fd'")
-    positive_number("rtol", rtol, "-")
+    relative_tolerance("rtol", rtol)
     period = 2.0 * math.pi / system.orbit.mean_motion
     if (duration is None) == (orbits is None):
         raise ParameterError("duration", {"duration": duration, "orbits": orbits},
@@ -498,8 +514,10 @@ def _checked_span(system, duration, orbits, method, jacobian, rtol, samples_per_
         duration = float(orbits) * period
     if not (isinstance(duration, int | float) and math.isfinite(duration) and duration > 0):
         raise ParameterError("duration", duration, "a positive time span [s]")
-    if not (isinstance(samples_per_orbit, int) and samples_per_orbit >= 1):
+    if isinstance(samples_per_orbit, bool) or not (
+            isinstance(samples_per_orbit, int | np.integer) and samples_per_orbit >= 1):
         raise ParameterError("samples_per_orbit", samples_per_orbit, "a positive integer")
+    samples_per_orbit = int(samples_per_orbit)
     count = duration / period * samples_per_orbit + 1
     if t_eval is None and count > MAX_SAMPLES:  # refused before any work, not a MemoryError
         name, value = ("orbits", orbits) if orbits is not None else ("duration", duration)
@@ -525,17 +543,19 @@ def _perturbation_from(initial, mode, amplitude, system, lin, rate) -> np.ndarra
                                  "'mode'")
         _check_small(modes[mode], mode, float(amplitude), lin)
         x0 += mode_initial_state(modes[mode], float(amplitude), rate)
-    if initial:
-        for name, value in dict(initial).items():
+    if initial is not None:
+        try:
+            pairs = dict(initial) if not isinstance(initial, str | bytes) else None
+        except (TypeError, ValueError):
+            pairs = None
+        if pairs is None:
+            raise ParameterError("initial", initial, "a mapping of coordinate names to "
+                                 "numbers, e.g. {'theta1': 0.01}")
+        for name, value in pairs.items():
             if name not in STATE_NAMES:
                 raise ParameterError(f"initial[{name!r}]", value,
                                      f"a coordinate name among {', '.join(STATE_NAMES)}")
-            try:
-                val = float(value)
-            except (TypeError, ValueError):
-                raise ParameterError(f"initial[{name!r}]", value, "a number") from None
-            if not math.isfinite(val):
-                raise ParameterError(f"initial[{name!r}]", value, "a finite number")
+            val = real_number(f"initial[{name!r}]", value, "a number [rad, m, rad/s or m/s]")
             x0[STATE_NAMES.index(name)] += val
     return x0
 

@@ -441,10 +441,23 @@ class TetheredSystem:
         ``header`` is written as comment lines at the top; a file is replaced atomically
         (:func:`gyricstab.model.tables.write_system`).
 
+        Parameters
+        ----------
+        path : str or os.PathLike, optional
+            The file to write: a new or existing file (not a directory) in an existing
+            folder.
+        header : str, optional
+
         Returns
         -------
         str or None
             The text when no ``path`` is given; else None (the file is written).
+
+        Raises
+        ------
+        ParameterError
+            ``path`` is not a file path, is a directory, is in a folder that does not
+            exist, or cannot be written (the message names the path and says why).
 
         Examples
         --------
@@ -459,7 +472,22 @@ class TetheredSystem:
         """
         if path is None:
             return system_toml(self, header)
-        write_system(self, path, header=header)
+        import os
+
+        from .files import check_path
+
+        check_path(path)
+        where = os.path.dirname(os.fspath(path)) or os.curdir
+        if os.path.isdir(path):
+            raise ParameterError("path", str(path), "a file to write, not a directory")
+        if not os.path.isdir(where):
+            raise ParameterError("path", str(path), f"a file in an existing folder "
+                                 f"({where!r} is not a folder)")
+        try:
+            write_system(self, path, header=header)
+        except OSError as err:
+            raise ParameterError("path", str(path), f"a file the system can write "
+                                 f"({err.strerror or err})") from None
         return None
 
     # -- parameter paths (the language is gyricstab.model.paths) --------------------------

@@ -51,18 +51,23 @@ from ..errors import ParameterError
 __all__ = [
     "MAX_MAGNITUDE",
     "MAX_NAME_LENGTH",
+    "MIN_RTOL",
     "describe",
     "is_vector",
     "name_string",
     "nonnegative_number",
     "positive_number",
     "real_number",
+    "relative_tolerance",
     "tether_name",
     "vector3",
 ]
 
 #: The largest magnitude of a number in a system [SI units]: the documented finite range.
 MAX_MAGNITUDE = 1e30
+#: The smallest relative tolerance of a solve, ``4 eps``: below it a step cannot be told
+#: from rounding (``rtol = 1e-300`` ended a simulation in NaN states).
+MIN_RTOL = 4 * 2.0**-52
 #: The longest name (of a system, of a tether) [characters].
 MAX_NAME_LENGTH = 256
 
@@ -173,6 +178,25 @@ def nonnegative_number(field: str, value: Any, unit: str) -> float:
     expected = f"a non-negative number [{unit}]"
     x = real_number(field, value, expected)
     if x < 0.0:
+        raise ParameterError(field, value, expected)
+    return x
+
+
+def relative_tolerance(field: str, value: Any) -> float:
+    """``value`` as a float: a relative tolerance in ``[4 eps, 1)`` (:data:`MIN_RTOL`).
+
+    Examples
+    --------
+    >>> relative_tolerance("rtol", 1e-9)
+    1e-09
+    >>> relative_tolerance("rtol", 10.0)
+    Traceback (most recent call last):
+    ...
+    gyricstab.errors.ParameterError: rtol = 10.0: expected a relative tolerance in [4 eps, 1)
+    """
+    expected = "a relative tolerance in [4 eps, 1)"
+    x = real_number(field, value, expected)
+    if not MIN_RTOL <= x < 1.0:
         raise ParameterError(field, value, expected)
     return x
 
