@@ -300,3 +300,55 @@ def test_a_real_part_below_resolution_says_so_in_the_report():
         assert abs(m.growth_rate) < m.resolution  # what is reported is below it, too
     tether = [m for m in r.modes if m.growth_source == "dense"]
     assert tether and all(abs(m.growth_rate) > m.resolution for m in tether)
+
+
+# -- weakly damped modes next to heavily damped tethers ---------------------------------------
+def mp_eigenvalues(Km, Gm, Dm, dps=40) -> np.ndarray:
+    """The eigenvalues of the mass-normalized state matrix, the double matrices taken as
+    exact, at ``dps`` digits."""
+    with mp.workdps(dps):
+        E = mp.eig(mp.matrix(normalized_state_matrix(Km, Gm, Dm).tolist()), left=False,
+                   right=False)
+        return np.array([complex(e) for e in E])
+
+
+HEAVY = {  # heavily damped soft tethers in low orbit: the tether modes overdamped
+    "EA 1e3, d 1e4, 2000 kg": dict(EA=1e3, damping=1e4, end_mass=2000.0),
+    "EA 1e4, d 1e4": dict(EA=1e4, damping=1e4),
+    "EA 1e4, d 3e3": dict(EA=1e4, damping=3e3),
+    "EA 1e5, d 1e3 (first order holds)": dict(EA=1e5, damping=1e3),
+}
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", list(HEAVY))
+def test_decay_rates_below_resolution_match_40_digits_where_the_tethers_are_heavily_damped(name):
+    """The attitude modes' real parts are below the dense solver's resolution and were taken
+    from first-order perturbation in the damping on the undamped modes, which fails where the
+    tethers the attitude couples to are overdamped (the slowest decay 45 times too fast on
+    the first design, unflagged; 1.44 and 1.04 times on the next two). Refined by the
+    pencil's Rayleigh quotient on each mode's
+    damped vector, every decay rate matches the 40-digit eigenvalues to 1e-6 of itself, in
+    assess and in a sweep's batched rows."""
+    system = gs.plate_antenna(length=120.0, width=80.0, altitude=500e3, **HEAVY[name])
+    lin = gs.linearize(system)
+    Km, Gm, Dm = normalized(lin)
+    exact = mp_eigenvalues(Km, Gm, Dm)
+    report = assess(lin)
+    refined = 0
+    for mode in report.modes:
+        if mode.frequency <= 0:
+            continue
+        ref = exact[np.argmin(np.abs(exact - complex(mode.growth_rate, mode.frequency)))]
+        if mode.growth_source == "perturbation":
+            assert abs(mode.growth_rate - ref.real) <= 1e-6 * abs(ref.real), (mode, ref)
+            refined += 1
+        else:  # a dense real part, within its resolution
+            assert mode.growth_source == "dense", mode
+            assert abs(mode.growth_rate - ref.real) <= mode.resolution, (mode, ref)
+    assert refined >= 1  # (the first design: its slowest, roll)
+    df = gs.sweep(system, {"orbit.altitude": [500e3]}, workers=1, progress=False)
+    assert df.attrs["fallback_rows"] == ()
+    assert df["max_real_rad_s"][0] == pytest.approx(report.max_real, rel=1e-6)
+    zeta = min(m.damping_ratio for m in report.modes)
+    assert df["min_damping_ratio"][0] == pytest.approx(zeta, rel=1e-6)

@@ -23,6 +23,7 @@ from __future__ import annotations
 import numpy as np
 
 from gyricstab.theory.spectral import (
+    CLUSTER_GAP,
     NOISE_MARGIN,
     PERVASIVE_MARGIN,
     PRECISION_BAND,
@@ -36,9 +37,11 @@ from gyricstab.theory.spectral import (
     coupled_blocks,
     eigenvalue_resolution,
     first_order_growth,
+    gap_to_others,
     inertia_counts,
     inverse_iteration,
     normalized_state_matrix,
+    pencil_rayleigh,
     precision_notes,
     resolution_cap,
     resolution_from_condition,
@@ -361,10 +364,7 @@ def _near_axis(Km, Gm, Dm, A, w, normA, norm_K, rows, cols, band, growth,
     n = Km.shape[-1]
     lam = w[rows, cols]
     # the nearest other eigenvalue (its conjugate apart): a cluster is left to the analysis
-    gap = np.abs(w[rows] - lam[:, None])
-    gap[np.arange(len(rows)), cols] = np.inf
-    gap[np.abs(w[rows] - np.conj(lam)[:, None]) == 0] = np.inf
-    gap = gap.min(-1)
+    gap = gap_to_others(w[rows], cols)
     floor = resolution_from_condition(normA[rows], 1.0)  # kappa = 1
     cap = resolution_cap(normA[rows])
     start = _start_vector(n, len(rows))
@@ -376,10 +376,12 @@ def _near_axis(Km, Gm, Dm, A, w, normA, norm_K, rows, cols, band, growth,
     res = floor.copy()
     groups, group_of = grouping  # the coordinate group of each mode (aligned designs: two)
     some = np.nonzero(~deep)[0]
+    vec = np.full((len(rows), n), np.nan + 0j)  # the damped modes found (displacements)
     if len(some):
         x, y = _in_groups(groups, group_of[some], _damped_iteration, (Km, Gm, Dm),
                           rows[some], (lam[some] + floor[some] * (1 + 1j), start[some]), 2 * n)
         kappa[some] = condition_numbers(x, y)
+        vec[some] = x[:, :n]
         with np.errstate(all="ignore"):
             res[some] = np.minimum(resolution_from_condition(normA[rows[some]], kappa[some]),
                                    cap[some])
@@ -438,13 +440,26 @@ def _near_axis(Km, Gm, Dm, A, w, normA, norm_K, rows, cols, band, growth,
             missed[wm] = axis_damping_margin(Km[rows[wm]], Gm[rows[wm]], Dm[rows[wm]],
                                              om[wm]) <= MISSED_CERTAIN
     # inverse iteration mixes in other modes by ~res/gap: keep clear of clusters
-    clustered = gap <= 1e3 * np.maximum(res, floor)
+    clustered = gap <= CLUSTER_GAP * np.maximum(res, floor)
     usable = ~resolved & damped & (om > 0) & (np.abs(fo.growth) <= 10.0 * res)
     bad = ~np.isfinite(kappa) | clustered | ~(resolved | usable | missed)
     undecided[rows[bad]] = True
     with np.errstate(invalid="ignore"):
         value = np.where(resolved, re, np.where(missed, 0.0, fo.growth))
     pick = ~bad
+    # a usable estimate refined to all orders in the damping on the mode's damped vector, as
+    # assess refines it (spectral.pencil_rayleigh; the clusters are not usable here)
+    refine = np.nonzero(pick & ~resolved & ~missed & (om > 0))[0]
+    if len(refine):
+        need = refine[np.isnan(vec[refine, 0])]
+        if len(need):
+            x, _ = _in_groups(groups, group_of[need], _damped_iteration, (Km, Gm, Dm),
+                              rows[need], (lam[need] + floor[need] * (1 + 1j), start[need]),
+                              2 * n)
+            vec[need] = x[:, :n]
+        rr = rows[refine]
+        q = pencil_rayleigh(vec[refine], Km[rr], Gm[rr], Dm[rr], lam[refine]).real
+        value[refine] = np.where(np.isfinite(q), q, value[refine])
     growth[rows[pick], cols[pick]] = value[pick]
     # the conjugate partner gets the same growth rate
     partner = np.argmin(np.abs(w[rows] - np.conj(lam)[:, None]), -1)

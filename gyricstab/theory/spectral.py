@@ -70,6 +70,7 @@ import numpy as np
 import scipy.linalg as sla
 
 __all__ = [
+    "CLUSTER_GAP",
     "CROSS_CHECK_BAND",
     "NOISE_MARGIN",
     "PERVASIVE_MARGIN",
@@ -95,6 +96,7 @@ __all__ = [
     "eigenvalue_resolution",
     "eigenvalue_verdict",
     "first_order_growth",
+    "gap_to_others",
     "inertia_counts",
     "inverse_iteration",
     "krein_energy",
@@ -103,6 +105,7 @@ __all__ = [
     "min_damping_ratio",
     "normalized_state_matrix",
     "null_split",
+    "pencil_rayleigh",
     "precision_notes",
     "quadratic_pencil",
     "resolution_cap",
@@ -1001,6 +1004,80 @@ def first_order_growth(vectors, gyric, damping, frequency) -> FirstOrder:
     with np.errstate(all="ignore"):
         growth = -om * uDu / energy
     return FirstOrder(growth, uDu, energy)
+
+
+#: A near-axis eigenvalue nearer another one than ``CLUSTER_GAP`` times its resolution is
+#: taken as in a cluster (its dense eigenvector is then a mix of the cluster's).
+CLUSTER_GAP = 1e3
+
+
+def gap_to_others(w, cols) -> np.ndarray:
+    """The distance of eigenvalue ``w[k, cols[k]]`` to the nearest other eigenvalue of its
+    row ``w[k]`` (its exact conjugate apart), for stacks ``w (k, N)``, ``cols (k,)``.
+
+    Examples
+    --------
+    >>> gap_to_others(np.array([[1j, -1j, 1.1j]]), np.array([0])).round(12).tolist()
+    [0.1]
+    """
+    w = np.asarray(w)
+    k = np.arange(len(cols))
+    lam = w[k, cols]
+    gap = np.abs(w - lam[:, None])
+    gap[k, cols] = np.inf
+    gap[np.abs(w - np.conj(lam)[:, None]) == 0] = np.inf
+    return gap.min(-1)
+
+
+def pencil_rayleigh(vectors, stiffness, gyric, damping, near) -> np.ndarray:
+    """The eigenvalue nearest ``near`` that an eigenvector of the damped pencil gives:
+    the root of ``m s^2 + (g + d) s + k = 0``, ``m = x^H x``, ``g = x^H Gm x``, ``d = x^H Dm
+    x``, ``k = x^H Km x`` (``x^H Q(s) x = 0`` at the eigenvalue).
+
+    For a simple eigenvalue this holds to all orders in the damping, and its error is second
+    order in the vector's: the pencil is Hermitian on the axis, so left and right vectors of a
+    weakly damped mode differ by the damping.  Its real part comes from ``d`` (``Dm >= 0``:
+    a sum of non-negative terms, to its own relative accuracy), so a weakly damped mode's
+    decay rate is found to many digits where the dense eigenvalue's real part is below its
+    resolution -- including where the damping is strong on other modes and first-order
+    perturbation (:func:`first_order_growth`) fails (docs/accuracy.md).  The smaller root
+    is taken from the larger by Vieta's rule (no cancellation in its real part).
+
+    Parameters
+    ----------
+    vectors : array (k, n) complex
+        Eigenvectors (their displacement part, mass-normalized coordinates).
+    stiffness, gyric, damping : array (k, n, n)
+        ``Km``, ``Gm``, ``Dm``.
+    near : array (k,) complex
+        The eigenvalue each vector belongs to (the root nearest it is returned).
+
+    Returns
+    -------
+    numpy.ndarray (k,) complex
+
+    Examples
+    --------
+    >>> K, G, D = np.array([[[4.0]]]), np.zeros((1, 1, 1)), np.array([[[1e-9]]])
+    >>> s = pencil_rayleigh(np.ones((1, 1), dtype=complex), K, G, D, np.array([2j]))
+    >>> float(s[0].real), round(float(s[0].imag), 12)      # -d / 2, sqrt(4 - d^2 / 4)
+    (-5e-10, 2.0)
+    """
+    x = np.asarray(vectors, dtype=complex)
+    xc = np.conj(x)
+
+    def form(A):
+        return np.einsum("ki,kij,kj->k", xc, np.asarray(A, dtype=float), x)
+
+    m = np.real(np.einsum("ki,ki->k", xc, x))
+    b = 1j * np.imag(form(gyric)) + np.real(form(damping))
+    c = np.real(form(stiffness))
+    with np.errstate(all="ignore"):
+        disc = np.sqrt(b * b - 4.0 * m * c + 0j)
+        plus, minus = -b + disc, -b - disc
+        big = np.where(np.abs(plus) >= np.abs(minus), plus, minus) / (2.0 * m)
+        small = (c / m) / big
+        return np.where(np.abs(big - near) <= np.abs(small - near), big, small)
 
 
 def cluster_growth(V, damping, krein: np.ndarray, frequency: float):

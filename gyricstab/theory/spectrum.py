@@ -27,12 +27,15 @@ from dataclasses import dataclass
 import numpy as np
 
 from gyricstab.theory.spectral import (
+    CLUSTER_GAP,
     ZERO_RTOL,
     block_eigh,
     cross_check_bounds,
     eigenvalue_resolution,
+    gap_to_others,
     inertia_counts,
     normalized_state_matrix,
+    pencil_rayleigh,
     quadratic_pencil,
     sort_order,
     zero_eigenvalues,
@@ -151,7 +154,7 @@ def analyse_stack(Km, Gm, Dm, rtol: float = ZERO_RTOL, gyric_zero=None,
         None, :, None], order[:, None, :]]
     lam, pert, krein, defect, valid = _expanded(und)
     match = match_estimates(w, res, lam, valid)
-    rates = _rates(w, res, match, lam, pert, krein, defect, Km, Gm, Dm)
+    rates = _rates(w, X, res, match, lam, pert, krein, defect, Km, Gm, Dm)
     growth, source, pvalue, agrees, on_axis, defective, kr = rates
 
     ev_verdict = np.where(np.any(growth > 0, -1), "unstable",
@@ -269,8 +272,10 @@ def match_estimates(w, res, est, valid) -> np.ndarray:
     return match
 
 
-def _rates(w, res, match, lam, pert, krein, defect, Km, Gm, Dm):
-    """The dense real part where resolved; else the estimate's; else 0 (unresolved)."""
+def _rates(w, X, res, match, lam, pert, krein, defect, Km, Gm, Dm):
+    """The dense real part where resolved; else the estimate's (for a simple oscillatory
+    mode refined to all orders in the damping on its dense eigenvector ``X``:
+    :func:`~gyricstab.theory.spectral.pencil_rayleigh`); else 0 (unresolved)."""
     have = match >= 0
     mi = np.where(have, match, 0)
     e_lam = np.take_along_axis(lam, mi, -1)
@@ -280,6 +285,16 @@ def _rates(w, res, match, lam, pert, krein, defect, Km, Gm, Dm):
     p = np.where(e_pert, e_lam.real, np.nan)
     resolved = np.abs(w.real) > res
     est_growth = np.where(e_pert, e_lam.real, 0.0)
+    # first-order perturbation fails where the damping is strong on modes the weakly damped
+    # one couples to (heavily damped tethers: 45-fold in low orbit); its own vector does not
+    pp, jj = np.nonzero(~resolved & e_pert & (w.imag != 0))
+    if len(pp):
+        alone = gap_to_others(w[pp], jj) > CLUSTER_GAP * res[pp, jj]
+        pp, jj = pp[alone], jj[alone]
+        n = Km.shape[-1]
+        q = pencil_rayleigh(X[pp, :n, jj], Km[pp], Gm[pp], Dm[pp], w[pp, jj]).real
+        ok = np.isfinite(q)
+        est_growth[pp[ok], jj[ok]] = q[ok]
     growth = np.where(resolved, w.real, np.where(have, est_growth, 0.0))
     source = np.where(resolved, 0, np.where(have, np.where(e_pert, 1, 2), 3))
     with np.errstate(invalid="ignore"):
