@@ -23,6 +23,7 @@ import dataclasses
 import functools
 
 import numpy as np
+import pandas as pd
 import pytest
 import scipy.linalg as sla
 from independent_model import IndependentModel, extended_precision_eigenvalues, log_rotation
@@ -630,3 +631,21 @@ def test_analyze_reports_the_attitude_in_degrees(tmp_path, capsys):
     doc = json.loads(capsys.readouterr().out)
     np.testing.assert_allclose(doc["equilibrium"]["attitude_deg"],
                                random_case(SEEDS[0]).eq.attitude_deg, rtol=1e-15)
+
+
+def test_a_sweep_does_not_depend_on_its_chunks_where_the_continuation_runs():
+    """A random asymmetric design (an independent review's, tests/data/conv_design.toml) over
+    orbit rate x stiffness: members the relative solve's stiffness continuation takes over
+    ran as many stages as the softest member of their batch needed, so whether one converged
+    depended on the points it shared a chunk with (two points converged in a chunk of 36 and
+    not alone, to an extreme equilibrium). Each member now runs its own stages: the frame is
+    the same, bit for bit, for chunks of 36 and of 1."""
+    from pathlib import Path
+
+    system = gs.load_system(Path(__file__).parent / "data" / "conv_design.toml")
+    axes = {"orbit.rate": [0.5, 0.8, 1.1, 1.4, 1.7, 2.0],
+            "tethers.stiffness": [7545.58, 18953.6, 47609.4, 119589.0, 300395.0, 754558.0]}
+    together = gs.sweep(system, axes, workers=1, progress=False)
+    alone = gs.sweep(system, axes, workers=1, chunk_size=1, progress=False)
+    pd.testing.assert_frame_equal(together, alone, check_exact=True)
+    assert set(together["status"]) == {"ok", "error", "no_equilibrium"}

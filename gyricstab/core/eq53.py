@@ -1057,16 +1057,27 @@ def _robust_newton(arrays, it: _Iterate, pinned, pin_value, i_scale, f_scale, *,
     strain = fsc / np.maximum(k_sum.min(-1) * lmax, np.finfo(float).tiny)
     factor = np.minimum(1.0, strain / soft_strain)
     total = its[bad].copy()
-    while True:
-        stage = dataclasses.replace(a, k=a.k * factor[:, None],
-                                    pp_k=np.asarray(a.pp_k) * factor)
-        final = bool(np.all(factor >= 1.0))
-        it_s, conv_s = _newton(stage, sub, pin, pv, isc, fsc, max_iter=max_iter - budget,
-                               ftol=ftol if final else 1e-9, atol=atol if final else 1e-9)
-        total += it_s
-        if final:
-            break
-        factor = np.minimum(1.0, factor * ratio)
+    conv_s = np.zeros(len(bad), dtype=bool)
+    # each member's own stages (factor, factor * ratio, ... up to 1, then its final one),
+    # whatever the others': a member's solve does not depend on the batch it is in
+    active = np.arange(len(bad))
+    while len(active):
+        final = factor[active] >= 1.0
+        for part, last in ((active[final], True), (active[~final], False)):
+            if not len(part):
+                continue
+            st = a.take(part)
+            stage = dataclasses.replace(st, k=st.k * factor[part, None],
+                                        pp_k=np.asarray(st.pp_k) * factor[part])
+            one = _Iterate(sub.theta[part], sub.p_hi[part], sub.p_lo[part])
+            it_s, c_s = _newton(stage, one, pin[part], pv[part], isc[part], fsc[part],
+                                max_iter=max_iter - budget, ftol=ftol if last else 1e-9,
+                                atol=atol if last else 1e-9)
+            sub.theta[part], sub.p_hi[part], sub.p_lo[part] = one.theta, one.p_hi, one.p_lo
+            total[part] += it_s
+            conv_s[part] = c_s
+        active = active[~final]
+        factor[active] = np.minimum(1.0, factor[active] * ratio)
     it.theta[bad], it.p_hi[bad], it.p_lo[bad] = sub.theta, sub.p_hi, sub.p_lo
     its, conv = its.copy(), conv.copy()
     its[bad], conv[bad] = total, conv_s
