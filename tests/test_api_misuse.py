@@ -471,3 +471,21 @@ def test_to_toml_refuses_a_path_it_cannot_write(plate, tmp_path, where, words):
 @pytest.mark.parametrize("e", ["0.1", True])
 def test_periodic_motion_refuses_an_eccentricity_that_is_not_a_number(plate, e):
     refused(lambda: gs.periodic_motion(plate, e), "eccentricity", "a number 0 <= e < 1")
+
+
+@pytest.mark.parametrize("name", ["   ", " "])
+def test_a_tether_name_of_only_spaces_is_refused(name):
+    from gyricstab.model.system import Tether
+
+    refused(lambda: Tether("body", "P1", length=300.0, stiffness=1e4, damping=1.0,
+                           attach=(0.0, 0.0, 0.0), name=name),
+            "name", "a name with a visible character")
+
+
+def test_a_deviation_run_from_the_equilibrium_itself_is_refused_not_a_nan_failure(plate):
+    """Its default atol scales with the starting perturbation: with none it underflowed and
+    Radau failed with numpy's "array must not contain infs or NaNs"."""
+    refused(lambda: gs.simulate(plate, orbits=0.1, formulation="deviation"), "formulation",
+            "a start off the equilibrium (initial or mode), or an explicit atol")
+    run = gs.simulate(plate, orbits=0.01, formulation="deviation", initial={"theta1": 1e-6})
+    assert run.success

@@ -332,7 +332,13 @@ def simulate(
         start = y0 - reference
         start[9:12], start[3:9], start[12:18] = x0[0:3], x0[12:18], x0[3:9]  # exact
         if atol is None:
-            size = max(float(np.max(np.abs(start) / _natural_scale(n, L))), 1e-300)
+            size = float(np.max(np.abs(start) / _natural_scale(n, L)))
+            if not size > 0:  # (the tolerance underflowed, and the step with it)
+                raise ParameterError(
+                    "formulation", formulation, "a start off the equilibrium (initial or "
+                    "mode), or an explicit atol, with 'deviation': its default tolerance "
+                    "scales with the starting perturbation, and there is none; the "
+                    "'absolute' formulation simulates the equilibrium itself")
             atol = rtol * size * _natural_scale(n, L)
     else:
         model, start = rhs, y0

@@ -289,6 +289,8 @@ def tether_name(field: str, value: Any) -> str:
     name = '3': expected a name that is not an integer (tethers[3] is the tether at index 3)
     """
     name = name_string(field, value, allow_empty=False)
+    if not name.strip():  # no path or table could tell it apart
+        raise ParameterError(field, value, "a name with a visible character, not only spaces")
     if "[" in name or "]" in name:
         raise ParameterError(field, value, "a name without '[' or ']' (it is written in "
                              "parameter paths such as tethers[<name>].length)")
