@@ -444,20 +444,22 @@ def test_cli_margins_json(tmp_path):
     assert r.returncode == 2 and "orbit.nothing" in r.stderr
 
 
-def test_points_without_a_valid_model_are_error_points_not_failures():
-    """Next to the slack region of the 120 x 80 plate (soft tethers, k < ~160 w_c^2) Eq. 54's
-    mass matrix is too ill-conditioned to be told positive definite: those values read
-    ``error`` (the sweep's verdict), the changes next to them are bracketed with the reason,
-    and the divergence beyond is refined as everywhere."""
+def test_points_next_to_the_slack_region_are_assessed_and_the_loss_bracketed():
+    """Next to the slack region of the 120 x 80 plate (soft tethers, k < ~150 w_c^2) the end
+    masses hang kilometres out: Eq. 54's mass matrix is badly scaled (moments of 1e9 kg m^2
+    beside 200 kg) but positive definite, judged on its unit-diagonal form, so those values
+    are unstable designs, not errors (they were refused as "not positive definite" by a test
+    that mixed the units). The loss of equilibrium is bracketed with its reason (the tension
+    jumps: not refined), and the divergence beyond is refined as everywhere."""
     s = gs.load_system(SYSTEMS / "plate-120x80.toml")
     res = gs.boundary(s, "tethers.stiffness", (100.0, 1e6))
     refined = [c for c in res.crossings if c.refined]
     assert [c.mechanism for c in refined] == ["divergence"]
     assert refined[0].verdict_above == "asymptotically_stable"
-    errors = [c for c in res.crossings if "error" in (c.verdict_below, c.verdict_above)]
-    assert errors and all(not c.refined for c in errors)
-    assert any("no valid model" in c.note and "MatrixError" in c.note for c in errors)
-    lo = next(c.bracket[0] for c in errors if c.verdict_below == "error")
-    with pytest.raises(gs.errors.MatrixError):
-        gs.linearize(s.replace("tethers.stiffness", lo)).to_gyric()
+    lost = [c for c in res.crossings if c.mechanism == "equilibrium_lost"]
+    assert len(lost) == 1 and not lost[0].refined
+    assert (lost[0].verdict_below, lost[0].verdict_above) == ("no_equilibrium", "unstable")
+    near = gs.linearize(s.replace("tethers.stiffness", lost[0].bracket[1]))
+    assert np.abs(near.equilibrium.positions).max() > 4000.0  # [m]
+    assert gs.assess(near).verdict == "unstable"
     assert res.evaluations <= 40

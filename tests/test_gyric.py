@@ -135,3 +135,23 @@ def test_bad_coordinates():
         _sys(coordinates=["a"])
     with pytest.raises(ParameterError):
         _sys(coordinates=["a", "a"])
+
+
+def test_a_light_end_mass_beside_a_heavy_body_is_positive_definite():
+    """1e-7 kg end masses beside moments of 7e5 kg m^2: the smallest eigenvalue of M is
+    1e-7 of its largest, a zero to a tolerance relative to the largest, but the coordinates'
+    units differ. Judged on the unit-diagonal M it is positive definite (a sweep took it, assess
+    refused it); a singular M is still refused."""
+    import gyricstab as gs
+
+    tethers = tuple(gs.Tether("body", n, length=99.9999, stiffness=1e-2, attach=(0, 0, 0))
+                    for n in ("P1", "P2"))
+    s = gs.TetheredSystem(gs.Orbit(altitude=500e3), gs.RigidBody(1000.0, (6e5, 7e5, 2e5)),
+                          gs.PointMass(1e-7, (0, 0, 100.0)), gs.PointMass(1e-7, (0, 0, -100.0)),
+                          tethers)
+    verdict = gs.assess(gs.linearize(s)).verdict
+    assert verdict == gs.sweep(s, {"orbit.altitude": [500e3]}, workers=1,
+                               progress=False)["verdict"][0] == "stable"
+    M = np.array([[2.0, 2.0], [2.0, 2.0 + 1e-15]])
+    with pytest.raises(MatrixError, match="mass: not positive definite"):
+        GyricSystem(M, np.zeros((2, 2)), np.zeros((2, 2)), np.eye(2))

@@ -172,16 +172,21 @@ class GyricSystem:
         D = _symmetric_part("damping", D)
         K = _symmetric_part("stiffness", K)
 
-        ev_m = np.linalg.eigvalsh(M)
+        # judged on the unit-diagonal M (the coordinates' units differ: kg m^2 beside kg,
+        # so a light end mass is not a near-null direction of a heavy body's M)
+        diag = np.diagonal(M)
+        scale = 1.0 / np.sqrt(np.where(diag > 0, diag, 1.0))
+        ev_m = np.linalg.eigvalsh(scale[:, None] * M * scale[None, :])
         try:
             np.linalg.cholesky(M)
-            chol_ok = True
+            chol_ok = bool(np.all(diag > 0))
         except np.linalg.LinAlgError:
             chol_ok = False
         if not chol_ok or ev_m[0] <= zero_tolerance(ev_m):
             raise MatrixError(
-                f"mass: not positive definite: smallest eigenvalue {ev_m[0]:.6e} "
-                f"(largest {ev_m[-1]:.6e}, zero tolerance {float(zero_tolerance(ev_m)):.3e})"
+                f"mass: not positive definite: smallest eigenvalue {ev_m[0]:.6e} of the mass "
+                f"matrix scaled to a unit diagonal (largest {ev_m[-1]:.6e}, zero tolerance "
+                f"{float(zero_tolerance(ev_m)):.3e})"
             )
         ev_d = np.linalg.eigvalsh(D)
         if ev_d[0] < -zero_tolerance(ev_d):
