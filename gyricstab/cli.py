@@ -229,6 +229,9 @@ def _parse_perturb(items) -> dict:
         name, sep, value = item.partition("=")
         if not sep:
             raise ParameterError("--perturb", item, "NAME=VALUE, e.g. theta1=0.01")
+        if name.strip() in out:  # the last would win silently
+            raise ParameterError("--perturb", item, f"each coordinate once ({name.strip()} "
+                                 f"= {out[name.strip()]!r} given before)")
         try:
             out[name.strip()] = float(value)
         except ValueError:
@@ -709,6 +712,7 @@ def _run_boundary(args) -> int:
         raise ConfigError("--path needs --bounds LO HI (or give a SPEC.toml with a "
                           "[boundary] table and no --path)")
     _check_written([args.system], {"-o": args.output})
+    _require_kind(args.system, "system")
     system = load_system(args.system)
     along = None if args.along is None else _along_values(args.along, args.log)
     with _Working(_show_progress(args), "boundary"):
@@ -732,6 +736,7 @@ def _run_spec_boundary(args) -> int:
     if extra:
         raise ConfigError(f"{args.system}: {', '.join(extra)} apply with --path; a sweep "
                           "file's [boundary] table says what to trace")
+    _require_kind(args.system, "sweep")
     spec = load_sweep(args.system)
     b = spec.boundary
     if b is None:
@@ -750,6 +755,23 @@ def _run_spec_boundary(args) -> int:
         if not args.json:
             print(f"wrote {out}")
     return 0
+
+
+def _require_kind(path, kind: str) -> None:
+    """``boundary`` reads a system file with --path, a sweep file without: say which the
+    other kind needs (its keys would read as unknown ones)."""
+    from .model.toml import read_toml
+
+    try:
+        keys = set(read_toml(path))
+    except (GyricstabError, ValueError):
+        return  # the loader says what is wrong with it
+    if kind == "sweep" and not {"axes", "boundary"} & keys and {"orbit", "body", "preset"} & keys:
+        raise ConfigError(f"{path}: a system file: give --path P --bounds LO HI (or a sweep "
+                          "file with a [boundary] table and no --path)")
+    if kind == "system" and {"axes", "boundary"} & keys:
+        raise ConfigError(f"{path}: a sweep file: its [boundary] table is traced without "
+                          "--path and --bounds (or give a system file with them)")
 
 
 def _show_boundary(args, res, path, along):

@@ -145,3 +145,14 @@ def test_a_bad_second_spec_is_found_before_the_first_runs(capsys, tmp_path):
 def test_a_usage_error_is_one_line_exit_2(capsys, tmp_path, argv, words):
     assert words in _error(capsys, [str(a).format(tmp=tmp_path) for a in argv])
     assert not list(tmp_path.iterdir())
+
+
+@pytest.mark.parametrize("argv, words", [
+    (["boundary", SYSTEM], "a system file: give --path P --bounds LO HI"),
+    (["boundary", ROOT / "sweeps" / "rate-stiffness.toml", "--path", "tethers.length",
+      "--bounds", "1", "2"], "a sweep file: its [boundary] table is traced without --path"),
+    (["simulate", SYSTEM, "--orbits", "0.01", "--perturb", "theta1=0.1", "--perturb",
+      "theta1=0.2"], "expected each coordinate once (theta1 = 0.1 given before)"),
+])
+def test_the_wrong_kind_of_file_or_a_repeated_perturbation_is_named(capsys, argv, words):
+    assert words in _error(capsys, argv)

@@ -405,3 +405,21 @@ def test_a_preset_sweep_refuses_what_plate_antenna_refuses_before_any_work(base,
 
     with pytest.raises(ParameterError, match=words):
         sweep_plan({"length": 120.0, "width": 80.0, **base}, axes)
+
+
+def test_a_spaced_axis_of_one_value_between_two_ends_is_refused():
+    """linspace = [0.5, 2, 1] gave [0.5]: the last value dropped without a word."""
+    with pytest.raises(ParameterError, match=r"linspace\[2\] = 1: expected a count of at least "
+                                             r"2 from 0.5 to 2"):
+        axis_from_dict({"path": "orbit.rate", "linspace": [0.5, 2, 1]}, "axes[0]")
+    assert axis_from_dict({"path": "orbit.rate", "linspace": [0.5, 0.5, 1]},
+                          "axes[0]").values == (0.5,)
+
+
+def test_an_orbit_with_both_rate_and_altitude_names_them_once():
+    from gyricstab.model.io import system_from_dict
+    from gyricstab.model.tables import system_to_dict
+
+    data = system_to_dict(plate_antenna())
+    with pytest.raises(ParameterError, match=r"^orbit\.rate, altitude = \{'rate': 1\.0, "):
+        system_from_dict({**data, "orbit": {"rate": 1.0, "altitude": 5e5}})

@@ -218,6 +218,9 @@ def axis_from_dict(t: Any, where: str) -> Axis:
     for v in (first, last):
         if not isinstance(v, int | float) or isinstance(v, bool) or not _finite(v):
             raise ParameterError(f"{where}.{kind}", raw, "finite numbers [first, last, count]")
+    if num == 1 and first != last:  # the last value would be dropped silently
+        raise ParameterError(f"{where}.{kind}[2]", num, f"a count of at least 2 from {first!r} "
+                             f"to {last!r} (a count of 1 gives the first value alone)")
     first, last = float(first), float(last)  # an int beyond int64 is an object to numpy
     with np.errstate(all="ignore"):  # an overflowing step gives inf: refused by Axis
         if kind == "linspace":

@@ -105,7 +105,7 @@ class Orbit:
     def __post_init__(self) -> None:
         if (self.rate is None) == (self.altitude is None):
             raise ParameterError(
-                "orbit", {"rate": self.rate, "altitude": self.altitude},
+                "rate, altitude", {"rate": self.rate, "altitude": self.altitude},
                 "exactly one of 'rate' [rad/s] or 'altitude' [m]",
             )
         if self.rate is not None:
