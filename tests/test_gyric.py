@@ -155,3 +155,14 @@ def test_a_light_end_mass_beside_a_heavy_body_is_positive_definite():
     M = np.array([[2.0, 2.0], [2.0, 2.0 + 1e-15]])
     with pytest.raises(MatrixError, match="mass: not positive definite"):
         GyricSystem(M, np.zeros((2, 2)), np.zeros((2, 2)), np.eye(2))
+
+
+def test_an_entry_beyond_the_range_is_refused_without_overflow_warnings():
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # the symmetry test overflowed into RuntimeWarnings
+        with pytest.raises(MatrixError, match=r"mass: entry 1e\+308 at index \(0, 0\): "
+                                              r"expected entries of magnitude at most 1e\+150"):
+            GyricSystem(np.eye(2) * 1e308, np.zeros((2, 2)), np.zeros((2, 2)), np.eye(2))
+        GyricSystem(np.eye(2) * 1e100, np.zeros((2, 2)), np.zeros((2, 2)), np.eye(2))

@@ -52,6 +52,7 @@ from gyricstab.theory.spectral import (
 )
 
 __all__ = [
+    "MAX_ENTRY",
     "SYMMETRY_RTOL",
     "GyricSystem",
     "real_matrix",
@@ -59,6 +60,10 @@ __all__ = [
 
 SYMMETRY_RTOL = 1e-10
 """Largest accepted relative asymmetry ``||S - S^T||_F / ||S||_F`` (skewness for ``G``)."""
+
+MAX_ENTRY = 1e150
+"""The largest magnitude of a matrix entry: the squares and norms of the analysis stay
+finite (an entry of 1e308 overflowed in the symmetry test)."""
 
 
 def real_matrix(name: str, value, n: int | None = None, *, stack: bool = False) -> np.ndarray:
@@ -96,6 +101,10 @@ def real_matrix(name: str, value, n: int | None = None, *, stack: bool = False) 
     if not np.all(np.isfinite(a)):
         bad = tuple(int(i) for i in np.argwhere(~np.isfinite(a))[0])
         raise MatrixError(f"{name}: non-finite entry {a[bad]!r} at index {bad}")
+    if np.any(np.abs(a) > MAX_ENTRY):  # (norms and products of it would overflow)
+        bad = tuple(int(i) for i in np.argwhere(np.abs(a) > MAX_ENTRY)[0])
+        raise MatrixError(f"{name}: entry {float(a[bad])!r} at index {bad}: expected "
+                          f"entries of magnitude at most {MAX_ENTRY:g}")
     return a
 
 
