@@ -352,3 +352,30 @@ def test_decay_rates_below_resolution_match_40_digits_where_the_tethers_are_heav
     assert df["max_real_rad_s"][0] == pytest.approx(report.max_real, rel=1e-6)
     zeta = min(m.damping_ratio for m in report.modes)
     assert df["min_damping_ratio"][0] == pytest.approx(zeta, rel=1e-6)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", ["one_tether_8484", "one_tether_7373"])
+def test_decay_rates_of_modes_the_damping_barely_reaches_are_formed_without_cancellation(name):
+    """Random one-tether designs in low orbit (an independent review's): modes the damping
+    barely reaches, |Re lambda| / ||Dm|| near 1e-16, where the terms of x^H Dm x cancel. A
+    plain sum kept 2e-3 (one design) and 8e-2 (the other) of the decay rate; formed in twice
+    the precision (core.exact.dot2) every rate is within 1e-5 of the 40-digit eigenvalues
+    (what remains is the double eigenvector's own error), and a sweep's row equals assess."""
+    from pathlib import Path
+
+    system = gs.load_system(Path(__file__).parent / "data" / f"{name}.toml")
+    lin = gs.linearize(system)
+    exact = mp_eigenvalues(*normalized(lin))
+    report = assess(lin)
+    checked = 0
+    for mode in report.modes:
+        if mode.growth_source != "perturbation" or mode.frequency <= 0:
+            continue
+        ref = exact[np.argmin(np.abs(exact - complex(mode.growth_rate, mode.frequency)))]
+        assert abs(mode.growth_rate - ref.real) <= 1e-5 * abs(ref.real), (mode.label, ref)
+        checked += 1
+    assert checked >= 4
+    df = gs.sweep(system, {"orbit.altitude": [system.orbit.altitude]}, workers=1,
+                  progress=False)
+    assert df["max_real_rad_s"][0] == pytest.approx(report.max_real, rel=1e-6)

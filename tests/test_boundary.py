@@ -249,17 +249,33 @@ def test_a_tether_going_slack_is_equilibrium_lost_at_the_geometry_without_it():
 
 
 def test_an_equilibrium_lost_by_a_jump_is_reported_bracketed():
-    s = gs.load_system(SYSTEMS / "light-masses.toml")
-    res = gs.boundary(s, "tethers.length", (80.0, 150.0))
+    """Soft tethers of the 120 x 80 plate: below ~150 N/m every tether would have to push
+    (slack), above it the masses hang kilometres out. The minimum tension jumps across the
+    bracket, so the loss is bracketed, not refined, with the reason."""
+    s = gs.load_system(SYSTEMS / "plate-120x80.toml")
+    res = gs.boundary(s, "tethers.stiffness", (100.0, 300.0))
     (c,) = res.crossings
     assert not c.refined and c.status == "bracketed" and c.mechanism == "equilibrium_lost"
     lo, hi = c.bracket
-    assert lo < hi and (hi - lo) < 1e-3 * (150.0 - 80.0)
-    assert verdict(s.replace("tethers.length", lo)) == c.verdict_below == "unstable"
+    assert lo < hi and (hi - lo) < 1e-3 * hi
     with pytest.raises(gs.errors.SlackTetherError):
-        gs.equilibrium(s.replace("tethers.length", hi))
-    assert c.verdict_above == NO_EQUILIBRIUM and "jumps" in c.note
+        gs.equilibrium(s.replace("tethers.stiffness", lo))
+    assert verdict(s.replace("tethers.stiffness", hi)) == c.verdict_above == "unstable"
+    assert c.verdict_below == NO_EQUILIBRIUM and "jumps" in c.note
     assert "bracketed" in str(res) and res.evaluations <= 30
+
+
+def test_lengthened_tethers_hang_taut_from_a_start_inside_their_reach():
+    """The light-mass plate's end masses start 20.6 m out, where its 75 m corner tethers are
+    just taut. Lengthened to 80-150 m they were all slack at that start, and the solve found
+    a balance of pushing tethers: a slack "equilibrium lost" at 90 m that is not there. The
+    start is now moved out along its direction until the tethers are taut
+    (core.eq53.taut_start): every length has its taut, unstable equilibrium."""
+    s = gs.load_system(SYSTEMS / "light-masses.toml")
+    res = gs.boundary(s, "tethers.length", (80.0, 150.0))
+    assert res.crossings == () and "no crossing; unstable throughout" in str(res)
+    eq = gs.equilibrium(s.replace("tethers.length", 90.0))
+    assert eq.tensions.min() > 0 and 50.0 < eq.p1[2] < 60.0
 
 
 # ---------------------------------------------------------------- traced curves

@@ -350,3 +350,29 @@ def test_the_side_is_judged_in_the_orbital_axes_for_a_tilted_equilibrium():
     with pytest.raises(OffSideError, match=r"P1 ends at \[-1.4\d+, 0.45\d+, -817.8\d+\] m "
                                            r"\(started at \[7, -4, 250\] m\)"):
         gs.equilibrium(tilted)
+
+
+@pytest.mark.parametrize("z", [20.0, 1e-3, 5e3, 1e30])
+def test_a_start_inside_or_far_beyond_the_tethers_reach_finds_the_taut_equilibrium(z):
+    """An end mass started where all its tethers are slack (inside their reach, near the
+    body) balanced pushing tethers, and one started 1e30 m out ended there too: refused as
+    slack designs. The start is moved along its direction to where the tethers are just taut
+    (core.eq53.taut_start): the design's equilibrium, in gs.equilibrium and a sweep alike."""
+    system = plate_antenna(length=120.0, width=80.0)
+    ref = gs.equilibrium(system)
+    moved = system.replace("masses.P1.position", [0.0, 0.0, z])
+    eq = gs.equilibrium(moved)
+    np.testing.assert_allclose(eq.positions, ref.positions, rtol=1e-12, atol=1e-9)
+    df = gs.sweep(moved, {"orbit.rate": [1.0]}, workers=1, progress=False)
+    assert df["status"][0] == "ok"
+    assert df["min_tension_N"][0] == pytest.approx(eq.tensions.min(), rel=1e-12)
+
+
+def test_a_start_at_the_mass_centre_is_named_in_the_slack_message():
+    system = plate_antenna(length=120.0, width=80.0).replace("masses.P1.position",
+                                                               [0.0, 0.0, 0.0])
+    with pytest.raises(SlackTetherError, match=r"masses\.P1\.position \[0, 0, 0\] m starts "
+                                               r"within its tethers' attachments"):
+        gs.equilibrium(system)
+    df = gs.sweep(system, {"orbit.rate": [1.0]}, workers=1, progress=False)
+    assert "masses.P1.position [0, 0, 0] m starts within" in df["message"][0]

@@ -225,9 +225,9 @@ def test_margins_errors():
         gs.margins(plate(), ["orbit.nothing"])
     with pytest.raises(ParameterError, match="a base value of every tether to scale"):
         gs.margins(plate(), ["tethers.EA"])
-    with pytest.raises(gs.errors.SlackTetherError):
-        gs.margins(gs.load_system("sweeps/systems/light-masses.toml").replace(
-            "tethers.length", 90.0))
+    with pytest.raises(gs.errors.SlackTetherError):  # tethers too soft to hold the masses
+        gs.margins(gs.load_system("sweeps/systems/plate-120x80.toml").replace(
+            "tethers.stiffness", 100.0))
 
 
 # ---------------------------------------------------------------- about a tilted equilibrium

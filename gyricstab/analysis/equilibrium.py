@@ -37,6 +37,8 @@ from ..core.eq53 import (
     off_side_error,
     slack_tether_error,
     solve_equilibrium,
+    start_within_attachments,
+    taut_start,
 )
 from ..errors import ParameterError
 from ..model.system import require_system
@@ -321,10 +323,11 @@ def equilibrium(system, max_iter: int = EQUILIBRIUM_ITER) -> Equilibrium:
         raise convergence_error(sol.iterations, sol.residual_force, p, sol.attitude)
     tensions = arrays.in_system_order(sol.tensions)
     names = tuple(t.name for t in system.tethers)
-    slack = slack_tether_error(names, tensions)
+    slack = slack_tether_error(names, tensions, start_within_attachments(
+        guess, arrays.attach, arrays.tether_mass))
     if slack is not None:
         raise slack
-    off = off_side_error(p, guess, sol.attitude)
+    off = off_side_error(p, taut_start(arrays, guess), sol.attitude, given=guess)
     if off is not None:
         raise off
     pinned, neutral = None, None

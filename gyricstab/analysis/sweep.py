@@ -88,6 +88,8 @@ from ..core.eq53 import (
     off_side_error,
     slack_tether_error,
     solve_equilibrium,
+    start_within_attachments,
+    taut_start,
 )
 from ..core.eq54 import COORDINATES, eq54_damping, eq54_matrices, eq54_relative
 from ..errors import (
@@ -1049,13 +1051,19 @@ def _equilibrium_errors(cols: dict, batch: _Batch, eq: _Equilibria) -> None:
     at = np.flatnonzero(eq.slack)
     if len(at):
         names = arrays.in_system_order(np.array(arrays.names, dtype=object)).tolist()
+        attach = np.broadcast_to(arrays.attach, (len(batch.ok), *arrays.attach.shape[-2:]))
         for j, t in zip(at, arrays.in_system_order(eq.tensions[at]), strict=True):
-            _error(cols, int(batch.ok[j]), slack_tether_error(names, t))
+            note = start_within_attachments(batch.guess[j], attach[j], arrays.tether_mass)
+            _error(cols, int(batch.ok[j]), slack_tether_error(names, t, note))
     for j in np.flatnonzero(eq.stalled):
         _error(cols, int(batch.ok[j]), convergence_error(
             sol.iterations[j], sol.residual_force[j], sol.p[j], sol.attitude[j]))
-    for j in np.flatnonzero(eq.off_side):
-        _error(cols, int(batch.ok[j]), off_side_error(sol.p[j], batch.guess[j], sol.attitude[j]))
+    off = np.flatnonzero(eq.off_side)
+    if len(off):  # judged from the start the solve took (the user's, moved out if slack)
+        start = taut_start(arrays, np.broadcast_to(batch.guess, (len(batch.ok), 2, 3)))
+        for j in off:
+            _error(cols, int(batch.ok[j]), off_side_error(sol.p[j], start[j], sol.attitude[j],
+                                                          given=batch.guess[j]))
 
 
 def _classify(cols: dict, idx: np.ndarray, nm: _Normalized, rate: np.ndarray,

@@ -59,6 +59,7 @@ __all__ = [
     "AXIS_NAMES",
     "DEGENERATE_RTOL",
     "EQUILIBRIUM_ITER",
+    "FAR_START",
     "FAST_ITER",
     "LAGRANGE",
     "PRINCIPAL_RTOL",
@@ -87,8 +88,14 @@ __all__ = [
     "solve_equilibrium",
     "solve_positions",
     "solve_relative_equilibrium",
+    "start_within_attachments",
+    "taut_start",
     "tidal_stiffness",
 ]
+
+#: A start with every tether of an end mass stretched beyond this many times its length is
+#: brought in to where they are just taut (:func:`taut_start`).
+FAR_START = 10.0
 
 #: ``diag(0, 1, -3)``: the tether force end mass i needs is ``w_c^2 TIDAL * c_i`` [N].
 TIDAL = np.array([0.0, 1.0, -3.0])
@@ -1427,8 +1434,67 @@ def solve_equilibrium(arrays: SystemArrays, guess, max_iter: int = EQUILIBRIUM_I
     1.8...e-10
     """
     af, p0, batch = _flat(arrays, guess)
+    p0 = taut_start(af, p0)
     sol = _solve_flat(af, p0, max_iter, rtol)
     return _reshape(_design_side(af, p0, sol, max_iter, rtol), batch)
+
+
+def taut_start(arrays: SystemArrays, guess) -> np.ndarray:
+    """The starting positions with each end mass whose body tethers are all slack there, or
+    all stretched beyond :data:`FAR_START` times their lengths, moved along its starting
+    direction to where the last of them is just taut.
+
+    A start inside the tethers' reach (a rough guess near the body, or inside it) has every
+    tether of that end mass pushing in the two-sided law the solve uses, and Newton then
+    finds the balance of pushing tethers: a slack equilibrium for want of a start (one far
+    out, at 1e30 m, ends there too).  The direction, the side the end mass hangs on, is the
+    user's; only the distance moves, to ``max_t d_t`` with ``|d_t g^ - a_t| = l_t`` (a
+    tether that cannot reach the line is left out).  Any other start is kept as it is.
+
+    Parameters
+    ----------
+    arrays : SystemArrays
+        A flat batch (or one system).
+    guess : array (n, 2, 3) or (2, 3)
+        Starting end-mass positions [m, F_R].
+
+    Returns
+    -------
+    numpy.ndarray, the shape of ``guess``
+
+    Examples
+    --------
+    >>> from gyricstab.model.presets import plate_antenna
+    >>> a = SystemArrays.from_system(plate_antenna(length=120.0, width=80.0))
+    >>> taut_start(a, [[0, 0, 20.0], [0, 0, -300.0]]).round(3).tolist()   # 300 m tethers
+    [[0.0, 0.0, 291.204], [0.0, 0.0, -300.0]]
+    """
+    g = np.array(guess, dtype=float)
+    flat = g.reshape(-1, 2, 3)
+    n = len(flat)
+    attach = np.broadcast_to(arrays.attach, (n, *np.shape(arrays.attach)[-2:]))
+    length = np.broadcast_to(arrays.length, (n, np.shape(arrays.length)[-1]))
+    for i in range(2):
+        mine = np.flatnonzero(np.asarray(arrays.tether_mass) == i)
+        if not len(mine):
+            continue
+        gi = flat[:, i, :]
+        dist = np.sqrt(np.sum(gi * gi, -1))
+        a, lt = attach[:, mine, :], length[:, mine]
+        span = np.sqrt(np.sum((gi[:, None, :] - a) ** 2, -1))
+        slack = (np.all(span < lt * (1.0 - 1e-9), -1)
+                 | np.all(span > FAR_START * lt, -1)) & (dist > 0)
+        if not slack.any():
+            continue
+        u = gi[slack] / dist[slack, None]
+        au = np.einsum("kj,ktj->kt", u, a[slack])
+        disc = au * au - np.sum(a[slack] ** 2, -1) + lt[slack] ** 2
+        with np.errstate(invalid="ignore"):
+            d = np.where(disc >= 0, au + np.sqrt(np.maximum(disc, 0.0)), -np.inf).max(-1)
+        ok = np.isfinite(d) & (d > 0)
+        rows = np.flatnonzero(slack)[ok]
+        flat[rows, i, :] = u[ok] * d[ok, None]
+    return flat.reshape(g.shape)
 
 
 def _solve_flat(af: SystemArrays, p0: np.ndarray, max_iter: int, rtol: float):
@@ -1575,12 +1641,15 @@ def _design_side(af, p0, sol: RelativeEquilibrium, max_iter: int, rtol: float):
     return RelativeEquilibrium(**fields)
 
 
-def off_side_error(p, guess, attitude=None, names=("P1", "P2")) -> OffSideError | None:
+def off_side_error(p, guess, attitude=None, names=("P1", "P2"),
+                   given=None) -> OffSideError | None:
     """The error of an equilibrium found with an end mass off its design side
     (:func:`on_design_side`), naming it and where it ended (in the orbital axes); None
     where both are on their sides.
 
     :func:`gyricstab.equilibrium` raises it; a sweep gives the same message for its point.
+    ``guess`` is the start the solve took (:func:`taut_start`); ``given``, when given, the
+    start the user gave, shown in the message.
 
     Examples
     --------
@@ -1596,7 +1665,9 @@ or too soft for the tidal force at this orbit rate, take them there
     apart = bool(_masses_apart(p, guess))
     if not len(bad) and apart:
         return None
-    p, g = _in_orbital_axes(p, attitude), np.asarray(guess, dtype=float)
+    # (shown: the starts the user gave, where the solve took them moved out: taut_start)
+    p, g = _in_orbital_axes(p, attitude), np.asarray(guess if given is None else given,
+                                                        dtype=float)
 
     def vec(v):
         return "[" + ", ".join(f"{float(x):.6g}" for x in np.asarray(v) + 0.0) + "]"
@@ -1656,7 +1727,33 @@ def convergence_error(iterations, residual_force, p, attitude) -> ConvergenceErr
     )
 
 
-def slack_tether_error(names, tensions) -> SlackTetherError | None:
+def start_within_attachments(guess, attach, tether_mass, names=("P1", "P2")) -> str | None:
+    """A note on an end mass started no farther along its starting direction than one of its
+    tethers' attachments (inside the body, or at the mass centre), where the solve then finds
+    the tethers slack for want of a start, not of a design; None when both start beyond.
+
+    Examples
+    --------
+    >>> corners = [[50.0, 50.0, 0.0], [-50.0, -50.0, 0.0]]
+    >>> print(start_within_attachments([[0, 0, -0.0], [0, 0, -300.0]], corners, [0, 1]))
+    masses.P1.position [0, 0, 0] m starts within its tethers' attachments: start it beyond \
+them, where it should hang
+    >>> start_within_attachments([[0, 0, 300.0], [0, 0, -300.0]], corners, [0, 1]) is None
+    True
+    """
+    guess, attach = np.asarray(guess, dtype=float), np.asarray(attach, dtype=float)
+    out = []
+    for i, name in enumerate(names):
+        g = guess[i]
+        mine = attach[np.asarray(tether_mass) == i]
+        if len(mine) and np.any(mine @ g >= g @ g):
+            shown = ", ".join(f"{float(x):.6g}" for x in g + 0.0)
+            out.append(f"masses.{name}.position [{shown}] m starts within its tethers' "
+                       "attachments: start it beyond them, where it should hang")
+    return "; ".join(out) or None
+
+
+def slack_tether_error(names, tensions, start_note: str | None = None) -> SlackTetherError | None:
     """The error of an equilibrium at which tethers would be slack (tension <= 0), naming
     them; None where every tether is taut.
 
@@ -1669,6 +1766,10 @@ def slack_tether_error(names, tensions) -> SlackTetherError | None:
         The tether names, in the system's order.
     tensions : array_like (n_tethers,)
         Their tensions at the converged equilibrium [N], in the same order.
+
+    start_note : str, optional
+        :func:`start_within_attachments`: the start, not the design, is then the likelier
+        cause, and the message says so first.
 
     Returns
     -------
@@ -1692,6 +1793,8 @@ shorten these, or remove them
                 "nadir); stiffen them or lower the orbit rate")
     else:
         hint = "lengthen the other tethers, shorten these, or remove them"
+    if start_note is not None:
+        hint = f"{start_note} (else: {hint})"
     return SlackTetherError(f"tether(s) {which} would be slack at equilibrium: {hint}")
 
 

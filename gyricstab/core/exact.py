@@ -8,7 +8,10 @@ and an end-mass position be carried as an unevaluated sum ``p_hi + p_lo`` of two
 * :func:`two_sum` (Knuth): ``s + e = a + b`` exactly, ``s = fl(a + b)``;
 * :func:`two_prod` (Dekker's splitting, no fused multiply-add needed): ``p + e = a b``
   exactly, ``p = fl(a b)``;
-* :func:`dd_add`: a double-double plus a double, renormalized.
+* :func:`dd_add`: a double-double plus a double, renormalized;
+* :func:`dot2` (Ogita, Rump and Oishi's Dot2): a dot product as accurate as if formed in
+  twice the precision, then rounded (a weakly damped mode's ``x^H D x``, whose terms cancel:
+  :func:`gyricstab.theory.spectral.pencil_rayleigh`).
 
 All are elementwise and batched (any array shapes that broadcast); they assume no overflow
 and round-to-nearest arithmetic (IEEE 754 doubles, as numpy computes).
@@ -27,7 +30,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["dd_add", "two_prod", "two_sum"]
+__all__ = ["dd_add", "dot2", "two_prod", "two_sum"]
 
 _SPLIT = 134217729.0  # 2^27 + 1: Dekker's splitting constant for 53-bit doubles
 
@@ -118,3 +121,32 @@ def dd_add(hi, lo, x):
     e = e + lo
     h = s + e
     return h, e - (h - s)
+
+
+def dot2(a, b):
+    """``sum(a * b, -1)`` as if formed in twice the working precision, then rounded (Dot2 of
+    Ogita, Rump and Oishi: every product and sum kept exactly, their errors summed apart):
+    relative error about ``eps + eps^2 cond``, where the plain sum loses ``eps cond``.
+
+    Parameters
+    ----------
+    a, b : array_like (..., n)
+        Broadcast together; summed over the last axis.
+
+    Returns
+    -------
+    numpy.ndarray (...)
+
+    Examples
+    --------
+    >>> a = np.array([1e16, 1.0, -1e16])
+    >>> float(np.sum(a * np.ones(3))), float(dot2(a, np.ones(3)))
+    (0.0, 1.0)
+    """
+    a, b = np.broadcast_arrays(np.asarray(a, dtype=float), np.asarray(b, dtype=float))
+    p, s = two_prod(a[..., 0], b[..., 0])
+    for i in range(1, a.shape[-1]):
+        h, r = two_prod(a[..., i], b[..., i])
+        p, q = two_sum(p, h)
+        s = s + (q + r)
+    return p + s

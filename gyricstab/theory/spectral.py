@@ -1006,6 +1006,18 @@ def first_order_growth(vectors, gyric, damping, frequency) -> FirstOrder:
     return FirstOrder(growth, uDu, energy)
 
 
+def _damping_form(x, damping) -> np.ndarray:
+    """``Re x^H Dm x = a^T Dm a + b^T Dm b`` (``x = a + i b``, ``Dm`` symmetric) for stacks,
+    in twice the precision: ``Dm a`` and ``Dm b`` by :func:`~gyricstab.core.exact.dot2`,
+    then their dot products with ``a``, ``b`` by it again."""
+    from ..core.exact import dot2
+
+    D = np.asarray(damping, dtype=float)
+    parts = np.concatenate([x.real, x.imag], -1)  # (k, 2n)
+    Dx = np.concatenate([dot2(D, x.real[:, None, :]), dot2(D, x.imag[:, None, :])], -1)
+    return dot2(parts, Dx)
+
+
 #: A near-axis eigenvalue nearer another one than ``CLUSTER_GAP`` times its resolution is
 #: taken as in a cluster (its dense eigenvector is then a mix of the cluster's).
 CLUSTER_GAP = 1e3
@@ -1036,12 +1048,14 @@ def pencil_rayleigh(vectors, stiffness, gyric, damping, near) -> np.ndarray:
 
     For a simple eigenvalue this holds to all orders in the damping, and its error is second
     order in the vector's: the pencil is Hermitian on the axis, so left and right vectors of a
-    weakly damped mode differ by the damping.  Its real part comes from ``d`` (``Dm >= 0``:
-    a sum of non-negative terms, to its own relative accuracy), so a weakly damped mode's
-    decay rate is found to many digits where the dense eigenvalue's real part is below its
-    resolution -- including where the damping is strong on other modes and first-order
-    perturbation (:func:`first_order_growth`) fails (docs/accuracy.md).  The smaller root
-    is taken from the larger by Vieta's rule (no cancellation in its real part).
+    weakly damped mode differ by the damping.  Its real part comes from ``d``, so a weakly
+    damped mode's decay rate is found to many digits where the dense eigenvalue's real part
+    is below its resolution -- including where the damping is strong on other modes and
+    first-order perturbation (:func:`first_order_growth`) fails (docs/accuracy.md).  ``d``
+    is formed in twice the precision (:func:`~gyricstab.core.exact.dot2`): for a mode the
+    damping barely reaches, ``x`` lies near the null space of ``Dm`` and the terms of
+    ``x^H Dm x`` cancel (a plain sum kept 1e-3 of ``d`` on one-tether designs).  The smaller
+    root is taken from the larger by Vieta's rule (no cancellation in its real part).
 
     Parameters
     ----------
@@ -1070,7 +1084,7 @@ def pencil_rayleigh(vectors, stiffness, gyric, damping, near) -> np.ndarray:
         return np.einsum("ki,kij,kj->k", xc, np.asarray(A, dtype=float), x)
 
     m = np.real(np.einsum("ki,ki->k", xc, x))
-    b = 1j * np.imag(form(gyric)) + np.real(form(damping))
+    b = 1j * np.imag(form(gyric)) + _damping_form(x, damping)
     c = np.real(form(stiffness))
     with np.errstate(all="ignore"):
         disc = np.sqrt(b * b - 4.0 * m * c + 0j)
