@@ -452,11 +452,10 @@ def _near_axis(Km, Gm, Dm, A, w, normA, norm_K, rows, cols, band, growth,
     refine = np.nonzero(pick & ~resolved & ~missed & (om > 0))[0]
     if len(refine):
         need = refine[np.isnan(vec[refine, 0])]
-        if len(need):
-            x, _ = _in_groups(groups, group_of[need], _damped_iteration, (Km, Gm, Dm),
-                              rows[need], (lam[need] + floor[need] * (1 + 1j), start[need]),
-                              2 * n)
-            vec[need] = x[:, :n]
+        if len(need):  # (the right vector only: inverse_iteration's x1)
+            vec[need] = _in_groups(groups, group_of[need], _damped_mode, (Km, Gm, Dm),
+                                   rows[need], (lam[need] + floor[need] * (1 + 1j),
+                                                start[need]), n)
         rr = rows[refine]
         q = pencil_rayleigh(vec[refine], Km[rr], Gm[rr], Dm[rr], lam[refine]).real
         value[refine] = np.where(np.isfinite(q), q, value[refine])
@@ -473,6 +472,13 @@ def _near_axis(Km, Gm, Dm, A, w, normA, norm_K, rows, cols, band, growth,
 def _damped_iteration(Km, Gm, Dm, s, start):
     """:func:`~gyricstab.theory.spectral.inverse_iteration` on the damped pencil."""
     return inverse_iteration(Km, Gm + Dm, s, start)
+
+
+def _damped_mode(Km, Gm, Dm, s, start) -> np.ndarray:
+    """One step of inverse iteration on the damped pencil ``Km + s (Gm + Dm) + s^2 I`` at the
+    shifts ``s`` (k,), from ``start`` (k, n, 1): the damped modes' displacements (k, n), the
+    right half of :func:`_damped_iteration`."""
+    return np.linalg.solve(_pencil(Km, Gm + Dm, s), -start)[..., 0]
 
 
 def _undamped_mode(Km, Gm, s, start) -> np.ndarray:

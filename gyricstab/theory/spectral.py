@@ -1006,16 +1006,31 @@ def first_order_growth(vectors, gyric, damping, frequency) -> FirstOrder:
     return FirstOrder(growth, uDu, energy)
 
 
-def _damping_form(x, damping) -> np.ndarray:
-    """``Re x^H Dm x = a^T Dm a + b^T Dm b`` (``x = a + i b``, ``Dm`` symmetric) for stacks,
-    in twice the precision: ``Dm a`` and ``Dm b`` by :func:`~gyricstab.core.exact.dot2`,
-    then their dot products with ``a``, ``b`` by it again."""
-    from ..core.exact import dot2
+#: The relative rounding bound of ``x^H Dm x`` above which it is formed again in twice the
+#: precision (:func:`_damping_form`).
+FORM_RTOL = 1e-9
 
+
+def _damping_form(ab, damping) -> np.ndarray:
+    """``Re x^H Dm x = a^T Dm a + b^T Dm b`` for stacks ``ab = (a, b)`` (k, n, 2), ``x = a +
+    i b``, ``Dm`` symmetric.
+
+    The plain sum where its rounding bound ``n eps |x|^T |Dm| |x|`` is below
+    :data:`FORM_RTOL` of it; else in twice the precision: ``Dm a`` and ``Dm b`` by
+    :func:`~gyricstab.core.exact.dot2`, then their dot products with ``a``, ``b`` by it
+    again (the modes the damping barely reaches, whose terms cancel)."""
     D = np.asarray(damping, dtype=float)
-    parts = np.concatenate([x.real, x.imag], -1)  # (k, 2n)
-    Dx = np.concatenate([dot2(D, x.real[:, None, :]), dot2(D, x.imag[:, None, :])], -1)
-    return dot2(parts, Dx)
+    d = np.sum(ab * (D @ ab), (-2, -1))
+    aab = np.abs(ab)
+    bound = D.shape[-1] * _EPS * np.sum(aab * (np.abs(D) @ aab), (-2, -1))
+    redo = np.flatnonzero(~(bound <= FORM_RTOL * np.abs(d)))
+    if len(redo):
+        from ..core.exact import dot2
+
+        a, b, Dr = ab[redo, :, 0], ab[redo, :, 1], D[redo]
+        Dx = np.concatenate([dot2(Dr, a[:, None, :]), dot2(Dr, b[:, None, :])], -1)
+        d[redo] = dot2(np.concatenate([a, b], -1), Dx)
+    return d
 
 
 #: A near-axis eigenvalue nearer another one than ``CLUSTER_GAP`` times its resolution is
@@ -1078,14 +1093,16 @@ def pencil_rayleigh(vectors, stiffness, gyric, damping, near) -> np.ndarray:
     (-5e-10, 2.0)
     """
     x = np.asarray(vectors, dtype=complex)
-    xc = np.conj(x)
+    ab = np.stack([x.real, x.imag], -1)  # (k, n, 2): x = a + i b, real products only
 
-    def form(A):
-        return np.einsum("ki,kij,kj->k", xc, np.asarray(A, dtype=float), x)
+    def applied(A):
+        return np.asarray(A, dtype=float) @ ab
 
-    m = np.real(np.einsum("ki,ki->k", xc, x))
-    b = 1j * np.imag(form(gyric)) + _damping_form(x, damping)
-    c = np.real(form(stiffness))
+    Kab, Gab = applied(stiffness), applied(gyric)
+    m = np.sum(ab * ab, (-2, -1))
+    c = np.sum(ab * Kab, (-2, -1))  # x^H K x = a^T K a + b^T K b (K symmetric)
+    g = 2.0 * np.sum(ab[..., 0] * Gab[..., 1], -1)  # x^H G x = 2i a^T G b (G skew)
+    b = 1j * g + _damping_form(ab, damping)
     with np.errstate(all="ignore"):
         disc = np.sqrt(b * b - 4.0 * m * c + 0j)
         plus, minus = -b + disc, -b - disc
