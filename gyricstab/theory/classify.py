@@ -103,7 +103,9 @@ def classify_batch(Km, Gm, Dm, rtol: float = ZERO_RTOL, separation: float = RESO
       assess computes it (eig and the inverse of its eigenvectors, for those points only),
       so that dense and first-order values are chosen exactly as assess chooses them;
     * an unresolved mode gets the first-order estimate ``-w u^H D u / u^H (2 w - i G) u``
-      of its undamped mode ``u`` (inverse iteration on the undamped pencil) where the
+      of its undamped mode ``u`` (inverse iteration on the undamped pencil), refined to all
+      orders in the damping on its damped mode (:func:`~gyricstab.theory.spectral.pencil_rayleigh`,
+      as assess refines it), where the
       damping surely passes assess's pervasive-damping test on it (:data:`DAMPING_SAFETY`),
       or growth 0 where it surely fails (the damping misses the mode: :data:`MISSED_MARGIN`,
       not pervasive); in between, and for clusters, the point goes to the analysis;
@@ -359,8 +361,8 @@ def _near_axis(Km, Gm, Dm, A, w, normA, norm_K, rows, cols, band, growth,
                undecided, grouping) -> np.ndarray:
     """Resolve the near-axis eigenvalues ``w[rows, cols]`` (in place on ``growth`` and
     ``undecided``) as :func:`~gyricstab.theory.stability.assess` does: the dense real part
-    where it clears its resolution, else the first-order estimate where the damping clearly
-    acts on the mode."""
+    where it clears its resolution, else the first-order estimate, refined on the damped
+    mode, where the damping clearly acts on the mode."""
     n = Km.shape[-1]
     lam = w[rows, cols]
     # the nearest other eigenvalue (its conjugate apart): a cluster is left to the analysis
