@@ -156,3 +156,17 @@ def test_a_usage_error_is_one_line_exit_2(capsys, tmp_path, argv, words):
 ])
 def test_the_wrong_kind_of_file_or_a_repeated_perturbation_is_named(capsys, argv, words):
     assert words in _error(capsys, argv)
+
+
+@pytest.mark.parametrize("edit, words", [
+    (lambda text: text[:-40], "has status '': expected one of"),
+    (lambda text: text.replace(",asymptotically_stable,", ",banana,", 1),
+     "row 1 has verdict 'banana': expected one of"),
+])
+def test_plot_refuses_a_table_cut_short_or_edited(capsys, loci_tables, tmp_path, edit, words):
+    points, _ = loci_tables
+    bad = tmp_path / "bad.csv"
+    bad.write_text(edit(points.read_text()))
+    err = _error(capsys, ["plot", bad, "--x", "tethers.damping", "-o", tmp_path / "m.png"])
+    assert words in err and "(a file cut short or edited?)" in err
+    assert not (tmp_path / "m.png").exists()

@@ -861,13 +861,30 @@ def read_sweep(path):
             df["damping_pervasive"] = df["damping_pervasive"].map(_pervasive)
             for c in COUNT_COLUMNS:
                 df[c] = df[c].fillna(-1)
-        return typed(df, axis_columns)
+        out = typed(df, axis_columns)
+        if table is COLUMNS:
+            _check_words(out, path)
+        return out
     except (pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError,
             ValueError, TypeError) as err:
         if isinstance(err, ConfigError):
             raise
         raise ConfigError(f"{path}: not a sweep table ({type(err).__name__}: "
                           f"{' '.join(str(err).split())})") from None
+
+
+def _check_words(df, path) -> None:
+    """Every row's status and verdict one of the sweep's words: a row cut short (a file
+    truncated mid-row reads its missing fields as empty) or edited is named, not drawn."""
+    from ..model.status import STATUSES
+    from ..theory.theorems import VERDICTS
+
+    for column, words in (("status", STATUSES), ("verdict", (*VERDICTS, *STATUSES))):
+        bad = np.flatnonzero(~df[column].astype(str).isin(words).to_numpy())
+        if len(bad):
+            raise ConfigError(f"{shown_path(path)}: row {int(bad[0]) + 1} has {column} "
+                              f"{shown(df[column].iloc[bad[0]])}: expected one of "
+                              f"{list(words)} (a file cut short or edited?)")
 
 
 def _pervasive(v):
