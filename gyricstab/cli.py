@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import sys
 import warnings
 from collections.abc import Sequence
@@ -472,16 +471,15 @@ def _run_sweep(args) -> int:
             if getattr(args, flag):
                 raise ConfigError(f"--{flag} names one file: give one SPEC.toml with it "
                                   f"(got {len(specs)})")
-    # every spec read and its outputs checked before any runs; no two write one file
+    # every spec read and its outputs checked before any runs, then all of them together: no
+    # spec writes over another's input, no two write one file
+    from .model.spec import check_outputs
+
     jobs = [_prepare_sweep(args, path) for path in specs]
-    seen: dict = {}
-    for spec_path, job in zip(specs, jobs, strict=True):
-        for what, target in job[1].items():
-            real = os.path.realpath(target)
-            if real in seen:
-                raise ConfigError(f"{spec_path} {what} = {target}: expected another file than "
-                                  f"{seen[real]} (two specs would write one file)")
-            seen[real] = f"{spec_path} {what}"
+    if len(jobs) > 1:
+        check_outputs({f"{path} {what}": target for path, job in zip(specs, jobs, strict=True)
+                       for what, target in job[1].items()},
+                      [i for job in jobs for i in job[0].inputs])
     for job in jobs:
         _run_one_sweep(args, *job)
     return 0

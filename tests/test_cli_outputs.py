@@ -120,7 +120,7 @@ def test_two_specs_into_one_file_are_refused_before_either_runs(capsys, tmp_path
     b = _spec_copy(tmp_path, "b.toml", "results/same.csv")
     err = _error(capsys, ["sweep", a, b, "-q"])
     assert (f"b.toml [output].csv = {tmp_path / 'results' / 'same.csv'}: expected another file "
-            f"than {a} [output].csv (two specs would write one file)") in err
+            f"than {a} [output].csv (two outputs in one file)") in err
     assert not (tmp_path / "results").exists()
 
 

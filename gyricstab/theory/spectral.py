@@ -1069,7 +1069,8 @@ def pencil_rayleigh(vectors, stiffness, gyric, damping, near) -> np.ndarray:
     first-order perturbation (:func:`first_order_growth`) fails (docs/accuracy.md).  ``d``
     is formed in twice the precision (:func:`~gyricstab.core.exact.dot2`): for a mode the
     damping barely reaches, ``x`` lies near the null space of ``Dm`` and the terms of
-    ``x^H Dm x`` cancel (a plain sum kept 1e-3 of ``d`` on one-tether designs).  The smaller
+    ``x^H Dm x`` cancel (a plain sum was off by up to 8e-2 of ``d`` on one-tether designs),
+    where its rounding bound exceeds :data:`FORM_RTOL` of it.  The smaller
     root is taken from the larger by Vieta's rule (no cancellation in its real part).
 
     Parameters
