@@ -72,8 +72,9 @@ import numbers
 import numpy as np
 
 from ..errors import ParameterError
+from ..model.spec import MAX_SCAN_SAMPLES
 from ..model.system import TetheredSystem, require_system
-from ..model.values import describe, real_number, relative_tolerance
+from ..model.values import describe, integer_in, real_number, relative_tolerance
 from .boundarydraw import draw_boundary
 from .boundaryresult import BoundaryResult
 from .continuation import CURVE_COLUMNS, trace
@@ -98,9 +99,6 @@ __all__ = [
 ]
 
 
-#: The most values a scan may sample (``samples``): as a sweep file's ``[boundary]`` table
-#: (:class:`~gyricstab.model.spec.BoundarySpec`).
-MAX_SCAN_SAMPLES = 10_000
 
 
 def _number(x) -> bool:
@@ -238,10 +236,7 @@ def boundary_of(family, bounds, *, name: str = "p", along=None, samples: int = 9
 
 
 def _check_samples(samples) -> int:
-    if (not isinstance(samples, int) or isinstance(samples, bool)
-            or not 2 <= samples <= MAX_SCAN_SAMPLES):
-        raise ParameterError("samples", samples, f"an integer from 2 to {MAX_SCAN_SAMPLES}")
-    return samples
+    return integer_in("samples", samples, 2, MAX_SCAN_SAMPLES)
 
 
 def _check_along(along) -> tuple[str, list[float]]:

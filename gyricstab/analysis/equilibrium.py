@@ -42,6 +42,7 @@ from ..core.eq53 import (
 )
 from ..errors import ParameterError
 from ..model.system import require_system
+from ..model.values import integer_in
 
 __all__ = ["Equilibrium", "assignment_report", "design_lengths", "equilibrium"]
 
@@ -312,9 +313,7 @@ def equilibrium(system, max_iter: int = EQUILIBRIUM_ITER) -> Equilibrium:
     (array([0.    , 0.0441, 0.    ]), 'tilted')
     """
     system = require_system(system)
-    if isinstance(max_iter, bool) or not (isinstance(max_iter, int | np.integer)
-                                          and max_iter >= 1):
-        raise ParameterError("max_iter", max_iter, "an integer >= 1")
+    max_iter = integer_in("max_iter", max_iter, 1)
     arrays = SystemArrays.from_system(system)
     guess = np.array([system.p1.position, system.p2.position])
     sol = solve_equilibrium(arrays, guess, max_iter=int(max_iter))

@@ -66,7 +66,7 @@ from ..errors import (
     SlackTetherError,
 )
 from ..model.system import require_system
-from ..model.values import positive_number, real_number, relative_tolerance
+from ..model.values import integer_in, positive_number, real_number, relative_tolerance
 from ..theory.modes import Mode
 from ..theory.spectral import eigenvalue_resolution, sort_order
 from .linearize import linearize
@@ -434,9 +434,7 @@ def _check_count(name: str, value, lo: int, hi: int) -> None:
     """None, or an integer from ``lo`` to ``hi`` (not a boolean)."""
     if value is None:
         return
-    if isinstance(value, bool) or not isinstance(value, int | np.integer) \
-            or not lo <= value <= hi:
-        raise ParameterError(name, value, f"an integer from {lo} to {hi}, or None")
+    integer_in(name, value, lo, hi, f"an integer from {lo} to {hi}, or None")
 
 
 def _interpolant(motion: PeriodicMotion, samples):

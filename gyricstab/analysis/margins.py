@@ -33,6 +33,7 @@ import numpy as np
 
 from ..errors import ParameterError
 from ..model.system import require_system
+from ..model.values import integer_in
 from ..theory.stability import assess
 from .boundary import nearest_crossings
 from .crossings import Crossing
@@ -363,9 +364,7 @@ def margins(system, paths=None, *, span: float = 10.0, samples: int = 8, modes: 
     if (isinstance(span, bool | np.bool_) or not isinstance(span, numbers.Real)
             or not 1.0 < min(span, 2 * MAX_SPAN) <= MAX_SPAN):
         raise ParameterError("span", span, f"a number 1 < span <= {MAX_SPAN:g}")
-    if isinstance(modes, bool) or not (isinstance(modes, int | np.integer) and modes >= 0):
-        raise ParameterError("modes", modes, "an integer >= 0 (0: no sensitivities)")
-    modes = int(modes)
+    modes = integer_in("modes", modes, 0, expected="an integer >= 0 (0: no sensitivities)")
     if isinstance(paths, str | Parameter):
         paths = [paths]
     elif paths is not None:

@@ -74,7 +74,7 @@ from ..core.kinematics import coordinates_from_states, state_from_coordinates
 from ..core.tethers import tether_forces
 from ..errors import ParameterError
 from ..model.system import require_system
-from ..model.values import real_number, relative_tolerance
+from ..model.values import integer_in, real_number, relative_tolerance
 from .equilibrium import equilibrium as solve_equilibrium
 from .linearize import linearize
 from .linmodes import linear_modes, mode_initial_state
@@ -306,14 +306,11 @@ def simulate(
         raise ParameterError("euler_limit", euler_limit, "an angle 0 < euler_limit < pi/2 "
                              "[rad] (the 1-2-3 Euler angles are singular at theta2 = +-pi/2)")
     euler_limit = euler
-    if isinstance(max_switches, bool) or not (
-            isinstance(max_switches, int | np.integer) and max_switches >= 0):
-        raise ParameterError("max_switches", max_switches, "an integer >= 0")
+    integer_in("max_switches", max_switches, 0)
     if formulation not in _FORMULATIONS:
         raise ParameterError("formulation", formulation, "'absolute' or 'deviation'")
-    if max_evaluations is not None and (isinstance(max_evaluations, bool) or not (
-            isinstance(max_evaluations, int | np.integer) and max_evaluations > 0)):
-        raise ParameterError("max_evaluations", max_evaluations, "a positive integer")
+    if max_evaluations is not None:
+        integer_in("max_evaluations", max_evaluations, 1, expected="a positive integer")
     if progress is not None and not callable(progress):
         raise ParameterError("progress", progress, "a callable progress(t) or None")
     n = system.orbit.mean_motion
@@ -520,10 +517,8 @@ def _checked_span(system, duration, orbits, method, jacobian, rtol, samples_per_
         duration = float(orbits) * period
     if not (isinstance(duration, int | float) and math.isfinite(duration) and duration > 0):
         raise ParameterError("duration", duration, "a positive time span [s]")
-    if isinstance(samples_per_orbit, bool) or not (
-            isinstance(samples_per_orbit, int | np.integer) and samples_per_orbit >= 1):
-        raise ParameterError("samples_per_orbit", samples_per_orbit, "a positive integer")
-    samples_per_orbit = int(samples_per_orbit)
+    samples_per_orbit = integer_in("samples_per_orbit", samples_per_orbit, 1,
+                                   expected="a positive integer")
     count = duration / period * samples_per_orbit + 1
     if t_eval is None and count > MAX_SAMPLES:  # refused before any work, not a MemoryError
         name, value = ("orbits", orbits) if orbits is not None else ("duration", duration)

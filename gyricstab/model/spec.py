@@ -50,7 +50,7 @@ from .presets import build_preset, check_exclusive, preset_parameters, preset_ta
 from .status import STATUSES
 from .system import TetheredSystem
 from .toml import check_keys, read_toml
-from .values import describe, is_vector, name_string
+from .values import describe, integer_in, is_vector, name_string, relative_tolerance
 
 __all__ = [
     "CHART_KINDS",
@@ -58,6 +58,7 @@ __all__ = [
     "MAX_AXIS_VALUES",
     "MAX_CHUNK_SIZE",
     "MAX_DESCRIPTION_LENGTH",
+    "MAX_SCAN_SAMPLES",
     "STATUSES",
     "Axis",
     "BoundarySpec",
@@ -75,6 +76,9 @@ CHART_SUFFIXES = (".png", ".svg", ".pdf", ".eps", ".ps", ".jpg", ".jpeg", ".tif"
                   ".webp")
 #: The most values one axis may have (an axis holds its values as a tuple of floats).
 MAX_AXIS_VALUES = 1_000_000
+#: The most values a boundary scan may sample (``samples``: a ``[boundary]`` table's, and
+#: :func:`gyricstab.boundary`'s).
+MAX_SCAN_SAMPLES = 10_000
 #: The largest ``chunk_size`` (points per chunk, the unit of work held in memory at once).
 MAX_CHUNK_SIZE = 1 << 20
 #: The longest description [characters].
@@ -727,14 +731,8 @@ class BoundarySpec:
         for key in ("relative", "log", "overlay"):
             if not isinstance(getattr(self, key), bool):
                 raise ParameterError(f"{where}.{key}", getattr(self, key), "true or false")
-        n = self.samples
-        if not isinstance(n, int) or isinstance(n, bool) or not 2 <= n <= 10_000:
-            raise ParameterError(f"{where}.samples", n, "an integer from 2 to 10000")
-        r = self.rtol
-        if (not isinstance(r, int | float) or isinstance(r, bool)
-                or not 4 * np.finfo(float).eps <= r < 1):
-            raise ParameterError(f"{where}.rtol", r, "a relative tolerance in [4 eps, 1)")
-        object.__setattr__(self, "rtol", float(r))
+        integer_in(f"{where}.samples", self.samples, 2, MAX_SCAN_SAMPLES)
+        object.__setattr__(self, "rtol", relative_tolerance(f"{where}.rtol", self.rtol))
 
     def __repr__(self) -> str:
         along = f", along={self.along!r}, {len(self.values)} values" if self.along else ""

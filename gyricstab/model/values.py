@@ -53,6 +53,7 @@ __all__ = [
     "MAX_NAME_LENGTH",
     "MIN_RTOL",
     "describe",
+    "integer_in",
     "is_vector",
     "name_string",
     "nonnegative_number",
@@ -180,6 +181,30 @@ def nonnegative_number(field: str, value: Any, unit: str) -> float:
     if x < 0.0:
         raise ParameterError(field, value, expected)
     return x
+
+
+def integer_in(field: str, value: Any, lo: int, hi: int | None = None,
+               expected: str | None = None) -> int:
+    """``value`` as an int: an integer (a numpy one too, not a boolean) from ``lo`` to ``hi``
+    (no upper end when None); else a ParameterError naming ``field`` (``expected``: its text,
+    by default "an integer from lo to hi" or "an integer >= lo").
+
+    Examples
+    --------
+    >>> integer_in("samples", 9, 2, 10_000)
+    9
+    >>> integer_in("max_iter", True, 1)
+    Traceback (most recent call last):
+    ...
+    gyricstab.errors.ParameterError: max_iter = True: expected an integer >= 1
+    """
+    if expected is None:
+        expected = f"an integer >= {lo}" if hi is None else f"an integer from {lo} to {hi}"
+    ok = (isinstance(value, int | np.integer) and not isinstance(value, bool | np.bool_)
+          and lo <= value and (hi is None or value <= hi))
+    if not ok:
+        raise ParameterError(field, value, expected)
+    return int(value)
 
 
 def relative_tolerance(field: str, value: Any) -> float:
