@@ -74,7 +74,7 @@ import numpy as np
 from ..errors import ParameterError
 from ..model.spec import MAX_SCAN_SAMPLES
 from ..model.system import TetheredSystem, require_system
-from ..model.values import describe, integer_in, real_number, relative_tolerance
+from ..model.values import boolean, describe, integer_in, real_number, relative_tolerance
 from .boundarydraw import draw_boundary
 from .boundaryresult import BoundaryResult
 from .continuation import CURVE_COLUMNS, trace
@@ -134,12 +134,6 @@ def _check_atol(atol) -> float | None:
     if real_number("atol", atol, expected) <= 0.0:
         raise ParameterError("atol", atol, expected)
     return float(atol)
-
-
-def _check_relative(relative) -> bool:
-    if not isinstance(relative, bool | np.bool_):
-        raise ParameterError("relative", relative, "True or False")
-    return bool(relative)
 
 
 def _check_family_at(build, v: float, name: str, what: str):
@@ -225,7 +219,7 @@ def boundary_of(family, bounds, *, name: str = "p", along=None, samples: int = 9
     samples = _check_samples(samples)
     rtol = relative_tolerance("rtol", rtol)
     atol = _check_atol(atol)
-    relative = _check_relative(relative)
+    relative = boolean("relative", relative)
     if along is not None:
         name2, values = _check_along(along)
         df = trace(family, name, lo, hi, name2, values, samples, rtol, atol, spacing)
@@ -321,7 +315,7 @@ def boundary(system: TetheredSystem, path, bounds, *, along=None, relative: bool
     gyricstab.errors.ParameterError: tethers.length = -1.0: expected lo inside the valid range ...
     """
     system = require_system(system)
-    relative = _check_relative(relative)
+    relative = boolean("relative", relative)
     samples = _check_samples(samples)
     rtol = relative_tolerance("rtol", rtol)
     atol = _check_atol(atol)
@@ -410,7 +404,7 @@ def nearest_crossings(family, center: float = 1.0, span: float = 10.0, *, name: 
         raise ParameterError("span", span, "a number > 1")
     samples = _check_samples(samples)
     rtol = relative_tolerance("rtol", rtol)
-    relative = _check_relative(relative)
+    relative = boolean("relative", relative)
     ev = Evaluator(family)
     search = Search(ev, rtol, 0.0)
     v0 = ev.verdict(center)

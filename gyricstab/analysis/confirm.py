@@ -77,7 +77,7 @@ from ..core.dynamics import EquationsOfMotion
 from ..core.eq54 import STATE_NAMES
 from ..errors import ParameterError, SimulationError
 from ..model.system import require_system
-from ..model.values import positive_number, real_number, relative_tolerance
+from ..model.values import boolean, positive_number, real_number, relative_tolerance
 from ..theory.modes import to_jsonable
 from ..theory.stability import assess
 from .linearize import linearize
@@ -452,8 +452,7 @@ def confirm(
         raise ParameterError("growth", growth, "a growth factor > 1")
     positive_number("freq_tol", freq_tol, "-")
     positive_number("rate_tol", rate_tol, "-")
-    if not isinstance(energy, bool | np.bool_):
-        raise ParameterError("energy", energy, "True or False")
+    boolean("energy", energy)
     energy = bool(energy)
     if progress is not None and not isinstance(progress, bool):
         raise ParameterError("progress", progress, "True, False or None")

@@ -74,7 +74,7 @@ from ..core.kinematics import coordinates_from_states, state_from_coordinates
 from ..core.tethers import tether_forces
 from ..errors import ParameterError
 from ..model.system import require_system
-from ..model.values import integer_in, real_number, relative_tolerance
+from ..model.values import boolean, integer_in, real_number, relative_tolerance
 from .equilibrium import equilibrium as solve_equilibrium
 from .linearize import linearize
 from .linmodes import linear_modes, mode_initial_state
@@ -298,9 +298,7 @@ def simulate(
     system = require_system(system)
     duration = _checked_span(system, duration, orbits, method, jacobian, rtol,
                              samples_per_orbit, t_eval)
-    if not isinstance(tension_only, bool | np.bool_):
-        raise ParameterError("tension_only", tension_only, "True or False")
-    tension_only = bool(tension_only)
+    tension_only = boolean("tension_only", tension_only)
     euler = real_number("euler_limit", euler_limit, "an angle 0 < euler_limit < pi/2 [rad]")
     if not 0.0 < euler < math.pi / 2:
         raise ParameterError("euler_limit", euler_limit, "an angle 0 < euler_limit < pi/2 "

@@ -112,7 +112,7 @@ from ..model.status import (
     VERDICT_STATUSES,
 )
 from ..model.system import R_EARTH, TetheredSystem
-from ..model.values import MAX_MAGNITUDE
+from ..model.values import MAX_MAGNITUDE, boolean
 from ..theory.classify import classify_batch
 from ..theory.modes import mode_labels
 from ..theory.spectral import (
@@ -1467,8 +1467,7 @@ def sweep(system, axes, mode: str = "grid", *, workers: int | None = None, clien
     plan = sweep_plan(system, axes, mode, check_values=False)
     inputs = [system] if isinstance(system, str | os.PathLike) else []
     workers = _check_run(plan, chunk_size, path, modes_path, workers, return_frame, inputs)
-    if not isinstance(modes, bool):
-        raise ParameterError("modes", modes, "True or False")
+    boolean("modes", modes)
     if modes and not return_frame:
         raise ParameterError("modes", modes, "False with return_frame=False (the modes table "
                              "is then streamed to modes_path)")
@@ -1618,8 +1617,7 @@ def _check_run(plan: SweepPlan, chunk_size, path, modes_path, workers, return_fr
         raise ParameterError("chunk_size", chunk_size, "a positive integer")
     if modes_path is not None and path is None:
         raise ParameterError("modes_path", str(modes_path), "also a path for the point table")
-    if not isinstance(return_frame, bool):
-        raise ParameterError("return_frame", return_frame, "True or False")
+    boolean("return_frame", return_frame)
     for name, p in (("path", path), ("modes_path", modes_path)):
         if p is not None and Path(p).is_dir():
             raise ConfigError(f"{name} = {shown_path(p)}: is a directory, expected a CSV file "

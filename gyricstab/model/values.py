@@ -52,6 +52,7 @@ __all__ = [
     "MAX_MAGNITUDE",
     "MAX_NAME_LENGTH",
     "MIN_RTOL",
+    "boolean",
     "describe",
     "integer_in",
     "is_vector",
@@ -181,6 +182,22 @@ def nonnegative_number(field: str, value: Any, unit: str) -> float:
     if x < 0.0:
         raise ParameterError(field, value, expected)
     return x
+
+
+def boolean(field: str, value: Any) -> bool:
+    """``value`` as a bool: True or False (a numpy one too), nothing that merely converts
+    (``"no"`` is truthy); else a ParameterError naming ``field``.
+
+    Examples
+    --------
+    >>> boolean("energy", "no")
+    Traceback (most recent call last):
+    ...
+    gyricstab.errors.ParameterError: energy = 'no': expected True or False
+    """
+    if not isinstance(value, bool | np.bool_):
+        raise ParameterError(field, value, "True or False")
+    return bool(value)
 
 
 def integer_in(field: str, value: Any, lo: int, hi: int | None = None,
