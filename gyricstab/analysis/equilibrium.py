@@ -316,7 +316,7 @@ def equilibrium(system, max_iter: int = EQUILIBRIUM_ITER) -> Equilibrium:
     max_iter = integer_in("max_iter", max_iter, 1)
     arrays = SystemArrays.from_system(system)
     guess = np.array([system.p1.position, system.p2.position])
-    sol = solve_equilibrium(arrays, guess, max_iter=int(max_iter))
+    sol = solve_equilibrium(arrays, guess, max_iter=max_iter)
     p = sol.p
     if not bool(sol.converged):
         raise convergence_error(sol.iterations, sol.residual_force, p, sol.attitude)

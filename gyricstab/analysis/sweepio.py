@@ -601,9 +601,8 @@ class SweepStream:
         try:
             meta = json.loads(read_input(f.sidecar, limit=_MAX_SIDECAR))
         except (ConfigError, ValueError, RecursionError) as err:  # (JSON nested too deep)
-            return None, f"its sidecar {f.sidecar.name} is unreadable ({type(err).__name__})" \
-                if isinstance(err, RecursionError) else \
-                f"its sidecar {f.sidecar.name} is unreadable ({err})"
+            why = type(err).__name__ if isinstance(err, RecursionError) else err
+            return None, f"its sidecar {f.sidecar.name} is unreadable ({why})"
         if not isinstance(meta, dict):
             return None, f"its sidecar {f.sidecar.name} is not a table"
         return meta, None
