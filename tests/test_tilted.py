@@ -649,3 +649,38 @@ def test_a_sweep_does_not_depend_on_its_chunks_where_the_continuation_runs():
     alone = gs.sweep(system, axes, workers=1, chunk_size=1, progress=False)
     pd.testing.assert_frame_equal(together, alone, check_exact=True)
     assert set(together["status"]) == {"ok", "error", "no_equilibrium"}
+
+
+def test_single_tethers_at_the_mass_centre_reach_the_body_s_own_principal_axes():
+    """An independent review's design (tests/data/cm_tethers.toml): each end mass on one
+    tether attached at the body's mass centre, a body inertia with products. The tethers then
+    exert no torque on the body, so at equilibrium the body's own principal axes lie on the
+    orbital axes and the end masses on the local vertical, whatever the end masses weigh. The
+    body has to turn 8-10 degrees while the end masses keep to the vertical, so in F_R they
+    swing about 15 m sideways, and a straight Newton step stretches the 1e3 N/m tether by
+    y^2 / 2s: the solve stalled (ConvergenceError) for end masses from 1e-3 kg up, before its
+    arc stage (the end masses moving on arcs about their attachments)."""
+    from pathlib import Path
+
+    system = gs.load_system(Path(__file__).parent / "data" / "cm_tethers.toml")
+    a = SystemArrays.from_system(system)
+    sol = solve_equilibrium(a, guess_of(system, 0.0))
+    assert sol.converged and sol.taut and sol.method == "tilted"
+    th_m, p_m, T_m, _ = mp_equilibrium(a, sol.attitude, sol.p + sol.p_lo)
+    assert np.abs(sol.attitude - th_m).max() <= 1e-13
+    assert np.abs(sol.p + sol.p_lo - p_m).max() <= 1e-13 * np.abs(p_m).max()
+    assert np.max(np.abs(sol.tensions - T_m) / T_m) <= 1e-11
+    # the closed form: the body's inertia diagonal in F_O, the end masses on the vertical
+    C = dcm_123(sol.attitude)  # columns: the orbital axes in F_R
+    body_O = C.T @ a.body_inertia @ C
+    assert np.abs(body_O - np.diag(np.diag(body_O))).max() <= 1e-12 * np.trace(body_O)
+    p_O = (sol.p + sol.p_lo) @ C
+    assert np.abs(p_O[:, 0:2]).max() <= 1e-12 * np.abs(p_O[:, 2]).max()
+    lam = np.linalg.eigvalsh(a.body_inertia)
+    assert np.allclose(np.sort(np.diag(body_O)), lam, rtol=1e-13, atol=0)
+    # and the batched solve of a sweep over one end mass's weight finds the same attitude
+    rows = gs.sweep(system, {"masses.P1.mass": [1e-3, 1.0, 10.0, 1e3, 1e4]}, workers=1,
+                    progress=False)
+    assert (rows["status"] == "ok").all()
+    att = rows[["attitude_roll_deg", "attitude_pitch_deg", "attitude_yaw_deg"]].to_numpy()
+    assert np.abs(att - np.degrees(sol.attitude)).max() <= 1e-10

@@ -894,6 +894,9 @@ class _Iterate:
     def copy(self) -> _Iterate:
         return _Iterate(self.theta.copy(), self.p_hi.copy(), self.p_lo.copy())
 
+    def take(self, rows) -> _Iterate:
+        return _Iterate(self.theta[rows], self.p_hi[rows], self.p_lo[rows])
+
 
 def _scales(arrays: SystemArrays, p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Fixed scales of the equations: trace(I)/2 [kg m^2] and the tidal force 3 w^2 |c| [N]."""
@@ -948,7 +951,7 @@ def _take(pc: dict, keep) -> dict:
 
 
 def _newton(arrays, it: _Iterate, pinned, pin_value, i_scale, f_scale, *, max_iter=60,
-            ftol=1e-13, atol=1e-13) -> tuple[np.ndarray, np.ndarray]:
+            ftol=1e-13, atol=1e-13, arc=False) -> tuple[np.ndarray, np.ndarray]:
     """Damped Newton on the scaled nine equations, in place on ``it``, batched.
 
     The step is ``-J^-1 r`` (the pseudo-inverse where J is singular or the step absurd: a
@@ -960,7 +963,8 @@ def _newton(arrays, it: _Iterate, pinned, pin_value, i_scale, f_scale, *, max_it
     (double-double).  Converged (:func:`_converged`) before each step, or at the rounding
     floor: a full step that no longer halves a residual already below 1e-10.  Members leave
     the batch as they converge, or when the line search fails.  Returns ``iterations,
-    converged`` (n,).
+    converged`` (n,).  ``arc``: the end masses on a single tether move on arcs
+    (:func:`arc_correction`).
     """
     n = it.theta.shape[0]
     iterations = np.zeros(n, dtype=int)
@@ -997,7 +1001,7 @@ def _newton(arrays, it: _Iterate, pinned, pin_value, i_scale, f_scale, *, max_it
                               np.ones((len(live), 6))], -1)
         merit = np.sqrt(dot(wgt * step, wgt * step))
         th_t, ph_t, pl_t, pc_t, r_t, t = _line_search(
-            a, (th, ph, pl), step, Jinv, wgt, merit, size, (pin, pv, isc, fsc))
+            a, (th, ph, pl), step, Jinv, wgt, merit, size, (pin, pv, isc, fsc), arc=arc)
         it.theta[live], it.p_hi[live], it.p_lo[live] = th_t, ph_t, pl_t
         iterations[live] += 1
         r_norm, r_prev = np.sqrt(dot(r_t, r_t)), np.sqrt(dot(r, r))
@@ -1011,19 +1015,77 @@ def _newton(arrays, it: _Iterate, pinned, pin_value, i_scale, f_scale, *, max_it
     return iterations, converged
 
 
-def _line_search(a, x, step, Jinv, wgt, merit, size, scaling, per_round=4):
+def arc_correction(arrays: SystemArrays, p: np.ndarray, dp: np.ndarray) -> np.ndarray:
+    """The second-order correction (n, 2, 3) that moves each end mass hanging on a single
+    tether (no P1–P2 tether) along the arc about its attachment instead of the straight line
+    ``p + dp``: to the direction of ``p + dp`` at the length ``s + u . dp`` that the linear
+    step predicts.
+
+    A Newton step is linear in the positions; where the attitude has to turn far (a tether
+    attached at or near the body's mass centre leaves the body free to turn under its own
+    gravity gradient while the end mass stays on the local vertical), the end mass must swing
+    sideways in F_R by ``y``, and the straight step stretches a stiff tether by ``y^2 / 2s``:
+    a force the line search cannot accept for a tidal load millions of times smaller, so
+    Newton crawls.  On the arc the stretch is what the linearization said.  The correction is
+    ``-(s + dp) |dp_perp|^2 / ((s' + |s + dp|) |s + dp|)`` with ``s' = s + u . dp`` (the
+    difference of the two lengths without cancellation), zero for the other end masses.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from gyricstab.model.presets import plate_antenna
+    >>> import dataclasses
+    >>> from gyricstab.model.system import Tether
+    >>> one = dataclasses.replace(plate_antenna(), tethers=(
+    ...     Tether("body", "P1", length=300.0, EA=1e5, attach=(0.0, 0.0, 0.0)),
+    ...     Tether("body", "P2", length=300.0, EA=1e5, attach=(0.0, 0.0, 0.0))))
+    >>> a = SystemArrays.from_system(one)
+    >>> p = np.array([[[0.0, 0.0, 300.0], [0.0, 0.0, -300.0]]])
+    >>> dp = np.array([[[30.0, 0.0, 0.0], [0.0, 0.0, 0.0]]])
+    >>> q = p + dp + arc_correction(a, p, dp)
+    >>> float(np.linalg.norm(q[0, 0]))        # on the arc: the length is kept
+    300.0
+    """
+    corr = np.zeros(np.broadcast_shapes(np.shape(p), np.shape(dp)))
+    if arrays.has_pp:
+        return corr
+    n = corr.shape[0]
+    attach = np.broadcast_to(arrays.attach, (n, *np.shape(arrays.attach)[-2:]))
+    for i in range(2):
+        mine = np.flatnonzero(np.asarray(arrays.tether_mass) == i)
+        if len(mine) != 1:
+            continue
+        s = p[:, i, :] - attach[:, mine[0], :]
+        d = dp[:, i, :]
+        with np.errstate(all="ignore"):
+            length = np.sqrt(dot(s, s))
+            radial = dot(s, d) / length
+            perp = d - (radial / length)[:, None] * s
+            moved = s + d
+            reach = np.sqrt(dot(moved, moved))
+            c = -moved * (dot(perp, perp) / ((length + radial + reach) * reach))[:, None]
+        fine = np.all(np.isfinite(c), -1) & (length + radial > 0)
+        corr[:, i, :] = np.where(fine[:, None], c, 0.0)
+    return corr
+
+
+def _line_search(a, x, step, Jinv, wgt, merit, size, scaling, per_round=4, arc=False):
     """The line search of :func:`_newton` (:func:`_backtrack`): the first length whose
     natural level function ``|W J^-1 r(x + t dx)|`` falls by ``(1 - t/4)`` (or is at the
-    rounding floor, or ``t < 1e-9``).  Returns the trial ``theta, p_hi, p_lo``, its pieces,
-    its scaled residual and ``t``."""
+    rounding floor, or ``t < 1e-9``).  With ``arc``, each end mass on a single tether moves
+    along the arc about its attachment (:func:`arc_correction`).  Returns the trial ``theta,
+    p_hi, p_lo``, its pieces, its scaled residual and ``t``."""
     th, ph, pl = x
     pin, pv, isc, fsc = scaling
 
     def evaluate(rows, t):  # rows: an index array, or slice(None) for every member
         th_c = th[rows] + t[:, None] * step[rows, 0:3]
-        ph_c, pl_c = dd_add(ph[rows], pl[rows],
-                            t[:, None, None] * step[rows, 3:9].reshape(-1, 2, 3))
-        pc_c = _pieces(a if isinstance(rows, slice) else a.take(rows), th_c, ph_c, pl_c)
+        a_c = a if isinstance(rows, slice) else a.take(rows)
+        dp = t[:, None, None] * step[rows, 3:9].reshape(-1, 2, 3)
+        if arc:
+            dp = dp + arc_correction(a_c, ph[rows] + pl[rows], dp)
+        ph_c, pl_c = dd_add(ph[rows], pl[rows], dp)
+        pc_c = _pieces(a_c, th_c, ph_c, pl_c)
         r_c = _scaled(pc_c, th_c, pin[rows], pv[rows], isc[rows], fsc[rows])
         corr = wgt[rows] * (Jinv[rows] @ r_c[..., None])[..., 0]
         m_c = np.sqrt(dot(corr, corr))
@@ -1045,7 +1107,12 @@ def _robust_newton(arrays, it: _Iterate, pinned, pin_value, i_scale, f_scale, *,
     ``sqrt(s (s - l))``.  A member that has not converged restarts with every stiffness
     scaled down to a strain of about ``soft_strain``, then stiffened by ``ratio`` per stage
     up to its own: each stage moves the masses by about the previous stretch, well inside
-    the next one's basin.  Returns ``iterations, converged``.
+    the next one's basin.  Where that fails too and an end mass hangs on a single tether,
+    Newton runs again with that end mass moving on arcs (:func:`arc_correction`), from the
+    start and then from the body's own principal axes with the end masses on the local
+    vertical (:func:`_vertical_start`); a result is taken where it converges with every
+    tether taut.  A member solved before these last stages gets the same bits as without
+    them.  Returns ``iterations, converged``.
     """
     start = it.copy()
     its, conv = _newton(arrays, it, pinned, pin_value, i_scale, f_scale,
@@ -1085,10 +1152,46 @@ def _robust_newton(arrays, it: _Iterate, pinned, pin_value, i_scale, f_scale, *,
             conv_s[part] = c_s
         active = active[~final]
         factor[active] = np.minimum(1.0, factor[active] * ratio)
+    # Last, where an end mass hangs on a single tether: Newton again with that end mass moving
+    # on arcs, from the start and then from the body's own principal axes with the end masses
+    # on the local vertical; taken where it converges with every tether taut
+    first = _Iterate(start.theta[bad], start.p_hi[bad], start.p_lo[bad])
+    for make in (lambda: first, lambda: _vertical_start(a, first, pin)):
+        again = np.flatnonzero(~conv_s) if _single_tether(a) else np.zeros(0, dtype=int)
+        if not len(again):
+            break
+        one = make().take(again)
+        it_a, c_a = _newton(a.take(again), one, pin[again], pv[again], isc[again], fsc[again],
+                            max_iter=max_iter, ftol=ftol, atol=atol, arc=True)
+        tension = _pieces(a.take(again), one.theta, one.p_hi, one.p_lo)["tension"]
+        take = c_a & (np.all(tension > 0, -1) if tension.shape[-1] else True)
+        rows = again[take]
+        sub.theta[rows], sub.p_hi[rows], sub.p_lo[rows] = \
+            one.theta[take], one.p_hi[take], one.p_lo[take]
+        total[again] += it_a
+        conv_s[rows] = True
     it.theta[bad], it.p_hi[bad], it.p_lo[bad] = sub.theta, sub.p_hi, sub.p_lo
     its, conv = its.copy(), conv.copy()
     its[bad], conv[bad] = total, conv_s
     return its, conv
+
+
+def _vertical_start(arrays: SystemArrays, it: _Iterate, pinned) -> _Iterate:
+    """The attitude that puts the body's own principal axes on the orbital axes (the
+    assignment continued from the design; pinned angles at 0), and each end mass on the local
+    vertical at its distance along the nadir of ``it``: the equilibrium where the tethers do
+    not torque the body (attached at its mass centre)."""
+    theta, _ = principal_guess(np.broadcast_to(arrays.body_inertia, (len(it.theta), 3, 3)))
+    theta = np.where(pinned, 0.0, theta)
+    o3 = dcm_123(theta)[..., :, 2]  # the nadir axis in F_R
+    along = (it.p_hi + it.p_lo) @ dcm_123(it.theta)[..., :, 2:3]  # (n, 2, 1)
+    return _Iterate(theta, along * o3[:, None, :], np.zeros_like(it.p_lo))
+
+
+def _single_tether(arrays: SystemArrays) -> bool:
+    """Whether an end mass hangs on a single tether (and no P1–P2 tether joins them)."""
+    counts = np.bincount(np.asarray(arrays.tether_mass, dtype=int), minlength=2)
+    return not arrays.has_pp and bool(np.any(counts == 1))
 
 
 # -- the solvers ------------------------------------------------------------------------------
