@@ -237,3 +237,20 @@ def test_the_presets_command_warns_nothing(tmp_path):
     assert run.returncode == 0 and run.stderr == ""
     written = sorted(p.name for p in tmp_path.glob("*.toml"))
     assert "reference-antenna.toml" in written and len(written) == len(run.stdout.split())
+
+
+@pytest.mark.parametrize("value", ["-1e-4", "-2.5E+3", "-.5", "-3"])
+def test_a_negative_number_in_any_notation_is_a_value_not_an_option(value, capsys):
+    """argparse before Python 3.13 took "-1e-4" for an unknown option ("expected one
+    argument"); the value now reaches the check that names the field."""
+    assert main(["confirm", SYSTEM, "--amplitude", value, "-q"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and f"amplitude = {float(value):g}" in err
+    assert "expected a positive number" in err
+
+
+def test_an_option_after_an_option_is_still_a_missing_value(capsys):
+    with pytest.raises(SystemExit) as stop:  # argparse's usage error, as before
+        main(["confirm", SYSTEM, "--amplitude", "-q"])
+    assert stop.value.code == 2
+    assert "argument --amplitude: expected one argument" in capsys.readouterr().err
