@@ -489,3 +489,23 @@ def test_a_deviation_run_from_the_equilibrium_itself_is_refused_not_a_nan_failur
             "a start off the equilibrium (initial or mode), or an explicit atol")
     run = gs.simulate(plate, orbits=0.01, formulation="deviation", initial={"theta1": 1e-6})
     assert run.success
+
+
+@pytest.mark.parametrize("mass", [1e-30, 1e-12])
+def test_a_negligible_body_mass_is_named_as_the_cause(mass):
+    """A body of 1e-30 kg beside 400 kg of end masses makes Eq. 54's reduced masses singular to
+    rounding: the error named the mass matrix, not the field (an independent review)."""
+    system = gs.plate_antenna().replace("body.mass", mass)
+    with pytest.raises(ParameterError, match=r"^body\.mass = 1e-(30|12): expected a body mass "
+                                             r"not negligible beside the end masses \(400 kg\)"):
+        gs.assess(gs.linearize(system))
+    rows = gs.sweep(gs.plate_antenna(), {"body.mass": [mass, 1.0]}, workers=1, progress=False)
+    assert rows["message"][0].startswith("ParameterError: body.mass = ")
+    assert rows["status"].tolist() == ["error", "ok"]
+
+
+def test_a_light_body_that_eq54_resolves_is_still_assessed():
+    """1e-9 of the end masses (4e-7 kg): the mass matrix passes; the verdict says what
+    precision limits."""
+    report = gs.assess(gs.linearize(gs.plate_antenna().replace("body.mass", 4e-7)))
+    assert report.verdict == "drift"

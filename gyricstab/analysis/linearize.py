@@ -47,12 +47,16 @@ from ..core.eq54 import (
     state_matrix,
 )
 from ..core.kinematics import dcm_123
-from ..errors import ParameterError
+from ..errors import MatrixError, ParameterError
 from ..model.system import require_system
 from .equilibrium import Equilibrium, equilibrium
 
 __all__ = ["LinearizedSystem", "linearize"]
 
+
+#: A body mass at most this fraction of the end masses' is named as the cause where the mass
+#: matrix fails its definiteness test (the reduced masses are then singular to rounding).
+NEGLIGIBLE_BODY = 1e-9
 
 @dataclass(frozen=True)
 class LinearizedSystem:
@@ -178,10 +182,22 @@ class LinearizedSystem:
         # Symmetrize what is symmetric in exact arithmetic, so that validation measures
         # physics, not rounding.
         sym = lambda a: 0.5 * (a + a.T)  # noqa: E731
-        return GyricSystem(
-            sym(self.mass), 0.5 * (self.gyric - self.gyric.T), sym(self.damping),
-            sym(self.stiffness), coordinates=self.coordinates, name=self.system.name or None,
-        )
+        try:
+            return GyricSystem(
+                sym(self.mass), 0.5 * (self.gyric - self.gyric.T), sym(self.damping),
+                sym(self.stiffness), coordinates=self.coordinates,
+                name=self.system.name or None,
+            )
+        except MatrixError as err:
+            body, ends = self.system.body.mass, self.system.p1.mass + self.system.p2.mass
+            if str(err).startswith("mass:") and body <= NEGLIGIBLE_BODY * ends:
+                # the reduced masses are singular to rounding: name the cause
+                raise ParameterError(
+                    "body.mass", body,
+                    f"a body mass not negligible beside the end masses ({ends:.6g} kg): at "
+                    f"{body / ends:.3g} of them the mass matrix of Eq. 54 is singular to "
+                    "rounding") from err
+            raise
 
     def to_statespace(self, inputs=("torque", "force_P1", "force_P2"), outputs="coordinates",
                       time_unit="s"):

@@ -125,7 +125,7 @@ from ..theory.spectral import (
     normalized_state_matrix,
 )
 from ..theory.stability import StabilityWarning, assess
-from .linearize import linearize
+from .linearize import NEGLIGIBLE_BODY, linearize
 from .periodic import check_eccentricity
 from .sweepfloquet import evaluate_floquet_chunk, is_eccentric
 from .sweepio import (
@@ -1034,6 +1034,10 @@ def _batched_chunk(plan: SweepPlan, vals: np.ndarray, system_at, modes: bool):
             decided = _classify(cols, idx, nm, rate, eq.min_tension[sub], eq.inertia[sub],
                                 eq.attitude[sub])
             todo[idx[~decided]] = True
+            # a body negligible beside the end masses: assess judges its mass matrix
+            body = np.broadcast_to(arrays.body_mass, (len(idx),))
+            ends = np.broadcast_to(arrays.masses, (len(idx), 2)).sum(-1)
+            todo[idx[body <= NEGLIGIBLE_BODY * ends]] = True
             if modes:
                 w, X = block_eig(normalized_state_matrix(nm.Km, nm.Gm, nm.Dm))  # as assess
                 for i, d in zip(idx, _mode_data(w, X, nm.Li, nm.Gm, rate), strict=True):
