@@ -354,28 +354,66 @@ def test_decay_rates_below_resolution_match_40_digits_where_the_tethers_are_heav
     assert df["min_damping_ratio"][0] == pytest.approx(zeta, rel=1e-6)
 
 
+def mp_physical_eigenvalues(model, dps=40) -> np.ndarray:
+    """The eigenvalues of ``M q'' + (G + D) q' + K q = 0`` itself, the double M, G, D, K of
+    the model taken as exact, at ``dps`` digits (no mass normalization in double)."""
+    g = model.to_gyric()
+    n = g.n
+    with mp.workdps(dps):
+        Mi = mp.inverse(mp.matrix(g.mass.tolist()))
+        B = -Mi * mp.matrix(g.stiffness.tolist())
+        C = -Mi * (mp.matrix(g.gyric.tolist()) + mp.matrix(g.damping.tolist()))
+        A = mp.zeros(2 * n, 2 * n)
+        for i in range(n):
+            A[i, n + i] = 1
+            for j in range(n):
+                A[n + i, j], A[n + i, n + j] = B[i, j], C[i, j]
+        return np.array([complex(e) for e in mp.eig(A, left=False, right=False)])
+
+
 @pytest.mark.slow
-@pytest.mark.parametrize("name", ["one_tether_8484", "one_tether_7373"])
-def test_decay_rates_of_modes_the_damping_barely_reaches_are_formed_without_cancellation(name):
-    """Random one-tether designs in low orbit (an independent review's): modes the damping
-    barely reaches, |Re lambda| / ||Dm|| near 1e-16, where the terms of x^H Dm x cancel. A
-    plain sum kept 2e-3 (one design) and 8e-2 (the other) of the decay rate; formed in twice
-    the precision (core.exact.dot2) every rate is within 1e-5 of the 40-digit eigenvalues
-    (what remains is the double eigenvector's own error), and a sweep's row equals assess."""
+@pytest.mark.parametrize("name", ["one_tether_8484", "one_tether_7373", "near_cm_tethers"])
+def test_decay_rates_of_modes_the_damping_barely_reaches_are_those_of_the_model(name):
+    """Random one-tether designs in low orbit (an independent review's), modes the damping
+    barely reaches: |Re lambda| / ||Dm|| near 1e-16 to 1e-22.
+
+    The decay rate is formed on the damping itself, ``z^T D z`` with ``z = L^-T x``, in twice
+    the precision: on the mass-normalized Dm the congruence's rounding moved these rates by
+    up to 11 % and, on the third design (one tether 10 % of the body's size from its mass
+    centre), gave two of them the wrong sign, which assess reported as a disagreement with
+    the theorem (INCONSISTENT). Each rate is now either within 1e-6 of the 40-digit
+    eigenvalue of the model's own M, G, D, K, or reported unresolved (growth 0, the report
+    precision-limited) where it lies within what the double form resolves -- and there the
+    40-digit eigenvalues of the double Dm do move it by more than 1e-3: the doubles do not
+    fix it. A sweep's row equals assess."""
     from pathlib import Path
 
     system = gs.load_system(Path(__file__).parent / "data" / f"{name}.toml")
     lin = gs.linearize(system)
-    exact = mp_eigenvalues(*normalized(lin))
-    report = assess(lin)
-    checked = 0
+    physical = mp_physical_eigenvalues(lin)
+    on_dm = mp_eigenvalues(*normalized(lin))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", StabilityWarning)
+        report = assess(lin)
+    assert report.consistent
+    resolved = unresolved = 0
     for mode in report.modes:
-        if mode.growth_source != "perturbation" or mode.frequency <= 0:
+        if mode.frequency <= 0 or mode.growth_source == "dense":
             continue
-        ref = exact[np.argmin(np.abs(exact - complex(mode.growth_rate, mode.frequency)))]
-        assert abs(mode.growth_rate - ref.real) <= 1e-5 * abs(ref.real), (mode.label, ref)
-        checked += 1
-    assert checked >= 4
+        lam = complex(mode.growth_rate, mode.frequency)
+        ref = physical[np.argmin(np.abs(physical - lam))]
+        if mode.growth_source == "perturbation":
+            assert abs(mode.growth_rate - ref.real) <= 1e-6 * abs(ref.real), (mode.label, ref)
+            resolved += 1
+        else:
+            assert mode.growth_source == "unresolved" and mode.growth_rate == 0.0, mode
+            other = on_dm[np.argmin(np.abs(on_dm - ref))]
+            assert abs(other.real - ref.real) > 1e-3 * abs(ref.real), (mode.label, ref, other)
+            unresolved += 1
+    assert resolved + unresolved >= 4
+    assert report.precision_limited is (unresolved > 0)
+    assert (unresolved > 0) is (name != "one_tether_8484")
     df = gs.sweep(system, {"orbit.altitude": [system.orbit.altitude]}, workers=1,
                   progress=False)
     assert df["max_real_rad_s"][0] == pytest.approx(report.max_real, rel=1e-6)
+    assert df["status"][0] == ("precision_limited" if report.precision_limited else "ok")

@@ -843,6 +843,7 @@ class _Normalized(NamedTuple):
     Gm: np.ndarray
     Dm: np.ndarray
     Km: np.ndarray  # L^-1 (K + C + g) L^-T
+    D: np.ndarray  # the damping itself (the decay rates of modes it barely reaches)
     stiffness_eigen: tuple | None = None  # block_eigh(Km), where points share Km
 
 
@@ -890,13 +891,13 @@ def _normalized(arrays: SystemArrays, eq: _Equilibria, sub: np.ndarray,
     Ks = mats["elastic"] + mats["centrifugal"] + mats["gravity"]
     Ks = 0.5 * (Ks + np.swapaxes(Ks, -1, -2))
     if same is None:
-        return _Normalized(*mass_normalize(M, G, D, Ks))
+        return _Normalized(*mass_normalize(M, G, D, Ks), D)
     Li, Gm, _, Km = mass_normalize(M, G, D, Ks)  # (the first members' D is not used)
     kev, kvec = block_eigh(Km)
     Li, Gm, Km = Li[inverse], Gm[inverse], Km[inverse]
     D = _eq54_of(arrays, eq, sub, damping_only=True)
     D = 0.5 * (D + np.swapaxes(D, -1, -2))
-    return _Normalized(Li, Gm, congruence(Li, D), Km, (kev[inverse], kvec[inverse]))
+    return _Normalized(Li, Gm, congruence(Li, D), Km, D, (kev[inverse], kvec[inverse]))
 
 
 def _static_groups(batch: _Batch) -> tuple[np.ndarray, np.ndarray] | None:
@@ -1075,7 +1076,8 @@ def _classify(cols: dict, idx: np.ndarray, nm: _Normalized, rate: np.ndarray,
     """The batched verdicts of points ``idx`` of the chunk, written into ``cols`` where
     decided; returns the decided mask.  ``inertia`` is the system inertia in F_O (its
     diagonal gives k1, k3), ``attitude`` the attitude offsets [rad]."""
-    fast = classify_batch(nm.Km, nm.Gm, nm.Dm, stiffness_eigen=nm.stiffness_eigen)
+    fast = classify_batch(nm.Km, nm.Gm, nm.Dm, stiffness_eigen=nm.stiffness_eigen,
+                          physical=(nm.Li, nm.D))
     k1, k3 = inertia_ratios(inertia)
     d = fast["decided"]
     at = idx[d]

@@ -24,6 +24,7 @@ import numpy as np
 
 from gyricstab.theory.spectral import (
     CLUSTER_GAP,
+    CROSS_CHECK_BAND,
     NOISE_MARGIN,
     PERVASIVE_MARGIN,
     PRECISION_BAND,
@@ -79,8 +80,8 @@ flag it as precision-limited (its band starts at ``PRECISION_BAND * PERVASIVE_MA
 
 
 def classify_batch(Km, Gm, Dm, rtol: float = ZERO_RTOL, separation: float = RESOLUTION_BAND,
-                   max_near: int | None = None,
-                   stiffness_eigen: tuple | None = None) -> dict[str, np.ndarray]:
+                   max_near: int | None = None, stiffness_eigen: tuple | None = None,
+                   physical: tuple | None = None) -> dict[str, np.ndarray]:
     """Verdicts of a stack of mass-normalized gyric systems, as assess gives them.
 
     The fast path of the sweeps: every column equals what
@@ -146,6 +147,11 @@ def classify_batch(Km, Gm, Dm, rtol: float = ZERO_RTOL, separation: float = RESO
     stiffness_eigen : (array (N, n), array (N, n, n)), optional
         :func:`~gyricstab.theory.spectral.block_eigh` of ``Km``, where the caller has it
         (a sweep's points that share their stiffness); default: computed here.
+    physical : (array (N, n, n), array (N, n, n)), optional
+        ``L^-1`` and the damping ``D`` itself, as assess has them: the decay rates of the
+        modes the damping barely reaches are formed on ``D``
+        (:func:`~gyricstab.theory.spectral.pencil_rayleigh`); a point where one of them is
+        within what that form resolves goes to the analysis.
 
     Returns
     -------
@@ -198,7 +204,8 @@ def classify_batch(Km, Gm, Dm, rtol: float = ZERO_RTOL, separation: float = RESO
     missed = np.zeros(N, dtype=bool)
     if len(rows):
         missed = _near_axis(Km, Gm, Dm, A, w, normA, np.max(np.abs(kev), -1), rows, cols,
-                            separation, growth, undecided, (groups, col_group[cols]))
+                            separation, growth, undecided, (groups, col_group[cols]),
+                            physical)
 
     # resolved: every real part clears its resolution, or the damping clearly acts on the
     # mode and its first-order estimate stands in, or clearly misses it and it stays on the
@@ -218,7 +225,7 @@ def classify_batch(Km, Gm, Dm, rtol: float = ZERO_RTOL, separation: float = RESO
                                     np.zeros(N), ~dz)
     # what the screen leaves, the analysis of assess decides (batched, to the bit)
     rest = np.nonzero((verdict == "") & finite)[0]
-    for part in _analysable(Km, Gm, Dm, rest, rtol, gz, dz):
+    for part in _analysable(Km, Gm, Dm, rest, rtol, gz, dz, physical):
         idx, full = part
         limited[idx], note[idx] = spectrum_precision(
             kev[idx], rtol, full.eigenvalues, full.resolution, full.growth,
@@ -243,22 +250,26 @@ def classify_batch(Km, Gm, Dm, rtol: float = ZERO_RTOL, separation: float = RESO
     }
 
 
-def _analysable(Km, Gm, Dm, rest, rtol, gz, dz):
+def _analysable(Km, Gm, Dm, rest, rtol, gz, dz, physical=None):
     """The batched analysis of the points ``rest``: ``(indices, StackAnalysis)`` parts; a
     point on which LAPACK fails is left out (undecided: the sweep's one-by-one fallback then
     reports assess's error)."""
     if not len(rest):
         return []
+
+    def analysed(idx):
+        phys = None if physical is None else (physical[0][idx], physical[1][idx])
+        return analyse_stack(Km[idx], Gm[idx], Dm[idx], rtol, gyric_zero=gz[idx],
+                             damping_zero=dz[idx], physical=phys)
+
     try:
-        return [(rest, analyse_stack(Km[rest], Gm[rest], Dm[rest], rtol, gyric_zero=gz[rest],
-                                     damping_zero=dz[rest]))]
+        return [(rest, analysed(rest))]
     except np.linalg.LinAlgError:
         parts = []
         for i in rest:
             one = np.array([i])
             try:
-                parts.append((one, analyse_stack(Km[one], Gm[one], Dm[one], rtol,
-                                                 gyric_zero=gz[one], damping_zero=dz[one])))
+                parts.append((one, analysed(one)))
             except np.linalg.LinAlgError:
                 continue
         return parts
@@ -358,7 +369,7 @@ def _in_groups(groups, which, fn, matrices, rows, vectors, n_out: int):
 
 
 def _near_axis(Km, Gm, Dm, A, w, normA, norm_K, rows, cols, band, growth,
-               undecided, grouping) -> np.ndarray:
+               undecided, grouping, physical=None) -> np.ndarray:
     """Resolve the near-axis eigenvalues ``w[rows, cols]`` (in place on ``growth`` and
     ``undecided``) as :func:`~gyricstab.theory.stability.assess` does: the dense real part
     where it clears its resolution, else the first-order estimate, refined on the damped
@@ -459,8 +470,15 @@ def _near_axis(Km, Gm, Dm, A, w, normA, norm_K, rows, cols, band, growth,
                                    rows[need], (lam[need] + floor[need] * (1 + 1j),
                                                 start[need]), n)
         rr = rows[refine]
-        q = pencil_rayleigh(vec[refine], Km[rr], Gm[rr], Dm[rr], lam[refine]).real
+        phys = None if physical is None else (physical[0][rr], physical[1][rr])
+        q, bound = pencil_rayleigh(vec[refine], Km[rr], Gm[rr], Dm[rr], lam[refine], phys)
+        q = q.real
         value[refine] = np.where(np.isfinite(q), q, value[refine])
+        # within what its form resolves (twice assess's band: the vectors differ), assess
+        # reports the real part as unresolved: the point goes to the analysis
+        unsure = refine[~(np.abs(q) > 2.0 * CROSS_CHECK_BAND * bound)]
+        undecided[rows[unsure]] = True
+        pick[unsure] = False
     growth[rows[pick], cols[pick]] = value[pick]
     # the conjugate partner gets the same growth rate
     partner = np.argmin(np.abs(w[rows] - np.conj(lam)[:, None]), -1)

@@ -1011,14 +1011,15 @@ def first_order_growth(vectors, gyric, damping, frequency) -> FirstOrder:
 FORM_RTOL = 1e-9
 
 
-def _damping_form(ab, damping) -> np.ndarray:
-    """``Re x^H Dm x = a^T Dm a + b^T Dm b`` for stacks ``ab = (a, b)`` (k, n, 2), ``x = a +
-    i b``, ``Dm`` symmetric.
+def _damping_form(ab, damping) -> tuple[np.ndarray, np.ndarray]:
+    """``Re x^H D x = a^T D a + b^T D b`` for stacks ``ab = (a, b)`` (k, n, 2), ``x = a +
+    i b``, ``D`` symmetric, and its bound ``n eps |x|^T |D| |x|``.
 
-    The plain sum where its rounding bound ``n eps |x|^T |Dm| |x|`` is below
-    :data:`FORM_RTOL` of it; else in twice the precision: ``Dm a`` and ``Dm b`` by
-    :func:`~gyricstab.core.exact.dot2`, then their dot products with ``a``, ``b`` by it
-    again (the modes the damping barely reaches, whose terms cancel)."""
+    The plain sum where that rounding bound is below :data:`FORM_RTOL` of it; else in twice
+    the precision: ``D a`` and ``D b`` by :func:`~gyricstab.core.exact.dot2`, then their dot
+    products with ``a``, ``b`` by it again (the modes the damping barely reaches, whose terms
+    cancel).  The bound stays what the form of the double ``D`` resolves: its entries are
+    rounded themselves."""
     D = np.asarray(damping, dtype=float)
     d = np.sum(ab * (D @ ab), (-2, -1))
     aab = np.abs(ab)
@@ -1030,7 +1031,7 @@ def _damping_form(ab, damping) -> np.ndarray:
         a, b, Dr = ab[redo, :, 0], ab[redo, :, 1], D[redo]
         Dx = np.concatenate([dot2(Dr, a[:, None, :]), dot2(Dr, b[:, None, :])], -1)
         d[redo] = dot2(np.concatenate([a, b], -1), Dx)
-    return d
+    return d, bound
 
 
 #: A near-axis eigenvalue nearer another one than ``CLUSTER_GAP`` times its resolution is
@@ -1056,22 +1057,30 @@ def gap_to_others(w, cols) -> np.ndarray:
     return gap.min(-1)
 
 
-def pencil_rayleigh(vectors, stiffness, gyric, damping, near) -> np.ndarray:
+def pencil_rayleigh(vectors, stiffness, gyric, damping, near, physical=None):
     """The eigenvalue nearest ``near`` that an eigenvector of the damped pencil gives:
     the root of ``m s^2 + (g + d) s + k = 0``, ``m = x^H x``, ``g = x^H Gm x``, ``d = x^H Dm
-    x``, ``k = x^H Km x`` (``x^H Q(s) x = 0`` at the eigenvalue).
+    x``, ``k = x^H Km x`` (``x^H Q(s) x = 0`` at the eigenvalue), and the bound of its real
+    part that the damping form resolves.
 
     For a simple eigenvalue this holds to all orders in the damping, and its error is second
     order in the vector's: the pencil is Hermitian on the axis, so left and right vectors of a
     weakly damped mode differ by the damping.  Its real part comes from ``d``, so a weakly
     damped mode's decay rate is found to many digits where the dense eigenvalue's real part
     is below its resolution -- including where the damping is strong on other modes and
-    first-order perturbation (:func:`first_order_growth`) fails (docs/accuracy.md).  ``d``
-    is formed in twice the precision (:func:`~gyricstab.core.exact.dot2`): for a mode the
-    damping barely reaches, ``x`` lies near the null space of ``Dm`` and the terms of
-    ``x^H Dm x`` cancel (a plain sum was off by up to 8e-2 of ``d`` on one-tether designs),
-    where its rounding bound exceeds :data:`FORM_RTOL` of it.  The smaller
-    root is taken from the larger by Vieta's rule (no cancellation in its real part).
+    first-order perturbation (:func:`first_order_growth`) fails (docs/accuracy.md).
+
+    ``d`` is formed in twice the precision (:func:`_damping_form`) where its rounding bound
+    exceeds :data:`FORM_RTOL` of it: for a mode the damping barely reaches, ``x`` lies near
+    the null space of ``Dm`` and the terms of ``x^H Dm x`` cancel (a plain sum was off by up
+    to 8e-2 of ``d`` on one-tether designs).  With ``physical = (L^-1, D)`` (``Dm = L^-1 D
+    L^-T``) it is formed as ``z^T D z``, ``z = L^-T x``, on the damping matrix itself: the
+    congruence rounds ``Dm``'s entries on the scale of the large ones it mixes, and on a mode
+    the damping barely reaches that gave ``x^H Dm x < 0`` (the wrong sign of a decay rate
+    1e-19 of ``|lambda|``; the review's tether at the body's mass centre).  The bound is
+    ``|ds/dd|`` times the form's ``n eps |z|^T |D| |z|`` (the entries of ``D`` are rounded
+    themselves): within it the sign of the real part is not resolved.  The smaller root is
+    taken from the larger by Vieta's rule (no cancellation in its real part).
 
     Parameters
     ----------
@@ -1081,17 +1090,23 @@ def pencil_rayleigh(vectors, stiffness, gyric, damping, near) -> np.ndarray:
         ``Km``, ``Gm``, ``Dm``.
     near : array (k,) complex
         The eigenvalue each vector belongs to (the root nearest it is returned).
+    physical : (array (k, n, n), array (k, n, n)), optional
+        ``L^-1`` and ``D``: the damping form on ``D`` itself.
 
     Returns
     -------
-    numpy.ndarray (k,) complex
+    root : numpy.ndarray (k,) complex
+    bound : numpy.ndarray (k,)
+        What the form resolves of ``root.real``.
 
     Examples
     --------
     >>> K, G, D = np.array([[[4.0]]]), np.zeros((1, 1, 1)), np.array([[[1e-9]]])
-    >>> s = pencil_rayleigh(np.ones((1, 1), dtype=complex), K, G, D, np.array([2j]))
+    >>> s, bound = pencil_rayleigh(np.ones((1, 1), dtype=complex), K, G, D, np.array([2j]))
     >>> float(s[0].real), round(float(s[0].imag), 12)      # -d / 2, sqrt(4 - d^2 / 4)
     (-5e-10, 2.0)
+    >>> bool(bound[0] < 1e-24)
+    True
     """
     x = np.asarray(vectors, dtype=complex)
     ab = np.stack([x.real, x.imag], -1)  # (k, n, 2): x = a + i b, real products only
@@ -1103,13 +1118,30 @@ def pencil_rayleigh(vectors, stiffness, gyric, damping, near) -> np.ndarray:
     m = np.sum(ab * ab, (-2, -1))
     c = np.sum(ab * Kab, (-2, -1))  # x^H K x = a^T K a + b^T K b (K symmetric)
     g = 2.0 * np.sum(ab[..., 0] * Gab[..., 1], -1)  # x^H G x = 2i a^T G b (G skew)
-    b = 1j * g + _damping_form(ab, damping)
+    if physical is None:
+        d, form = _damping_form(ab, damping)
+    else:  # on z = L^-T x, itself in twice the precision where the form needs it
+        Lt = np.swapaxes(np.asarray(physical[0], dtype=float), -1, -2)
+        raw = np.asarray(physical[1], dtype=float)
+        zab = Lt @ ab
+        d, form = _damping_form(zab, raw)
+        redo = np.flatnonzero(~(form <= FORM_RTOL * np.abs(d)))
+        if len(redo):
+            from ..core.exact import dot2
+
+            Lr = Lt[redo]
+            zab[redo] = np.stack([dot2(Lr, ab[redo, None, :, 0]),
+                                  dot2(Lr, ab[redo, None, :, 1])], -1)
+            d[redo], form[redo] = _damping_form(zab[redo], raw[redo])
+    b = 1j * g + d
     with np.errstate(all="ignore"):
         disc = np.sqrt(b * b - 4.0 * m * c + 0j)
         plus, minus = -b + disc, -b - disc
         big = np.where(np.abs(plus) >= np.abs(minus), plus, minus) / (2.0 * m)
         small = (c / m) / big
-        return np.where(np.abs(big - near) <= np.abs(small - near), big, small)
+        root = np.where(np.abs(big - near) <= np.abs(small - near), big, small)
+        bound = np.abs(root / (2.0 * m * root + b)) * form  # |ds/dd| times the form's bound
+    return root, bound
 
 
 def cluster_growth(V, damping, krein: np.ndarray, frequency: float):
@@ -1288,7 +1320,8 @@ def precision_notes(stiffness_eigenvalues, zero_tol, zeta, unresolved, lost, mar
     zeta : array (P,)
         The smallest damping ratio reported (:func:`min_damping_ratio`).
     unresolved : array (P,) int
-        Eigenvalues (``Im >= 0``) with ``|Re|`` below resolution and no first-order estimate.
+        Eigenvalues (``Im >= 0``) with ``|Re|`` below resolution and no estimate that resolves
+        its sign.
     lost : array (P,) int
         Eigenvalues (``Im >= 0``, not a structural zero) with ``|lambda| <= resolution``:
         not resolved even in modulus.
@@ -1340,7 +1373,7 @@ def precision_notes(stiffness_eigenvalues, zero_tol, zeta, unresolved, lost, mar
                        "precision resolves")
         if unresolved[p]:
             why.append(f"{int(unresolved[p])} eigenvalue(s) with |Re| below resolution and "
-                       "no first-order estimate (growth reported as 0)")
+                       "no estimate that resolves its sign (growth reported as 0)")
         if not np.isfinite(zeta[p]):
             why.append("the smallest damping ratio is not finite")
         if band[p]:

@@ -28,6 +28,7 @@ import numpy as np
 
 from gyricstab.theory.spectral import (
     CLUSTER_GAP,
+    CROSS_CHECK_BAND,
     ZERO_RTOL,
     block_eigh,
     cross_check_bounds,
@@ -111,7 +112,7 @@ class StackAnalysis:
 
 
 def analyse_stack(Km, Gm, Dm, rtol: float = ZERO_RTOL, gyric_zero=None,
-                  damping_zero=None) -> StackAnalysis:
+                  damping_zero=None, physical=None) -> StackAnalysis:
     """Everything :func:`~gyricstab.theory.stability.assess` decides, for a stack.
 
     Parameters
@@ -123,6 +124,9 @@ def analyse_stack(Km, Gm, Dm, rtol: float = ZERO_RTOL, gyric_zero=None,
         Safety factor of the inertia zero tolerance.
     gyric_zero, damping_zero : array (P,) bool, optional
         Whether ``G`` (resp. ``D``) is exactly zero (default: whether ``Gm``, ``Dm`` are).
+    physical : (array (P, n, n), array (P, n, n)), optional
+        ``L^-1`` and the damping ``D`` itself: the decay rates of the modes the damping
+        barely reaches are formed on ``D`` (:func:`~gyricstab.theory.spectral.pencil_rayleigh`).
 
     Returns
     -------
@@ -154,7 +158,7 @@ def analyse_stack(Km, Gm, Dm, rtol: float = ZERO_RTOL, gyric_zero=None,
         None, :, None], order[:, None, :]]
     lam, pert, krein, defect, valid = _expanded(und)
     match = match_estimates(w, res, lam, valid)
-    rates = _rates(w, X, res, match, lam, pert, krein, defect, Km, Gm, Dm)
+    rates = _rates(w, X, res, match, lam, pert, krein, defect, Km, Gm, Dm, physical)
     growth, source, pvalue, agrees, on_axis, defective, kr = rates
 
     ev_verdict = np.where(np.any(growth > 0, -1), "unstable",
@@ -272,10 +276,11 @@ def match_estimates(w, res, est, valid) -> np.ndarray:
     return match
 
 
-def _rates(w, X, res, match, lam, pert, krein, defect, Km, Gm, Dm):
+def _rates(w, X, res, match, lam, pert, krein, defect, Km, Gm, Dm, physical=None):
     """The dense real part where resolved; else the estimate's (for a simple oscillatory
     mode refined to all orders in the damping on its dense eigenvector ``X``:
-    :func:`~gyricstab.theory.spectral.pencil_rayleigh`); else 0 (unresolved)."""
+    :func:`~gyricstab.theory.spectral.pencil_rayleigh`, unresolved where that is within
+    ``CROSS_CHECK_BAND`` times what its damping form resolves); else 0 (unresolved)."""
     have = match >= 0
     mi = np.where(have, match, 0)
     e_lam = np.take_along_axis(lam, mi, -1)
@@ -292,9 +297,16 @@ def _rates(w, X, res, match, lam, pert, krein, defect, Km, Gm, Dm):
         alone = gap_to_others(w[pp], jj) > CLUSTER_GAP * res[pp, jj]
         pp, jj = pp[alone], jj[alone]
         n = Km.shape[-1]
-        q = pencil_rayleigh(X[pp, :n, jj], Km[pp], Gm[pp], Dm[pp], w[pp, jj]).real
+        phys = None if physical is None else (physical[0][pp], physical[1][pp])
+        q, bound = pencil_rayleigh(X[pp, :n, jj], Km[pp], Gm[pp], Dm[pp], w[pp, jj], phys)
+        q = q.real
         ok = np.isfinite(q)
         est_growth[pp[ok], jj[ok]] = q[ok]
+        # its sign not resolved (a mode the damping barely reaches, 1e-19 of |lambda|)
+        lost = ok & ~(np.abs(q) > CROSS_CHECK_BAND * bound)
+        est_growth[pp[lost], jj[lost]] = 0.0
+        have = have.copy()
+        have[pp[lost], jj[lost]] = False
     growth = np.where(resolved, w.real, np.where(have, est_growth, 0.0))
     source = np.where(resolved, 0, np.where(have, np.where(e_pert, 1, 2), 3))
     with np.errstate(invalid="ignore"):

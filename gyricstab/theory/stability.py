@@ -395,7 +395,8 @@ def assess(model, *, rtol: float = ZERO_RTOL) -> StabilityReport:
     damping_zero = not np.any(sysg.damping)
     s = analyse_stack(Km[None], Gm[None], Dm[None], rtol,
                       gyric_zero=np.array([not np.any(sysg.gyric)]),
-                      damping_zero=np.array([damping_zero]))
+                      damping_zero=np.array([damping_zero]),
+                      physical=(nm.inverse_factor[None], sysg.damping[None]))
     inert = {
         "mass": tuple(int(x) for x in inertia(sysg.mass, rtol)),
         "stiffness": (int(s.n_pos[0]), int(s.n_zero[0]), int(s.n_neg[0])),
