@@ -372,7 +372,8 @@ def mp_physical_eigenvalues(model, dps=40) -> np.ndarray:
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("name", ["one_tether_8484", "one_tether_7373", "near_cm_tethers"])
+@pytest.mark.parametrize("name", ["one_tether_8484", "one_tether_7373", "near_cm_tethers",
+                                  "cm_tethers_stable"])
 def test_decay_rates_of_modes_the_damping_barely_reaches_are_those_of_the_model(name):
     """Random one-tether designs in low orbit (an independent review's), modes the damping
     barely reaches: |Re lambda| / ||Dm|| near 1e-16 to 1e-22.
@@ -381,7 +382,9 @@ def test_decay_rates_of_modes_the_damping_barely_reaches_are_those_of_the_model(
     the precision: on the mass-normalized Dm the congruence's rounding moved these rates by
     up to 11 % and, on the third design (one tether 10 % of the body's size from its mass
     centre), gave two of them the wrong sign, which assess reported as a disagreement with
-    the theorem (INCONSISTENT). Each rate is now either within 1e-6 of the 40-digit
+    the theorem (INCONSISTENT); and a rate reported unresolved (0) made the eigenvalues read
+    'stable' against Kelvin-Tait-Chetaev's 'asymptotically stable' (the fourth, K > 0): its
+    sign is now uncertain in the cross-check. Each rate is now either within 1e-6 of the 40-digit
     eigenvalue of the model's own M, G, D, K, or reported unresolved (growth 0, the report
     precision-limited) where it lies within what the double form resolves -- and there the
     40-digit eigenvalues of the double Dm do move it by more than 1e-3: the doubles do not

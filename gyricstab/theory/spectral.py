@@ -1229,15 +1229,17 @@ class CrossCheck(NamedTuple):
 
 
 def cross_check_bounds(eigenvalues, resolution, growth, dense, on_axis, defective,
-                       band: float = CROSS_CHECK_BAND) -> CrossCheck:
+                       band: float = CROSS_CHECK_BAND, unresolved=None) -> CrossCheck:
     """The eigenvalue verdicts and unstable-root counts the spectrum allows, for stacks.
 
     A dense real part taken as resolved (``dense``, ``|Re| > res``) may still have the wrong
     sign when the resolution, a first-order bound with a safety factor, is underestimated
     (an ill-conditioned or clustered eigenvalue, whose condition number comes from the same
     rounded eigenvectors): within ``band * res`` its sign is *uncertain*.  First-order
-    estimates and structural zeros are taken as they are.  The theorem and the eigenvalues
-    disagree only if no choice of the uncertain signs reconciles them (docs/accuracy.md).
+    estimates and structural zeros are taken as they are; an ``unresolved`` real part
+    (reported 0: no estimate resolves its sign) is uncertain too.  The theorem and the
+    eigenvalues disagree only if no choice of the uncertain signs reconciles them
+    (docs/accuracy.md).
 
     Parameters
     ----------
@@ -1246,6 +1248,7 @@ def cross_check_bounds(eigenvalues, resolution, growth, dense, on_axis, defectiv
     dense, on_axis, defective : array (..., N) bool
         Growth from the dense value; on the axis; defective there.
     band : float
+    unresolved : array (..., N) bool, optional
 
     Returns
     -------
@@ -1265,6 +1268,8 @@ def cross_check_bounds(eigenvalues, resolution, growth, dense, on_axis, defectiv
     on = np.asarray(on_axis, dtype=bool)
     df = np.asarray(defective, dtype=bool)
     unsure = np.asarray(dense, dtype=bool) & (np.abs(w.real) <= band * res)
+    if unresolved is not None:
+        unsure = unsure | np.asarray(unresolved, dtype=bool)
     mag = np.where(unsure, np.maximum(np.abs(g), np.finfo(float).tiny), 0.0)
     verdicts = (eigenvalue_verdict(np.where(unsure, -mag, g), on & ~unsure, df),
                 eigenvalue_verdict(np.where(unsure, 0.0, g), on | unsure, df & ~unsure),

@@ -166,7 +166,8 @@ def analyse_stack(Km, Gm, Dm, rtol: float = ZERO_RTOL, gyric_zero=None,
                                    np.where(np.any(on_axis, -1), "stable",
                                             "asymptotically_stable"))).astype(object)
     n_unstable = np.sum(growth > 0, -1)
-    check = cross_check_bounds(w, res, growth, source == 0, on_axis, defective)
+    check = cross_check_bounds(w, res, growth, source == 0, on_axis, defective,
+                               unresolved=source == SOURCES.index("unresolved"))
     pervasive = und.pervasive
     theorem = np.empty(P, dtype=object)
     th_verdict = np.empty(P, dtype=object)

@@ -429,7 +429,8 @@ def assess(model, *, rtol: float = ZERO_RTOL) -> StabilityReport:
     reason = decides.reason(facts, verdict, modes)
     if not consistent:  # a disagreement beyond resolution (docs/accuracy.md): say how
         cc = cross_check_bounds(s.eigenvalues[0], res, growth, s.source[0] == 0,
-                                s.on_axis[0], s.defective[0])
+                                s.on_axis[0], s.defective[0],
+                                unresolved=s.source[0] == SOURCES.index("unresolved"))
         roots = None if decides.unstable_roots is None else decides.unstable_roots(facts)
         msg = disagreement(theorem, th_verdict, roots, ev_verdict, int(cc.n_sure[()]),
                            int(cc.n_possible[()]),
