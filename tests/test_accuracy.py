@@ -372,6 +372,34 @@ def mp_physical_eigenvalues(model, dps=40) -> np.ndarray:
 
 
 @pytest.mark.slow
+def test_a_pair_of_nearly_equal_modes_is_unresolved_where_the_doubles_contradict_the_theorem():
+    """tests/data/near_cm_pair.toml: the cross-track modes of the two end masses nearly
+    coincide (3.6e-6 of 2.2e-3 rad/s apart), so each keeps its first-order value, +1e-20
+    rad/s: two more roots with Re > 0 than Thomson-Tait-Chetaev allows (a StabilityWarning).
+    The model's double M, G, D, K themselves, at 40 digits, put those modes (and the yaw) at
+    +4e-23 to +2e-21 rad/s: the doubles do not fix these rates, so no computation in double
+    can. The damping form's bound on the mode's dense vector marks them unresolved, and the
+    theorem and the eigenvalues agree."""
+    from pathlib import Path
+
+    system = gs.load_system(Path(__file__).parent / "data" / "near_cm_pair.toml")
+    lin = gs.linearize(system)
+    physical = mp_physical_eigenvalues(lin)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", StabilityWarning)
+        report = assess(lin)
+    assert report.consistent and report.precision_limited
+    assert report.verdict == "unstable" and report.theorem == "thomson_tait_chetaev_pervasive"
+    unresolved = [m for m in report.modes if m.growth_source == "unresolved"]
+    assert sorted(m.label for m in unresolved) == ["P1 cross-track", "P2 cross-track", "yaw"]
+    for mode in unresolved:
+        assert mode.growth_rate == 0.0
+        ref = physical[np.argmin(np.abs(physical - 1j * mode.frequency))]
+        assert 0.0 < ref.real < 1e-18 * abs(ref)  # the doubles' own value: of the wrong sign
+    assert sum(e.real > 0 for e in physical) == 2 + 2 * len(unresolved)
+
+
+@pytest.mark.slow
 @pytest.mark.parametrize("name", ["one_tether_8484", "one_tether_7373", "near_cm_tethers",
                                   "cm_tethers_stable"])
 def test_decay_rates_of_modes_the_damping_barely_reaches_are_those_of_the_model(name):

@@ -296,11 +296,12 @@ def _rates(w, X, res, match, lam, pert, krein, defect, Km, Gm, Dm, physical=None
     pp, jj = np.nonzero(~resolved & e_pert & (w.imag != 0))
     if len(pp):
         alone = gap_to_others(w[pp], jj) > CLUSTER_GAP * res[pp, jj]
-        pp, jj = pp[alone], jj[alone]
         n = Km.shape[-1]
         phys = None if physical is None else (physical[0][pp], physical[1][pp])
         q, bound = pencil_rayleigh(X[pp, :n, jj], Km[pp], Gm[pp], Dm[pp], w[pp, jj], phys)
-        q = q.real
+        # a mode near another keeps its first-order value (its dense vector is a mix), the
+        # bound its form has on that vector
+        q = np.where(alone, q.real, est_growth[pp, jj])
         ok = np.isfinite(q)
         est_growth[pp[ok], jj[ok]] = q[ok]
         # its sign not resolved (a mode the damping barely reaches, 1e-19 of |lambda|)
