@@ -347,3 +347,66 @@ def test_cli_floquet(tmp_path, capsys):
     assert main(["floquet", str(path), "--eccentricity", "1.2"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "eccentricity = 1.2" in err[0]
+
+
+def _stiff(name):
+    from pathlib import Path
+
+    return gs.load_system(Path(__file__).parent / "data" / f"stiff_leo_{name}.toml")
+
+
+@pytest.mark.slow
+def test_a_stiff_tether_flow_is_integrated_where_its_rounding_allows(monkeypatch):
+    """tests/data/stiff_leo_unstable.toml (random, asymmetric, LEO in SI): tether modes 8,000
+    times faster than the orbit. Radau at rtol 1e-10 chased the tensions' rounding noise
+    (1.7 million right-hand sides an orbit, six minutes for one Floquet point); the flow is
+    now integrated at RADAU_RTOL = 1e-9 (some 5,600). Every flow is capped here at 2e5
+    evaluations, so the old default fails fast."""
+    import scipy.integrate
+
+    from gyricstab.analysis import periodic
+
+    system = _stiff("unstable")
+    real = scipy.integrate.solve_ivp
+    counts = []
+
+    def capped(fun, span, y0, **kw):
+        calls = [0]
+
+        def f(t, y):
+            calls[0] += 1
+            if calls[0] > 200_000:
+                raise RuntimeError("the flow chases rounding noise")
+            return fun(t, y)
+
+        sol = real(f, span, y0, **kw)
+        counts.append((kw.get("method"), kw.get("rtol"), calls[0]))
+        return sol
+
+    monkeypatch.setattr(scipy.integrate, "solve_ivp", capped)
+    motion = periodic_motion(system, eccentricity=1e-4)
+    assert motion.integrator == "Radau" and motion.rtol == periodic.RADAU_RTOL == 1e-9
+    assert counts and max(c[2] for c in counts) < 50_000
+    report = gs.floquet(system, eccentricity=1e-4, motion=motion)
+    # as on the circular orbit (exp(lambda T) of its pitch divergence, 68.33205670)
+    circular = gs.assess(gs.linearize(system))
+    T = 2 * math.pi / system.orbit.mean_motion
+    assert report.verdict == "unstable" and circular.verdict == "unstable"
+    assert np.max(np.abs(report.multipliers)) == pytest.approx(
+        math.exp(circular.max_real * T), rel=1e-5)
+
+
+@pytest.mark.slow
+def test_a_multiplier_within_the_motions_residual_of_the_circle_is_on_it():
+    """tests/data/stiff_leo_weakly_damped.toml: asymptotically stable on the circular orbit,
+    its slowest mode damped by 8e-16. At e = 1e-4 the largest multiplier came out 1 + 3e-12
+    at rtol 1e-10 and 1 + 2.7e-10 at 1e-9: it moves with the periodic motion's accuracy
+    (scaled residual 4.6e-9), which its accuracy now includes, so the verdict is "stable" (on
+    the circle to its accuracy), not "unstable"."""
+    system = _stiff("weakly_damped")
+    assert gs.assess(gs.linearize(system)).verdict == "asymptotically_stable"
+    motion = periodic_motion(system, eccentricity=1e-4)
+    report = gs.floquet(system, eccentricity=1e-4, motion=motion)
+    top = np.max(np.abs(report.multipliers))
+    assert 1.0 < top < 1.0 + motion.residual
+    assert report.verdict == "stable"

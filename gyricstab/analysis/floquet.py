@@ -392,8 +392,11 @@ def floquet(system, eccentricity: float | None = None, *, motion: PeriodicMotion
     if pairs is not None and math.isfinite(pairs["error"]):
         band_checks = max(band_checks, pairs["error"])
     acc_jac = _jacobian_accuracy(interp.mean(), w, XB, T)
+    # and the motion's own: the Jacobian is taken along a motion that repeats only to its
+    # scaled residual (at the noise floor of a stiff-tether flow, 1e-9), which moves the
+    # multipliers by about as much
     accuracy_k = np.maximum.reduce([np.full(18, _FLOOR), res_round, acc_step, acc_jac,
-                                    np.full(18, band_checks)])
+                                    np.full(18, band_checks), np.full(18, motion.residual)])
     w, cluster, defective = _unit_cluster(MB, w)
     to_s = d / s  # balanced -> scaled coordinates (those of the Newton monodromies)
     Ms = MB * (to_s[:, None] / to_s[None, :])

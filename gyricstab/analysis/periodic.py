@@ -82,6 +82,7 @@ from .equilibrium import equilibrium as solve_equilibrium
 from .simresult import motion_columns
 
 __all__ = [
+    "RADAU_RTOL",
     "Y_NAMES",
     "PeriodicMotion",
     "check_eccentricity",
@@ -98,6 +99,13 @@ Y_NAMES: tuple[str, ...] = (
     "w1", "w2", "w3", *(f"{c}_dot" for c in COORDINATES[3:9]), *COORDINATES[0:3],
     *COORDINATES[3:9],
 )
+
+#: Radau's default relative tolerance for one orbit of the flow.  Tighter is not more accurate
+#: on stiff tethers: their tensions' rounding (k times an ulp of the stretch) is noise the
+#: error control then chases: at 1e-10 a random LEO design with tether modes 8,000 times
+#: faster than the orbit took 1.7 million right-hand sides an orbit (12 minutes for one
+#: Floquet point), at 1e-9 some 5,600 (2 s), with the same multipliers to 6e-11.
+RADAU_RTOL = 1e-9
 
 _NEWTON_SAMPLES = 64      # Jacobian samples per orbit for Newton's monodromy
 _NEWTON_STEPS = 64        # Magnus steps per orbit for Newton's monodromy
@@ -433,7 +441,7 @@ def _numerics(integrator: str, rtol, J0: np.ndarray, period: float) -> _Numerics
         damped = bool(np.all(lam[fast].real * period < -7.0))
         integrator = "Radau" if turns > _STIFF_TURNS and damped else "DOP853"
     if rtol is None:
-        rtol = 1e-11 if integrator == "DOP853" else 1e-10
+        rtol = 1e-11 if integrator == "DOP853" else RADAU_RTOL
     elif not (isinstance(rtol, int | float) and 0 < rtol < 1e-3):
         raise ParameterError("rtol", rtol, "a relative tolerance in (0, 1e-3)")
     steps = max(_NEWTON_STEPS, 2 ** math.ceil(math.log2(max(turns, 1.0) / 8.0)))
@@ -624,7 +632,8 @@ def periodic_motion(system, eccentricity: float | None = None, *, start=None,
         unless the fastest tether mode turns more than 200 times an orbit (Radau with the
         analytic Jacobian then: the periodic motion itself is slow).
     rtol : float, optional
-        Relative tolerance of that integration (default 1e-11 for DOP853, 1e-10 for Radau).
+        Relative tolerance of that integration (default 1e-11 for DOP853,
+        :data:`RADAU_RTOL` for Radau).
     max_iter : int
         Newton iterations per continuation step.
     min_step : float
