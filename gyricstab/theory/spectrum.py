@@ -78,6 +78,8 @@ class StackAnalysis:
     n_unstable, n_pos, n_zero, n_neg : numpy.ndarray (P,) int
     gyric_zero, damping_zero, pervasive : numpy.ndarray (P,) bool
     undamped : UndampedBatch
+    stiffness_eigenvalues : numpy.ndarray (P, n)
+        Of ``Km`` (:func:`~gyricstab.theory.spectral.block_eigh`), as the inertia counts.
 
     Examples
     --------
@@ -109,6 +111,7 @@ class StackAnalysis:
     damping_zero: np.ndarray
     pervasive: np.ndarray
     undamped: UndampedBatch
+    stiffness_eigenvalues: np.ndarray
 
 
 def analyse_stack(Km, Gm, Dm, rtol: float = ZERO_RTOL, gyric_zero=None,
@@ -198,7 +201,7 @@ def analyse_stack(Km, Gm, Dm, rtol: float = ZERO_RTOL, gyric_zero=None,
         theorem_verdict=th_verdict.astype(str), verdict=verdict.astype(str),
         consistent=consistent, n_unstable=n_unstable, n_pos=n_pos, n_zero=n_zero,
         n_neg=n_neg, gyric_zero=gyric_zero, damping_zero=damping_zero, pervasive=pervasive,
-        undamped=und)
+        undamped=und, stiffness_eigenvalues=kev)
 
 
 def _expanded(und: UndampedBatch):

@@ -44,7 +44,6 @@ from gyricstab.theory.gyric import GyricSystem, real_matrix
 from gyricstab.theory.modes import MODE_FIELDS, build_modes, to_jsonable
 from gyricstab.theory.spectral import (
     ZERO_RTOL,
-    block_eigh,
     cross_check_bounds,
     inertia_counts,
     mass_normalize,
@@ -440,7 +439,7 @@ def assess(model, *, rtol: float = ZERO_RTOL) -> StabilityReport:
         warnings.warn(msg, StabilityWarning, stacklevel=2)
 
     limited, note = spectrum_precision(
-        block_eigh(Km[None])[0], rtol, s.eigenvalues, s.resolution, s.growth,
+        s.stiffness_eigenvalues, rtol, s.eigenvalues, s.resolution, s.growth,
         s.source == SOURCES.index("structure"), s.source == SOURCES.index("unresolved"),
         [und.margin], [not damping_zero])
     return StabilityReport(
