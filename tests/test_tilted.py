@@ -679,8 +679,11 @@ def test_single_tethers_at_the_mass_centre_reach_the_body_s_own_principal_axes()
     lam = np.linalg.eigvalsh(a.body_inertia)
     assert np.allclose(np.sort(np.diag(body_O)), lam, rtol=1e-13, atol=0)
     # and the batched solve of a sweep over one end mass's weight finds the same attitude
-    rows = gs.sweep(system, {"masses.P1.mass": [1e-3, 1.0, 10.0, 1e3, 1e4]}, workers=1,
-                    progress=False)
+    axes = {"masses.P1.mass": [1e-3, 1.0, 10.0, 1e3, 1e4]}
+    rows = gs.sweep(system, axes, workers=1, progress=False)
     assert (rows["status"] == "ok").all()
+    # member by member: the same bits one point a chunk
+    pd.testing.assert_frame_equal(rows, gs.sweep(system, axes, workers=1, chunk_size=1,
+                                                 progress=False), check_exact=True)
     att = rows[["attitude_roll_deg", "attitude_pitch_deg", "attitude_yaw_deg"]].to_numpy()
     assert np.abs(att - np.degrees(sol.attitude)).max() <= 1e-10
