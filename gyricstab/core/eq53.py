@@ -1156,14 +1156,15 @@ def _robust_newton(arrays, it: _Iterate, pinned, pin_value, i_scale, f_scale, *,
     # on arcs, from the start and then from the body's own principal axes with the end masses
     # on the local vertical; taken where it converges with every tether taut
     first = _Iterate(start.theta[bad], start.p_hi[bad], start.p_lo[bad])
-    for make in (lambda: first, lambda: _vertical_start(a, first, pin)):
-        again = np.flatnonzero(~conv_s) if _single_tether(a) else np.zeros(0, dtype=int)
+    for make in ((lambda: first, lambda: _vertical_start(a, first, pin))
+                 if _single_tether(a) else ()):
+        again = np.flatnonzero(~conv_s)
         if not len(again):
             break
-        one = make().take(again)
-        it_a, c_a = _newton(a.take(again), one, pin[again], pv[again], isc[again], fsc[again],
+        one, st = make().take(again), a.take(again)
+        it_a, c_a = _newton(st, one, pin[again], pv[again], isc[again], fsc[again],
                             max_iter=max_iter, ftol=ftol, atol=atol, arc=True)
-        tension = _pieces(a.take(again), one.theta, one.p_hi, one.p_lo)["tension"]
+        tension = _pieces(st, one.theta, one.p_hi, one.p_lo)["tension"]
         take = c_a & (np.all(tension > 0, -1) if tension.shape[-1] else True)
         rows = again[take]
         sub.theta[rows], sub.p_hi[rows], sub.p_lo[rows] = \

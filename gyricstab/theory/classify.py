@@ -471,7 +471,8 @@ def _near_axis(Km, Gm, Dm, A, w, normA, norm_K, rows, cols, band, growth,
                                                 start[need]), n)
         rr = rows[refine]
         phys = None if physical is None else (physical[0][rr], physical[1][rr])
-        q, bound = pencil_rayleigh(vec[refine], Km[rr], Gm[rr], Dm[rr], lam[refine], phys)
+        q, bound = pencil_rayleigh(vec[refine], Km[rr], Gm[rr],
+                                   Dm[rr] if phys is None else None, lam[refine], phys)
         q = q.real
         value[refine] = np.where(np.isfinite(q), q, value[refine])
         # within what its form resolves (twice assess's band: the vectors differ), assess

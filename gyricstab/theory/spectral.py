@@ -1011,15 +1011,16 @@ def first_order_growth(vectors, gyric, damping, frequency) -> FirstOrder:
 FORM_RTOL = 1e-9
 
 
-def _damping_form(ab, damping) -> tuple[np.ndarray, np.ndarray]:
+def _damping_form(ab, damping, exact=None) -> tuple[np.ndarray, np.ndarray]:
     """``Re x^H D x = a^T D a + b^T D b`` for stacks ``ab = (a, b)`` (k, n, 2), ``x = a +
     i b``, ``D`` symmetric, and its bound ``n eps |x|^T |D| |x|``.
 
     The plain sum where that rounding bound is below :data:`FORM_RTOL` of it; else in twice
     the precision: ``D a`` and ``D b`` by :func:`~gyricstab.core.exact.dot2`, then their dot
     products with ``a``, ``b`` by it again (the modes the damping barely reaches, whose terms
-    cancel).  The bound stays what the form of the double ``D`` resolves: its entries are
-    rounded themselves."""
+    cancel), on ``exact(rows)`` where given (the vectors of those rows formed in twice the
+    precision too).  The bound stays what the form of the double ``D`` resolves: its entries
+    are rounded themselves."""
     D = np.asarray(damping, dtype=float)
     d = np.sum(ab * (D @ ab), (-2, -1))
     aab = np.abs(ab)
@@ -1028,7 +1029,8 @@ def _damping_form(ab, damping) -> tuple[np.ndarray, np.ndarray]:
     if len(redo):
         from ..core.exact import dot2
 
-        a, b, Dr = ab[redo, :, 0], ab[redo, :, 1], D[redo]
+        abr = ab[redo] if exact is None else exact(redo)
+        a, b, Dr = abr[:, :, 0], abr[:, :, 1], D[redo]
         Dx = np.concatenate([dot2(Dr, a[:, None, :]), dot2(Dr, b[:, None, :])], -1)
         d[redo] = dot2(np.concatenate([a, b], -1), Dx)
     return d, bound
@@ -1087,7 +1089,7 @@ def pencil_rayleigh(vectors, stiffness, gyric, damping, near, physical=None):
     vectors : array (k, n) complex
         Eigenvectors (their displacement part, mass-normalized coordinates).
     stiffness, gyric, damping : array (k, n, n)
-        ``Km``, ``Gm``, ``Dm``.
+        ``Km``, ``Gm``, ``Dm`` (``damping`` is not used with ``physical``).
     near : array (k,) complex
         The eigenvalue each vector belongs to (the root nearest it is returned).
     physical : (array (k, n, n), array (k, n, n)), optional
@@ -1121,18 +1123,14 @@ def pencil_rayleigh(vectors, stiffness, gyric, damping, near, physical=None):
     if physical is None:
         d, form = _damping_form(ab, damping)
     else:  # on z = L^-T x, itself in twice the precision where the form needs it
-        Lt = np.swapaxes(np.asarray(physical[0], dtype=float), -1, -2)
-        raw = np.asarray(physical[1], dtype=float)
-        zab = Lt @ ab
-        d, form = _damping_form(zab, raw)
-        redo = np.flatnonzero(~(form <= FORM_RTOL * np.abs(d)))
-        if len(redo):
-            from ..core.exact import dot2
+        from ..core.exact import dot2
 
-            Lr = Lt[redo]
-            zab[redo] = np.stack([dot2(Lr, ab[redo, None, :, 0]),
-                                  dot2(Lr, ab[redo, None, :, 1])], -1)
-            d[redo], form[redo] = _damping_form(zab[redo], raw[redo])
+        Lt = np.swapaxes(np.asarray(physical[0], dtype=float), -1, -2)
+
+        def exact(rows):
+            return np.stack([dot2(Lt[rows], ab[rows, None, :, k]) for k in (0, 1)], -1)
+
+        d, form = _damping_form(Lt @ ab, np.asarray(physical[1], dtype=float), exact)
     b = 1j * g + d
     with np.errstate(all="ignore"):
         disc = np.sqrt(b * b - 4.0 * m * c + 0j)

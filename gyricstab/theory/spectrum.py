@@ -301,7 +301,8 @@ def _rates(w, X, res, match, lam, pert, krein, defect, Km, Gm, Dm, physical=None
         alone = gap_to_others(w[pp], jj) > CLUSTER_GAP * res[pp, jj]
         n = Km.shape[-1]
         phys = None if physical is None else (physical[0][pp], physical[1][pp])
-        q, bound = pencil_rayleigh(X[pp, :n, jj], Km[pp], Gm[pp], Dm[pp], w[pp, jj], phys)
+        q, bound = pencil_rayleigh(X[pp, :n, jj], Km[pp], Gm[pp],
+                                   Dm[pp] if phys is None else None, w[pp, jj], phys)
         # a mode near another keeps its first-order value (its dense vector is a mix), the
         # bound its form has on that vector
         q = np.where(alone, q.real, est_growth[pp, jj])
